@@ -1,0 +1,1 @@
+//! Campaign layer: profiles, cases, metrics, files, figures and reports.

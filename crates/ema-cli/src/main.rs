@@ -1,0 +1,55 @@
+//! `ema`: the command-line tool. It parses arguments, calls the libraries and
+//! maps errors to exit codes; nothing else lives here.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+mod monitor;
+mod reproduce;
+mod simulate;
+
+/// Health monitoring of electromechanical flight-control actuators.
+#[derive(Debug, Parser)]
+#[command(name = "ema", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Run the OLM and ILM position-tracking monitors on a recorded log.
+    Monitor(monitor::Args),
+    /// Simulate the actuator, with faults, and run the monitors on it.
+    Simulate(simulate::Args),
+    /// Rerun the paper's test campaign and write Table 2, the figures and a report.
+    Reproduce(reproduce::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            // clap prints help and version to stdout with status 0, usage errors with 2.
+            let _ = e.print();
+            return if e.use_stderr() {
+                ExitCode::from(2)
+            } else {
+                ExitCode::SUCCESS
+            };
+        }
+    };
+    let outcome = match cli.command {
+        Command::Monitor(args) => monitor::run(args),
+        Command::Simulate(args) => simulate::run(args),
+        Command::Reproduce(args) => reproduce::run(args),
+    };
+    match outcome {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("ema: error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}

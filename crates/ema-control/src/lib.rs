@@ -1,0 +1,1 @@
+//! CON-lane software of the actuator control unit.

@@ -1,0 +1,1 @@
+//! Physics of the electromechanical actuator (the plant).

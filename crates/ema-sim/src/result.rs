@@ -49,10 +49,9 @@ impl Timeseries {
     }
 }
 
-/// Energy flows over the run, J. Over any run,
-/// `supply = copper + conduction + switching + diode + friction + gearbox
-/// + source_resistance + load_work + stored_change + residual`, and the
-/// residual is the integration error.
+/// Energy flows over the run, J. Over any run, `supply` equals the sum of
+/// every other term (losses, load work, stored-energy change and the
+/// residual), and the residual is the integration error.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct EnergyLedger {
     /// Energy delivered by the ideal source (before its internal resistance), J.

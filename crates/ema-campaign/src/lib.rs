@@ -1,1 +1,3 @@
 //! Campaign layer: profiles, cases, metrics, files, figures and reports.
+
+pub mod fsio;

@@ -1,1 +1,5 @@
 //! Physics of the electromechanical actuator (the plant).
+
+mod energy;
+
+pub use energy::EnergyLedger;

@@ -13,9 +13,10 @@ mod faults;
 mod profile;
 mod result;
 
+pub use ema_plant::EnergyLedger;
 pub use faults::{Fault, FaultKind, FaultSchedule, Phase, SensorId};
 pub use profile::CommandProfile;
-pub use result::{EnergyLedger, RunStats, SimResult, Timeseries};
+pub use result::{RunStats, SimResult, Timeseries};
 
 /// How the drive's bridges are resolved in time.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]

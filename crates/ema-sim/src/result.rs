@@ -2,6 +2,7 @@
 //! run statistics. The library returns data; the campaign layer decides how
 //! to write it.
 
+use ema_plant::EnergyLedger;
 use serde::{Deserialize, Serialize};
 
 /// One row per MON-lane sample (`t_m`), one vector per column. Column names
@@ -47,37 +48,6 @@ impl Timeseries {
     pub fn is_empty(&self) -> bool {
         self.time_s.is_empty()
     }
-}
-
-/// Energy flows over the run, J. Over any run, `supply` equals the sum of
-/// every other term (losses, load work, stored-energy change and the
-/// residual), and the residual is the integration error.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
-pub struct EnergyLedger {
-    /// Energy delivered by the ideal source (before its internal resistance), J.
-    pub supply_j: f64,
-    /// Loss in the source's internal resistance, J.
-    pub source_resistance_j: f64,
-    /// Copper loss in the coils, J.
-    pub copper_j: f64,
-    /// MOSFET conduction loss, J.
-    pub conduction_j: f64,
-    /// MOSFET switching loss, J.
-    pub switching_j: f64,
-    /// Body-diode conduction loss, J.
-    pub diode_j: f64,
-    /// Motor Coulomb and viscous friction loss, J.
-    pub friction_j: f64,
-    /// Gearbox loss, J.
-    pub gearbox_j: f64,
-    /// Damping loss in the first mode and the end stops, J.
-    pub structural_damping_j: f64,
-    /// Work done on the aerodynamic load, J.
-    pub load_work_j: f64,
-    /// Change of stored energy (inductive, kinetic, elastic), J.
-    pub stored_change_j: f64,
-    /// `supply` minus every other term, J.
-    pub residual_j: f64,
 }
 
 /// Statistics of one run.

@@ -1,2 +1,17 @@
-//! MON-lane position-tracking monitors (PTMs) of Di Rito and Schettini (2018).
+#![doc = include_str!("../README.md")]
 #![no_std]
+#![forbid(unsafe_code)]
+
+mod fdl;
+mod float;
+mod ilm;
+mod olm;
+mod params;
+mod ptm;
+
+pub use fdl::{Fdl, FdlState};
+pub use float::Float;
+pub use ilm::{Ilm, IlmState};
+pub use olm::{Olm, OlmState};
+pub use params::{ParamError, PredictorParams, table1};
+pub use ptm::{IlmPtm, OlmPtm, Predictor, Ptm, PtmOutput, PtmState};

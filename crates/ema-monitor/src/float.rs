@@ -1,0 +1,139 @@
+//! The scalar type of the monitors: `f32` (the MON lane's single-precision
+//! FPU) or `f64` (simulation and log analysis).
+
+use core::fmt::Debug;
+use core::ops::{Add, Div, Mul, Neg, Sub};
+
+mod sealed {
+    pub trait Sealed {}
+    impl Sealed for f32 {}
+    impl Sealed for f64 {}
+}
+
+/// A floating-point scalar the monitors can run on: `f32` or `f64`, nothing
+/// else (the trait is sealed).
+///
+/// It exists so one implementation of the equations serves both the MON
+/// lane's single-precision FPU and the double-precision simulation, with no
+/// external crate and no `libm`: the monitors need only `+ - * /`,
+/// comparisons and a finiteness test.
+pub trait Float:
+    Copy
+    + Default
+    + PartialOrd
+    + Debug
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + sealed::Sealed
+{
+    /// 0.
+    const ZERO: Self;
+    /// A quiet NaN, reported as the residual of a bad sample.
+    const NAN: Self;
+
+    /// Converts from `f64`, rounding to nearest (and overflowing to ±inf)
+    /// for `f32`.
+    fn from_f64(x: f64) -> Self;
+
+    /// Converts to `f64` exactly.
+    fn to_f64(self) -> f64;
+
+    /// Neither NaN nor infinite.
+    fn is_finite(self) -> bool;
+
+    /// Absolute value, by a sign test (`-0.0` stays `-0.0`, which compares
+    /// equal to zero).
+    #[inline(always)]
+    fn abs(self) -> Self {
+        if self < Self::ZERO { -self } else { self }
+    }
+
+    /// Symmetric saturation `clamp(self, -limit, +limit)` for `limit >= 0`.
+    ///
+    /// Unlike `f64::clamp` it cannot panic; a NaN `self` stays NaN (the
+    /// monitors never feed it one: bad samples are screened first).
+    #[inline(always)]
+    fn clamp_sym(self, limit: Self) -> Self {
+        if self > limit {
+            limit
+        } else if self < -limit {
+            -limit
+        } else {
+            self
+        }
+    }
+
+    /// `max(self, 0)`; NaN maps to 0.
+    #[inline(always)]
+    fn max_zero(self) -> Self {
+        if self > Self::ZERO { self } else { Self::ZERO }
+    }
+}
+
+impl Float for f32 {
+    const ZERO: Self = 0.0;
+    const NAN: Self = f32::NAN;
+
+    #[inline(always)]
+    fn from_f64(x: f64) -> Self {
+        x as f32
+    }
+
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        f64::from(self)
+    }
+
+    #[inline(always)]
+    fn is_finite(self) -> bool {
+        f32::is_finite(self)
+    }
+}
+
+impl Float for f64 {
+    const ZERO: Self = 0.0;
+    const NAN: Self = f64::NAN;
+
+    #[inline(always)]
+    fn from_f64(x: f64) -> Self {
+        x
+    }
+
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        self
+    }
+
+    #[inline(always)]
+    fn is_finite(self) -> bool {
+        f64::is_finite(self)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Float;
+
+    #[test]
+    fn clamp_sym_saturates_both_sides() {
+        assert_eq!(Float::clamp_sym(2.0_f64, 1.0), 1.0);
+        assert_eq!(Float::clamp_sym(-2.0_f64, 1.0), -1.0);
+        assert_eq!(Float::clamp_sym(0.5_f64, 1.0), 0.5);
+        assert_eq!(Float::clamp_sym(f64::INFINITY, 1.0), 1.0);
+        assert_eq!(Float::clamp_sym(f64::NEG_INFINITY, 1.0), -1.0);
+        assert_eq!(Float::clamp_sym(0.5_f32, 0.0), 0.0);
+        assert!(Float::clamp_sym(f64::NAN, 1.0).is_nan());
+    }
+
+    #[test]
+    fn abs_and_max_zero() {
+        assert_eq!(Float::abs(-3.0_f32), 3.0);
+        assert_eq!(Float::abs(3.0_f64), 3.0);
+        assert_eq!(Float::max_zero(-1.0_f64), 0.0);
+        assert_eq!(Float::max_zero(f64::NAN), 0.0);
+        assert_eq!(Float::max_zero(2.0_f32), 2.0);
+    }
+}

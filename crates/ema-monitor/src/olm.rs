@@ -1,0 +1,237 @@
+//! Outer loop monitor (OLM): the first-order predictor of eqs. (9)-(12).
+
+use crate::{Float, ParamError, Predictor, PredictorParams};
+
+/// The OLM predictor, eqs. (9)-(12): the speed loop is assumed ideal
+/// (eq. (7)), so the predicted output speed is the position loop's demand
+/// `p_a (theta_d - theta)`, saturated at `omega_SAT = k V_s`, integrated to a
+/// position limited to the end strokes.
+///
+/// Holds validated parameters only; the state is an [`OlmState`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Olm<F> {
+    params: PredictorParams<F>,
+}
+
+/// State of the OLM: the prediction of the last valid sample, which the
+/// next sample integrates from (note 1: `y[k] = y[k-1] + T_M u[k-1]`).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct OlmState<F> {
+    /// Predicted output position `theta_aOLM`, rad.
+    pub theta_rad: F,
+    /// Predicted output speed `omega_aOLM` (eq. (9)), rad/s.
+    pub omega_rad_s: F,
+}
+
+impl<F: Float> Olm<F> {
+    /// Builds an OLM, checking the parameters it uses: `theta_sat`,
+    /// `omega_sat_per_volt`, `p_a`, `t_m` finite and positive, and
+    /// `p_a * t_m < 2`. `alpha_sat` and `p_v` are not used and not checked.
+    pub fn new(params: PredictorParams<F>) -> Result<Self, ParamError> {
+        params.validate_olm()?;
+        Ok(Self { params })
+    }
+
+    /// The OLM with the parameters of Table 1.
+    pub fn table1() -> Self {
+        Self {
+            params: PredictorParams::table1(),
+        }
+    }
+
+    /// The validated parameters.
+    pub fn params(&self) -> &PredictorParams<F> {
+        &self.params
+    }
+}
+
+impl<F: Float> Predictor<F> for Olm<F> {
+    type State = OlmState<F>;
+
+    #[inline(always)]
+    fn theta_sat(&self) -> F {
+        self.params.theta_sat
+    }
+
+    /// Note 6: at the first sample the predicted position is the measured
+    /// one and the predicted speed is zero.
+    #[inline(always)]
+    fn initial_state(&self, theta_feedback: F) -> OlmState<F> {
+        OlmState {
+            theta_rad: theta_feedback,
+            omega_rad_s: F::ZERO,
+        }
+    }
+
+    #[inline(always)]
+    fn position(&self, state: &OlmState<F>) -> F {
+        state.theta_rad
+    }
+
+    /// One OLM sample, in the order of note 7:
+    ///
+    /// 1. eq. (10), a *limited* forward-Euler integrator (notes 1, 2):
+    ///    `theta = clamp(theta_prev + T_M omega_prev, ±theta_SAT)`;
+    /// 2. eqs. (9), (11), a plain clamp:
+    ///    `omega = clamp(p_a (theta_d - theta), ±k V_s)`, where a negative
+    ///    supply reading gives a zero speed limit;
+    /// 3. eq. (12): the prediction is `theta`.
+    ///
+    /// `theta_feedback` is not used: the OLM is open loop on the feedback
+    /// once initialised.
+    #[inline(always)]
+    fn predict(
+        &self,
+        state: &mut OlmState<F>,
+        theta_demand: F,
+        _theta_feedback: F,
+        supply_v: F,
+    ) -> F {
+        let p = &self.params;
+        let theta = (state.theta_rad + p.t_m * state.omega_rad_s).clamp_sym(p.theta_sat);
+        let omega_sat = (p.omega_sat_per_volt * supply_v).max_zero();
+        let omega = (p.p_a * (theta_demand - theta)).clamp_sym(omega_sat);
+        state.theta_rad = theta;
+        state.omega_rad_s = omega;
+        theta
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Round numbers: `theta_sat = 1`, `k = 0.1` (so `omega_SAT = 1 rad/s`
+    /// at 10 V), `p_a = 100`, `t_m = 0.005` (`p_a t_m = 0.5`).
+    fn simple() -> Olm<f64> {
+        Olm::new(PredictorParams {
+            theta_sat: 1.0,
+            omega_sat_per_volt: 0.1,
+            alpha_sat: 1.0,
+            p_a: 100.0,
+            p_v: 1.0,
+            t_m: 0.005,
+        })
+        .unwrap()
+    }
+
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() <= 1e-12 * (1.0 + b.abs())
+    }
+
+    #[test]
+    fn linear_region_halves_the_error_each_sample() {
+        // eq. (9) unsaturated, eq. (10): theta[k] = theta[k-1] + T p_a (d - theta[k-1])
+        // = theta[k-1] + 0.5 (d - theta[k-1]).
+        let olm = simple();
+        let mut s = olm.initial_state(0.0);
+        let expected = [
+            (0.0, 0.4),
+            (0.002, 0.2),
+            (0.003, 0.1),
+            (0.0035, 0.05),
+            (0.00375, 0.025),
+        ];
+        for (theta, omega) in expected {
+            let th = olm.predict(&mut s, 0.004, f64::NAN, 10.0);
+            assert!(close(th, theta), "{th} vs {theta}");
+            assert!(close(s.omega_rad_s, omega), "{} vs {omega}", s.omega_rad_s);
+        }
+    }
+
+    #[test]
+    fn speed_saturates_at_k_times_supply() {
+        // eq. (11): omega_SAT = 0.1 * 10 V = 1 rad/s; then 0.5 rad/s at 5 V.
+        let olm = simple();
+        let mut s = olm.initial_state(0.0);
+        assert_eq!(olm.predict(&mut s, 0.5, 0.0, 10.0), 0.0);
+        assert_eq!(s.omega_rad_s, 1.0);
+        assert!(close(olm.predict(&mut s, 0.5, 0.0, 10.0), 0.005));
+        assert_eq!(s.omega_rad_s, 1.0);
+        assert!(close(olm.predict(&mut s, 0.5, 0.0, 5.0), 0.010));
+        assert_eq!(s.omega_rad_s, 0.5);
+        // Negative demand error saturates at -omega_SAT.
+        assert!(close(olm.predict(&mut s, -0.5, 0.0, 10.0), 0.0125));
+        assert_eq!(s.omega_rad_s, -1.0);
+        // A negative supply reading gives a zero speed limit.
+        olm.predict(&mut s, -0.5, 0.0, -3.0);
+        assert_eq!(s.omega_rad_s, 0.0);
+    }
+
+    #[test]
+    fn position_is_a_limited_integrator_not_a_latch() {
+        // Note 2: clamp(theta_prev + T omega_prev, ±theta_SAT); once at the
+        // limit, the prediction leaves it as soon as the speed reverses.
+        let olm = Olm::new(PredictorParams {
+            theta_sat: 0.01,
+            ..*simple().params()
+        })
+        .unwrap();
+        let mut s = olm.initial_state(0.008);
+        assert_eq!(olm.predict(&mut s, 0.5, 0.0, 10.0), 0.008);
+        assert_eq!(olm.predict(&mut s, 0.5, 0.0, 10.0), 0.01); // 0.013 clamped
+        assert_eq!(olm.predict(&mut s, 0.5, 0.0, 10.0), 0.01);
+        assert_eq!(s.omega_rad_s, 1.0);
+        assert_eq!(olm.predict(&mut s, -0.5, 0.0, 10.0), 0.01);
+        assert_eq!(s.omega_rad_s, -1.0);
+        assert!(close(olm.predict(&mut s, -0.5, 0.0, 10.0), 0.005));
+        // The same at the negative end stroke.
+        let mut s = olm.initial_state(-0.02);
+        assert_eq!(olm.predict(&mut s, -0.5, 0.0, 10.0), -0.01);
+    }
+
+    #[test]
+    fn validation_names_the_field() {
+        let p = PredictorParams::<f64>::table1();
+        assert!(Olm::new(p).is_ok());
+        let bad = |q: PredictorParams<f64>| Olm::new(q).unwrap_err();
+        assert_eq!(
+            bad(PredictorParams {
+                theta_sat: f64::NAN,
+                ..p
+            }),
+            ParamError::NonFinite("theta_sat")
+        );
+        assert_eq!(
+            bad(PredictorParams {
+                omega_sat_per_volt: 0.0,
+                ..p
+            }),
+            ParamError::NonPositive("omega_sat_per_volt")
+        );
+        assert_eq!(
+            bad(PredictorParams { p_a: -1.0, ..p }),
+            ParamError::NonPositive("p_a")
+        );
+        assert_eq!(
+            bad(PredictorParams {
+                t_m: f64::INFINITY,
+                ..p
+            }),
+            ParamError::NonFinite("t_m")
+        );
+        assert_eq!(
+            bad(PredictorParams { p_a: 500.0, ..p }),
+            ParamError::Unstable("p_a")
+        );
+        assert_eq!(
+            bad(PredictorParams {
+                p_a: 1e308,
+                t_m: 1e308,
+                ..p
+            }),
+            ParamError::Unstable("p_a")
+        );
+        // Just below the limit is accepted; the OLM ignores alpha_sat and p_v.
+        assert!(
+            Olm::new(PredictorParams {
+                p_a: 499.0,
+                alpha_sat: f64::NAN,
+                p_v: -1.0,
+                ..p
+            })
+            .is_ok()
+        );
+        assert_eq!(Olm::<f64>::table1(), Olm::new(p).unwrap());
+    }
+}

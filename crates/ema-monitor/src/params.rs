@@ -1,0 +1,181 @@
+//! Predictor parameters (Table 1) and their validation.
+
+use core::fmt;
+
+use crate::Float;
+
+/// The values of Table 1 of the paper, in SI units, with the speed
+/// saturation expressed per supply volt (PAPER-NOTES note 5).
+pub mod table1 {
+    /// Actuator end stroke `theta_aSAT`, rad.
+    pub const THETA_SAT_RAD: f64 = 0.524;
+    /// Output speed saturation at nominal supply `omega_aSAT`, rad/s.
+    pub const OMEGA_SAT_RAD_S: f64 = 1.047;
+    /// Nominal supply voltage of the reference actuator, V.
+    pub const V_NOM_V: f64 = 28.0;
+    /// Speed saturation per supply volt, `k = omega_aSAT / V_nom`,
+    /// rad/(s V) (= 0.037393).
+    ///
+    /// Table 1's `K_vw = 0.733 rad/(s V)` with eq. (11) as printed would
+    /// imply a 1.43 V supply; the project keeps eq. (11)'s structure,
+    /// `omega_SAT = k V_s`, and derives `k` from the 28 V nominal supply.
+    pub const OMEGA_SAT_PER_VOLT: f64 = OMEGA_SAT_RAD_S / V_NOM_V;
+    /// Output acceleration saturation `alpha_aSAT`, rad/s².
+    pub const ALPHA_SAT_RAD_S2: f64 = 121.671;
+    /// Position-loop pole `p_a` of eq. (8), rad/s.
+    pub const P_A_RAD_S: f64 = 41.469;
+    /// Speed-loop pole `p_v` of eq. (16), rad/s.
+    pub const P_V_RAD_S: f64 = 207.345;
+    /// Monitor sample time `T_M`, s.
+    pub const T_M_S: f64 = 0.004;
+    /// Fault-counter threshold `lat_PTM` (80 ms to 160 ms at 4 ms).
+    pub const LAT: u16 = 40;
+    /// Normalised-error threshold `u_th` of the OLM.
+    pub const U_TH_OLM: f64 = 0.004;
+    /// Normalised-error threshold `u_th` of the ILM.
+    pub const U_TH_ILM: f64 = 0.002;
+}
+
+/// Predictor parameters of Table 1, shared by the OLM and the ILM (the OLM
+/// ignores `alpha_sat` and `p_v`).
+///
+/// Plain data: it is validated when a predictor is built from it
+/// ([`crate::Olm::new`], [`crate::Ilm::new`]), never in the step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PredictorParams<F> {
+    /// Actuator end stroke `theta_aSAT`, rad (limit of eqs. (10) and (22)).
+    pub theta_sat: F,
+    /// Speed saturation per supply volt, rad/(s V): eq. (11) reads
+    /// `omega_aSAT = omega_sat_per_volt * V_s` (default 1.047 / 28).
+    pub omega_sat_per_volt: F,
+    /// Output acceleration saturation `alpha_aSAT`, rad/s² (eq. (19), ILM).
+    pub alpha_sat: F,
+    /// Position-loop pole `p_a`, rad/s (eqs. (8), (9), (18)).
+    pub p_a: F,
+    /// Speed-loop pole `p_v`, rad/s (eqs. (16), (19), ILM).
+    pub p_v: F,
+    /// Monitor sample time `T_M`, s.
+    pub t_m: F,
+}
+
+impl<F: Float> PredictorParams<F> {
+    /// The defaults: Table 1, with `omega_sat_per_volt = 1.047 / 28`.
+    pub fn table1() -> Self {
+        Self {
+            theta_sat: F::from_f64(table1::THETA_SAT_RAD),
+            omega_sat_per_volt: F::from_f64(table1::OMEGA_SAT_PER_VOLT),
+            alpha_sat: F::from_f64(table1::ALPHA_SAT_RAD_S2),
+            p_a: F::from_f64(table1::P_A_RAD_S),
+            p_v: F::from_f64(table1::P_V_RAD_S),
+            t_m: F::from_f64(table1::T_M_S),
+        }
+    }
+
+    /// Checks what the OLM uses: `theta_sat`, `omega_sat_per_volt`, `p_a`
+    /// and `t_m` finite and positive, and `p_a * t_m < 2`, the stability
+    /// limit of the forward-Euler position loop (its pole is `1 - p_a t_m`).
+    pub(crate) fn validate_olm(&self) -> Result<(), ParamError> {
+        positive("theta_sat", self.theta_sat)?;
+        positive("omega_sat_per_volt", self.omega_sat_per_volt)?;
+        positive("p_a", self.p_a)?;
+        positive("t_m", self.t_m)?;
+        below_two("p_a", self.p_a * self.t_m)
+    }
+
+    /// Checks what the ILM uses: all six parameters finite and positive,
+    /// `p_a * t_m < 2`, `p_v * t_m < 2`, and the stability of the ILM's
+    /// discrete position loop.
+    ///
+    /// Linearised, the ILM is `theta' = theta + T omega0`,
+    /// `omega0' = omega0 + T p_v (p_a (theta_d - theta) - omega0)`, with the
+    /// characteristic polynomial `z^2 - (2 - b) z + (1 - b + a b)`,
+    /// `a = p_a T`, `b = p_v T`. By Jury's test, with `0 < b < 2`, its roots
+    /// are inside the unit circle if and only if `a < 1`; so the ILM also
+    /// requires `p_a * t_m < 1` ([`ParamError::UnstableIlmPositionLoop`]).
+    pub(crate) fn validate_ilm(&self) -> Result<(), ParamError> {
+        positive("theta_sat", self.theta_sat)?;
+        positive("omega_sat_per_volt", self.omega_sat_per_volt)?;
+        positive("alpha_sat", self.alpha_sat)?;
+        positive("p_a", self.p_a)?;
+        positive("p_v", self.p_v)?;
+        positive("t_m", self.t_m)?;
+        below_two("p_a", self.p_a * self.t_m)?;
+        below_two("p_v", self.p_v * self.t_m)?;
+        if self.p_a * self.t_m < F::from_f64(1.0) {
+            Ok(())
+        } else {
+            Err(ParamError::UnstableIlmPositionLoop)
+        }
+    }
+}
+
+/// Refuses a non-finite or non-positive value.
+pub(crate) fn positive<F: Float>(name: &'static str, x: F) -> Result<(), ParamError> {
+    if !x.is_finite() {
+        Err(ParamError::NonFinite(name))
+    } else if x > F::ZERO {
+        Ok(())
+    } else {
+        Err(ParamError::NonPositive(name))
+    }
+}
+
+/// Refuses a loop gain `pole * t_m` of 2 or more (forward-Euler pole
+/// `1 - pole * t_m` on or outside the unit circle). A product that
+/// overflowed to infinity is refused too.
+fn below_two<F: Float>(name: &'static str, pole_times_t_m: F) -> Result<(), ParamError> {
+    if pole_times_t_m < F::from_f64(2.0) {
+        Ok(())
+    } else {
+        Err(ParamError::Unstable(name))
+    }
+}
+
+/// A parameter refused when a monitor is built; it names the bad field.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum ParamError {
+    /// The named parameter is NaN or infinite.
+    NonFinite(&'static str),
+    /// The named parameter is zero or negative.
+    NonPositive(&'static str),
+    /// `name * t_m >= 2` for the named pole (`p_a` or `p_v`): the
+    /// forward-Euler loop at the sample time `t_m` is unstable.
+    Unstable(&'static str),
+    /// `p_a * t_m >= 1`: the ILM's second-order discrete position loop is
+    /// unstable at the sample time `t_m` (see [`PredictorParams`]).
+    UnstableIlmPositionLoop,
+    /// `lat == 0`: the fault detection logic would flag before any sample.
+    ZeroLatency,
+}
+
+impl ParamError {
+    /// The name of the parameter at fault, as the fields of
+    /// [`PredictorParams`] and [`crate::Fdl::new`] spell it.
+    pub fn field(&self) -> &'static str {
+        match *self {
+            ParamError::NonFinite(f) | ParamError::NonPositive(f) | ParamError::Unstable(f) => f,
+            ParamError::UnstableIlmPositionLoop => "p_a",
+            ParamError::ZeroLatency => "lat",
+        }
+    }
+}
+
+impl fmt::Display for ParamError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            ParamError::NonFinite(name) => write!(f, "parameter `{name}` must be finite"),
+            ParamError::NonPositive(name) => write!(f, "parameter `{name}` must be positive"),
+            ParamError::Unstable(name) => write!(
+                f,
+                "{name} * t_m must be below 2 (the discrete loop is unstable otherwise)"
+            ),
+            ParamError::UnstableIlmPositionLoop => f.write_str(
+                "p_a * t_m must be below 1 for the ILM (its discrete position loop is unstable otherwise)",
+            ),
+            ParamError::ZeroLatency => f.write_str("parameter `lat` must be at least 1"),
+        }
+    }
+}
+
+impl core::error::Error for ParamError {}

@@ -1,0 +1,267 @@
+//! Position-tracking monitor (PTM): a predictor coupled with the FDL.
+
+use core::fmt::Debug;
+
+use crate::fdl::FdlState;
+use crate::params::table1;
+use crate::{Fdl, Float, Ilm, Olm};
+
+/// A position predictor the [`Ptm`] can run: the OLM or the ILM.
+///
+/// The PTM is generic over it (static dispatch, no trait objects), so both
+/// monitors share one implementation of initialisation, bad-sample handling
+/// and fault detection, and each predictor holds only its equations.
+pub trait Predictor<F: Float> {
+    /// The predictor's state: plain data, one per monitored channel.
+    type State: Copy + Default + Debug;
+
+    /// The end stroke `theta_aSAT`, rad, which normalises the residual of
+    /// eq. (1).
+    fn theta_sat(&self) -> F;
+
+    /// The state before the first sample (note 6): the prediction starts at
+    /// the measured position, with zero predicted speeds and accelerations.
+    fn initial_state(&self, theta_feedback: F) -> Self::State;
+
+    /// The predicted position held in `state`, rad.
+    fn position(&self, state: &Self::State) -> F;
+
+    /// One sample in the step order of note 7; returns the predicted
+    /// position, rad. The inputs must be finite: [`Ptm::step`] screens them.
+    ///
+    /// `theta_demand` and `theta_feedback` in rad, `supply_v` in V.
+    fn predict(
+        &self,
+        state: &mut Self::State,
+        theta_demand: F,
+        theta_feedback: F,
+        supply_v: F,
+    ) -> F;
+}
+
+/// A position-tracking monitor: one predictor plus the fault detection
+/// logic. Immutable; its state is a [`PtmState`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ptm<F, P> {
+    /// The position predictor (validated when it was built).
+    pub predictor: P,
+    /// The fault detection logic (validated when it was built).
+    pub fdl: Fdl<F>,
+}
+
+/// State of a [`Ptm`]: the predictor's state, the FDL's counter and latched
+/// flag, and whether the prediction has been initialised.
+///
+/// `Default` is the state after construction or reset.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PtmState<F, S> {
+    predictor: S,
+    fdl: FdlState,
+    initialised: bool,
+    _scalar: core::marker::PhantomData<F>,
+}
+
+impl<F, S> PtmState<F, S> {
+    /// The predictor's state.
+    pub fn predictor(&self) -> &S {
+        &self.predictor
+    }
+
+    /// The fault-state counter, in `[0, lat]`.
+    pub fn count(&self) -> u16 {
+        self.fdl.count()
+    }
+
+    /// The latched fault flag.
+    pub fn flag(&self) -> bool {
+        self.fdl.flag()
+    }
+
+    /// Whether a valid sample has initialised the prediction since
+    /// construction or the last reset.
+    pub fn is_initialised(&self) -> bool {
+        self.initialised
+    }
+}
+
+/// What a PTM reports for one sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PtmOutput<F> {
+    /// Predicted position `theta_aPTM` (eqs. (12), (23)), rad; within
+    /// `±theta_sat`. For a bad sample, the held prediction (zero before the
+    /// first valid sample).
+    pub theta_rad: F,
+    /// Normalised residual `u_PTM` of eq. (1); NaN when the sample was bad.
+    pub u: F,
+    /// Fault-state counter, in `[0, lat]`.
+    pub count: u16,
+    /// Latched fault flag.
+    pub flag: bool,
+}
+
+impl<F: Float, P: Predictor<F>> Ptm<F, P> {
+    /// Couples a predictor with the FDL.
+    pub fn new(predictor: P, fdl: Fdl<F>) -> Self {
+        Self { predictor, fdl }
+    }
+
+    /// One monitor sample: `theta_demand` (deflection demand `theta_ad`,
+    /// rad), `theta_feedback` (ML-RVDT position `theta_aML`, rad) and
+    /// `supply_v` (supply voltage `V_s`, V).
+    ///
+    /// Never fails, never panics, never allocates, bounded time.
+    ///
+    /// - The first valid sample after construction or [`Ptm::reset`]
+    ///   initialises the prediction to `theta_feedback` (note 6), then runs
+    ///   the predictor's step (note 7).
+    /// - Eq. (1): `u = |theta_PTM - theta_ML| / theta_SAT`, then the FDL.
+    /// - Note 9: a sample with a non-finite input (NaN, ±inf) counts as an
+    ///   exceedance (`+2`), reports a NaN residual, and leaves the predictor
+    ///   state unchanged, so a NaN can never hide a fault.
+    #[inline]
+    pub fn step(
+        &self,
+        state: &mut PtmState<F, P::State>,
+        theta_demand: F,
+        theta_feedback: F,
+        supply_v: F,
+    ) -> PtmOutput<F> {
+        let valid = theta_demand.is_finite() & theta_feedback.is_finite() & supply_v.is_finite();
+        let (theta, u) = if valid {
+            if !state.initialised {
+                state.predictor = self.predictor.initial_state(theta_feedback);
+                state.initialised = true;
+            }
+            let theta = self.predictor.predict(
+                &mut state.predictor,
+                theta_demand,
+                theta_feedback,
+                supply_v,
+            );
+            (
+                theta,
+                (theta - theta_feedback).abs() / self.predictor.theta_sat(),
+            )
+        } else {
+            (self.predictor.position(&state.predictor), F::NAN)
+        };
+        self.fdl.update(&mut state.fdl, u);
+        PtmOutput {
+            theta_rad: theta,
+            u,
+            count: state.fdl.count(),
+            flag: state.fdl.flag(),
+        }
+    }
+
+    /// Clears the counter and the flag and forgets the prediction: the next
+    /// valid sample initialises it again (note 6). This is the only way the
+    /// flag falls.
+    pub fn reset(&self, state: &mut PtmState<F, P::State>) {
+        *state = PtmState::default();
+    }
+}
+
+/// The OLM position-tracking monitor.
+pub type OlmPtm<F> = Ptm<F, Olm<F>>;
+/// The ILM position-tracking monitor.
+pub type IlmPtm<F> = Ptm<F, Ilm<F>>;
+
+impl<F: Float> OlmPtm<F> {
+    /// The OLM PTM of Table 1: `u_th = 0.004`, `lat = 40`.
+    pub fn table1() -> Self {
+        Ptm::new(
+            Olm::table1(),
+            Fdl::new_unchecked(F::from_f64(table1::U_TH_OLM), table1::LAT),
+        )
+    }
+}
+
+impl<F: Float> IlmPtm<F> {
+    /// The ILM PTM of Table 1: `u_th = 0.002`, `lat = 40`.
+    pub fn table1() -> Self {
+        Ptm::new(
+            Ilm::table1(),
+            Fdl::new_unchecked(F::from_f64(table1::U_TH_ILM), table1::LAT),
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{PredictorParams, table1};
+
+    #[test]
+    fn table1_monitors_are_valid() {
+        let p = PredictorParams::<f64>::table1();
+        assert_eq!(
+            OlmPtm::<f64>::table1(),
+            Ptm::new(Olm::new(p).unwrap(), Fdl::new(0.004, 40).unwrap())
+        );
+        assert_eq!(
+            IlmPtm::<f64>::table1(),
+            Ptm::new(Ilm::new(p).unwrap(), Fdl::new(0.002, 40).unwrap())
+        );
+        let p = PredictorParams::<f32>::table1();
+        assert_eq!(
+            IlmPtm::<f32>::table1(),
+            Ptm::new(Ilm::new(p).unwrap(), Fdl::new(0.002, 40).unwrap())
+        );
+        assert!((table1::OMEGA_SAT_PER_VOLT - 0.037393).abs() < 1e-6);
+    }
+
+    #[test]
+    fn first_sample_starts_at_the_feedback() {
+        let ptm = OlmPtm::<f64>::table1();
+        let mut s = PtmState::default();
+        assert!(!s.is_initialised());
+        let out = ptm.step(&mut s, 0.3, 0.1, 28.0);
+        assert_eq!(out.theta_rad, 0.1);
+        assert_eq!(out.u, 0.0);
+        assert!(s.is_initialised());
+        // Speed: clamp(41.469 * 0.2, ±1.047) = 1.047.
+        assert!((s.predictor().omega_rad_s - 1.047).abs() < 1e-12);
+        // Second sample: 0.1 + 0.004 * 1.047, residual to a feedback of 0.1.
+        let out = ptm.step(&mut s, 0.3, 0.1, 28.0);
+        assert!((out.theta_rad - 0.104188).abs() < 1e-12);
+        assert!((out.u - 0.004188 / 0.524).abs() < 1e-12);
+        assert_eq!(out.count, 2); // 0.00799 > 0.004
+    }
+
+    #[test]
+    fn bad_sample_holds_the_state() {
+        let ptm = IlmPtm::<f64>::table1();
+        let mut s = PtmState::default();
+        // A bad first sample: counted, not initialised.
+        let out = ptm.step(&mut s, 0.0, f64::NAN, 28.0);
+        assert!(out.u.is_nan());
+        assert_eq!((out.theta_rad, out.count), (0.0, 2));
+        assert!(!s.is_initialised());
+        ptm.step(&mut s, 0.1, 0.05, 28.0);
+        ptm.step(&mut s, 0.1, 0.05, 28.0);
+        let before = *s.predictor();
+        let out = ptm.step(&mut s, f64::INFINITY, 0.05, 28.0);
+        assert_eq!(*s.predictor(), before);
+        assert_eq!(out.theta_rad, before.theta_rad);
+        assert!(out.u.is_nan());
+        let out2 = ptm.step(&mut s, 0.1, 0.05, f64::NEG_INFINITY);
+        assert_eq!(*s.predictor(), before);
+        assert_eq!(out2.count, out.count + 2);
+    }
+
+    #[test]
+    fn reset_clears_the_flag_and_reinitialises() {
+        let ptm = Ptm::new(Olm::<f64>::table1(), Fdl::new(0.004, 2).unwrap());
+        let mut s = PtmState::default();
+        let out = ptm.step(&mut s, 0.0, f64::NAN, 28.0);
+        assert!(out.flag);
+        let out = ptm.step(&mut s, 0.0, 0.0, 28.0);
+        assert!(out.flag && out.count == 1);
+        ptm.reset(&mut s);
+        assert_eq!(s, PtmState::default());
+        let out = ptm.step(&mut s, 0.0, 0.2, 28.0);
+        assert_eq!(out.theta_rad, 0.2);
+        assert!(!out.flag && out.count == 0);
+    }
+}

@@ -32,3 +32,35 @@ pub struct EnergyLedger {
     /// `supply` minus every other term, J.
     pub residual_j: f64,
 }
+
+impl EnergyLedger {
+    /// Sum of every term the supply's energy goes to: losses, load work and
+    /// stored-energy change (everything but `supply_j` and `residual_j`), J.
+    pub fn sinks_j(&self) -> f64 {
+        self.source_resistance_j
+            + self.copper_j
+            + self.conduction_j
+            + self.switching_j
+            + self.diode_j
+            + self.friction_j
+            + self.gearbox_j
+            + self.structural_damping_j
+            + self.load_work_j
+            + self.stored_change_j
+    }
+
+    /// Brings `residual_j = supply_j - sinks_j()` up to date.
+    pub fn close(&mut self) {
+        self.residual_j = self.supply_j - self.sinks_j();
+    }
+
+    /// `|residual| / |supply|` (0 when no energy was supplied): the
+    /// integration error relative to the energy handled.
+    pub fn relative_residual(&self) -> f64 {
+        if self.supply_j == 0.0 {
+            0.0
+        } else {
+            (self.residual_j / self.supply_j).abs()
+        }
+    }
+}

@@ -1,5 +1,33 @@
-//! Physics of the electromechanical actuator (the plant).
+//! Physics of the electromechanical actuator (the plant): the
+//! phase-isolated permanent-magnet motor, its three H-bridges and supply,
+//! the gearbox, the first vibrational mode, the hinge freeplay, the surface
+//! and its aerodynamic hinge moment, the end stops, the PSU temperature and
+//! the sensor error models.
+//!
+//! The plant owns no time and knows no software: [`step`] advances a
+//! [`PlantState`] by the interval it is given with the bridge states the
+//! loop decided, under the [`PlantFaults`] the loop's schedule sets, and
+//! books every energy flow into an [`EnergyLedger`]. Parameters
+//! ([`PlantParams`], default = the reference actuator of `docs/actuator.md`)
+//! are validated once, from TOML through [`PlantConfig::resolve`] or with
+//! [`PlantParams::validate`].
 
+mod config;
 mod energy;
+mod model;
+mod params;
+mod sensors;
 
+pub use config::{ConfigError, PlantConfig};
 pub use energy::EnergyLedger;
+pub use model::{
+    Bridge, PlantFaults, PlantOutputs, PlantState, back_emf_v, bridge_isolated, bus_current_a,
+    electrical_angle, electromagnetic_torque_nm, outputs, step, stored_energy_j, switching_edge,
+};
+pub use params::{
+    AeroConfig, AeroParams, DriveConfig, DriveParams, GearboxConfig, GearboxParams,
+    MAX_STIFFNESS_PRODUCT, MotorConfig, MotorParams, PlantParams, RK4_REAL_STABILITY_LIMIT,
+    SolverConfig, SolverParams, StructureConfig, StructureParams, SupplyConfig, SupplyParams,
+    ThermalConfig, ThermalParams,
+};
+pub use sensors::{SensorConfig, SensorParams, SensorsConfig, SensorsParams};

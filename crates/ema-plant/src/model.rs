@@ -1,0 +1,925 @@
+//! The plant's equations and their integration.
+//!
+//! # State and conventions
+//!
+//! - Phase `k` (0, 1, 2 = a, b, c) sits at `theta_k = theta_e - k 2 pi / 3`,
+//!   `theta_e = p theta_m`. The magnet flux linked by coil `k` is
+//!   `lambda cos(theta_k)` (d axis on the magnet at `theta_e = 0`), so its
+//!   back-EMF is `e_k = -omega_e lambda sin(theta_k)` and the torque is
+//!   `T_em = sum e_k i_k / omega_m = -p lambda sum sin(theta_k) i_k`, which is
+//!   `1.5 p lambda i_q` with the amplitude-invariant Park transform
+//!   `i_q = -(2/3) sum i_k sin(theta_k)`, `i_d = (2/3) sum i_k cos(theta_k)`.
+//! - The coils are isolated (each on its own full H-bridge, no star point),
+//!   so the three currents are independent: `L di_k/dt = u_k - R i_k - e_k`.
+//! - The lever turns with the motor through a rigid gearbox:
+//!   `theta_lever = theta_m / tau_g`. The surface is behind the first mode
+//!   (spring-damper) and the hinge freeplay; the end stops act on the lever.
+//!
+//! # Integrator
+//!
+//! Classic fourth-order Runge-Kutta on the whole state (three currents,
+//! motor angle and speed, surface angle and speed, PSU temperature) *and*
+//! on the ten power terms of the energy ledger, so the ledger is integrated
+//! by the same scheme as the states and the balance closes to the scheme's
+//! error on the quadratic stored energy (see the energy-balance test). An
+//! interval is split into equal sub-steps no longer than
+//! `solver.max_substep_s` (50 us by default: one sub-step per PWM period in
+//! averaged fidelity, one per edge interval in switching fidelity).
+//! `PlantParams::stiffness_bound_per_s` bounds the stiffest eigenvalue and
+//! validation keeps `h |lambda|` below 2.5 (RK4's real-axis limit is 2.785).
+//!
+//! The right-hand side is continuous everywhere except at one place, the
+//! body diodes of an Off bridge, which are handled as an event: within a
+//! sub-step the conduction direction is frozen; when the current would cross
+//! zero, the sub-step is cut at the linearly interpolated crossing, the
+//! current is set to exactly zero (the energy of the tiny remainder is booked
+//! as diode loss) and the rest of the sub-step runs with the coil open. The
+//! current therefore reaches zero and stays there, without chattering.
+
+use crate::energy::EnergyLedger;
+use crate::params::{PlantParams, smooth_sign};
+
+/// `sqrt(3) / 2 = sin(2 pi / 3)`.
+const SQRT3_2: f64 = 0.866_025_403_784_438_6;
+
+/// Penetration over which the damping of an end stop or of the freeplay
+/// contact ramps in from zero, rad: keeps the contact force continuous
+/// (a damper that engages at full strength would jump by `c v` at contact).
+const STOP_DAMPING_RAMP_RAD: f64 = 1.0e-4;
+
+/// Plain-data state of the plant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlantState {
+    /// Coil currents, phases a, b, c, A.
+    pub i_abc_a: [f64; 3],
+    /// Motor shaft (mechanical) angle, rad; lever angle = `theta_m / tau_g`.
+    pub theta_m_rad: f64,
+    /// Motor shaft speed, rad/s.
+    pub omega_m_rad_s: f64,
+    /// Surface angle (beyond the freeplay and the first mode), rad.
+    pub theta_s_rad: f64,
+    /// Surface speed, rad/s.
+    pub omega_s_rad_s: f64,
+    /// PSU temperature, degC.
+    pub psu_temp_c: f64,
+    /// Motor angle at which a jam engaged, rad (`None` while free).
+    pub jam_theta_m_rad: Option<f64>,
+}
+
+impl PlantState {
+    /// At rest with the lever at `theta_lever_rad`: no current, no motion,
+    /// the surface at its static equilibrium under the hinge moment (through
+    /// the first-mode spring and the freeplay), the PSU at ambient.
+    pub fn at_rest(p: &PlantParams, theta_lever_rad: f64) -> Self {
+        Self {
+            i_abc_a: [0.0; 3],
+            theta_m_rad: theta_lever_rad * p.gearbox.ratio,
+            omega_m_rad_s: 0.0,
+            theta_s_rad: surface_equilibrium_rad(p, theta_lever_rad),
+            omega_s_rad_s: 0.0,
+            psu_temp_c: p.thermal.ambient_temp_c,
+            jam_theta_m_rad: None,
+        }
+    }
+
+    /// Lever (gearbox output) angle, rad.
+    pub fn theta_lever_rad(&self, p: &PlantParams) -> f64 {
+        self.theta_m_rad / p.gearbox.ratio
+    }
+}
+
+/// Surface angle in static equilibrium with the lever at `theta_l`:
+/// `k dz(theta_l - theta_s) + H(theta_s) = 0`, `dz` the freeplay dead zone.
+fn surface_equilibrium_rad(p: &PlantParams, theta_l: f64) -> f64 {
+    let k = p.structure.first_mode_stiffness_nm_per_rad;
+    let b = p.structure.freeplay_half_width_rad;
+    let g = p.hinge_moment_gradient_nm_per_rad();
+    let h0 = p.aero.hinge_moment_offset_nm;
+    if g == 0.0 && h0 == 0.0 {
+        return theta_l;
+    }
+    // Inside the dead band: H(theta_s) = 0.
+    if g != 0.0 {
+        let ts = -h0 / g;
+        if (theta_l - ts).abs() <= b {
+            return ts;
+        }
+    }
+    // In contact on side sigma: k (theta_l - theta_s - sigma b) + g theta_s + h0 = 0.
+    for sigma in [1.0, -1.0] {
+        let den = k - g;
+        if den != 0.0 {
+            let ts = (k * (theta_l - sigma * b) + h0) / den;
+            let d = theta_l - ts;
+            if d * sigma > b {
+                return ts;
+            }
+        }
+    }
+    theta_l
+}
+
+/// Fault state applied to the physics: plain data, set by the loop from
+/// its schedule.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlantFaults {
+    /// Open coil per phase: the coil carries no current (its bridge output
+    /// is open). Opening a coil that carries current dissipates the coil's
+    /// field energy at once (the break arc), booked as copper loss.
+    pub open: [bool; 3],
+    /// Short coil per phase: the coil's terminals are shorted (coil voltage
+    /// 0, so its current is driven by its own back-EMF through R and L); the
+    /// drive's protection isolates that phase's bridge, which carries no
+    /// current and books no switching loss. `open` wins over `short`.
+    pub short: [bool; 3],
+    /// Remaining magnet flux fraction (1 = healthy); scales back-EMF and torque.
+    pub flux_fraction: f64,
+    /// Remaining source-voltage fraction (1 = healthy).
+    pub supply_fraction: f64,
+    /// Mechanical jam: the lever (and so the motor shaft) is held where it
+    /// was when the jam engaged. The rotor's kinetic energy at that instant
+    /// is lost in the impact (booked as structural damping); the surface
+    /// keeps moving on the first-mode spring. Clearing it releases the lever.
+    pub jam: bool,
+}
+
+impl Default for PlantFaults {
+    fn default() -> Self {
+        Self {
+            open: [false; 3],
+            short: [false; 3],
+            flux_fraction: 1.0,
+            supply_fraction: 1.0,
+            jam: false,
+        }
+    }
+}
+
+/// What one H-bridge applies to its coil over an interval.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Bridge {
+    /// Averaged fidelity: mean bridge output over the interval as a fraction
+    /// of the bus voltage, in [-1, 1] (clipped; non-finite reads as 0). The
+    /// bridge conducts in both directions (synchronous rectification), and
+    /// books the period-average switching loss of two commutations per PWM
+    /// period (none at |duty| = 1).
+    Averaged(f64),
+    /// Switching fidelity: +V_bus across the coil (two diagonal switches on).
+    Positive,
+    /// -V_bus across the coil.
+    Negative,
+    /// Both low-side (or high-side) switches on: coil shorted through the
+    /// bridge, 0 V (freewheel).
+    Freewheel,
+    /// All four switches off (dead time, or a disabled bridge): the coil
+    /// current, if any, flows through the body diodes against the bus
+    /// (`-sign(i) (V_bus + 2 V_diode)`) until it reaches zero, then the coil
+    /// is open. If the back-EMF exceeds `V_bus + 2 V_diode`, the diodes
+    /// conduct the other way (rectification into the bus).
+    Off,
+}
+
+/// Instantaneous true outputs (what the sensors look at).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlantOutputs {
+    /// Lever (gearbox output) angle, rad: what the RVDTs measure.
+    pub theta_lever_rad: f64,
+    /// Surface angle, rad.
+    pub theta_surface_rad: f64,
+    /// Motor shaft angle (not wrapped), rad: what the resolver measures.
+    pub theta_m_rad: f64,
+    /// Motor shaft speed, rad/s.
+    pub omega_m_rad_s: f64,
+    /// Coil currents, A: what the current sensors measure.
+    pub i_abc_a: [f64; 3],
+    /// Coil terminal voltages (bridge output), V: what the phase-voltage
+    /// sensors measure. A conducting bridge gives `a V_bus - 2 R_on i`;
+    /// diodes give `-sign(i) (V_bus + 2 V_d)`; an open-circuited coil (Off
+    /// bridge at zero current) shows its back-EMF; a shorted coil shows 0;
+    /// an open coil shows the bridge's no-load output (0 when Off).
+    pub v_coil_abc_v: [f64; 3],
+    /// Bus voltage at the drive input, V: what the SVS measures.
+    pub v_bus_v: f64,
+    /// Aerodynamic hinge moment on the surface, N m.
+    pub hinge_moment_nm: f64,
+    /// PSU temperature, degC: what the TS measures.
+    pub psu_temp_c: f64,
+}
+
+/// Electrical angle `theta_e = p * theta_m` (not wrapped), rad: the angle
+/// of the d axis (magnet flux) from coil a. The CON lane's Park transform
+/// uses the same convention (`i_q = -(2/3) sum i_k sin(theta_e - k 2pi/3)`).
+pub fn electrical_angle(p: &PlantParams, s: &PlantState) -> f64 {
+    f64::from(p.motor.pole_pairs) * s.theta_m_rad
+}
+
+// ---------------------------------------------------------------------------
+// Constants of one call, state vector, modes.
+
+/// Indices into the state vector.
+const TH_M: usize = 3;
+const W_M: usize = 4;
+const TH_S: usize = 5;
+const W_S: usize = 6;
+const TEMP: usize = 7;
+const NX: usize = 8;
+type Xv = [f64; NX];
+
+/// Indices into the power vector (ledger terms, W).
+const P_SUPPLY: usize = 0;
+const P_SRC: usize = 1;
+const P_CU: usize = 2;
+const P_COND: usize = 3;
+const P_DIODE: usize = 4;
+const P_SW: usize = 5;
+const P_FRIC: usize = 6;
+const P_GB: usize = 7;
+const P_DAMP: usize = 8;
+const P_LOAD: usize = 9;
+const NP: usize = 10;
+type Pv = [f64; NP];
+
+/// Parameters of one call, in the form the right-hand side uses.
+struct K {
+    p: f64,
+    r: f64,
+    inv_l: f64,
+    l: f64,
+    lambda: f64,
+    j_m: f64,
+    inv_j_m: f64,
+    t_c: f64,
+    b_v: f64,
+    inv_w_c: f64,
+    r2on: f64,
+    vd2: f64,
+    v_src: f64,
+    r_src: f64,
+    /// `f_pwm * t_sw`: period-average switching loss per unit of `V_bus |i|`
+    /// (two edges per period of `0.5 V_bus |i| t_sw`).
+    f_tsw: f64,
+    inv_tau: f64,
+    c_drive: f64,
+    c_back: f64,
+    inv_w_g: f64,
+    k_m: f64,
+    c_m: f64,
+    b_fp: f64,
+    inv_j_s: f64,
+    j_s: f64,
+    k_a: f64,
+    h0: f64,
+    th_sat: f64,
+    k_st: f64,
+    c_st: f64,
+    inv_c_th: f64,
+    inv_r_th: f64,
+    t_amb: f64,
+    jammed: bool,
+}
+
+impl K {
+    #[inline]
+    fn new(p: &PlantParams, f: &PlantFaults, jammed: bool) -> Self {
+        let m = &p.motor;
+        let g = &p.gearbox;
+        let st = &p.structure;
+        let flux = if f.flux_fraction.is_finite() {
+            f.flux_fraction.max(0.0)
+        } else {
+            1.0
+        };
+        let sf = if f.supply_fraction.is_finite() {
+            f.supply_fraction.max(0.0)
+        } else {
+            1.0
+        };
+        let j_m = p.j_motor_side_kg_m2();
+        Self {
+            p: f64::from(m.pole_pairs),
+            r: m.r_phase_ohm,
+            inv_l: 1.0 / m.l_phase_h,
+            l: m.l_phase_h,
+            lambda: m.flux_linkage_wb * flux,
+            j_m,
+            inv_j_m: 1.0 / j_m,
+            t_c: m.coulomb_friction_nm,
+            b_v: m.viscous_friction_nm_s_per_rad,
+            inv_w_c: 1.0 / m.coulomb_smoothing_speed_rad_s,
+            r2on: 2.0 * p.drive.r_on_ohm,
+            vd2: 2.0 * p.drive.diode_drop_v,
+            v_src: p.supply.nominal_voltage_v * sf,
+            r_src: p.supply.source_resistance_ohm,
+            f_tsw: p.drive.pwm_frequency_hz * p.drive.switching_time_s,
+            inv_tau: 1.0 / g.ratio,
+            c_drive: 1.0 / g.efficiency_driving - 1.0,
+            c_back: 1.0 - g.efficiency_backdriven,
+            inv_w_g: 1.0 / g.loss_smoothing_speed_rad_s,
+            k_m: st.first_mode_stiffness_nm_per_rad,
+            c_m: st.first_mode_damping_nm_s_per_rad,
+            b_fp: st.freeplay_half_width_rad,
+            inv_j_s: 1.0 / st.j_surface_kg_m2,
+            j_s: st.j_surface_kg_m2,
+            k_a: p.hinge_moment_gradient_nm_per_rad(),
+            h0: p.aero.hinge_moment_offset_nm,
+            th_sat: st.theta_sat_rad,
+            k_st: st.stop_stiffness_nm_per_rad,
+            c_st: st.stop_damping_nm_s_per_rad,
+            inv_c_th: 1.0 / p.thermal.capacitance_j_per_k,
+            inv_r_th: 1.0 / p.thermal.resistance_k_per_w,
+            t_amb: p.thermal.ambient_temp_c,
+            jammed,
+        }
+    }
+}
+
+/// How a coil is connected over one (piece of a) sub-step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Mode {
+    /// Coil open: current held at zero.
+    Open,
+    /// Coil shorted at its terminals; bridge isolated.
+    Short,
+    /// Bridge conducting through two MOSFETs: `u = a V_bus - 2 R_on i`.
+    /// `sw_ledger`, `sw_heat`: period-average switching loss coefficients
+    /// (times `f_pwm t_sw V_bus |i|`) booked in the ledger and heating the PSU.
+    Drive {
+        a: f64,
+        sw_ledger: f64,
+        sw_heat: f64,
+    },
+    /// Body diodes conducting, current direction `sigma` (+-1):
+    /// `u = -sigma (V_bus + 2 V_d)`.
+    Diode { sigma: f64 },
+    /// Off bridge at zero current, diodes blocking: coil open.
+    Blocked,
+}
+
+/// Sines of the three phase angles from `sin`/`cos` of `theta_e`.
+#[inline]
+fn phase_sines(s: f64, c: f64) -> [f64; 3] {
+    // sin(x - 2pi/3) = -s/2 - (sqrt3/2) c ; sin(x + 2pi/3) = -s/2 + (sqrt3/2) c.
+    [s, -0.5 * s - SQRT3_2 * c, -0.5 * s + SQRT3_2 * c]
+}
+
+/// `sin` and `cos` of a small angle by their Taylor series (error below
+/// 3e-12 for |d| <= 0.1); falls back to the library for larger angles.
+#[inline]
+fn small_sin_cos(d: f64) -> (f64, f64) {
+    if d.abs() <= 0.1 {
+        let d2 = d * d;
+        let s =
+            d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0))));
+        let c = 1.0 - d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0)));
+        (s, c)
+    } else {
+        d.sin_cos()
+    }
+}
+
+/// Bus current drawn by the bridges (positive = from the supply), A, and
+/// the resulting bus voltage `V_bus = V_src sf - R_src i_bus`, V.
+#[inline]
+fn bus(k: &K, modes: &[Mode; 3], i: [f64; 3]) -> (f64, f64) {
+    let mut i_bus = 0.0;
+    for ph in 0..3 {
+        match modes[ph] {
+            Mode::Drive { a, .. } => i_bus += a * i[ph],
+            Mode::Diode { sigma } => i_bus -= sigma * i[ph],
+            _ => {}
+        }
+    }
+    (i_bus, k.v_src - k.r_src * i_bus)
+}
+
+/// Modes of the three coils at the start of a piece of sub-step.
+#[inline]
+fn modes(k: &K, bridges: &[Bridge; 3], f: &PlantFaults, x: &Xv, sn: &[f64; 3]) -> [Mode; 3] {
+    let mut m = [Mode::Blocked; 3];
+    let mut any_off = false;
+    for ph in 0..3 {
+        m[ph] = if f.open[ph] {
+            Mode::Open
+        } else if f.short[ph] {
+            Mode::Short
+        } else {
+            match bridges[ph] {
+                Bridge::Averaged(d) => {
+                    let a = if d.is_finite() {
+                        d.clamp(-1.0, 1.0)
+                    } else {
+                        0.0
+                    };
+                    let sw = if a.abs() < 1.0 { 1.0 } else { 0.0 };
+                    Mode::Drive {
+                        a,
+                        sw_ledger: sw,
+                        sw_heat: sw,
+                    }
+                }
+                Bridge::Positive => Mode::Drive {
+                    a: 1.0,
+                    sw_ledger: 0.0,
+                    sw_heat: 1.0,
+                },
+                Bridge::Negative => Mode::Drive {
+                    a: -1.0,
+                    sw_ledger: 0.0,
+                    sw_heat: 1.0,
+                },
+                Bridge::Freewheel => Mode::Drive {
+                    a: 0.0,
+                    sw_ledger: 0.0,
+                    sw_heat: 1.0,
+                },
+                Bridge::Off => {
+                    any_off = true;
+                    let i = x[ph];
+                    if i > 0.0 {
+                        Mode::Diode { sigma: 1.0 }
+                    } else if i < 0.0 {
+                        Mode::Diode { sigma: -1.0 }
+                    } else {
+                        Mode::Blocked
+                    }
+                }
+            }
+        };
+    }
+    if any_off {
+        // A blocking coil starts conducting when its back-EMF exceeds the bus
+        // plus two diode drops (the bus voltage does not depend on it: it
+        // carries no current yet).
+        let (_, v_bus) = bus(k, &m, [x[0], x[1], x[2]]);
+        let omega_e = k.p * x[W_M];
+        for ph in 0..3 {
+            if m[ph] == Mode::Blocked && !f.open[ph] && !f.short[ph] {
+                let e = -omega_e * k.lambda * sn[ph];
+                if e.abs() > v_bus + k.vd2 {
+                    m[ph] = Mode::Diode { sigma: -e.signum() };
+                }
+            }
+        }
+    }
+    m
+}
+
+/// One-sided contact (end stop, or one side of the freeplay): returns the
+/// contact force magnitude (>= 0) and its dissipated power for penetration
+/// `pen` (> 0) and penetration rate `v_in`. The elastic part `k pen` is
+/// stored energy; the damping ramps in over [`STOP_DAMPING_RAMP_RAD`] and the
+/// contact never pulls (a clipped force dissipates `(F - k pen) v_in >= 0`).
+#[inline]
+fn contact(pen: f64, v_in: f64, k: f64, c: f64) -> (f64, f64) {
+    let w = (pen * (1.0 / STOP_DAMPING_RAMP_RAD)).min(1.0);
+    let f_el = k * pen;
+    let f = (f_el + c * w * v_in).max(0.0);
+    (f, (f - f_el) * v_in)
+}
+
+/// The right-hand side: state derivative and power terms.
+#[inline(always)]
+fn rhs(k: &K, m: &[Mode; 3], x: &Xv, th0: f64, s0: f64, c0: f64) -> (Xv, Pv) {
+    // Phase angles by rotation from the sub-step's start angle.
+    let (sd, cd) = small_sin_cos(k.p * (x[TH_M] - th0));
+    let sn = phase_sines(s0 * cd + c0 * sd, c0 * cd - s0 * sd);
+    let i = [x[0], x[1], x[2]];
+    let omega_e = k.p * x[W_M];
+    let (i_bus, v_bus) = bus(k, m, i);
+    let v_abs = v_bus.abs();
+
+    let mut dx = [0.0; NX];
+    let mut p_cu = 0.0;
+    let mut p_cond = 0.0;
+    let mut p_diode = 0.0;
+    let mut p_sw = 0.0;
+    let mut p_heat_sw = 0.0;
+    let mut t_em = 0.0;
+    for ph in 0..3 {
+        let u = match m[ph] {
+            Mode::Open | Mode::Blocked => continue,
+            Mode::Short => 0.0,
+            Mode::Drive {
+                a,
+                sw_ledger,
+                sw_heat,
+            } => {
+                let ii = i[ph];
+                p_cond += k.r2on * ii * ii;
+                let ps = k.f_tsw * v_abs * ii.abs();
+                p_sw += sw_ledger * ps;
+                p_heat_sw += sw_heat * ps;
+                a * v_bus - k.r2on * ii
+            }
+            Mode::Diode { sigma } => {
+                p_diode += k.vd2 * sigma * i[ph];
+                -sigma * (v_bus + k.vd2)
+            }
+        };
+        let ii = i[ph];
+        let e = -omega_e * k.lambda * sn[ph];
+        dx[ph] = (u - k.r * ii - e) * k.inv_l;
+        p_cu += k.r * ii * ii;
+        t_em -= k.p * k.lambda * sn[ph] * ii;
+    }
+
+    // Lever, first mode with freeplay, surface.
+    let th_l = x[TH_M] * k.inv_tau;
+    let w_l = x[W_M] * k.inv_tau;
+    let delta = th_l - x[TH_S];
+    let ddelta = w_l - x[W_S];
+    let (t_conn, p_conn) = if k.b_fp > 0.0 {
+        let pen = delta.abs() - k.b_fp;
+        if pen > 0.0 {
+            let sg = delta.signum();
+            let (fc, pl) = contact(pen, sg * ddelta, k.k_m, k.c_m);
+            (sg * fc, pl)
+        } else {
+            (0.0, 0.0)
+        }
+    } else {
+        (k.k_m * delta + k.c_m * ddelta, k.c_m * ddelta * ddelta)
+    };
+    let pen = th_l.abs() - k.th_sat;
+    let (t_stop, p_stop) = if pen > 0.0 {
+        let sg = th_l.signum();
+        let (fc, pl) = contact(pen, sg * w_l, k.k_st, k.c_st);
+        (-sg * fc, pl)
+    } else {
+        (0.0, 0.0)
+    };
+    // Torque of the load on the lever (positive along +theta).
+    let t_l = t_stop - t_conn;
+    let h = k.k_a * x[TH_S] + k.h0;
+
+    let (dth_m, dw_m, p_fric, p_gb) = if k.jammed {
+        (0.0, 0.0, 0.0, 0.0)
+    } else {
+        let w = x[W_M];
+        let t_f = k.t_c * smooth_sign(w * k.inv_w_c) + k.b_v * w;
+        // Driving (the load resists the motion): loss (1/eta_d - 1) |T_L|;
+        // back-driven: (1 - eta_b) |T_L|; always opposing the motion.
+        let c = if t_l * w < 0.0 { k.c_drive } else { k.c_back };
+        let t_loss = c * t_l.abs() * k.inv_tau * smooth_sign(w * k.inv_w_g);
+        (
+            w,
+            (t_em - t_f + t_l * k.inv_tau - t_loss) * k.inv_j_m,
+            t_f * w,
+            t_loss * w,
+        )
+    };
+    dx[TH_M] = dth_m;
+    dx[W_M] = dw_m;
+    dx[TH_S] = x[W_S];
+    dx[W_S] = (t_conn + h) * k.inv_j_s;
+    let p_heat = p_cond + p_diode + p_heat_sw;
+    dx[TEMP] = (p_heat - (x[TEMP] - k.t_amb) * k.inv_r_th) * k.inv_c_th;
+
+    let pw = [
+        k.v_src * i_bus + p_sw,
+        k.r_src * i_bus * i_bus,
+        p_cu,
+        p_cond,
+        p_diode,
+        p_sw,
+        p_fric,
+        p_gb,
+        p_conn + p_stop,
+        -h * x[W_S],
+    ];
+    (dx, pw)
+}
+
+#[inline(always)]
+fn axpy(x: &Xv, a: f64, d: &Xv) -> Xv {
+    let mut y = *x;
+    for n in 0..NX {
+        y[n] += a * d[n];
+    }
+    y
+}
+
+/// One classic RK4 step of length `h` with frozen modes; returns the new
+/// state and the energy of each ledger term over the step, J.
+#[inline(always)]
+fn rk4(k: &K, m: &[Mode; 3], x: &Xv, s0: f64, c0: f64, h: f64) -> (Xv, Pv) {
+    let th0 = x[TH_M];
+    let (k1, p1) = rhs(k, m, x, th0, s0, c0);
+    let (k2, p2) = rhs(k, m, &axpy(x, 0.5 * h, &k1), th0, s0, c0);
+    let (k3, p3) = rhs(k, m, &axpy(x, 0.5 * h, &k2), th0, s0, c0);
+    let (k4, p4) = rhs(k, m, &axpy(x, h, &k3), th0, s0, c0);
+    let h6 = h / 6.0;
+    let mut y = *x;
+    for n in 0..NX {
+        y[n] += h6 * (k1[n] + 2.0 * (k2[n] + k3[n]) + k4[n]);
+    }
+    let mut e = [0.0; NP];
+    for n in 0..NP {
+        e[n] = h6 * (p1[n] + 2.0 * (p2[n] + p3[n]) + p4[n]);
+    }
+    (y, e)
+}
+
+#[inline(always)]
+fn add(acc: &mut Pv, e: &Pv) {
+    for n in 0..NP {
+        acc[n] += e[n];
+    }
+}
+
+/// One sub-step of length `h`, with the body-diode zero-crossing event.
+#[inline]
+fn substep(k: &K, bridges: &[Bridge; 3], f: &PlantFaults, x: &mut Xv, acc: &mut Pv, h: f64) {
+    let mut remaining = h;
+    // At most one cut per coil, plus the final piece.
+    for _ in 0..4 {
+        let (s0, c0) = (k.p * x[TH_M]).sin_cos();
+        let sn = phase_sines(s0, c0);
+        let m = modes(k, bridges, f, x, &sn);
+        let (x1, e1) = rk4(k, &m, x, s0, c0, remaining);
+        // Earliest zero crossing of a diode current that started non-zero.
+        let mut frac = 1.0;
+        let mut first = usize::MAX;
+        for ph in 0..3 {
+            if let Mode::Diode { sigma } = m[ph] {
+                let (i0, i1) = (x[ph], x1[ph]);
+                if sigma * i0 > 0.0 && sigma * i1 <= 0.0 {
+                    let fr = i0 / (i0 - i1);
+                    if fr < frac || first == usize::MAX {
+                        frac = fr;
+                        first = ph;
+                    }
+                }
+            }
+        }
+        if first == usize::MAX {
+            *x = x1;
+            add(acc, &e1);
+            // A diode path that only just opened and reversed: clamp it.
+            clamp_diodes(k, &m, x, acc, usize::MAX);
+            return;
+        }
+        let h1 = remaining * frac.clamp(0.0, 1.0);
+        let (x2, e2) = rk4(k, &m, x, s0, c0, h1);
+        *x = x2;
+        add(acc, &e2);
+        clamp_diodes(k, &m, x, acc, first);
+        remaining -= h1;
+        if remaining <= 1e-12 * h {
+            return;
+        }
+    }
+}
+
+/// Sets to zero the current of coil `first` and of every diode-conducting
+/// coil whose current reversed, booking its remaining field energy
+/// `0.5 L i^2` as diode loss (the reverse-recovery charge takes it).
+#[inline]
+fn clamp_diodes(k: &K, m: &[Mode; 3], x: &mut Xv, acc: &mut Pv, first: usize) {
+    for ph in 0..3 {
+        if let Mode::Diode { sigma } = m[ph]
+            && (ph == first || sigma * x[ph] < 0.0)
+        {
+            acc[P_DIODE] += 0.5 * k.l * x[ph] * x[ph];
+            x[ph] = 0.0;
+        }
+    }
+}
+
+fn to_x(s: &PlantState) -> Xv {
+    [
+        s.i_abc_a[0],
+        s.i_abc_a[1],
+        s.i_abc_a[2],
+        s.theta_m_rad,
+        s.omega_m_rad_s,
+        s.theta_s_rad,
+        s.omega_s_rad_s,
+        s.psu_temp_c,
+    ]
+}
+
+fn stored(k: &K, x: &Xv) -> f64 {
+    let e_l = 0.5 * k.l * (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
+    let e_k = 0.5 * k.j_m * x[W_M] * x[W_M] + 0.5 * k.j_s * x[W_S] * x[W_S];
+    let th_l = x[TH_M] * k.inv_tau;
+    let delta = th_l - x[TH_S];
+    let d = if k.b_fp > 0.0 {
+        (delta.abs() - k.b_fp).max(0.0)
+    } else {
+        delta
+    };
+    let pen = (th_l.abs() - k.th_sat).max(0.0);
+    e_l + e_k + 0.5 * k.k_m * d * d + 0.5 * k.k_st * pen * pen
+}
+
+/// Applies the discrete effects of the faults at the start of an interval:
+/// opens coils, engages or releases the jam. Books the energy they destroy.
+fn apply_faults(k: &K, f: &PlantFaults, s: &mut PlantState, ledger: &mut EnergyLedger) {
+    for ph in 0..3 {
+        if f.open[ph] && s.i_abc_a[ph] != 0.0 {
+            ledger.copper_j += 0.5 * k.l * s.i_abc_a[ph] * s.i_abc_a[ph];
+            s.i_abc_a[ph] = 0.0;
+        }
+    }
+    if f.jam {
+        match s.jam_theta_m_rad {
+            None => {
+                ledger.structural_damping_j += 0.5 * k.j_m * s.omega_m_rad_s * s.omega_m_rad_s;
+                s.jam_theta_m_rad = Some(s.theta_m_rad);
+                s.omega_m_rad_s = 0.0;
+            }
+            Some(th) => {
+                s.theta_m_rad = th;
+                s.omega_m_rad_s = 0.0;
+            }
+        }
+    } else {
+        s.jam_theta_m_rad = None;
+    }
+}
+
+/// Advances the state by `dt_s` with constant bridge states and faults.
+///
+/// The interval is integrated in `ceil(dt / max_substep)` equal RK4
+/// sub-steps (one when `dt` is already short), each cut at body-diode zero
+/// crossings. Every ledger term is accumulated, including `stored_change_j`,
+/// and `residual_j` is brought up to date, so the ledger is complete after
+/// any number of calls (the loop must not add the stored-energy change
+/// again). A non-positive or non-finite `dt_s` does nothing. Never panics.
+pub fn step(
+    p: &PlantParams,
+    s: &mut PlantState,
+    bridges: &[Bridge; 3],
+    f: &PlantFaults,
+    dt_s: f64,
+    ledger: &mut EnergyLedger,
+) {
+    if !(dt_s > 0.0 && dt_s.is_finite()) {
+        return;
+    }
+    let k = K::new(p, f, f.jam);
+    let e0 = stored(&k, &to_x(s));
+    apply_faults(&k, f, s, ledger);
+    let mut x = to_x(s);
+
+    let h_max = p.solver.max_substep_s;
+    let ratio = dt_s / h_max;
+    let n = if ratio <= 1.0 + 1e-9 {
+        1
+    } else {
+        (ratio - 1e-9).ceil().min(1.0e7) as usize
+    };
+    let h = dt_s / n as f64;
+    let mut acc = [0.0; NP];
+    for _ in 0..n {
+        substep(&k, bridges, f, &mut x, &mut acc, h);
+    }
+    if k.jammed {
+        x[W_M] = 0.0;
+    }
+    for (xi, open) in x.iter_mut().zip(f.open) {
+        if open {
+            *xi = 0.0;
+        }
+    }
+
+    s.i_abc_a = [x[0], x[1], x[2]];
+    s.theta_m_rad = x[TH_M];
+    s.omega_m_rad_s = x[W_M];
+    s.theta_s_rad = x[TH_S];
+    s.omega_s_rad_s = x[W_S];
+    s.psu_temp_c = x[TEMP];
+
+    ledger.supply_j += acc[P_SUPPLY];
+    ledger.source_resistance_j += acc[P_SRC];
+    ledger.copper_j += acc[P_CU];
+    ledger.conduction_j += acc[P_COND];
+    ledger.diode_j += acc[P_DIODE];
+    ledger.switching_j += acc[P_SW];
+    ledger.friction_j += acc[P_FRIC];
+    ledger.gearbox_j += acc[P_GB];
+    ledger.structural_damping_j += acc[P_DAMP];
+    ledger.load_work_j += acc[P_LOAD];
+    ledger.stored_change_j += stored(&k, &x) - e0;
+    ledger.close();
+}
+
+/// Books the switching loss of one commutation of the bridge of `phase`:
+/// `0.5 * V_bus * |i| * t_sw`, energy taken from the supply (added to both
+/// `supply_j` and `switching_j`). The loop calls it at every edge of the
+/// switching fidelity; it must not call it for an isolated bridge (a
+/// shorted coil: see [`bridge_isolated`]). An open coil carries no current
+/// and books nothing. A `phase` beyond 2 is ignored.
+pub fn switching_edge(
+    p: &PlantParams,
+    s: &PlantState,
+    phase: usize,
+    v_bus: f64,
+    ledger: &mut EnergyLedger,
+) {
+    let Some(i) = s.i_abc_a.get(phase) else {
+        return;
+    };
+    let e = 0.5 * v_bus.abs() * i.abs() * p.drive.switching_time_s;
+    if e.is_finite() {
+        ledger.switching_j += e;
+        ledger.supply_j += e;
+        ledger.close();
+    }
+}
+
+/// Whether the drive's protection has isolated the bridge of `phase` (its
+/// coil is shorted): such a bridge carries no current and has no edges.
+pub fn bridge_isolated(f: &PlantFaults, phase: usize) -> bool {
+    f.short.get(phase).copied().unwrap_or(false) && !f.open.get(phase).copied().unwrap_or(false)
+}
+
+/// Electromagnetic torque `T_em = -p lambda sum sin(theta_k) i_k`
+/// (`= 1.5 p lambda i_q`), N m.
+pub fn electromagnetic_torque_nm(p: &PlantParams, s: &PlantState, f: &PlantFaults) -> f64 {
+    let k = K::new(p, f, false);
+    let (sn0, cs0) = electrical_angle(p, s).sin_cos();
+    let sn = phase_sines(sn0, cs0);
+    -k.p * k.lambda * (sn[0] * s.i_abc_a[0] + sn[1] * s.i_abc_a[1] + sn[2] * s.i_abc_a[2])
+}
+
+/// Phase back-EMFs `e_k = -omega_e lambda sin(theta_k)`, V.
+pub fn back_emf_v(p: &PlantParams, s: &PlantState, f: &PlantFaults) -> [f64; 3] {
+    let k = K::new(p, f, false);
+    let (sn0, cs0) = electrical_angle(p, s).sin_cos();
+    let sn = phase_sines(sn0, cs0);
+    let we = k.p * s.omega_m_rad_s;
+    [
+        -we * k.lambda * sn[0],
+        -we * k.lambda * sn[1],
+        -we * k.lambda * sn[2],
+    ]
+}
+
+/// Current drawn from the bus by the three bridges (negative when
+/// regenerating), A.
+pub fn bus_current_a(
+    p: &PlantParams,
+    s: &PlantState,
+    bridges: &[Bridge; 3],
+    f: &PlantFaults,
+) -> f64 {
+    let k = K::new(p, f, s.jam_theta_m_rad.is_some());
+    let x = to_x(s);
+    let (sn0, cs0) = electrical_angle(p, s).sin_cos();
+    let m = modes(&k, bridges, f, &x, &phase_sines(sn0, cs0));
+    bus(&k, &m, s.i_abc_a).0
+}
+
+/// Instantaneous true outputs (what the sensors look at).
+pub fn outputs(
+    p: &PlantParams,
+    s: &PlantState,
+    bridges: &[Bridge; 3],
+    f: &PlantFaults,
+) -> PlantOutputs {
+    let k = K::new(p, f, s.jam_theta_m_rad.is_some());
+    let x = to_x(s);
+    let (sn0, cs0) = electrical_angle(p, s).sin_cos();
+    let sn = phase_sines(sn0, cs0);
+    let m = modes(&k, bridges, f, &x, &sn);
+    let (_, v_bus) = bus(&k, &m, s.i_abc_a);
+    let we = k.p * s.omega_m_rad_s;
+    let mut v = [0.0; 3];
+    for ph in 0..3 {
+        let i = s.i_abc_a[ph];
+        v[ph] = match m[ph] {
+            Mode::Drive { a, .. } => a * v_bus - k.r2on * i,
+            Mode::Diode { sigma } => -sigma * (v_bus + k.vd2),
+            Mode::Blocked => -we * k.lambda * sn[ph],
+            Mode::Short => 0.0,
+            Mode::Open => match bridges[ph] {
+                Bridge::Averaged(d) if d.is_finite() => d.clamp(-1.0, 1.0) * v_bus,
+                Bridge::Positive => v_bus,
+                Bridge::Negative => -v_bus,
+                _ => 0.0,
+            },
+        };
+    }
+    PlantOutputs {
+        theta_lever_rad: s.theta_m_rad * k.inv_tau,
+        theta_surface_rad: s.theta_s_rad,
+        theta_m_rad: s.theta_m_rad,
+        omega_m_rad_s: s.omega_m_rad_s,
+        i_abc_a: s.i_abc_a,
+        v_coil_abc_v: v,
+        v_bus_v: v_bus,
+        hinge_moment_nm: k.k_a * s.theta_s_rad + k.h0,
+        psu_temp_c: s.psu_temp_c,
+    }
+}
+
+/// Energy stored in the plant, J: inductive (`0.5 L sum i^2`), kinetic
+/// (rotor with everything rigid to it, and the surface) and elastic (first
+/// mode beyond the freeplay, end-stop contact). The aerodynamic hinge
+/// moment is a load, not a store: its work is `load_work_j`.
+pub fn stored_energy_j(p: &PlantParams, s: &PlantState, f: &PlantFaults) -> f64 {
+    let k = K::new(p, f, false);
+    stored(&k, &to_x(s))
+}

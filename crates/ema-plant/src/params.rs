@@ -1,0 +1,741 @@
+//! Physical parameters of the actuator: one immutable, validated set per run.
+//!
+//! Each section comes in two forms generated from one field list by
+//! [`section!`]: the parameter struct (`MotorParams`, every field set) and its
+//! TOML form (`MotorConfig`, every field optional, unknown keys rejected).
+//! `Default` is the reference actuator derived in `docs/actuator.md`.
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::ConfigError;
+use crate::sensors::SensorsParams;
+
+/// Generates a parameter section and its optional TOML form.
+///
+/// The config struct's `apply` returns the base parameters with every field
+/// that is set in the config replaced.
+macro_rules! section {
+    (
+        $(#[$pm:meta])* $params:ident,
+        $(#[$cm:meta])* $config:ident {
+            $( $(#[$fm:meta])* $field:ident : $ty:ty ),* $(,)?
+        }
+    ) => {
+        $(#[$pm])*
+        #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+        pub struct $params {
+            $( $(#[$fm])* pub $field: $ty, )*
+        }
+
+        $(#[$cm])*
+        #[derive(Debug, Clone, Copy, Default, PartialEq, Deserialize)]
+        #[serde(deny_unknown_fields)]
+        pub struct $config {
+            $( $(#[$fm])* pub $field: Option<$ty>, )*
+        }
+
+        impl $config {
+            /// `base` with every field set in this config replaced.
+            pub fn apply(&self, base: &$params) -> $params {
+                $params { $( $field: self.$field.unwrap_or(base.$field), )* }
+            }
+        }
+    };
+}
+pub(crate) use section;
+
+section! {
+    /// Three-phase permanent-magnet synchronous motor with three electrically
+    /// isolated windings (no star point, no mutual inductance between coils:
+    /// the fault-tolerant layout puts each coil on its own teeth).
+    MotorParams,
+    /// TOML form of [`MotorParams`] (`[plant.motor]`).
+    MotorConfig {
+        /// Pole pairs `p`; electrical angle `theta_e = p * theta_m`.
+        pole_pairs: u32,
+        /// Phase (coil) resistance, ohm.
+        r_phase_ohm: f64,
+        /// Phase (coil) self-inductance, H.
+        l_phase_h: f64,
+        /// Magnet flux linkage `lambda` of one coil, peak, Wb
+        /// (phase back-EMF amplitude = `p * lambda * omega_m`).
+        flux_linkage_wb: f64,
+        /// Rotor inertia including the first gear stage, kg m^2.
+        j_rotor_kg_m2: f64,
+        /// Coulomb friction torque of the motor and bearings, N m.
+        coulomb_friction_nm: f64,
+        /// Viscous friction coefficient of the motor, N m s/rad.
+        viscous_friction_nm_s_per_rad: f64,
+        /// Motor speed at which the smoothed Coulomb friction reaches 71 % of
+        /// its full value (`x / sqrt(1 + x^2)` with `x = omega_m / this`), rad/s.
+        coulomb_smoothing_speed_rad_s: f64,
+    }
+}
+
+section! {
+    /// The phase-isolating drive: three full H-bridges (12 MOSFETs).
+    DriveParams,
+    /// TOML form of [`DriveParams`] (`[plant.drive]`).
+    DriveConfig {
+        /// PWM carrier frequency, Hz (used by the averaged switching-loss estimate
+        /// and by the loop to place the edges).
+        pwm_frequency_hz: f64,
+        /// On-resistance of one MOSFET, ohm (two in every conduction path).
+        r_on_ohm: f64,
+        /// Forward drop of one body diode, V (two in every diode path).
+        diode_drop_v: f64,
+        /// Dead time inserted by the loop between complementary switches, s
+        /// (the loop passes `Bridge::Off` during it; 0 disables it).
+        dead_time_s: f64,
+        /// Switching (commutation) time of the MOSFETs, s:
+        /// energy per edge `0.5 * V_bus * |i| * t_sw`.
+        switching_time_s: f64,
+    }
+}
+
+section! {
+    /// The DC supply: an ideal source behind a source resistance (no bus
+    /// capacitor: the bus voltage is algebraic).
+    SupplyParams,
+    /// TOML form of [`SupplyParams`] (`[plant.supply]`).
+    SupplyConfig {
+        /// Nominal source voltage, V.
+        nominal_voltage_v: f64,
+        /// Source (internal plus harness) resistance, ohm.
+        source_resistance_ohm: f64,
+    }
+}
+
+section! {
+    /// Two-stage reduction gearbox between the motor and the output lever.
+    GearboxParams,
+    /// TOML form of [`GearboxParams`] (`[plant.gearbox]`).
+    GearboxConfig {
+        /// Overall ratio `tau_g` (motor angle / lever angle).
+        ratio: f64,
+        /// Efficiency when the motor drives the load (power flows to the output).
+        efficiency_driving: f64,
+        /// Efficiency when the load back-drives the motor (power flows to the motor).
+        efficiency_backdriven: f64,
+        /// Inertia of the second stage and the lever, on the output side, kg m^2
+        /// (the reference design lumps it into `j_rotor_kg_m2`: 0).
+        j_output_kg_m2: f64,
+        /// Motor speed over which the direction-dependent loss torque is
+        /// smoothed through zero speed, rad/s (same law as the Coulomb friction).
+        loss_smoothing_speed_rad_s: f64,
+    }
+}
+
+section! {
+    /// The mechanical assembly from the lever to the surface: the first
+    /// vibrational mode, the hinge freeplay, the surface and the end stops.
+    StructureParams,
+    /// TOML form of [`StructureParams`] (`[plant.structure]`).
+    StructureConfig {
+        /// Stiffness of the first mode between the lever and the surface, N m/rad.
+        first_mode_stiffness_nm_per_rad: f64,
+        /// Damping of the first mode, N m s/rad.
+        first_mode_damping_nm_s_per_rad: f64,
+        /// Hinge freeplay: half-width of the dead band in the lever-to-surface
+        /// connection, rad (0 = none).
+        freeplay_half_width_rad: f64,
+        /// Surface inertia about the hinge, kg m^2.
+        j_surface_kg_m2: f64,
+        /// End stroke `theta_sat`: the lever's end stops are at +-theta_sat, rad.
+        theta_sat_rad: f64,
+        /// End-stop contact stiffness on the lever, N m/rad.
+        stop_stiffness_nm_per_rad: f64,
+        /// End-stop contact damping on the lever, N m s/rad.
+        stop_damping_nm_s_per_rad: f64,
+    }
+}
+
+section! {
+    /// Aerodynamic hinge moment on the surface:
+    /// `H = q * S * c * dCh/ddelta * theta_s + H_0` (a negative `dCh/ddelta`
+    /// is a restoring moment).
+    AeroParams,
+    /// TOML form of [`AeroParams`] (`[plant.aero]`).
+    AeroConfig {
+        /// Hinge-moment derivative `dCh/ddelta`, 1/rad.
+        dch_ddelta_per_rad: f64,
+        /// Surface reference area `S`, m^2.
+        surface_area_m2: f64,
+        /// Surface reference chord `c`, m.
+        chord_m: f64,
+        /// Dynamic pressure `q` of the flight condition, Pa.
+        dynamic_pressure_pa: f64,
+        /// Constant hinge moment `H_0` (trim, tab), N m.
+        hinge_moment_offset_nm: f64,
+    }
+}
+
+section! {
+    /// PSU (drive electronics) temperature: one thermal capacitance heated by
+    /// the drive losses, cooled through one thermal resistance to ambient.
+    ThermalParams,
+    /// TOML form of [`ThermalParams`] (`[plant.thermal]`).
+    ThermalConfig {
+        /// Ambient temperature, degC.
+        ambient_temp_c: f64,
+        /// Thermal capacitance of the PSU and its heat sink, J/K.
+        capacitance_j_per_k: f64,
+        /// Thermal resistance from the PSU to ambient, K/W.
+        resistance_k_per_w: f64,
+    }
+}
+
+section! {
+    /// The integrator: classic fourth-order Runge-Kutta on the full state,
+    /// fixed step, with the interval split into equal sub-steps none longer
+    /// than `max_substep_s`.
+    SolverParams,
+    /// TOML form of [`SolverParams`] (`[plant.solver]`).
+    SolverConfig {
+        /// Longest integration sub-step, s.
+        max_substep_s: f64,
+    }
+}
+
+/// All physical parameters of the actuator. `Default` is the reference
+/// actuator; `docs/actuator.md` derives every value.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct PlantParams {
+    /// Motor.
+    pub motor: MotorParams,
+    /// Drive (H-bridges).
+    pub drive: DriveParams,
+    /// Supply.
+    pub supply: SupplyParams,
+    /// Gearbox.
+    pub gearbox: GearboxParams,
+    /// First mode, freeplay, surface, end stops.
+    pub structure: StructureParams,
+    /// Aerodynamic hinge moment.
+    pub aero: AeroParams,
+    /// The fourteen sensors.
+    pub sensors: SensorsParams,
+    /// PSU thermal model.
+    pub thermal: ThermalParams,
+    /// Integrator.
+    pub solver: SolverParams,
+}
+
+impl Default for MotorParams {
+    fn default() -> Self {
+        Self {
+            pole_pairs: 4,
+            r_phase_ohm: 2.0,
+            l_phase_h: 0.045,
+            flux_linkage_wb: 0.08349,
+            j_rotor_kg_m2: 5.0e-5,
+            coulomb_friction_nm: 0.005,
+            viscous_friction_nm_s_per_rad: 1.0e-5,
+            coulomb_smoothing_speed_rad_s: 0.01,
+        }
+    }
+}
+
+impl Default for DriveParams {
+    fn default() -> Self {
+        Self {
+            pwm_frequency_hz: 20_000.0,
+            r_on_ohm: 0.03,
+            diode_drop_v: 0.8,
+            dead_time_s: 0.0,
+            switching_time_s: 100.0e-9,
+        }
+    }
+}
+
+impl Default for SupplyParams {
+    fn default() -> Self {
+        Self {
+            nominal_voltage_v: 28.0,
+            source_resistance_ohm: 0.1,
+        }
+    }
+}
+
+impl Default for GearboxParams {
+    fn default() -> Self {
+        Self {
+            ratio: 80.0,
+            efficiency_driving: 0.90,
+            efficiency_backdriven: 0.85,
+            j_output_kg_m2: 0.0,
+            loss_smoothing_speed_rad_s: 1.0,
+        }
+    }
+}
+
+impl Default for StructureParams {
+    fn default() -> Self {
+        Self {
+            first_mode_stiffness_nm_per_rad: 1421.2,
+            first_mode_damping_nm_s_per_rad: 0.754,
+            freeplay_half_width_rad: 0.25e-3,
+            j_surface_kg_m2: 0.04,
+            theta_sat_rad: 0.524,
+            stop_stiffness_nm_per_rad: 1.0e6,
+            stop_damping_nm_s_per_rad: 340.0,
+        }
+    }
+}
+
+impl Default for AeroParams {
+    fn default() -> Self {
+        Self {
+            dch_ddelta_per_rad: -0.03,
+            surface_area_m2: 0.05,
+            chord_m: 0.10,
+            dynamic_pressure_pa: 13_781.0,
+            hinge_moment_offset_nm: 0.0,
+        }
+    }
+}
+
+impl Default for ThermalParams {
+    fn default() -> Self {
+        Self {
+            ambient_temp_c: 25.0,
+            capacitance_j_per_k: 200.0,
+            resistance_k_per_w: 1.5,
+        }
+    }
+}
+
+impl Default for SolverParams {
+    fn default() -> Self {
+        Self {
+            max_substep_s: 50.0e-6,
+        }
+    }
+}
+
+/// Real-axis stability limit of the classic RK4 scheme: `|1 + z + z^2/2 +
+/// z^3/6 + z^4/24| <= 1` for real `z = h * lambda` down to -2.785.
+pub const RK4_REAL_STABILITY_LIMIT: f64 = 2.785;
+
+/// Largest `h * |lambda|` that validation accepts for the stiffest element
+/// (a margin of about 1.1 to the RK4 limit; the default design runs at 0.77).
+pub const MAX_STIFFNESS_PRODUCT: f64 = 2.5;
+
+impl PlantParams {
+    /// Total series resistance of one driven coil path: coil plus two MOSFETs, ohm.
+    pub fn r_path_ohm(&self) -> f64 {
+        self.motor.r_phase_ohm + 2.0 * self.drive.r_on_ohm
+    }
+
+    /// Inertia that moves rigidly with the motor shaft, referred to the motor:
+    /// rotor (with first stage) plus the output-side inertia over `tau_g^2`, kg m^2.
+    pub fn j_motor_side_kg_m2(&self) -> f64 {
+        let t = self.gearbox.ratio;
+        self.motor.j_rotor_kg_m2 + self.gearbox.j_output_kg_m2 / (t * t)
+    }
+
+    /// Output-side equivalent inertia of the reduced model (eq. 3 and 16):
+    /// `J_eq = J_m tau_g^2 + J_a`, with `J_a` the lever and the surface, kg m^2.
+    pub fn j_eq_kg_m2(&self) -> f64 {
+        let t = self.gearbox.ratio;
+        self.motor.j_rotor_kg_m2 * t * t
+            + self.gearbox.j_output_kg_m2
+            + self.structure.j_surface_kg_m2
+    }
+
+    /// Back-EMF constant `p * lambda`: phase back-EMF amplitude per motor
+    /// speed, V s/rad (also the peak phase torque per ampere, N m/A).
+    pub fn back_emf_constant_v_s_per_rad(&self) -> f64 {
+        f64::from(self.motor.pole_pairs) * self.motor.flux_linkage_wb
+    }
+
+    /// Torque constant `K_t = 1.5 * p * lambda` for the amplitude-invariant
+    /// Park transform (`T_em = K_t * i_q`), N m/A.
+    pub fn torque_constant_nm_per_a(&self) -> f64 {
+        1.5 * self.back_emf_constant_v_s_per_rad()
+    }
+
+    /// Electrical time constant `L / R` of one coil, s.
+    pub fn electrical_time_constant_s(&self) -> f64 {
+        self.motor.l_phase_h / self.motor.r_phase_ohm
+    }
+
+    /// Motor friction torque (smoothed Coulomb plus viscous) at `omega_m_rad_s`, N m.
+    pub fn motor_friction_nm(&self, omega_m_rad_s: f64) -> f64 {
+        let x = omega_m_rad_s / self.motor.coulomb_smoothing_speed_rad_s;
+        self.motor.coulomb_friction_nm * smooth_sign(x)
+            + self.motor.viscous_friction_nm_s_per_rad * omega_m_rad_s
+    }
+
+    /// Steady no-load motor speed of the field-oriented drive at full
+    /// modulation, rad/s: the speed where the phase-voltage amplitude needed
+    /// with `i_d = 0`, `sqrt((p lambda omega + R_path i_q)^2 + (p omega L i_q)^2)`,
+    /// equals the bus voltage, with `i_q` the friction current `T_f(omega) / K_t`
+    /// and the bus sagging by `R_src * i_bus`, `i_bus = 1.5 u_q i_q / V_bus`.
+    /// `supply_voltage_v` is the source voltage (before its resistance).
+    pub fn no_load_motor_speed_rad_s(&self, supply_voltage_v: f64) -> f64 {
+        let ke = self.back_emf_constant_v_s_per_rad();
+        let kt = self.torque_constant_nm_per_a();
+        let r = self.r_path_ohm();
+        let l = self.motor.l_phase_h;
+        let p = f64::from(self.motor.pole_pairs);
+        let mut omega = supply_voltage_v / ke;
+        let mut v_bus = supply_voltage_v;
+        for _ in 0..50 {
+            let i_q = self.motor_friction_nm(omega) / kt;
+            let u_d = p * omega * l * i_q;
+            let u_q = (v_bus * v_bus - u_d * u_d).max(0.0).sqrt();
+            v_bus = supply_voltage_v - self.supply.source_resistance_ohm * 1.5 * u_q * i_q / v_bus;
+            omega = (u_q - r * i_q) / ke;
+        }
+        omega
+    }
+
+    /// No-load output (lever) speed at full modulation with the source at
+    /// `supply_voltage_v`, rad/s (Table 1: 1.047 rad/s at 28 V).
+    pub fn no_load_speed_estimate_rad_s(&self, supply_voltage_v: f64) -> f64 {
+        self.no_load_motor_speed_rad_s(supply_voltage_v) / self.gearbox.ratio
+    }
+
+    /// Locked-rotor motor torque with sinusoidal phase voltages of amplitude
+    /// equal to the bus (full modulation, aligned with the q axis): every coil
+    /// carries `u_k / R_path`, so `i_q = V_bus / R_path` and
+    /// `T = K_t V_bus / R_path`, with `V_bus = V_src / (1 + 1.5 R_src / R_path)`, N m.
+    pub fn stall_torque_nm(&self, supply_voltage_v: f64) -> f64 {
+        let r = self.r_path_ohm();
+        let v_bus = supply_voltage_v / (1.0 + 1.5 * self.supply.source_resistance_ohm / r);
+        self.torque_constant_nm_per_a() * v_bus / r
+    }
+
+    /// q-axis current limit that gives the output acceleration `alpha_sat`
+    /// (Table 1: 121.671 rad/s^2) on the unloaded actuator:
+    /// `I_max = alpha_sat * J_eq / (K_t * tau_g)`, A.
+    pub fn current_limit_a(&self, alpha_sat_rad_s2: f64) -> f64 {
+        alpha_sat_rad_s2 * self.j_eq_kg_m2()
+            / (self.torque_constant_nm_per_a() * self.gearbox.ratio)
+    }
+
+    /// Position-loop gain `K_theta = p_a * tau_g` (eq. 8), motor rad/s per output rad.
+    pub fn k_theta(&self, p_a_per_s: f64) -> f64 {
+        p_a_per_s * self.gearbox.ratio
+    }
+
+    /// Speed-loop gain `K_w = p_v * J_eq / (K_t * tau_g^2)` (eq. 16), A per motor rad/s.
+    pub fn k_w(&self, p_v_per_s: f64) -> f64 {
+        let t = self.gearbox.ratio;
+        p_v_per_s * self.j_eq_kg_m2() / (self.torque_constant_nm_per_a() * t * t)
+    }
+
+    /// Static position shift of the proportional speed and position loops
+    /// under a steady output torque: `H / (K_t tau_g K_w K_theta) =
+    /// H / (p_a p_v J_eq)`, rad.
+    pub fn static_position_shift_rad(
+        &self,
+        hinge_moment_nm: f64,
+        p_a_per_s: f64,
+        p_v_per_s: f64,
+    ) -> f64 {
+        hinge_moment_nm / (p_a_per_s * p_v_per_s * self.j_eq_kg_m2())
+    }
+
+    /// Steady current amplitude of a coil shorted at its terminals at motor
+    /// speed `omega_m_rad_s`: `|e| / |R + j omega_e L|`, A.
+    pub fn short_circuit_current_a(&self, omega_m_rad_s: f64) -> f64 {
+        let p = f64::from(self.motor.pole_pairs);
+        let we = p * omega_m_rad_s;
+        let e = we * self.motor.flux_linkage_wb;
+        e.abs() / self.motor.r_phase_ohm.hypot(we * self.motor.l_phase_h)
+    }
+
+    /// Mean drag torque of one shorted coil at motor speed `omega_m_rad_s`:
+    /// `0.5 (omega_e lambda)^2 R / (R^2 + (omega_e L)^2) / omega_m`, N m.
+    pub fn short_coil_drag_torque_nm(&self, omega_m_rad_s: f64) -> f64 {
+        if omega_m_rad_s == 0.0 {
+            return 0.0;
+        }
+        let p = f64::from(self.motor.pole_pairs);
+        let we = p * omega_m_rad_s;
+        let (r, l, lam) = (
+            self.motor.r_phase_ohm,
+            self.motor.l_phase_h,
+            self.motor.flux_linkage_wb,
+        );
+        0.5 * (we * lam).powi(2) * r / (r * r + (we * l).powi(2)) / omega_m_rad_s
+    }
+
+    /// Peak over speed of one shorted coil's drag torque, reached at
+    /// `omega_e = R / L`: `(p lambda)^2 / (4 p L)`, N m.
+    pub fn short_coil_drag_torque_peak_nm(&self) -> f64 {
+        let p = f64::from(self.motor.pole_pairs);
+        let ke = self.back_emf_constant_v_s_per_rad();
+        ke * ke / (4.0 * p * self.motor.l_phase_h)
+    }
+
+    /// Frequency of the first mode with the lever held, Hz.
+    pub fn first_mode_frequency_hz(&self) -> f64 {
+        (self.structure.first_mode_stiffness_nm_per_rad / self.structure.j_surface_kg_m2).sqrt()
+            / (2.0 * std::f64::consts::PI)
+    }
+
+    /// Damping ratio of the first mode with the lever held.
+    pub fn first_mode_damping_ratio(&self) -> f64 {
+        let s = &self.structure;
+        s.first_mode_damping_nm_s_per_rad
+            / (2.0 * (s.first_mode_stiffness_nm_per_rad * s.j_surface_kg_m2).sqrt())
+    }
+
+    /// Hinge-moment gradient `q S c dCh/ddelta`, N m/rad.
+    pub fn hinge_moment_gradient_nm_per_rad(&self) -> f64 {
+        let a = &self.aero;
+        a.dynamic_pressure_pa * a.surface_area_m2 * a.chord_m * a.dch_ddelta_per_rad
+    }
+
+    /// Aerodynamic hinge moment at surface deflection `theta_s_rad`, N m.
+    pub fn hinge_moment_nm(&self, theta_s_rad: f64) -> f64 {
+        self.hinge_moment_gradient_nm_per_rad() * theta_s_rad + self.aero.hinge_moment_offset_nm
+    }
+
+    /// Design bound of the largest output torque on the lever, N m: the larger
+    /// of the locked-rotor torque at nominal supply through the gearbox and
+    /// the end-stop force of an impact at the no-load speed.
+    pub fn design_lever_torque_bound_nm(&self) -> f64 {
+        let stall = self.stall_torque_nm(self.supply.nominal_voltage_v) * self.gearbox.ratio;
+        let j_lever = self.j_motor_side_kg_m2() * self.gearbox.ratio * self.gearbox.ratio;
+        let v = self
+            .no_load_speed_estimate_rad_s(self.supply.nominal_voltage_v)
+            .abs();
+        let impact = v * (self.structure.stop_stiffness_nm_per_rad * j_lever).sqrt();
+        stall.max(impact)
+    }
+
+    /// The largest eigenvalue magnitude of the linearised plant, 1/s, over
+    /// its stiff elements (each bounded separately, `c/m + sqrt(k/m)` for a
+    /// spring-damper): end stops on the lever, the first mode, the smoothed
+    /// Coulomb friction, the smoothed gearbox loss at the design lever torque,
+    /// and the coil (`R/L + omega_e` at twice the no-load speed). The RK4
+    /// sub-step times this must stay below [`RK4_REAL_STABILITY_LIMIT`].
+    pub fn stiffness_bound_per_s(&self) -> f64 {
+        let t = self.gearbox.ratio;
+        let jm = self.j_motor_side_kg_m2();
+        let j_lever = jm * t * t;
+        let s = &self.structure;
+        let stop =
+            s.stop_damping_nm_s_per_rad / j_lever + (s.stop_stiffness_nm_per_rad / j_lever).sqrt();
+        // The first mode between the lever (heavy) and the surface: reduced inertia.
+        let j_red = (j_lever * s.j_surface_kg_m2) / (j_lever + s.j_surface_kg_m2);
+        let mode = s.first_mode_damping_nm_s_per_rad / j_red
+            + (s.first_mode_stiffness_nm_per_rad / j_red).sqrt();
+        let coulomb = self.motor.coulomb_friction_nm
+            / (self.motor.coulomb_smoothing_speed_rad_s * jm)
+            + self.motor.viscous_friction_nm_s_per_rad / jm;
+        let g = &self.gearbox;
+        let c_loss = (1.0 / g.efficiency_driving - 1.0).max(1.0 - g.efficiency_backdriven);
+        let gear =
+            c_loss * self.design_lever_torque_bound_nm() / (t * g.loss_smoothing_speed_rad_s * jm);
+        let p = f64::from(self.motor.pole_pairs);
+        let w_nl = self.supply.nominal_voltage_v / self.back_emf_constant_v_s_per_rad();
+        let coil = self.r_path_ohm() / self.motor.l_phase_h + 2.0 * p * w_nl;
+        stop.max(mode).max(coulomb).max(gear).max(coil)
+    }
+
+    /// `RK4_REAL_STABILITY_LIMIT / (max_substep * stiffness bound)`: how far
+    /// the chosen sub-step is from the stability limit (> 1 is stable).
+    pub fn stability_margin(&self) -> f64 {
+        RK4_REAL_STABILITY_LIMIT / (self.solver.max_substep_s * self.stiffness_bound_per_s())
+    }
+
+    /// Checks every value; the error names the key (`plant.motor.r_phase_ohm`)
+    /// and what was expected.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let m = &self.motor;
+        if !(1..=64).contains(&m.pole_pairs) {
+            return Err(ConfigError::new(
+                "plant.motor.pole_pairs",
+                "an integer in 1..=64",
+                m.pole_pairs.to_string(),
+            ));
+        }
+        positive("plant.motor.r_phase_ohm", m.r_phase_ohm)?;
+        positive("plant.motor.l_phase_h", m.l_phase_h)?;
+        positive("plant.motor.flux_linkage_wb", m.flux_linkage_wb)?;
+        positive("plant.motor.j_rotor_kg_m2", m.j_rotor_kg_m2)?;
+        non_negative("plant.motor.coulomb_friction_nm", m.coulomb_friction_nm)?;
+        non_negative(
+            "plant.motor.viscous_friction_nm_s_per_rad",
+            m.viscous_friction_nm_s_per_rad,
+        )?;
+        positive(
+            "plant.motor.coulomb_smoothing_speed_rad_s",
+            m.coulomb_smoothing_speed_rad_s,
+        )?;
+
+        let d = &self.drive;
+        positive("plant.drive.pwm_frequency_hz", d.pwm_frequency_hz)?;
+        non_negative("plant.drive.r_on_ohm", d.r_on_ohm)?;
+        non_negative("plant.drive.diode_drop_v", d.diode_drop_v)?;
+        let half_period = 0.5 / d.pwm_frequency_hz;
+        in_range(
+            "plant.drive.dead_time_s",
+            d.dead_time_s,
+            0.0,
+            0.1 * half_period,
+            "a value in [0, 5 % of the PWM period]",
+        )?;
+        in_range(
+            "plant.drive.switching_time_s",
+            d.switching_time_s,
+            0.0,
+            0.1 * half_period,
+            "a value in [0, 5 % of the PWM period]",
+        )?;
+
+        positive(
+            "plant.supply.nominal_voltage_v",
+            self.supply.nominal_voltage_v,
+        )?;
+        non_negative(
+            "plant.supply.source_resistance_ohm",
+            self.supply.source_resistance_ohm,
+        )?;
+
+        let g = &self.gearbox;
+        positive("plant.gearbox.ratio", g.ratio)?;
+        in_range(
+            "plant.gearbox.efficiency_driving",
+            g.efficiency_driving,
+            1e-3,
+            1.0,
+            "a value in (0, 1]",
+        )?;
+        in_range(
+            "plant.gearbox.efficiency_backdriven",
+            g.efficiency_backdriven,
+            1e-3,
+            1.0,
+            "a value in (0, 1]",
+        )?;
+        non_negative("plant.gearbox.j_output_kg_m2", g.j_output_kg_m2)?;
+        positive(
+            "plant.gearbox.loss_smoothing_speed_rad_s",
+            g.loss_smoothing_speed_rad_s,
+        )?;
+
+        let s = &self.structure;
+        positive(
+            "plant.structure.first_mode_stiffness_nm_per_rad",
+            s.first_mode_stiffness_nm_per_rad,
+        )?;
+        non_negative(
+            "plant.structure.first_mode_damping_nm_s_per_rad",
+            s.first_mode_damping_nm_s_per_rad,
+        )?;
+        positive("plant.structure.j_surface_kg_m2", s.j_surface_kg_m2)?;
+        positive("plant.structure.theta_sat_rad", s.theta_sat_rad)?;
+        in_range(
+            "plant.structure.freeplay_half_width_rad",
+            s.freeplay_half_width_rad,
+            0.0,
+            0.1 * s.theta_sat_rad,
+            "a value in [0, theta_sat / 10]",
+        )?;
+        positive(
+            "plant.structure.stop_stiffness_nm_per_rad",
+            s.stop_stiffness_nm_per_rad,
+        )?;
+        non_negative(
+            "plant.structure.stop_damping_nm_s_per_rad",
+            s.stop_damping_nm_s_per_rad,
+        )?;
+
+        let a = &self.aero;
+        finite("plant.aero.dch_ddelta_per_rad", a.dch_ddelta_per_rad)?;
+        non_negative("plant.aero.surface_area_m2", a.surface_area_m2)?;
+        non_negative("plant.aero.chord_m", a.chord_m)?;
+        non_negative("plant.aero.dynamic_pressure_pa", a.dynamic_pressure_pa)?;
+        finite(
+            "plant.aero.hinge_moment_offset_nm",
+            a.hinge_moment_offset_nm,
+        )?;
+
+        self.sensors.validate()?;
+
+        let t = &self.thermal;
+        in_range(
+            "plant.thermal.ambient_temp_c",
+            t.ambient_temp_c,
+            -100.0,
+            200.0,
+            "a value in [-100, 200] degC",
+        )?;
+        positive("plant.thermal.capacitance_j_per_k", t.capacitance_j_per_k)?;
+        positive("plant.thermal.resistance_k_per_w", t.resistance_k_per_w)?;
+
+        let h = self.solver.max_substep_s;
+        in_range(
+            "plant.solver.max_substep_s",
+            h,
+            1e-9,
+            1e-3,
+            "a value in (0, 1 ms]",
+        )?;
+        let bound = self.stiffness_bound_per_s();
+        let product = h * bound;
+        if product.is_nan() || product > MAX_STIFFNESS_PRODUCT {
+            return Err(ConfigError::new(
+                "plant.solver.max_substep_s",
+                format!(
+                    "at most {:.3e} s: the stiffest element of this plant has |lambda| = {bound:.3e} 1/s \
+                     and RK4 needs h * |lambda| <= {MAX_STIFFNESS_PRODUCT}",
+                    MAX_STIFFNESS_PRODUCT / bound
+                ),
+                format!("{h:e}"),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Smooth, odd, saturating sign: `x / sqrt(1 + x^2)` (slope 1 at 0, within
+/// 1 % of +-1 beyond |x| = 7). Cheaper than `tanh` and as smooth.
+#[inline]
+pub(crate) fn smooth_sign(x: f64) -> f64 {
+    x / (1.0 + x * x).sqrt()
+}
+
+pub(crate) fn finite(key: &str, v: f64) -> Result<(), ConfigError> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(ConfigError::new(key, "a finite value", v.to_string()))
+    }
+}
+
+pub(crate) fn positive(key: &str, v: f64) -> Result<(), ConfigError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::new(key, "a finite value > 0", v.to_string()))
+    }
+}
+
+pub(crate) fn non_negative(key: &str, v: f64) -> Result<(), ConfigError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::new(key, "a finite value >= 0", v.to_string()))
+    }
+}
+
+pub(crate) fn in_range(
+    key: &str,
+    v: f64,
+    lo: f64,
+    hi: f64,
+    expected: &str,
+) -> Result<(), ConfigError> {
+    if v.is_finite() && v >= lo && v <= hi {
+        Ok(())
+    } else {
+        Err(ConfigError::new(key, expected, v.to_string()))
+    }
+}

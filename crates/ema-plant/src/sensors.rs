@@ -1,0 +1,200 @@
+//! Sensor models: bias, drift, noise, range and quantisation.
+//!
+//! A sensor is pure: the loop passes the true value, the time and a
+//! standard-normal draw from its own seeded generator, so the plant holds no
+//! random state and every run is reproducible from its seed. Sensor *faults*
+//! (bias, stuck, open) belong to the loop's fault schedule and act on the
+//! reading this model returns.
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::ConfigError;
+use crate::params::{finite, non_negative, positive, section};
+
+section! {
+    /// One sensor's error model:
+    /// `reading = quantise(limit(true + bias + drift * t + noise_std * n))`.
+    SensorParams,
+    /// TOML form of [`SensorParams`] (`[plant.sensors.rvdt2]`, ...).
+    SensorConfig {
+        /// Constant offset, in the sensor's unit.
+        bias: f64,
+        /// Offset growing linearly with time, sensor unit per second.
+        drift_per_s: f64,
+        /// Standard deviation of the white measurement noise, sensor unit.
+        noise_std: f64,
+        /// Quantisation step (one count of the converter), sensor unit; 0 = none.
+        quantum: f64,
+        /// Full scale: readings are clipped to `[-range, range]`, or wrapped
+        /// into `[-range, range)` when `wrap` is set, sensor unit.
+        range: f64,
+        /// Angle sensor that wraps (the resolver, `range = pi`) instead of clipping.
+        wrap: bool,
+    }
+}
+
+impl SensorParams {
+    /// The reading of a sensor whose measurand is `true_value` at time `t_s`,
+    /// with `standard_normal` a draw of N(0, 1). Quantisation rounds to the
+    /// nearest count after the range limit.
+    #[inline]
+    pub fn measure(&self, true_value: f64, t_s: f64, standard_normal: f64) -> f64 {
+        let raw =
+            true_value + self.bias + self.drift_per_s * t_s + self.noise_std * standard_normal;
+        let r = self.range;
+        let limited = if self.wrap {
+            let span = 2.0 * r;
+            raw - span * ((raw + r) / span).floor()
+        } else {
+            // max/min, not clamp: never panics, whatever the fields hold.
+            raw.max(-r).min(r)
+        };
+        if self.quantum > 0.0 {
+            (limited / self.quantum).round() * self.quantum
+        } else {
+            limited
+        }
+    }
+
+    fn validate(&self, name: &str) -> Result<(), ConfigError> {
+        let key = |field: &str| format!("plant.sensors.{name}.{field}");
+        finite(&key("bias"), self.bias)?;
+        finite(&key("drift_per_s"), self.drift_per_s)?;
+        non_negative(&key("noise_std"), self.noise_std)?;
+        non_negative(&key("quantum"), self.quantum)?;
+        positive(&key("range"), self.range)?;
+        Ok(())
+    }
+}
+
+/// Generates [`SensorsParams`] and [`SensorsConfig`] from one list.
+macro_rules! sensors {
+    ( $( $(#[$fm:meta])* $name:ident ),* $(,)? ) => {
+        /// The fourteen sensors of the actuator system (paper, Figure 2),
+        /// named as on the command line.
+        #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+        pub struct SensorsParams {
+            $( $(#[$fm])* pub $name: SensorParams, )*
+        }
+
+        /// TOML form of [`SensorsParams`] (`[plant.sensors.*]`).
+        #[derive(Debug, Clone, Copy, Default, PartialEq, Deserialize)]
+        #[serde(deny_unknown_fields)]
+        pub struct SensorsConfig {
+            $( $(#[$fm])* pub $name: Option<SensorConfig>, )*
+        }
+
+        impl SensorsConfig {
+            /// `base` with every field set in this config replaced.
+            pub fn apply(&self, base: &SensorsParams) -> SensorsParams {
+                SensorsParams {
+                    $( $name: self.$name.as_ref().map_or(base.$name, |c| c.apply(&base.$name)), )*
+                }
+            }
+        }
+
+        impl SensorsParams {
+            /// Checks every sensor; the error names the key.
+            pub fn validate(&self) -> Result<(), ConfigError> {
+                $( self.$name.validate(stringify!($name))?; )*
+                Ok(())
+            }
+
+            /// The sensor named `name` on the command line (`svs`, `cs_a1`, ...).
+            pub fn by_name(&self, name: &str) -> Option<&SensorParams> {
+                match name {
+                    $( stringify!($name) => Some(&self.$name), )*
+                    _ => None,
+                }
+            }
+
+            /// The sensor names, in declaration order.
+            pub const NAMES: [&'static str; 14] = [ $( stringify!($name), )* ];
+        }
+    };
+}
+
+sensors! {
+    /// Supply voltage sensor (bus voltage at the drive input), V.
+    svs,
+    /// PSU temperature sensor, degC.
+    ts,
+    /// CON-lane current sensor, phase a, A.
+    cs_a1,
+    /// CON-lane current sensor, phase b, A.
+    cs_b1,
+    /// CON-lane current sensor, phase c, A.
+    cs_c1,
+    /// MON-lane current sensor, phase a, A.
+    cs_a2,
+    /// MON-lane current sensor, phase b, A.
+    cs_b2,
+    /// MON-lane current sensor, phase c, A.
+    cs_c2,
+    /// Phase-voltage sensor (coil terminal voltage), phase a, V.
+    vs_a,
+    /// Phase-voltage sensor (coil terminal voltage), phase b, V.
+    vs_b,
+    /// Phase-voltage sensor (coil terminal voltage), phase c, V.
+    vs_c,
+    /// Motor-shaft resolver: mechanical angle, wrapped to [-pi, pi), rad.
+    resolver,
+    /// Output-lever RVDT of the CON lane, rad.
+    rvdt1,
+    /// Output-lever RVDT of the MON lane, rad.
+    rvdt2,
+}
+
+const fn sensor(
+    bias: f64,
+    drift_per_s: f64,
+    noise_std: f64,
+    quantum: f64,
+    range: f64,
+) -> SensorParams {
+    SensorParams {
+        bias,
+        drift_per_s,
+        noise_std,
+        quantum,
+        range,
+        wrap: false,
+    }
+}
+
+/// 12-bit current converter over +-5 A.
+const CS_QUANTUM_A: f64 = 10.0 / 4096.0;
+/// 12-bit phase-voltage converter over +-40 V.
+const VS_QUANTUM_V: f64 = 80.0 / 4096.0;
+/// 16-bit RVDT converter over +-0.6 rad.
+const RVDT_QUANTUM_RAD: f64 = 1.2 / 65536.0;
+/// 14-bit resolver-to-digital converter over one mechanical turn.
+const RESOLVER_QUANTUM_RAD: f64 = 2.0 * std::f64::consts::PI / 16384.0;
+
+impl Default for SensorsParams {
+    fn default() -> Self {
+        Self {
+            svs: sensor(0.02, 0.0, 0.05, 0.01, 60.0),
+            ts: sensor(0.5, 0.0, 0.2, 0.1, 150.0),
+            cs_a1: sensor(2.0e-3, 1.0e-5, 3.0e-3, CS_QUANTUM_A, 5.0),
+            cs_b1: sensor(-1.5e-3, -1.0e-5, 3.0e-3, CS_QUANTUM_A, 5.0),
+            cs_c1: sensor(1.0e-3, 1.0e-5, 3.0e-3, CS_QUANTUM_A, 5.0),
+            cs_a2: sensor(-2.0e-3, -1.0e-5, 3.0e-3, CS_QUANTUM_A, 5.0),
+            cs_b2: sensor(1.5e-3, 1.0e-5, 3.0e-3, CS_QUANTUM_A, 5.0),
+            cs_c2: sensor(-1.0e-3, -1.0e-5, 3.0e-3, CS_QUANTUM_A, 5.0),
+            vs_a: sensor(0.02, 0.0, 0.05, VS_QUANTUM_V, 40.0),
+            vs_b: sensor(-0.02, 0.0, 0.05, VS_QUANTUM_V, 40.0),
+            vs_c: sensor(0.01, 0.0, 0.05, VS_QUANTUM_V, 40.0),
+            resolver: SensorParams {
+                bias: 0.0,
+                drift_per_s: 0.0,
+                noise_std: 5.0e-5,
+                quantum: RESOLVER_QUANTUM_RAD,
+                range: std::f64::consts::PI,
+                wrap: true,
+            },
+            rvdt1: sensor(5.0e-5, 2.0e-7, 2.0e-5, RVDT_QUANTUM_RAD, 0.6),
+            rvdt2: sensor(-5.0e-5, -2.0e-7, 2.0e-5, RVDT_QUANTUM_RAD, 0.6),
+        }
+    }
+}

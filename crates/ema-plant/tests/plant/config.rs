@@ -1,0 +1,107 @@
+//! Configuration from TOML: defaults, overrides, unknown keys, bad values.
+
+use ema_plant::{ConfigError, PlantConfig, PlantParams};
+
+fn parse(text: &str) -> Result<PlantConfig, String> {
+    toml::from_str::<PlantConfig>(text).map_err(|e| e.to_string())
+}
+
+fn resolve(text: &str) -> Result<PlantParams, ConfigError> {
+    parse(text).expect("parses").resolve()
+}
+
+#[test]
+fn empty_config_is_the_reference_actuator() {
+    assert_eq!(resolve("").unwrap(), PlantParams::default());
+    PlantParams::default().validate().unwrap();
+}
+
+#[test]
+fn a_value_given_replaces_only_that_value() {
+    let p = resolve("[motor]\nr_phase_ohm = 2.5\n[sensors.rvdt2]\nbias = 1e-3\n").unwrap();
+    let d = PlantParams::default();
+    assert_eq!(p.motor.r_phase_ohm, 2.5);
+    assert_eq!(p.motor.l_phase_h, d.motor.l_phase_h);
+    assert_eq!(p.sensors.rvdt2.bias, 1e-3);
+    assert_eq!(p.sensors.rvdt2.noise_std, d.sensors.rvdt2.noise_std);
+    assert_eq!(p.sensors.rvdt1, d.sensors.rvdt1);
+}
+
+#[test]
+fn unknown_keys_are_rejected_at_every_level() {
+    for (text, key) in [
+        ("bogus = 1\n", "bogus"),
+        ("[motr]\nr_phase_ohm = 1\n", "motr"),
+        ("[motor]\nr_phase = 1\n", "r_phase"),
+        ("[sensors.rvdt3]\nbias = 0\n", "rvdt3"),
+        ("[sensors.rvdt2]\nbais = 0\n", "bais"),
+        ("[solver]\nstep = 1e-6\n", "step"),
+    ] {
+        let e = parse(text).expect_err(text);
+        assert!(e.contains(key), "{text}: {e}");
+    }
+}
+
+#[test]
+fn bad_values_are_rejected_naming_the_key() {
+    for (text, key) in [
+        ("[motor]\nr_phase_ohm = -1.0\n", "plant.motor.r_phase_ohm"),
+        ("[motor]\npole_pairs = 0\n", "plant.motor.pole_pairs"),
+        ("[motor]\nl_phase_h = nan\n", "plant.motor.l_phase_h"),
+        ("[drive]\ndead_time_s = 1e-3\n", "plant.drive.dead_time_s"),
+        (
+            "[gearbox]\nefficiency_driving = 1.5\n",
+            "plant.gearbox.efficiency_driving",
+        ),
+        (
+            "[structure]\nfreeplay_half_width_rad = -1e-4\n",
+            "plant.structure.freeplay_half_width_rad",
+        ),
+        (
+            "[aero]\ndynamic_pressure_pa = inf\n",
+            "plant.aero.dynamic_pressure_pa",
+        ),
+        (
+            "[sensors.cs_b2]\nnoise_std = -0.1\n",
+            "plant.sensors.cs_b2.noise_std",
+        ),
+        (
+            "[sensors.resolver]\nrange = 0.0\n",
+            "plant.sensors.resolver.range",
+        ),
+        (
+            "[thermal]\ncapacitance_j_per_k = 0\n",
+            "plant.thermal.capacitance_j_per_k",
+        ),
+        (
+            "[supply]\nnominal_voltage_v = 0\n",
+            "plant.supply.nominal_voltage_v",
+        ),
+    ] {
+        let e = resolve(text).expect_err(text);
+        assert_eq!(e.key, key, "{text}: {e}");
+        assert!(
+            e.to_string().contains(key) && e.to_string().contains("expected"),
+            "{e}"
+        );
+    }
+}
+
+#[test]
+fn an_unstable_substep_is_rejected() {
+    // 200 us puts the smoothed gearbox loss beyond RK4's stability limit.
+    let e = resolve("[solver]\nmax_substep_s = 200e-6\n").unwrap_err();
+    assert_eq!(e.key, "plant.solver.max_substep_s");
+    assert!(e.expected.contains("RK4"), "{e}");
+    // A stiffer end stop at the default sub-step, too.
+    let e = resolve("[structure]\nstop_stiffness_nm_per_rad = 1e12\n").unwrap_err();
+    assert_eq!(e.key, "plant.solver.max_substep_s");
+}
+
+#[test]
+fn wrong_types_are_rejected() {
+    let e = parse("[motor]\npole_pairs = 4.5\n").unwrap_err();
+    assert!(e.contains("pole_pairs") || e.contains("integer"), "{e}");
+    let e = parse("[sensors.resolver]\nwrap = 1\n").unwrap_err();
+    assert!(e.contains("wrap") || e.contains("bool"), "{e}");
+}

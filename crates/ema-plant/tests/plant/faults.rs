@@ -1,0 +1,259 @@
+//! Each fault's physics, and the body-diode path of an Off bridge.
+
+use ema_plant::{
+    Bridge, EnergyLedger, PlantFaults, PlantParams, PlantState, electromagnetic_torque_nm, outputs,
+    step,
+};
+
+use crate::common::{averaged, free_params, rotor_frame_duties, run};
+
+const DT: f64 = 50e-6;
+
+#[test]
+fn open_coil_carries_no_current() {
+    let p = PlantParams::default();
+    let mut s = PlantState::at_rest(&p, 0.0);
+    let mut ledger = EnergyLedger::default();
+    let healthy = PlantFaults::default();
+    let drive = |_t: f64, s: &PlantState| averaged(rotor_frame_duties(&p, s, 0.0, 0.3, DT));
+    run(&p, &mut s, &healthy, &mut ledger, DT, 2_000, drive);
+    // Stop where phase a carries current.
+    while s.i_abc_a[0].abs() < 0.1 {
+        run(&p, &mut s, &healthy, &mut ledger, DT, 1, drive);
+    }
+    let open_a = PlantFaults {
+        open: [true, false, false],
+        ..PlantFaults::default()
+    };
+    let mut max_b: f64 = 0.0;
+    for n in 0..4_000 {
+        // Keep commanding phase a hard, including full positive voltage.
+        let mut b = averaged(rotor_frame_duties(&p, &s, 0.0, 0.3, DT));
+        if n % 2 == 0 {
+            b[0] = Bridge::Positive;
+        }
+        step(&p, &mut s, &b, &open_a, DT, &mut ledger);
+        assert_eq!(s.i_abc_a[0], 0.0);
+        max_b = max_b.max(s.i_abc_a[1].abs());
+        let out = outputs(&p, &s, &b, &open_a);
+        if n % 2 == 0 {
+            // The bridge output is open: no current, no drop.
+            assert_eq!(out.v_coil_abc_v[0], out.v_bus_v);
+        }
+    }
+    assert!(max_b > 0.1, "the healthy phases keep carrying current");
+    // The field energy of the opened coil was booked: the ledger closes.
+    assert!(ledger.relative_residual() < 1e-6, "{ledger:?}");
+}
+
+/// A heavy rotor turning at `omega` (nearly constant over the test), all
+/// bridges Off (the healthy coils' back-EMF is below the bus: no current),
+/// phase a shorted. Returns the peak |i_a| and the mean torque over the last
+/// `periods` electrical periods, and the final speed.
+fn shorted_spin(omega: f64) -> (f64, f64, f64) {
+    let mut p = free_params();
+    p.motor.j_rotor_kg_m2 = 2.0;
+    let mut s = PlantState::at_rest(&p, 0.0);
+    s.omega_m_rad_s = omega;
+    s.omega_s_rad_s = omega / p.gearbox.ratio;
+    let f = PlantFaults {
+        short: [true, false, false],
+        ..PlantFaults::default()
+    };
+    let mut ledger = EnergyLedger::default();
+    let off = [Bridge::Off; 3];
+    let dt = 10e-6;
+    // 15 L/R to settle.
+    for _ in 0..34_000 {
+        step(&p, &mut s, &off, &f, dt, &mut ledger);
+    }
+    let period = 2.0 * std::f64::consts::PI / (f64::from(p.motor.pole_pairs) * omega);
+    let n = (5.0 * period / dt).round() as usize;
+    let (mut peak, mut torque) = (0.0_f64, 0.0);
+    for _ in 0..n {
+        step(&p, &mut s, &off, &f, dt, &mut ledger);
+        peak = peak.max(s.i_abc_a[0].abs());
+        torque += electromagnetic_torque_nm(&p, &s, &f) / n as f64;
+        assert_eq!(s.i_abc_a[1], 0.0);
+        assert_eq!(s.i_abc_a[2], 0.0);
+    }
+    assert!(ledger.relative_residual() < 1e-3 || ledger.supply_j.abs() < 1e-9);
+    (peak, torque, s.omega_m_rad_s)
+}
+
+#[test]
+fn shorted_coil_current_is_driven_by_its_back_emf() {
+    let p = free_params();
+    for omega in [20.0, 60.0] {
+        let (peak, torque, w_end) = shorted_spin(omega);
+        let expected = p.short_circuit_current_a(w_end);
+        assert!(
+            ((peak - expected) / expected).abs() < 5e-3,
+            "peak {peak} vs {expected} at {omega}"
+        );
+        // Drag: a braking torque of the closed-form mean value.
+        let drag = p.short_coil_drag_torque_nm(w_end);
+        assert!(torque < 0.0);
+        assert!(
+            ((-torque - drag) / drag).abs() < 1e-2,
+            "drag {} vs {drag}",
+            -torque
+        );
+    }
+}
+
+#[test]
+fn shorted_coil_brakes_the_motor() {
+    let p = free_params();
+    let coast = |f: &PlantFaults| {
+        let mut s = PlantState::at_rest(&p, 0.0);
+        s.omega_m_rad_s = 80.0;
+        s.omega_s_rad_s = 80.0 / p.gearbox.ratio;
+        let mut ledger = EnergyLedger::default();
+        run(&p, &mut s, f, &mut ledger, DT, 1_000, |_, _| {
+            [Bridge::Off; 3]
+        });
+        s.omega_m_rad_s
+    };
+    let free = coast(&PlantFaults::default());
+    let shorted = coast(&PlantFaults {
+        short: [false, true, false],
+        ..PlantFaults::default()
+    });
+    assert!(free > 60.0, "friction alone: {free}");
+    assert!(shorted < 0.5 * free, "short {shorted} vs free {free}");
+}
+
+#[test]
+fn shorted_coils_bridge_carries_no_bus_current() {
+    let p = PlantParams::default();
+    let mut s = PlantState::at_rest(&p, 0.0);
+    s.omega_m_rad_s = 50.0;
+    let f = PlantFaults {
+        short: [true, true, true],
+        ..PlantFaults::default()
+    };
+    let mut ledger = EnergyLedger::default();
+    run(&p, &mut s, &f, &mut ledger, DT, 200, |_, _| {
+        [Bridge::Positive; 3]
+    });
+    assert_eq!(ledger.supply_j, 0.0);
+    assert_eq!(ledger.conduction_j, 0.0);
+    assert!(ledger.copper_j > 0.0);
+    let out = outputs(&p, &s, &[Bridge::Positive; 3], &f);
+    assert_eq!(out.v_coil_abc_v, [0.0; 3]);
+    assert_eq!(out.v_bus_v, p.supply.nominal_voltage_v);
+}
+
+#[test]
+fn jam_holds_the_lever_while_the_surface_rings() {
+    let p = PlantParams::default();
+    let mut s = PlantState::at_rest(&p, 0.0);
+    let mut ledger = EnergyLedger::default();
+    let healthy = PlantFaults::default();
+    let drive = |_t: f64, s: &PlantState| averaged(rotor_frame_duties(&p, s, 0.0, 0.5, DT));
+    run(&p, &mut s, &healthy, &mut ledger, DT, 4_000, drive);
+    let w_lever = s.omega_m_rad_s / p.gearbox.ratio;
+    assert!(w_lever > 0.3);
+    let jam = PlantFaults {
+        jam: true,
+        ..PlantFaults::default()
+    };
+    let mut held = None;
+    let mut max_ws: f64 = 0.0;
+    for _ in 0..4_000 {
+        let b = averaged(rotor_frame_duties(&p, &s, 0.0, 0.5, DT));
+        step(&p, &mut s, &b, &jam, DT, &mut ledger);
+        let lever = s.theta_lever_rad(&p);
+        let h = *held.get_or_insert(lever);
+        assert_eq!(lever.to_bits(), h.to_bits());
+        assert_eq!(s.omega_m_rad_s, 0.0);
+        max_ws = max_ws.max(s.omega_s_rad_s.abs());
+    }
+    // The surface, moving with the lever when it stopped, oscillates on the
+    // first mode: its speed is of the order of the lever's before the jam.
+    assert!(max_ws > 0.3 * w_lever, "surface speed {max_ws}");
+    // The motor still produces torque against the jam.
+    assert!(electromagnetic_torque_nm(&p, &s, &jam) > 1.0);
+    assert!(ledger.relative_residual() < 1e-6, "{ledger:?}");
+}
+
+#[test]
+fn off_bridge_current_decays_through_the_diodes_to_zero_and_stays() {
+    // Locked rotor: no back-EMF, so the decay has a closed form. With the
+    // current returned to the bus, i_bus = -i and V_bus = V_src + R_src i:
+    // L di/dt = -(V_src + 2 V_d) - (R + R_src) i.
+    let p = PlantParams::default();
+    let jam = PlantFaults {
+        jam: true,
+        ..PlantFaults::default()
+    };
+    let mut s = PlantState::at_rest(&p, 0.0);
+    let mut ledger = EnergyLedger::default();
+    let pos = [Bridge::Positive, Bridge::Off, Bridge::Off];
+    let dt = 20e-6;
+    run(&p, &mut s, &jam, &mut ledger, dt, 5_000, |_, _| pos);
+    let i0 = s.i_abc_a[0];
+    assert!(i0 > 5.0, "{i0}");
+    assert_eq!(s.i_abc_a[1], 0.0);
+    let a = p.supply.nominal_voltage_v + 2.0 * p.drive.diode_drop_v;
+    let b = p.motor.r_phase_ohm + p.supply.source_resistance_ohm;
+    let l = p.motor.l_phase_h;
+    let t_zero = l / b * (1.0 + b * i0 / a).ln();
+    let closed = |t: f64| (i0 + a / b) * (-b * t / l).exp() - a / b;
+    let supply_before = ledger.supply_j;
+    let off = [Bridge::Off; 3];
+    let mut t = 0.0;
+    let mut reached = None;
+    for n in 0..5_000 {
+        step(&p, &mut s, &off, &jam, dt, &mut ledger);
+        t += dt;
+        let i = s.i_abc_a[0];
+        assert!(i >= 0.0, "the diode current never reverses ({i} at {t})");
+        if t < t_zero - dt {
+            let rel = (i - closed(t)) / i0;
+            assert!(rel.abs() < 1e-7, "decay {i} vs {} at {t}", closed(t));
+            assert!(i > 0.0);
+        }
+        if i == 0.0 && reached.is_none() {
+            reached = Some((n, t));
+        }
+        if let Some((_, tr)) = reached {
+            assert_eq!(i, 0.0, "stays at zero after {tr}");
+        }
+    }
+    let (_, tr) = reached.expect("the current reaches zero");
+    assert!(
+        (tr - t_zero).abs() <= dt,
+        "zero at {tr}, closed form {t_zero}"
+    );
+    // The coil's energy went back to the supply.
+    assert!(ledger.supply_j < supply_before);
+    assert!(ledger.relative_residual() < 1e-6, "{ledger:?}");
+}
+
+#[test]
+fn off_bridge_rectifies_a_back_emf_above_the_bus() {
+    // A collapsed supply (10 %) and a fast heavy rotor: the back-EMF exceeds
+    // the bus plus two diode drops, the diodes conduct into the bus and brake.
+    let mut p = free_params();
+    p.motor.j_rotor_kg_m2 = 1.0;
+    let f = PlantFaults {
+        supply_fraction: 0.1,
+        ..PlantFaults::default()
+    };
+    let mut s = PlantState::at_rest(&p, 0.0);
+    s.omega_m_rad_s = 60.0;
+    s.omega_s_rad_s = 60.0 / p.gearbox.ratio; // 20 V peak back-EMF against 2.8 + 1.6 V
+    let mut ledger = EnergyLedger::default();
+    run(&p, &mut s, &f, &mut ledger, DT, 4_000, |_, _| {
+        [Bridge::Off; 3]
+    });
+    assert!(
+        ledger.supply_j < -1.0,
+        "energy into the supply: {}",
+        ledger.supply_j
+    );
+    assert!(ledger.diode_j > 0.0);
+    assert!(ledger.relative_residual() < 1e-6, "{ledger:?}");
+}

@@ -9,14 +9,20 @@
 //! The public types of this file are the interface the campaign layer is
 //! built against: add to them, do not rename or remove.
 
+mod config;
 mod faults;
 mod profile;
+mod pwm;
 mod result;
+mod run;
+mod sensors;
 
+pub use config::{MonitorSetup, SimConfig, SimError};
 pub use ema_plant::EnergyLedger;
 pub use faults::{Fault, FaultKind, FaultSchedule, Phase, SensorId};
 pub use profile::CommandProfile;
 pub use result::{RunStats, SimResult, Timeseries};
+pub use run::simulate;
 
 /// How the drive's bridges are resolved in time.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]

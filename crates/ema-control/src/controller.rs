@@ -1,0 +1,502 @@
+//! The CON-lane control law: the three nested regulators of equations
+//! (4)-(6) as a discrete-time field-oriented controller.
+//!
+//! One call of [`ControlParams::step`] is one current-loop sample (one PWM
+//! period). The speed loop runs on every `speed_loop_divider`-th sample,
+//! the position loop on every `position_loop_divider`-th, both aligned on
+//! sample 0; between their samples their outputs are held. Within a sample
+//! the order is position, speed, current, so a fresh speed demand reaches
+//! the current loop in the same sample.
+//!
+//! The controller sees only its measurements ([`ConMeasurements`]) and the
+//! position demand. The duties it returns are meant for the *next* PWM
+//! period (one sample of computational delay, applied by the simulation
+//! loop); the inverse Park transform advances the angle by
+//! `delay_compensation_samples * omega_e * T_s` to account for it.
+
+use crate::params::ControlParams;
+use crate::pi::limit;
+use crate::transforms::{clarke, inverse_clarke, inverse_park, park, wrap_pi};
+
+/// What the CON lane measures at the start of a PWM period.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ConMeasurements {
+    /// Coil currents from CS_a1, CS_b1, CS_c1, A.
+    pub i_abc_a: [f64; 3],
+    /// Motor shaft (mechanical) angle from the resolver, rad (any range:
+    /// successive readings are unwrapped).
+    pub theta_resolver_rad: f64,
+    /// Output-lever angle from RVDT1, rad.
+    pub theta_rvdt1_rad: f64,
+    /// Supply (bus) voltage from the SVS, V.
+    pub supply_v: f64,
+}
+
+/// Plain-data state of the CON lane.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ControlState {
+    /// Current-loop samples taken so far (decides which loops run).
+    pub sample: u64,
+    /// False until the first sample (the first resolver reading seeds the unwrapping).
+    pub initialised: bool,
+    /// Last resolver reading, rad.
+    pub theta_resolver_prev_rad: f64,
+    /// Unwrapped motor angle (sum of wrapped reading differences), rad.
+    pub theta_m_unwrapped_rad: f64,
+    /// Unwrapped motor angle at the last speed-loop sample, rad.
+    pub theta_m_at_speed_sample_rad: f64,
+    /// Measured motor speed (last speed-loop sample), rad/s.
+    pub omega_m_meas_rad_s: f64,
+    /// Motor speed demand of the position loop (eq. 6), rad/s.
+    pub omega_md_rad_s: f64,
+    /// Speed-loop integrator, A.
+    pub speed_integral_a: f64,
+    /// q-axis current demand of the speed loop (eq. 5), A.
+    pub i_q_ref_a: f64,
+    /// Current-regulator integrators `[d, q, 0]`, V.
+    pub current_integral_v: [f64; 3],
+}
+
+/// What one CON-lane sample produces.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ConOutput {
+    /// Bridge duties `v_k / V_bus_measured` in `[-1, 1]`, for the next PWM period.
+    pub duty_abc: [f64; 3],
+    /// Coil-voltage demands, V.
+    pub v_abc_v: [f64; 3],
+    /// Limited rotor-frame voltage demands `[d, q, 0]`, V.
+    pub v_dq0_v: [f64; 3],
+    /// Measured rotor-frame currents `[d, q, 0]`, A.
+    pub i_dq0_a: [f64; 3],
+    /// Current demands `[d, q, 0]`, A.
+    pub i_dq0_ref_a: [f64; 3],
+    /// Motor speed demand, rad/s.
+    pub omega_md_rad_s: f64,
+    /// Measured motor speed, rad/s.
+    pub omega_m_meas_rad_s: f64,
+    /// True when the voltage limit cut the regulators' demand this sample.
+    pub voltage_limited: bool,
+}
+
+impl ControlParams {
+    /// One CON-lane sample: position loop (eq. 6), speed loop (eq. 5) and
+    /// the dq0 current loop (eq. 4 as FOC). Never fails, never allocates.
+    pub fn step(
+        &self,
+        s: &mut ControlState,
+        m: &ConMeasurements,
+        theta_demand_rad: f64,
+    ) -> ConOutput {
+        self.measure_speed(s, m);
+        let k = s.sample;
+        if k.is_multiple_of(u64::from(self.position_loop_divider)) {
+            // Eq. (6): omega_md = K_theta (theta_d - theta_a), limited so the
+            // voltage, not this limit, bounds the speed.
+            let e = theta_demand_rad - m.theta_rvdt1_rad;
+            s.omega_md_rad_s = limit(self.k_theta * e, self.omega_m_cmd_max_rad_s);
+        }
+        if k.is_multiple_of(u64::from(self.speed_loop_divider)) {
+            // Eq. (5): i_d(emand) = K_w (omega_md - omega_m), here as the
+            // q-axis current demand, with an optional integral term.
+            let e = s.omega_md_rad_s - s.omega_m_meas_rad_s;
+            let t_w = f64::from(self.speed_loop_divider) * self.sample_time_s();
+            let u = self.k_w * e + s.speed_integral_a;
+            let u_sat = limit(u, self.i_max_a);
+            if self.k_w_i > 0.0 {
+                // Realisable-reference anti-windup, as in [`crate::pi`].
+                s.speed_integral_a += self.k_w_i * t_w * (e + (u_sat - u) / self.k_w);
+            }
+            s.i_q_ref_a = u_sat;
+        }
+        let out = self.current_loop(s, m, [0.0, s.i_q_ref_a, 0.0]);
+        s.sample = s.sample.wrapping_add(1);
+        out
+    }
+
+    /// One sample of the current loop alone, with explicit rotor-frame
+    /// current demands `[d, q, 0]` (A); the speed measurement still runs.
+    /// For commissioning and tests of the inner loop.
+    pub fn step_current_demand(
+        &self,
+        s: &mut ControlState,
+        m: &ConMeasurements,
+        i_dq0_ref_a: [f64; 3],
+    ) -> ConOutput {
+        self.measure_speed(s, m);
+        let out = self.current_loop(s, m, i_dq0_ref_a);
+        s.sample = s.sample.wrapping_add(1);
+        out
+    }
+
+    /// Motor speed from successive resolver readings. Each reading's
+    /// difference to the previous one is wrapped into `(-pi, pi]` and
+    /// accumulated (at 20 kHz a motor turning below `pi / T_s`, 63 000 rad/s,
+    /// cannot alias); on each speed-loop sample the speed is the change of
+    /// the unwrapped angle since the previous speed-loop sample over that
+    /// interval: the mean speed over the last speed period.
+    fn measure_speed(&self, s: &mut ControlState, m: &ConMeasurements) {
+        let th = m.theta_resolver_rad;
+        if !s.initialised {
+            s.initialised = true;
+            s.theta_resolver_prev_rad = th;
+            s.theta_m_unwrapped_rad = th;
+            s.theta_m_at_speed_sample_rad = th;
+            s.omega_m_meas_rad_s = 0.0;
+        } else {
+            let d = wrap_pi(th - s.theta_resolver_prev_rad);
+            if d.is_finite() {
+                s.theta_m_unwrapped_rad += d;
+                s.theta_resolver_prev_rad = th;
+            }
+        }
+        if s.sample > 0 && s.sample.is_multiple_of(u64::from(self.speed_loop_divider)) {
+            let t_w = f64::from(self.speed_loop_divider) * self.sample_time_s();
+            s.omega_m_meas_rad_s = (s.theta_m_unwrapped_rad - s.theta_m_at_speed_sample_rad) / t_w;
+            s.theta_m_at_speed_sample_rad = s.theta_m_unwrapped_rad;
+        }
+    }
+
+    /// The dq0 current loop: Clarke and Park on the resolver's electrical
+    /// angle, PI regulators on d, q and zero sequence with back-EMF and
+    /// cross-coupling feed-forward, voltage limit, inverse transforms on the
+    /// advanced angle, duties.
+    fn current_loop(
+        &self,
+        s: &mut ControlState,
+        m: &ConMeasurements,
+        i_ref: [f64; 3],
+    ) -> ConOutput {
+        let ts = self.sample_time_s();
+        let pp = f64::from(self.pole_pairs);
+        let theta_e = pp * m.theta_resolver_rad + self.resolver_offset_rad;
+        let omega_e = pp * s.omega_m_meas_rad_s;
+        let (sin_e, cos_e) = theta_e.sin_cos();
+        let i = park(clarke(m.i_abc_a), cos_e, sin_e);
+        let e = [i_ref[0] - i[0], i_ref[1] - i[1], i_ref[2] - i[2]];
+
+        // Rotor-frame coil equations (amplitude-invariant, isolated phases):
+        //   L di_d/dt = v_d - R i_d + omega_e L i_q
+        //   L di_q/dt = v_q - R i_q - omega_e L i_d - omega_e lambda
+        //   L di_0/dt = v_0 - R i_0
+        // The feed-forward cancels the rotational terms.
+        let ff = if self.decoupling {
+            [
+                -omega_e * self.l_phase_h * i[1],
+                omega_e * (self.l_phase_h * i[0] + self.flux_linkage_wb),
+                0.0,
+            ]
+        } else {
+            [0.0; 3]
+        };
+        let x = s.current_integral_v;
+        let g = [self.current_dq, self.current_dq, self.current_0];
+        let u = [
+            g[0].output(e[0], x[0], ff[0]),
+            g[1].output(e[1], x[1], ff[1]),
+            g[2].output(e[2], x[2], ff[2]),
+        ];
+
+        // Voltage limit: |v_dq| + |v_0| <= m_max V_bus, so every coil
+        // voltage |v_k| <= m_max V_bus. d axis first by default (keeps i_d
+        // at zero and so the most speed at the voltage limit), q gets what
+        // is left of the circle (or the reverse with `q_axis_priority`),
+        // the zero sequence what is left of the magnitude.
+        let v_bus = if m.supply_v > self.v_bus_min_v {
+            m.supply_v
+        } else {
+            self.v_bus_min_v
+        };
+        let v_max = self.m_max * v_bus;
+        let rest = |v: f64| (v_max * v_max - v * v).max(0.0).sqrt();
+        let (vd, vq) = if self.q_axis_priority {
+            let vq = limit(u[1], v_max);
+            (limit(u[0], rest(vq)), vq)
+        } else {
+            let vd = limit(u[0], v_max);
+            (vd, limit(u[1], rest(vd)))
+        };
+        let v0 = limit(u[2], v_max - (vd * vd + vq * vq).sqrt());
+        let v_sat = [vd, vq, v0];
+        let voltage_limited = v_sat != u;
+        for k in 0..3 {
+            s.current_integral_v[k] = g[k].commit(x[k], e[k], ts, u[k], v_sat[k]);
+        }
+
+        // Inverse transforms on the advanced angle theta_e + delta, its sine
+        // and cosine by rotating theta_e's: delta = 1.5 omega_e T_s is at
+        // most a few hundredths of a radian, where the series to delta^5
+        // is exact to 1e-12 (and stays bounded for any delta).
+        let delta = self.delay_compensation_samples * omega_e * ts;
+        let (sin_a, cos_a) = if delta.abs() < 0.1 {
+            let d2 = delta * delta;
+            let sd = delta * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0));
+            let cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0));
+            (sin_e * cd + cos_e * sd, cos_e * cd - sin_e * sd)
+        } else {
+            (theta_e + delta).sin_cos()
+        };
+        let v_abc = inverse_clarke(inverse_park(v_sat, cos_a, sin_a));
+        let mut duty = v_abc.map(|v| limit(v / v_bus, 1.0));
+        if duty.iter().any(|d| !d.is_finite()) {
+            // A non-finite measurement: apply nothing this period and restart
+            // the regulators rather than carry the NaN forward.
+            duty = [0.0; 3];
+            s.current_integral_v = [0.0; 3];
+            s.speed_integral_a = 0.0;
+        }
+        ConOutput {
+            duty_abc: duty,
+            v_abc_v: v_abc,
+            v_dq0_v: v_sat,
+            i_dq0_a: i,
+            i_dq0_ref_a: i_ref,
+            omega_md_rad_s: s.omega_md_rad_s,
+            omega_m_meas_rad_s: s.omega_m_meas_rad_s,
+            voltage_limited,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::{DesignTargets, PlantDesign};
+    use crate::transforms::{abc_to_dq0, dq0_to_abc};
+    use core::f64::consts::TAU;
+    use proptest::prelude::*;
+
+    fn design() -> PlantDesign {
+        PlantDesign {
+            pole_pairs: 4,
+            r_phase_ohm: 2.0,
+            l_phase_h: 0.045,
+            flux_linkage_wb: 0.0819,
+            torque_constant_nm_per_a: 1.5 * 4.0 * 0.0819,
+            gear_ratio: 80.0,
+            j_eq_kg_m2: 0.36,
+            nominal_supply_v: 28.0,
+            no_load_motor_speed_rad_s: 83.8,
+            pwm_frequency_hz: 20_000.0,
+        }
+    }
+
+    fn params() -> ControlParams {
+        ControlParams::design(&design(), &DesignTargets::default()).unwrap()
+    }
+
+    /// Three isolated R-L coils with sinusoidal back-EMF at a constant motor
+    /// speed, the test's own model: each PWM period the coil voltages are
+    /// held (the averaged bridge) and the coil equation is integrated exactly
+    /// over sub-steps with the back-EMF at each sub-step's midpoint.
+    struct RlMotor {
+        r: f64,
+        l: f64,
+        lambda: f64,
+        pp: f64,
+        omega_m: f64,
+        theta_m: f64,
+        i: [f64; 3],
+    }
+
+    impl RlMotor {
+        fn advance(&mut self, v: [f64; 3], dt: f64) {
+            let n = 20;
+            let h = dt / n as f64;
+            let a = (-self.r * h / self.l).exp();
+            for _ in 0..n {
+                let th_mid = self.pp * (self.theta_m + 0.5 * h * self.omega_m);
+                for (k, (i_k, v_k)) in self.i.iter_mut().zip(v).enumerate() {
+                    let e = -self.pp
+                        * self.omega_m
+                        * self.lambda
+                        * (th_mid - k as f64 * TAU / 3.0).sin();
+                    let i_inf = (v_k - e) / self.r;
+                    *i_k = i_inf + (*i_k - i_inf) * a;
+                }
+                self.theta_m += h * self.omega_m;
+            }
+        }
+    }
+
+    /// Runs the current loop alone on the RL model: 200 ms at zero demand
+    /// (the speed estimate and the regulators settle on the rotating motor:
+    /// the start-up transient, before the first speed sample, is a
+    /// disturbance the pole-cancelling PI rejects at the coil's own rate
+    /// `R / L`), then a step of the q demand; returns the currents after it.
+    fn run_current_step(omega_m: f64, i_q_step: f64, n: usize) -> Vec<[f64; 3]> {
+        let p = params();
+        let mut s = ControlState::default();
+        let mut mot = RlMotor {
+            r: 2.0,
+            l: 0.045,
+            lambda: 0.0819,
+            pp: 4.0,
+            omega_m,
+            theta_m: 0.3,
+            i: [0.0; 3],
+        };
+        let ts = p.sample_time_s();
+        let mut pending = [0.0; 3];
+        let mut hist = Vec::with_capacity(n);
+        let pre = 4000;
+        for k in 0..pre + n {
+            let demand = if k < pre { 0.0 } else { i_q_step };
+            let m = ConMeasurements {
+                i_abc_a: mot.i,
+                theta_resolver_rad: wrap_pi(mot.theta_m),
+                theta_rvdt1_rad: 0.0,
+                supply_v: 28.0,
+            };
+            let out = p.step_current_demand(&mut s, &m, [0.0, demand, 0.0]);
+            if k >= pre {
+                hist.push(out.i_dq0_a);
+            }
+            // One-sample computational delay: apply last sample's duties.
+            mot.advance(pending.map(|d| d * 28.0), ts);
+            pending = out.duty_abc;
+        }
+        hist
+    }
+
+    #[test]
+    fn current_loop_converges_without_overshoot_on_rl_model() {
+        // Bounds: overshoot below 2 % of the step; d and zero sequence within
+        // 2 % of the step throughout; within 1 % of the demand after 2 ms (40
+        // samples, about 6 time constants of the 500 Hz loop with its delay)
+        // for a small step (0.1 A, the regulator stays inside the voltage
+        // limit), after 4 ms for a 1 A step (voltage-limited: the 45 mH coil
+        // slews at most m_max V_bus / L = 610 A/s).
+        for (step, settle) in [(0.1, 40), (1.0, 80)] {
+            for omega_m in [0.0, 40.0, -70.0] {
+                let h = run_current_step(omega_m, step, 400);
+                let peak = h.iter().map(|x| x[1]).fold(f64::MIN, f64::max);
+                assert!(peak < step * 1.02, "omega {omega_m}: overshoot to {peak}");
+                for x in &h[settle..] {
+                    assert!(
+                        (x[1] - step).abs() < 0.01 * step,
+                        "omega {omega_m}: q {x:?}"
+                    );
+                }
+                for x in &h {
+                    assert!(x[0].abs() < 0.02 * step, "omega {omega_m}: d {x:?}");
+                    assert!(x[2].abs() < 0.02 * step, "omega {omega_m}: 0 {x:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn speed_measurement_unwraps_the_resolver() {
+        let p = params();
+        let mut s = ControlState::default();
+        let omega = 80.0;
+        let ts = p.sample_time_s();
+        for k in 0..400 {
+            let th = wrap_pi(omega * ts * k as f64 + 3.0);
+            let m = ConMeasurements {
+                theta_resolver_rad: th,
+                supply_v: 28.0,
+                ..Default::default()
+            };
+            let _ = p.step(&mut s, &m, 0.0);
+        }
+        assert!((s.omega_m_meas_rad_s - omega).abs() < 1e-6);
+    }
+
+    #[test]
+    fn loops_run_at_their_rates() {
+        let p = params();
+        let mut s = ControlState::default();
+        let m = ConMeasurements {
+            supply_v: 28.0,
+            ..Default::default()
+        };
+        // Position demand changes at sample 1: the position loop sees it only
+        // at sample 20.
+        let _ = p.step(&mut s, &m, 0.0);
+        for _ in 1..20 {
+            let o = p.step(&mut s, &m, 0.001);
+            assert_eq!(o.omega_md_rad_s, 0.0);
+        }
+        let o = p.step(&mut s, &m, 0.001);
+        assert!((o.omega_md_rad_s - p.k_theta * 0.001).abs() < 1e-12);
+        assert!((o.i_dq0_ref_a[1] - p.k_w * p.k_theta * 0.001).abs() < 1e-12);
+    }
+
+    proptest! {
+        #[test]
+        fn limits_are_respected(
+            ia in -10.0..10.0f64, ib in -10.0..10.0f64, ic in -10.0..10.0f64,
+            th in -10.0..10.0f64, dth in -0.01..0.01f64, rvdt in -0.6..0.6f64,
+            demand in -0.6..0.6f64, vbus in 0.0..40.0f64, n in 1usize..60,
+            q_first in proptest::bool::ANY,
+        ) {
+            let p = ControlParams { q_axis_priority: q_first, ..params() };
+            let mut s = ControlState::default();
+            for k in 0..n {
+                let m = ConMeasurements {
+                    i_abc_a: [ia, ib, ic],
+                    theta_resolver_rad: th + dth * k as f64,
+                    theta_rvdt1_rad: rvdt,
+                    supply_v: vbus,
+                };
+                let o = p.step(&mut s, &m, demand);
+                let vmax = p.m_max * vbus.max(p.v_bus_min_v);
+                for k in 0..3 {
+                    prop_assert!(o.duty_abc[k].abs() <= 1.0);
+                    prop_assert!(o.v_abc_v[k].abs() <= vmax * (1.0 + 1e-12));
+                }
+                prop_assert!(o.v_dq0_v[0].hypot(o.v_dq0_v[1]) + o.v_dq0_v[2].abs() <= vmax * (1.0 + 1e-12));
+                prop_assert!(o.i_dq0_ref_a[1].abs() <= p.i_max_a);
+                prop_assert!(o.omega_md_rad_s.abs() <= p.omega_m_cmd_max_rad_s);
+            }
+        }
+    }
+
+    #[test]
+    fn advanced_angle_rotation_matches_sin_cos() {
+        // The applied voltage vector equals the one from the direct
+        // transform at theta_e + 1.5 omega_e T_s.
+        let p = params();
+        for (omega, th) in [(80.0, 0.3), (-100.0, 2.9), (10.0, -1.0)] {
+            let mut s = ControlState::default();
+            let ts = p.sample_time_s();
+            let mut out = ConOutput::default();
+            let mut theta_m = th;
+            for _ in 0..9 {
+                let m = ConMeasurements {
+                    i_abc_a: [0.1, -0.3, 0.2],
+                    theta_resolver_rad: theta_m,
+                    supply_v: 28.0,
+                    ..Default::default()
+                };
+                out = p.step(&mut s, &m, 0.0);
+                theta_m += omega * ts;
+            }
+            let theta_e = 4.0 * (theta_m - omega * ts);
+            let direct = dq0_to_abc(out.v_dq0_v, theta_e + 1.5 * 4.0 * s.omega_m_meas_rad_s * ts);
+            for k in 0..3 {
+                assert!(
+                    (direct[k] - out.v_abc_v[k]).abs() < 1e-9,
+                    "{direct:?} {:?}",
+                    out.v_abc_v
+                );
+            }
+            let _ = abc_to_dq0;
+        }
+    }
+
+    #[test]
+    fn non_finite_measurement_gives_zero_duty() {
+        let p = params();
+        let mut s = ControlState::default();
+        let m = ConMeasurements {
+            i_abc_a: [f64::NAN, 0.0, 0.0],
+            supply_v: 28.0,
+            ..Default::default()
+        };
+        let o = p.step(&mut s, &m, 0.1);
+        assert_eq!(o.duty_abc, [0.0; 3]);
+        assert_eq!(s.current_integral_v, [0.0; 3]);
+    }
+}

@@ -1,0 +1,498 @@
+//! The simulation loop: it owns time.
+//!
+//! Time is counted in PWM periods `k` (`t_k = k T`, `T = 1 / f_pwm`, from
+//! an integer so it never drifts). At the start of every period, in order:
+//!
+//! 1. the faults due (those with injection time at or before `t_k`, with a
+//!    tolerance of 1e-9 periods) are applied: a fault at `t` applies from the
+//!    first PWM period starting at or after `t`;
+//! 2. the CON-lane sensors (CS_a1/b1/c1, resolver, SVS) are sampled, and
+//!    RVDT1 on the position-loop samples (the only ones that use it);
+//! 3. the CON lane computes the duties from those samples; they are applied
+//!    in the *next* period (one sample of computational delay), while this
+//!    period applies the duties computed one period earlier (zero in the
+//!    first period);
+//! 4. every `t_m` (from `t = 0`), the MON lane samples RVDT2 (and reads the
+//!    SVS conversion of this instant), receives the position demand over the
+//!    cross-lane link, runs both PTMs, and the recorder writes one row;
+//! 5. the plant is integrated over the period: `Averaged`, one plant step
+//!    with each bridge's duty; `Switching`, one plant step between each pair
+//!    of consecutive edges of the three bridges (closed-form edge times,
+//!    see [`crate::pwm`]), with a switching loss booked at each leg
+//!    commutation.
+//!
+//! The bus voltage and coil voltages the sensors see are the period
+//! averages (the plant's outputs for the averaged bridges): the SVS and VS
+//! converters sit behind anti-aliasing filters, and the bus has no
+//! capacitor, so an instantaneous sample would catch only the freewheel
+//! state at the carrier valley.
+
+use crate::config::{SimConfig, SimError};
+use crate::pwm::{BridgeTiming, Events, bridge_state};
+use crate::sensors::SensorBank;
+use crate::{
+    CommandProfile, FaultKind, FaultSchedule, Fidelity, RunStats, SensorId, SimResult, Timeseries,
+};
+use ema_control::{ConMeasurements, ControlState};
+use ema_monitor::{Fdl, Ilm, IlmPtm, Olm, OlmPtm, PtmState};
+use ema_plant::{Bridge, EnergyLedger, PlantFaults, PlantState};
+
+/// Runs one simulation of `duration_s` seconds of the profile with the fault schedule.
+/// `progress` is called with the fraction done (0..=1) at most ~100 times per run.
+pub fn simulate(
+    cfg: &SimConfig,
+    profile: &CommandProfile,
+    faults: &FaultSchedule,
+    duration_s: f64,
+    progress: &mut dyn FnMut(f64),
+) -> Result<SimResult, SimError> {
+    let wall_start = std::time::Instant::now();
+    let setup = Setup::new(cfg, profile, faults, duration_s)?;
+    let mut run = Run::new(cfg, profile, &setup);
+    run.go(cfg, profile, &setup, progress);
+    let wall_s = wall_start.elapsed().as_secs_f64();
+    Ok(run.finish(cfg, &setup, wall_s))
+}
+
+/// A fault with the period it applies from.
+#[derive(Debug, Clone, Copy)]
+struct DueFault {
+    period: u64,
+    kind: FaultKind,
+}
+
+/// Everything validated and derived before the loop.
+struct Setup {
+    t_pwm_s: f64,
+    n_periods: u64,
+    mon_divider: u64,
+    faults: Vec<DueFault>,
+    olm: OlmPtm<f64>,
+    ilm: IlmPtm<f64>,
+    rows: usize,
+}
+
+impl Setup {
+    fn new(
+        cfg: &SimConfig,
+        profile: &CommandProfile,
+        faults: &FaultSchedule,
+        duration_s: f64,
+    ) -> Result<Self, SimError> {
+        cfg.plant.validate()?;
+        cfg.control.validate()?;
+        let f_pwm = cfg.plant.drive.pwm_frequency_hz;
+        if (cfg.control.sample_rate_hz - f_pwm).abs() > 1e-9 * f_pwm {
+            return Err(SimError::Input(format!(
+                "the CON-lane sample rate ({} Hz) must equal the drive's PWM frequency ({f_pwm} Hz): \
+                 the current loop samples once per PWM period",
+                cfg.control.sample_rate_hz
+            )));
+        }
+        let t_pwm_s = 1.0 / f_pwm;
+        if !(duration_s.is_finite() && duration_s > 0.0) {
+            return Err(SimError::Input(format!(
+                "the run length must be a finite number of seconds > 0, found {duration_s}"
+            )));
+        }
+        let n = (duration_s / t_pwm_s).round();
+        if !(1.0..=1e12).contains(&n) {
+            return Err(SimError::Input(format!(
+                "the run length {duration_s} s is not between one PWM period and 1e12 periods"
+            )));
+        }
+        let n_periods = n as u64;
+        check_profile(profile)?;
+
+        let m = &cfg.monitor;
+        let t_m = m.predictor.t_m;
+        let ratio = t_m / t_pwm_s;
+        let mon = ratio.round();
+        if !(t_m.is_finite() && mon >= 1.0 && (ratio - mon).abs() < 1e-6) {
+            return Err(SimError::Monitor(format!(
+                "t_m = {t_m} s must be a whole number of PWM periods ({t_pwm_s} s)"
+            )));
+        }
+        let mon_divider = mon as u64;
+        let err = |e: ema_monitor::ParamError| SimError::Monitor(e.to_string());
+        let olm = OlmPtm::new(
+            Olm::new(m.predictor).map_err(err)?,
+            Fdl::new(m.olm_u_th, m.lat).map_err(err)?,
+        );
+        let ilm = IlmPtm::new(
+            Ilm::new(m.predictor).map_err(err)?,
+            Fdl::new(m.ilm_u_th, m.lat).map_err(err)?,
+        );
+
+        let mut due = Vec::with_capacity(faults.faults().len());
+        for f in faults.faults() {
+            check_fault(f)?;
+            let period = (f.time_s / t_pwm_s - 1e-9).ceil().max(0.0) as u64;
+            due.push(DueFault {
+                period,
+                kind: f.kind,
+            });
+        }
+        let rows = usize::try_from(n_periods / mon_divider + 1).unwrap_or(usize::MAX);
+        Ok(Self {
+            t_pwm_s,
+            n_periods,
+            mon_divider,
+            faults: due,
+            olm,
+            ilm,
+            rows,
+        })
+    }
+}
+
+fn check_profile(p: &CommandProfile) -> Result<(), SimError> {
+    let bad = |why: String| Err(SimError::Input(format!("command profile: {why}")));
+    if p.time_s.is_empty() {
+        return bad("no samples".into());
+    }
+    if p.time_s.len() != p.theta_demand_rad.len() {
+        return bad(format!(
+            "{} times but {} demands",
+            p.time_s.len(),
+            p.theta_demand_rad.len()
+        ));
+    }
+    if let Some(i) = p.theta_demand_rad.iter().position(|v| !v.is_finite()) {
+        return bad(format!("demand {i} is not finite"));
+    }
+    if !p.time_s[0].is_finite() {
+        return bad("the first time is not finite".into());
+    }
+    if let Some(i) = p
+        .time_s
+        .windows(2)
+        .position(|w| !(w[1] > w[0] && w[1].is_finite()))
+    {
+        return bad(format!("times not strictly increasing at sample {}", i + 1));
+    }
+    Ok(())
+}
+
+fn check_fault(f: &crate::Fault) -> Result<(), SimError> {
+    if !(f.time_s.is_finite() && f.time_s >= 0.0) {
+        return Err(SimError::Input(format!(
+            "fault injection time must be a finite number of seconds >= 0, found {}",
+            f.time_s
+        )));
+    }
+    match f.kind {
+        FaultKind::Magnet { remaining } | FaultKind::Supply { remaining }
+            if !(remaining.is_finite() && remaining > 0.0 && remaining <= 1.0) =>
+        {
+            return Err(SimError::Input(format!(
+                "remaining fraction of a magnet or supply fault must be in (0, 1], found {remaining}"
+            )));
+        }
+        FaultKind::SensorBias { bias, .. } if !bias.is_finite() => {
+            return Err(SimError::Input(format!(
+                "sensor bias must be finite, found {bias}"
+            )));
+        }
+        _ => {}
+    }
+    Ok(())
+}
+
+/// Linear interpolation of the profile with a forward-moving cursor (the
+/// loop asks for increasing times), same values as [`CommandProfile::sample`].
+struct Cursor {
+    k: usize,
+}
+
+impl Cursor {
+    #[inline]
+    fn sample(&mut self, p: &CommandProfile, t_s: f64) -> f64 {
+        let (t, y) = (&p.time_s, &p.theta_demand_rad);
+        let n = t.len();
+        if n == 1 || t_s <= t[0] {
+            return y[0];
+        }
+        if t_s >= t[n - 1] {
+            return y[n - 1];
+        }
+        while self.k + 1 < n && t[self.k + 1] <= t_s {
+            self.k += 1;
+        }
+        let (t0, t1) = (t[self.k], t[self.k + 1]);
+        let w = (t_s - t0) / (t1 - t0);
+        y[self.k] + w * (y[self.k + 1] - y[self.k])
+    }
+}
+
+/// The mutable state of one run.
+struct Run {
+    plant: PlantState,
+    faults: PlantFaults,
+    sensors: SensorBank,
+    con: ControlState,
+    olm: PtmState<f64, <Olm<f64> as ema_monitor::Predictor<f64>>::State>,
+    ilm: PtmState<f64, <Ilm<f64> as ema_monitor::Predictor<f64>>::State>,
+    ledger: EnergyLedger,
+    stored_start_j: f64,
+    ts: Timeseries,
+    cursor: Cursor,
+    next_fault: usize,
+    plant_steps: u64,
+    olm_first_flag_s: Option<f64>,
+    ilm_first_flag_s: Option<f64>,
+}
+
+impl Run {
+    fn new(cfg: &SimConfig, profile: &CommandProfile, setup: &Setup) -> Self {
+        let theta0 = profile.sample(0.0);
+        let plant = PlantState::at_rest(&cfg.plant, theta0);
+        let faults = PlantFaults::default();
+        let stored_start_j = ema_plant::stored_energy_j(&cfg.plant, &plant, &faults);
+        Self {
+            plant,
+            faults,
+            sensors: SensorBank::new(&cfg.plant.sensors, cfg.seed),
+            con: ControlState::default(),
+            olm: PtmState::default(),
+            ilm: PtmState::default(),
+            ledger: EnergyLedger::default(),
+            stored_start_j,
+            ts: timeseries_with_capacity(setup.rows),
+            cursor: Cursor { k: 0 },
+            next_fault: 0,
+            plant_steps: 0,
+            olm_first_flag_s: None,
+            ilm_first_flag_s: None,
+        }
+    }
+
+    fn apply_faults(&mut self, setup: &Setup, k: u64) {
+        while let Some(f) = setup.faults.get(self.next_fault) {
+            if f.period > k {
+                break;
+            }
+            let pf = &mut self.faults;
+            match f.kind {
+                FaultKind::OpenCoil { phase } => pf.open[phase.index()] = true,
+                FaultKind::ShortCoil { phase } => pf.short[phase.index()] = true,
+                FaultKind::Magnet { remaining } => pf.flux_fraction = remaining,
+                FaultKind::Supply { remaining } => pf.supply_fraction = remaining,
+                FaultKind::Jam => pf.jam = true,
+                FaultKind::SensorBias { sensor, bias } => self.sensors.add_bias(sensor, bias),
+                FaultKind::SensorStuck { sensor } => self.sensors.set_stuck(sensor),
+                FaultKind::SensorOpen { sensor } => self.sensors.set_open(sensor),
+            }
+            self.next_fault += 1;
+        }
+    }
+
+    fn go(
+        &mut self,
+        cfg: &SimConfig,
+        profile: &CommandProfile,
+        setup: &Setup,
+        progress: &mut dyn FnMut(f64),
+    ) {
+        let p = &cfg.plant;
+        let t_pwm = setup.t_pwm_s;
+        let t_dead = p.drive.dead_time_s.max(0.0);
+        let pos_div = u64::from(cfg.control.position_loop_divider);
+        let n = setup.n_periods;
+        let progress_every = (n / 100).max(1);
+        // Duties applied in the current period (computed one period earlier).
+        let mut duty_applied = [0.0f64; 3];
+        let mut theta_demand = profile.sample(0.0);
+        let mut rvdt1 = 0.0;
+
+        for k in 0..=n {
+            let t = k as f64 * t_pwm;
+            self.apply_faults(setup, k);
+            let avg = duty_applied.map(Bridge::Averaged);
+            let y = ema_plant::outputs(p, &self.plant, &avg, &self.faults);
+
+            let mon_sample = k % setup.mon_divider == 0;
+            let pos_sample = k % pos_div == 0;
+            if pos_sample || mon_sample {
+                theta_demand = self.cursor.sample(profile, t);
+                // RVDT1 is converted at the position-loop rate, the only
+                // rate that reads it (and for the recorder's row).
+                rvdt1 = self.sensors.get(SensorId::Rvdt1).read(y.theta_lever_rad, t);
+            }
+
+            // CON-lane sensors, sampled at the period start.
+            let s = &mut self.sensors;
+            let m = ConMeasurements {
+                i_abc_a: [
+                    s.get(SensorId::CsA1).read(y.i_abc_a[0], t),
+                    s.get(SensorId::CsB1).read(y.i_abc_a[1], t),
+                    s.get(SensorId::CsC1).read(y.i_abc_a[2], t),
+                ],
+                theta_resolver_rad: s.get(SensorId::Resolver).read(y.theta_m_rad, t),
+                theta_rvdt1_rad: rvdt1,
+                supply_v: s.get(SensorId::Svs).read(y.v_bus_v, t),
+            };
+
+            if mon_sample {
+                let rvdt2 = self.sensors.get(SensorId::Rvdt2).read(y.theta_lever_rad, t);
+                let o = setup
+                    .olm
+                    .step(&mut self.olm, theta_demand, rvdt2, m.supply_v);
+                let i = setup
+                    .ilm
+                    .step(&mut self.ilm, theta_demand, rvdt2, m.supply_v);
+                if o.flag && self.olm_first_flag_s.is_none() {
+                    self.olm_first_flag_s = Some(t);
+                }
+                if i.flag && self.ilm_first_flag_s.is_none() {
+                    self.ilm_first_flag_s = Some(t);
+                }
+                let ts = &mut self.ts;
+                ts.time_s.push(t);
+                ts.theta_demand_rad.push(theta_demand);
+                ts.theta_surface_rad.push(y.theta_surface_rad);
+                ts.theta_lever_rad.push(y.theta_lever_rad);
+                ts.theta_rvdt1_rad.push(m.theta_rvdt1_rad);
+                ts.theta_rvdt2_rad.push(rvdt2);
+                ts.motor_speed_rad_s.push(y.omega_m_rad_s);
+                ts.i_a_a.push(y.i_abc_a[0]);
+                ts.i_b_a.push(y.i_abc_a[1]);
+                ts.i_c_a.push(y.i_abc_a[2]);
+                ts.supply_voltage_v.push(m.supply_v);
+                ts.hinge_moment_nm.push(y.hinge_moment_nm);
+                ts.olm_theta_rad.push(o.theta_rad);
+                ts.olm_u.push(o.u);
+                ts.olm_count.push(u32::from(o.count));
+                ts.olm_flag.push(o.flag);
+                ts.ilm_theta_rad.push(i.theta_rad);
+                ts.ilm_u.push(i.u);
+                ts.ilm_count.push(u32::from(i.count));
+                ts.ilm_flag.push(i.flag);
+            }
+
+            if k == n {
+                break;
+            }
+            let out = cfg.control.step(&mut self.con, &m, theta_demand);
+
+            match cfg.fidelity {
+                Fidelity::Averaged => {
+                    ema_plant::step(
+                        p,
+                        &mut self.plant,
+                        &avg,
+                        &self.faults,
+                        t_pwm,
+                        &mut self.ledger,
+                    );
+                    self.plant_steps += 1;
+                }
+                Fidelity::Switching => {
+                    self.switching_period(p, &duty_applied, t_pwm, t_dead, y.v_bus_v);
+                }
+            }
+            duty_applied = out.duty_abc;
+
+            if k % progress_every == 0 {
+                progress(k as f64 / n as f64);
+            }
+        }
+        progress(1.0);
+    }
+
+    /// One PWM period in switching fidelity: integrate between consecutive
+    /// edges of the three bridges, each interval with its bridge states.
+    fn switching_period(
+        &mut self,
+        p: &ema_plant::PlantParams,
+        duty: &[f64; 3],
+        t_pwm: f64,
+        t_dead: f64,
+        v_bus_v: f64,
+    ) {
+        let timings = duty.map(|d| BridgeTiming::new(d, t_pwm));
+        let events = Events::new(&timings, t_pwm, t_dead);
+        let mut t0 = 0.0;
+        for e in events.as_slice() {
+            let dt = e.t - t0;
+            if dt > 0.0 {
+                let mid = t0 + 0.5 * dt;
+                let i = self.plant.i_abc_a;
+                let bridges =
+                    [0, 1, 2].map(|k| bridge_state(&timings[k], mid, t_pwm, t_dead, i[k]));
+                ema_plant::step(
+                    p,
+                    &mut self.plant,
+                    &bridges,
+                    &self.faults,
+                    dt,
+                    &mut self.ledger,
+                );
+                self.plant_steps += 1;
+                t0 = e.t;
+            }
+            if let Some(phase) = e.edge_phase {
+                ema_plant::switching_edge(p, &self.plant, phase, v_bus_v, &mut self.ledger);
+            }
+        }
+    }
+
+    fn finish(mut self, cfg: &SimConfig, setup: &Setup, wall_s: f64) -> SimResult {
+        let stored_end = ema_plant::stored_energy_j(&cfg.plant, &self.plant, &self.faults);
+        let l = &mut self.ledger;
+        l.stored_change_j = stored_end - self.stored_start_j;
+        l.residual_j = l.supply_j
+            - (l.source_resistance_j
+                + l.copper_j
+                + l.conduction_j
+                + l.switching_j
+                + l.diode_j
+                + l.friction_j
+                + l.gearbox_j
+                + l.structural_damping_j
+                + l.load_work_j
+                + l.stored_change_j);
+        let simulated_s = setup.n_periods as f64 * setup.t_pwm_s;
+        SimResult {
+            timeseries: self.ts,
+            energy: self.ledger,
+            olm_first_flag_s: self.olm_first_flag_s,
+            ilm_first_flag_s: self.ilm_first_flag_s,
+            stats: RunStats {
+                simulated_s,
+                wall_s,
+                real_time_factor: if wall_s > 0.0 {
+                    simulated_s / wall_s
+                } else {
+                    f64::INFINITY
+                },
+                plant_steps: self.plant_steps,
+            },
+        }
+    }
+}
+
+fn timeseries_with_capacity(n: usize) -> Timeseries {
+    Timeseries {
+        time_s: Vec::with_capacity(n),
+        theta_demand_rad: Vec::with_capacity(n),
+        theta_surface_rad: Vec::with_capacity(n),
+        theta_lever_rad: Vec::with_capacity(n),
+        theta_rvdt1_rad: Vec::with_capacity(n),
+        theta_rvdt2_rad: Vec::with_capacity(n),
+        motor_speed_rad_s: Vec::with_capacity(n),
+        i_a_a: Vec::with_capacity(n),
+        i_b_a: Vec::with_capacity(n),
+        i_c_a: Vec::with_capacity(n),
+        supply_voltage_v: Vec::with_capacity(n),
+        hinge_moment_nm: Vec::with_capacity(n),
+        olm_theta_rad: Vec::with_capacity(n),
+        olm_u: Vec::with_capacity(n),
+        olm_count: Vec::with_capacity(n),
+        olm_flag: Vec::with_capacity(n),
+        ilm_theta_rad: Vec::with_capacity(n),
+        ilm_u: Vec::with_capacity(n),
+        ilm_count: Vec::with_capacity(n),
+        ilm_flag: Vec::with_capacity(n),
+    }
+}

@@ -1,0 +1,190 @@
+//! The sensor channels of the loop: each sensor's error model (from the
+//! plant), its own noise stream, and its fault state.
+//!
+//! Noise: one ChaCha8 stream per sensor, all keyed by the run's seed and
+//! told apart by the stream number (the sensor's index in
+//! [`SensorId::ALL`]), so adding a sensor or sampling one more often never
+//! shifts the draws of another. A draw is taken at every reading, faulted or
+//! not, so a fault does not shift later noise either.
+
+use crate::SensorId;
+use ema_plant::SensorParams;
+use rand_chacha::ChaCha8Rng;
+use rand_core::SeedableRng;
+use rand_distr::{Distribution, StandardNormal};
+
+/// One sensor of the loop.
+#[derive(Debug, Clone)]
+pub(crate) struct Channel {
+    params: SensorParams,
+    rng: ChaCha8Rng,
+    /// Sum of the injected biases, sensor unit.
+    fault_bias: f64,
+    /// Reads zero (signal lost).
+    open: bool,
+    /// Frozen at the first reading after the stuck fault.
+    stuck: bool,
+    stuck_value: Option<f64>,
+}
+
+impl Channel {
+    fn new(params: SensorParams, seed: u64, stream: u64) -> Self {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        rng.set_stream(stream);
+        Self {
+            params,
+            rng,
+            fault_bias: 0.0,
+            open: false,
+            stuck: false,
+            stuck_value: None,
+        }
+    }
+
+    /// The reading of the measurand `true_value` at time `t_s`: the plant's
+    /// error model (bias, drift, noise, range, quantisation), then the
+    /// injected faults (bias added, stuck at its first faulted reading, open
+    /// reads 0).
+    #[inline]
+    pub fn read(&mut self, true_value: f64, t_s: f64) -> f64 {
+        let n: f64 = StandardNormal.sample(&mut self.rng);
+        let y = self.params.measure(true_value, t_s, n) + self.fault_bias;
+        if self.open {
+            return 0.0;
+        }
+        if self.stuck {
+            return *self.stuck_value.get_or_insert(y);
+        }
+        y
+    }
+}
+
+/// All fourteen sensors, indexed as [`SensorId::ALL`].
+#[derive(Debug, Clone)]
+pub(crate) struct SensorBank {
+    ch: [Channel; 14],
+}
+
+fn index(id: SensorId) -> usize {
+    SensorId::ALL
+        .iter()
+        .position(|&s| s == id)
+        .unwrap_or_default()
+}
+
+fn params_of(p: &ema_plant::SensorsParams, id: SensorId) -> SensorParams {
+    match id {
+        SensorId::Svs => p.svs,
+        SensorId::Ts => p.ts,
+        SensorId::CsA1 => p.cs_a1,
+        SensorId::CsB1 => p.cs_b1,
+        SensorId::CsC1 => p.cs_c1,
+        SensorId::CsA2 => p.cs_a2,
+        SensorId::CsB2 => p.cs_b2,
+        SensorId::CsC2 => p.cs_c2,
+        SensorId::VsA => p.vs_a,
+        SensorId::VsB => p.vs_b,
+        SensorId::VsC => p.vs_c,
+        SensorId::Resolver => p.resolver,
+        SensorId::Rvdt1 => p.rvdt1,
+        SensorId::Rvdt2 => p.rvdt2,
+    }
+}
+
+impl SensorBank {
+    /// The sensors of `p`, with noise streams keyed by `seed`.
+    pub fn new(p: &ema_plant::SensorsParams, seed: u64) -> Self {
+        Self {
+            ch: SensorId::ALL.map(|id| Channel::new(params_of(p, id), seed, index(id) as u64)),
+        }
+    }
+
+    /// The channel of a sensor.
+    #[inline]
+    pub fn get(&mut self, id: SensorId) -> &mut Channel {
+        &mut self.ch[index_fast(id)]
+    }
+
+    /// Adds a bias fault, sensor unit.
+    pub fn add_bias(&mut self, id: SensorId, bias: f64) {
+        self.get(id).fault_bias += bias;
+    }
+
+    /// Freezes the sensor at its next reading.
+    pub fn set_stuck(&mut self, id: SensorId) {
+        let c = self.get(id);
+        if !c.stuck {
+            c.stuck = true;
+            c.stuck_value = None;
+        }
+    }
+
+    /// The sensor's signal is lost: it reads 0.
+    pub fn set_open(&mut self, id: SensorId) {
+        self.get(id).open = true;
+    }
+}
+
+/// Index of a sensor in [`SensorId::ALL`], without a search.
+#[inline]
+fn index_fast(id: SensorId) -> usize {
+    match id {
+        SensorId::Svs => 0,
+        SensorId::Ts => 1,
+        SensorId::CsA1 => 2,
+        SensorId::CsB1 => 3,
+        SensorId::CsC1 => 4,
+        SensorId::CsA2 => 5,
+        SensorId::CsB2 => 6,
+        SensorId::CsC2 => 7,
+        SensorId::VsA => 8,
+        SensorId::VsB => 9,
+        SensorId::VsC => 10,
+        SensorId::Resolver => 11,
+        SensorId::Rvdt1 => 12,
+        SensorId::Rvdt2 => 13,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fast_index_matches_all() {
+        for id in SensorId::ALL {
+            assert_eq!(index(id), index_fast(id));
+        }
+    }
+
+    #[test]
+    fn streams_are_independent_of_each_other() {
+        let p = ema_plant::SensorsParams::default();
+        let mut a = SensorBank::new(&p, 7);
+        let mut b = SensorBank::new(&p, 7);
+        // Reading RVDT1 many times in bank a does not change RVDT2's draws.
+        for _ in 0..100 {
+            a.get(SensorId::Rvdt1).read(0.1, 0.0);
+        }
+        for _ in 0..10 {
+            let x = a.get(SensorId::Rvdt2).read(0.1, 0.0);
+            let y = b.get(SensorId::Rvdt2).read(0.1, 0.0);
+            assert_eq!(x.to_bits(), y.to_bits());
+        }
+    }
+
+    #[test]
+    fn faults_act_on_the_reading() {
+        let p = ema_plant::SensorsParams::default();
+        let mut s = SensorBank::new(&p, 1);
+        s.add_bias(SensorId::Svs, 2.0);
+        let r = s.get(SensorId::Svs).read(28.0, 0.0);
+        assert!((r - 30.0).abs() < 0.5);
+        s.set_stuck(SensorId::Rvdt2);
+        let first = s.get(SensorId::Rvdt2).read(0.1, 0.0);
+        let later = s.get(SensorId::Rvdt2).read(0.3, 1.0);
+        assert_eq!(first, later);
+        s.set_open(SensorId::CsA1);
+        assert_eq!(s.get(SensorId::CsA1).read(1.0, 0.0), 0.0);
+    }
+}

@@ -1,0 +1,134 @@
+//! Each fault does what it should in closed loop: an open coil carries no
+//! current; a shorted coil carries a current driven by its back-EMF and
+//! brakes the motor; a jam holds the lever; a degraded magnet gives a
+//! slower acceleration.
+
+mod common;
+use common::*;
+use ema_sim::{Fault, FaultKind, FaultSchedule, Fidelity, Phase, SimResult};
+
+fn one(time_s: f64, kind: FaultKind) -> FaultSchedule {
+    [Fault { time_s, kind }].into_iter().collect()
+}
+
+fn rows_after(r: &SimResult, t: f64) -> impl Iterator<Item = usize> + '_ {
+    (0..r.timeseries.len()).filter(move |&k| r.timeseries.time_s[k] >= t)
+}
+
+#[test]
+fn open_coil_carries_no_current() {
+    let prof = normal_manoeuvre();
+    for fid in [Fidelity::Averaged, Fidelity::Switching] {
+        let t_f = 0.75; // during the first move
+        let r = run_with(
+            &config(fid),
+            &prof,
+            &one(t_f, FaultKind::OpenCoil { phase: Phase::A }),
+            2.0,
+        );
+        let ts = &r.timeseries;
+        let before = (0..ts.len())
+            .filter(|&k| ts.time_s[k] < t_f)
+            .map(|k| ts.i_a_a[k].abs())
+            .fold(0.0, f64::max);
+        assert!(before > 0.05, "phase a carried current before the fault");
+        for k in rows_after(&r, t_f) {
+            assert_eq!(
+                ts.i_a_a[k],
+                0.0,
+                "{}: open coil current at {}",
+                fid.as_str(),
+                ts.time_s[k]
+            );
+        }
+        // The other two coils still move the actuator.
+        let moved = rows_after(&r, t_f)
+            .map(|k| ts.i_b_a[k].abs())
+            .fold(0.0, f64::max);
+        assert!(moved > 0.05);
+    }
+}
+
+#[test]
+fn shorted_coil_carries_current_and_brakes() {
+    let mut cfg = config(Fidelity::Averaged);
+    cfg.plant.aero.dynamic_pressure_pa = 0.0;
+    let prof = step_profile(-0.45, 0.45, 0.05, 1.6);
+    let healthy = run(&cfg, &prof, 1.6);
+    let shorted = run_with(
+        &cfg,
+        &prof,
+        &one(0.0, FaultKind::ShortCoil { phase: Phase::B }),
+        1.6,
+    );
+    let cruise = |r: &SimResult| {
+        let ts = &r.timeseries;
+        let v: Vec<f64> = (0..ts.len())
+            .filter(|&k| ts.theta_lever_rad[k].abs() < 0.15)
+            .map(|k| ts.motor_speed_rad_s[k])
+            .collect();
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    let (w_h, w_s) = (cruise(&healthy), cruise(&shorted));
+    let i_short = (0..shorted.timeseries.len())
+        .filter(|&k| shorted.timeseries.theta_lever_rad[k].abs() < 0.15)
+        .map(|k| shorted.timeseries.i_b_a[k].abs())
+        .fold(0.0, f64::max);
+    println!(
+        "cruise motor speed healthy {w_h:.2} rad/s, one coil shorted {w_s:.2} rad/s; shorted-coil current peak {i_short:.3} A"
+    );
+    assert!(
+        i_short > 0.5,
+        "the shorted coil carries its back-EMF-driven current"
+    );
+    assert!(w_s < 0.97 * w_h, "the short brakes the motor");
+}
+
+#[test]
+fn jam_holds_the_lever() {
+    let prof = normal_manoeuvre();
+    let t_jam = 0.75; // during the first move
+    let r = run_with(
+        &config(Fidelity::Averaged),
+        &prof,
+        &one(t_jam, FaultKind::Jam),
+        2.0,
+    );
+    let ts = &r.timeseries;
+    let held: Vec<f64> = rows_after(&r, t_jam + 0.004)
+        .map(|k| ts.theta_lever_rad[k])
+        .collect();
+    let spread = held.iter().cloned().fold(f64::MIN, f64::max)
+        - held.iter().cloned().fold(f64::MAX, f64::min);
+    assert!(spread < 1e-9, "lever moved by {spread} rad while jammed");
+    // ... while the demand moved on.
+    let k_end = ts.len() - 1;
+    assert!((ts.theta_demand_rad[k_end] - held[0]).abs() > 0.01);
+}
+
+#[test]
+fn degraded_magnet_accelerates_slower() {
+    let mut cfg = config(Fidelity::Averaged);
+    cfg.plant.aero.dynamic_pressure_pa = 0.0;
+    let prof = step_profile(-0.2, 0.2, 0.1 - 2e-9, 0.3);
+    let healthy = run(&cfg, &prof, 0.3);
+    let magnet = run_with(
+        &cfg,
+        &prof,
+        &one(0.0, FaultKind::Magnet { remaining: 0.6 }),
+        0.3,
+    );
+    // Motor speed 4 ms into the move: still accelerating at the current limit.
+    let k = (0.104 / 0.004_f64).round() as usize;
+    let (w_h, w_m) = (
+        healthy.timeseries.motor_speed_rad_s[k],
+        magnet.timeseries.motor_speed_rad_s[k],
+    );
+    println!(
+        "motor speed 4 ms into the move: healthy {w_h:.2} rad/s, magnet at 60 % {w_m:.2} rad/s"
+    );
+    assert!(
+        w_m < 0.75 * w_h && w_m > 0.4 * w_h,
+        "acceleration should scale about with the flux: {w_m} vs {w_h}"
+    );
+}

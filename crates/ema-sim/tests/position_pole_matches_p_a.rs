@@ -1,0 +1,64 @@
+//! The closed loop on small position steps matches the reduced model of
+//! equations (2)-(6): the fitted position pole is within 10 % of
+//! `p_a = 41.469 rad/s`.
+//!
+//! Fit: the equivalent first-order pole `p = step / integral(error dt)`.
+//! For the reduced model with ideal current tracking,
+//! `theta'' + p_v theta' + p_v p_a theta = p_v p_a theta_d`, the area under
+//! the error of a step response is exactly `step / p_a` (the sum of the
+//! loop's time constants, `p_v / (p_v p_a)`), whatever `p_v`; the CON
+//! lane's sampling and delays add their latency to it. The error is taken
+//! to the settled
+//! position (the proportional loops leave a small static offset from the
+//! motor friction). The demand steps just before a position-loop sample, so
+//! the area measures the loop, not the wait for the next sample.
+
+mod common;
+use common::*;
+use ema_sim::Fidelity;
+
+/// The fitted pole of one step response from `theta0` by `step` at 0.1 s.
+fn fitted_pole(theta0: f64, step: f64) -> f64 {
+    let cfg = config(Fidelity::Averaged);
+    let t_step = 0.1;
+    let t_end = 0.5;
+    let prof = step_profile(theta0, theta0 + step, t_step - 2e-9, t_end);
+    let r = run(&cfg, &prof, t_end);
+    let ts = &r.timeseries;
+    let n = ts.len();
+    let settled: f64 = ts.theta_lever_rad[n - 25..].iter().sum::<f64>() / 25.0;
+    let start: f64 = {
+        let k0 = (t_step / 0.004) as usize;
+        ts.theta_lever_rad[k0 - 5..k0].iter().sum::<f64>() / 5.0
+    };
+    let moved = settled - start;
+    assert!(
+        (moved - step).abs() < 0.1 * step.abs(),
+        "moved {moved} for a step {step}"
+    );
+    // Trapezoidal area of the normalised error from the step instant.
+    let mut area = 0.0;
+    for k in 0..n - 1 {
+        let (t0, t1) = (ts.time_s[k], ts.time_s[k + 1]);
+        if t0 < t_step - 1e-9 {
+            continue;
+        }
+        let e0 = (settled - ts.theta_lever_rad[k]) / moved;
+        let e1 = (settled - ts.theta_lever_rad[k + 1]) / moved;
+        area += 0.5 * (e0 + e1) * (t1 - t0);
+    }
+    1.0 / area
+}
+
+#[test]
+fn fitted_position_pole_is_within_10_percent_of_p_a() {
+    let p_a = 41.469;
+    for (theta0, step) in [(0.0, 0.005), (0.1, -0.005), (-0.2, 0.008)] {
+        let p = fitted_pole(theta0, step);
+        println!("step {step} rad from {theta0} rad: fitted pole {p:.2} rad/s (p_a {p_a})");
+        assert!(
+            ((p - p_a) / p_a).abs() < 0.10,
+            "fitted pole {p} vs p_a {p_a}"
+        );
+    }
+}

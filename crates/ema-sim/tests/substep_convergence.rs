@@ -1,0 +1,39 @@
+//! Halving the plant's integration sub-step (averaged fidelity, 50 us,
+//! one sub-step per PWM period, against 25 us and 12.5 us) changes the
+//! lever position by less than 20 urad at any MON sample over a normal
+//! manoeuvre (0.002 % of the full stroke; one RVDT count is 18 urad).
+
+mod common;
+use common::*;
+use ema_sim::Fidelity;
+
+fn lever_with_substep(h_s: f64) -> Vec<f64> {
+    let mut cfg = config(Fidelity::Averaged);
+    cfg.plant.solver.max_substep_s = h_s;
+    let prof = normal_manoeuvre();
+    run(&cfg, &prof, prof.duration_s())
+        .timeseries
+        .theta_lever_rad
+}
+
+#[test]
+fn halving_the_substep_changes_the_position_by_less_than_20_urad() {
+    let a = lever_with_substep(50e-6);
+    let b = lever_with_substep(25e-6);
+    let c = lever_with_substep(12.5e-6);
+    let max_ab = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    let max_bc = b
+        .iter()
+        .zip(&c)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    println!(
+        "max |theta(50 us) - theta(25 us)| = {max_ab:.3e} rad; max |theta(25 us) - theta(12.5 us)| = {max_bc:.3e} rad"
+    );
+    assert!(max_ab < 20e-6, "{max_ab}");
+    assert!(max_bc < 20e-6, "{max_bc}");
+}

@@ -1,10 +1,50 @@
-//! `ema monitor`.
+//! `ema monitor`: the OLM and the ILM on a recorded log.
+
+use std::io;
+use std::path::PathBuf;
+
+use anyhow::Context;
+use ema_campaign::config::EmaConfig;
+use ema_campaign::monitor_log::{self, LogError};
 
 /// Arguments of `ema monitor`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Monitor log (CSV): a header with the columns time_s,
+    /// theta_demand_rad, theta_feedback_rad, supply_voltage_v in any order
+    /// (others ignored), then one row per monitor sample, spaced by t_m.
+    #[arg(long, value_name = "LOG.csv")]
+    pub input: PathBuf,
+    /// Output CSV, written atomically; standard output when absent.
+    #[arg(long, value_name = "OUT.csv")]
+    pub output: Option<PathBuf>,
+    /// Configuration (TOML) whose [monitor] section sets the monitors'
+    /// parameters; missing keys take the defaults of Table 1.
+    #[arg(long, value_name = "FILE.toml")]
+    pub config: Option<PathBuf>,
+}
 
-/// Runs `ema monitor`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`ema monitor` is not built yet")
+/// Runs `ema monitor`: one output row per input row, then one summary line
+/// per monitor on standard error.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let monitors = match &args.config {
+        Some(path) => {
+            EmaConfig::load(path)?
+                .resolve()
+                .with_context(|| path.display().to_string())?
+                .monitor
+        }
+        None => EmaConfig::default().resolve()?.monitor,
+    };
+    let summary = match &args.output {
+        Some(output) => monitor_log::run_to_file(&args.input, output, &monitors)?,
+        None => match monitor_log::run_to_writer(&args.input, &monitors, io::stdout().lock()) {
+            // The reader of standard output has gone (`| head`): stop quietly.
+            Err(LogError::Write(e)) if e.kind() == io::ErrorKind::BrokenPipe => return Ok(()),
+            other => other?,
+        },
+    };
+    eprintln!("OLM: {}", summary.olm);
+    eprintln!("ILM: {}", summary.ilm);
+    Ok(())
 }

@@ -1,0 +1,666 @@
+//! The monitors on a recorded log: read a monitor log CSV, run the OLM and
+//! the ILM on every row, write one output row per input row.
+//!
+//! Input: a header row holding at least the columns of [`INPUT_COLUMNS`], in
+//! any order (other columns are ignored), then one row per monitor sample.
+//! The spacing of `time_s` must be the monitor sample time `t_m` within 1 %
+//! and time must increase. The literal samples `NaN`, `inf` and `-inf` are
+//! accepted and handled as the monitor library handles them (an exceedance,
+//! the prediction held).
+//!
+//! Output: the columns of [`OUTPUT_HEADER`]: flags as 0/1, counters as
+//! integers, floats in Rust's shortest round-trip form, so each reads back
+//! to the same `f64`.
+//!
+//! The log streams through: memory use does not grow with its length, and
+//! the row loop does not allocate.
+
+use std::fs::File;
+use std::io::{self, Read, Write};
+use std::path::{Path, PathBuf};
+
+use ema_monitor::{PtmOutput, PtmState};
+
+use crate::config::Monitors;
+use crate::fsio::{FileError, write_atomic};
+
+/// The input columns the monitors need, by name.
+pub const INPUT_COLUMNS: [&str; 4] = [
+    "time_s",
+    "theta_demand_rad",
+    "theta_feedback_rad",
+    "supply_voltage_v",
+];
+
+/// The header of the output CSV.
+pub const OUTPUT_HEADER: &str =
+    "time_s,olm_theta_rad,olm_u,olm_count,olm_flag,ilm_theta_rad,ilm_u,ilm_count,ilm_flag";
+
+/// Allowed relative deviation of the sample spacing from `t_m`.
+pub const SPACING_TOLERANCE: f64 = 0.01;
+
+/// A log that cannot be monitored, or an output that cannot be written.
+/// Every input error names the file, and the line and column where it
+/// can. Each message is complete in itself (it includes its cause), so the
+/// cause is not also chained as `source()`.
+#[derive(Debug, thiserror::Error)]
+pub enum LogError {
+    /// The input cannot be opened or read.
+    #[error("{}: {cause}", path.display())]
+    Read {
+        /// The input file.
+        path: PathBuf,
+        /// Why.
+        cause: io::Error,
+    },
+    /// The CSV itself is malformed (for instance a row with a different
+    /// number of fields); the message gives the line.
+    #[error("{}: {cause}", path.display())]
+    Csv {
+        /// The input file.
+        path: PathBuf,
+        /// Where and why.
+        cause: csv::Error,
+    },
+    /// The header lacks a column the monitors need.
+    #[error("{}, line 1: missing column `{column}`", path.display())]
+    MissingColumn {
+        /// The input file.
+        path: PathBuf,
+        /// The column.
+        column: &'static str,
+    },
+    /// The header names a needed column twice.
+    #[error("{}, line 1: column `{column}` appears twice", path.display())]
+    DuplicateColumn {
+        /// The input file.
+        path: PathBuf,
+        /// The column.
+        column: &'static str,
+    },
+    /// A field is not a number.
+    #[error("{}, line {line}, column {index} (`{column}`): `{value}` is not a number", path.display())]
+    NotANumber {
+        /// The input file.
+        path: PathBuf,
+        /// Line, from 1 (the header).
+        line: u64,
+        /// Column, from 1.
+        index: usize,
+        /// Column name.
+        column: &'static str,
+        /// The field as written.
+        value: String,
+    },
+    /// A time stamp is NaN or infinite.
+    #[error("{}, line {line}, column {index} (`time_s`): time must be finite, got `{value}`", path.display())]
+    NonFiniteTime {
+        /// The input file.
+        path: PathBuf,
+        /// Line, from 1 (the header).
+        line: u64,
+        /// Column, from 1.
+        index: usize,
+        /// The time as read.
+        value: f64,
+    },
+    /// Time does not increase.
+    #[error(
+        "{}, line {line}, column {index} (`time_s`): time does not increase ({previous_s} s, then {time_s} s)",
+        path.display()
+    )]
+    NotIncreasing {
+        /// The input file.
+        path: PathBuf,
+        /// Line, from 1 (the header).
+        line: u64,
+        /// Column, from 1.
+        index: usize,
+        /// The previous time, s.
+        previous_s: f64,
+        /// This time, s.
+        time_s: f64,
+    },
+    /// The sample spacing is not `t_m` within 1 %: a gap in the log, or a
+    /// log recorded at another rate.
+    #[error(
+        "{}, line {line}, column {index} (`time_s`): sample spacing {spacing_s} s ({previous_s} s to {time_s} s) \
+         is not the monitor sample time t_m = {t_m_s} s within 1 %",
+        path.display()
+    )]
+    Spacing {
+        /// The input file.
+        path: PathBuf,
+        /// Line, from 1 (the header).
+        line: u64,
+        /// Column, from 1.
+        index: usize,
+        /// The previous time, s.
+        previous_s: f64,
+        /// This time, s.
+        time_s: f64,
+        /// The spacing found, s.
+        spacing_s: f64,
+        /// The monitor sample time, s.
+        t_m_s: f64,
+    },
+    /// The output cannot be written.
+    #[error("cannot write the output: {0}")]
+    Write(io::Error),
+    /// The output file cannot be written.
+    #[error("cannot write the output: {0}")]
+    WriteFile(FileError),
+}
+
+/// The first sample at which a monitor's flag rose.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlagEvent {
+    /// Its `time_s`, s.
+    pub time_s: f64,
+    /// Its line in the input, from 1 (the header).
+    pub line: u64,
+    /// Its index among the samples, from 0.
+    pub sample: u64,
+}
+
+/// What one monitor did over the log.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MonitorSummary {
+    /// When the flag first rose, if it did.
+    pub first_flag: Option<FlagEvent>,
+    /// Highest counter value over the log.
+    pub peak_count: u16,
+    /// The monitor's counter threshold `lat`.
+    pub lat: u16,
+}
+
+impl std::fmt::Display for MonitorSummary {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.first_flag {
+            Some(e) => write!(
+                f,
+                "fault detected at time_s = {} (line {}, sample {})",
+                e.time_s, e.line, e.sample
+            ),
+            None => write!(
+                f,
+                "no fault detected (counter peak {} of lat = {})",
+                self.peak_count, self.lat
+            ),
+        }
+    }
+}
+
+/// What both monitors did over the log.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LogSummary {
+    /// Samples (data rows) read.
+    pub samples: u64,
+    /// Samples with a non-finite demand, feedback or supply.
+    pub bad_samples: u64,
+    /// The OLM.
+    pub olm: MonitorSummary,
+    /// The ILM.
+    pub ilm: MonitorSummary,
+}
+
+/// Runs the monitors on the log `input` and writes the output to `out`
+/// (for instance standard output). On an input error, the rows before it
+/// have already been written.
+pub fn run_to_writer<W: Write>(
+    input: &Path,
+    monitors: &Monitors<f64>,
+    mut out: W,
+) -> Result<LogSummary, LogError> {
+    let file = open(input)?;
+    let summary = process(file, input, monitors, &mut out)?;
+    out.flush().map_err(LogError::Write)?;
+    Ok(summary)
+}
+
+/// Runs the monitors on the log `input` and writes the output file
+/// `output` atomically: on any error it is left as it was.
+pub fn run_to_file(
+    input: &Path,
+    output: &Path,
+    monitors: &Monitors<f64>,
+) -> Result<LogSummary, LogError> {
+    let file = open(input)?;
+    let mut outcome = None;
+    let written = write_atomic(output, |w| match process(file, input, monitors, w) {
+        Ok(summary) => {
+            outcome = Some(Ok(summary));
+            Ok(())
+        }
+        Err(LogError::Write(e)) => Err(e),
+        Err(e) => {
+            outcome = Some(Err(e));
+            Err(io::Error::other("the input log is invalid"))
+        }
+    });
+    match (written, outcome) {
+        (_, Some(Err(e))) => Err(e),
+        (Err(e), _) => Err(LogError::WriteFile(e)),
+        (Ok(()), Some(Ok(summary))) => Ok(summary),
+        (Ok(()), None) => Err(LogError::Write(io::Error::other(
+            "the output was not written",
+        ))),
+    }
+}
+
+fn open(input: &Path) -> Result<File, LogError> {
+    File::open(input).map_err(|cause| LogError::Read {
+        path: input.to_path_buf(),
+        cause,
+    })
+}
+
+/// Flush threshold of the output buffer, bytes.
+const OUT_CHUNK: usize = 1 << 16;
+
+/// Reads the log from `reader` (named `path` in errors), runs both monitors
+/// and writes the output CSV to `out`.
+pub fn process<R: Read, W: Write + ?Sized>(
+    reader: R,
+    path: &Path,
+    monitors: &Monitors<f64>,
+    out: &mut W,
+) -> Result<LogSummary, LogError> {
+    let csv_err = |cause| LogError::Csv {
+        path: path.to_path_buf(),
+        cause,
+    };
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .trim(csv::Trim::Headers)
+        .buffer_capacity(OUT_CHUNK)
+        .from_reader(reader);
+    let columns = locate_columns(rdr.byte_headers().map_err(csv_err)?, path)?;
+    let t_m = monitors.t_m();
+    let (olm, ilm) = (&monitors.olm, &monitors.ilm);
+    let (mut olm_state, mut ilm_state) = (PtmState::default(), PtmState::default());
+    let mut summary = LogSummary {
+        samples: 0,
+        bad_samples: 0,
+        olm: MonitorSummary {
+            first_flag: None,
+            peak_count: 0,
+            lat: olm.fdl.lat(),
+        },
+        ilm: MonitorSummary {
+            first_flag: None,
+            peak_count: 0,
+            lat: ilm.fdl.lat(),
+        },
+    };
+    let mut buf = Vec::with_capacity(OUT_CHUNK + 512);
+    buf.extend_from_slice(OUTPUT_HEADER.as_bytes());
+    buf.push(b'\n');
+    let mut record = csv::ByteRecord::new();
+    let mut previous_s: Option<f64> = None;
+    while rdr.read_byte_record(&mut record).map_err(csv_err)? {
+        let line = record.position().map_or(0, |p| p.line());
+        let field = |i: usize| parse_field(&record, columns[i], INPUT_COLUMNS[i], line, path);
+        let time_s = field(0)?;
+        check_time(time_s, previous_s, t_m, line, columns[0] + 1, path)?;
+        previous_s = Some(time_s);
+        let (demand, feedback, supply) = (field(1)?, field(2)?, field(3)?);
+        let o = olm.step(&mut olm_state, demand, feedback, supply);
+        let i = ilm.step(&mut ilm_state, demand, feedback, supply);
+        let sample = summary.samples;
+        summary.samples += 1;
+        summary.bad_samples +=
+            u64::from(!(demand.is_finite() && feedback.is_finite() && supply.is_finite()));
+        for (s, out) in [(&mut summary.olm, &o), (&mut summary.ilm, &i)] {
+            s.peak_count = s.peak_count.max(out.count);
+            if out.flag && s.first_flag.is_none() {
+                s.first_flag = Some(FlagEvent {
+                    time_s,
+                    line,
+                    sample,
+                });
+            }
+        }
+        write_row(&mut buf, time_s, &o, &i).map_err(LogError::Write)?;
+        if buf.len() >= OUT_CHUNK {
+            out.write_all(&buf).map_err(LogError::Write)?;
+            buf.clear();
+        }
+    }
+    out.write_all(&buf).map_err(LogError::Write)?;
+    Ok(summary)
+}
+
+/// The index of each of [`INPUT_COLUMNS`] in the header.
+fn locate_columns(header: &csv::ByteRecord, path: &Path) -> Result<[usize; 4], LogError> {
+    let mut found = [None; 4];
+    for (index, name) in header.iter().enumerate() {
+        let name = name.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(name);
+        if let Some(c) = INPUT_COLUMNS.iter().position(|c| c.as_bytes() == name) {
+            if found[c].is_some() {
+                return Err(LogError::DuplicateColumn {
+                    path: path.to_path_buf(),
+                    column: INPUT_COLUMNS[c],
+                });
+            }
+            found[c] = Some(index);
+        }
+    }
+    let mut columns = [0; 4];
+    for (c, f) in found.iter().enumerate() {
+        columns[c] = f.ok_or_else(|| LogError::MissingColumn {
+            path: path.to_path_buf(),
+            column: INPUT_COLUMNS[c],
+        })?;
+    }
+    Ok(columns)
+}
+
+/// Parses one field as `f64` (`str::parse`: accepts `NaN`, `inf`, `-inf`),
+/// surrounding blanks allowed.
+#[inline]
+fn parse_field(
+    record: &csv::ByteRecord,
+    index: usize,
+    column: &'static str,
+    line: u64,
+    path: &Path,
+) -> Result<f64, LogError> {
+    let raw = record.get(index).unwrap_or(b"");
+    std::str::from_utf8(raw.trim_ascii())
+        .ok()
+        .and_then(|s| s.parse::<f64>().ok())
+        .ok_or_else(|| LogError::NotANumber {
+            path: path.to_path_buf(),
+            line,
+            index: index + 1,
+            column,
+            value: String::from_utf8_lossy(raw).into_owned(),
+        })
+}
+
+/// Time must be finite, increase, and advance by `t_m` within 1 %.
+#[inline]
+fn check_time(
+    time_s: f64,
+    previous_s: Option<f64>,
+    t_m: f64,
+    line: u64,
+    index: usize,
+    path: &Path,
+) -> Result<(), LogError> {
+    if !time_s.is_finite() {
+        return Err(LogError::NonFiniteTime {
+            path: path.to_path_buf(),
+            line,
+            index,
+            value: time_s,
+        });
+    }
+    let Some(previous_s) = previous_s else {
+        return Ok(());
+    };
+    let spacing_s = time_s - previous_s;
+    if spacing_s <= 0.0 {
+        return Err(LogError::NotIncreasing {
+            path: path.to_path_buf(),
+            line,
+            index,
+            previous_s,
+            time_s,
+        });
+    }
+    if (spacing_s - t_m).abs() > SPACING_TOLERANCE * t_m {
+        return Err(LogError::Spacing {
+            path: path.to_path_buf(),
+            line,
+            index,
+            previous_s,
+            time_s,
+            spacing_s,
+            t_m_s: t_m,
+        });
+    }
+    Ok(())
+}
+
+/// Appends one output row. Floats use `{}`, Rust's shortest representation
+/// that reads back to the same `f64`; no allocation once `buf` has room.
+#[inline]
+fn write_row(
+    buf: &mut Vec<u8>,
+    time_s: f64,
+    o: &PtmOutput<f64>,
+    i: &PtmOutput<f64>,
+) -> io::Result<()> {
+    write!(buf, "{time_s},{},{},", o.theta_rad, o.u)?;
+    push_u16(buf, o.count);
+    buf.extend_from_slice(if o.flag { b",1," } else { b",0," });
+    write!(buf, "{},{},", i.theta_rad, i.u)?;
+    push_u16(buf, i.count);
+    buf.extend_from_slice(if i.flag { b",1\n" } else { b",0\n" });
+    Ok(())
+}
+
+/// Appends the decimal digits of `n`.
+#[inline]
+fn push_u16(buf: &mut Vec<u8>, n: u16) {
+    let mut digits = [0u8; 5];
+    let mut k = digits.len();
+    let mut n = n;
+    loop {
+        k -= 1;
+        digits[k] = b'0' + (n % 10) as u8;
+        n /= 10;
+        if n == 0 {
+            break;
+        }
+    }
+    buf.extend_from_slice(&digits[k..]);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ema_monitor::{IlmPtm, OlmPtm};
+
+    fn table1() -> Monitors<f64> {
+        Monitors {
+            olm: OlmPtm::table1(),
+            ilm: IlmPtm::table1(),
+        }
+    }
+
+    fn run(text: &str) -> Result<(LogSummary, String), LogError> {
+        let mut out = Vec::new();
+        let s = process(text.as_bytes(), Path::new("log.csv"), &table1(), &mut out)?;
+        Ok((s, String::from_utf8(out).unwrap()))
+    }
+
+    #[test]
+    fn columns_in_any_order_others_ignored() {
+        let text = "supply_voltage_v,extra,theta_feedback_rad,time_s,theta_demand_rad\n\
+                    28,x,0.1,0.000,0.3\n28,y,0.1,0.004,0.3\n";
+        let (s, out) = run(text).unwrap();
+        assert_eq!(s.samples, 2);
+        let lines: Vec<&str> = out.lines().collect();
+        assert_eq!(lines[0], OUTPUT_HEADER);
+        // The first sample starts at the feedback: u = 0.
+        assert_eq!(lines[1], "0,0.1,0,0,0,0.1,0,0,0");
+        // Compare with the library on the same inputs.
+        let m = table1();
+        let (mut so, mut si) = (PtmState::default(), PtmState::default());
+        m.olm.step(&mut so, 0.3, 0.1, 28.0);
+        m.ilm.step(&mut si, 0.3, 0.1, 28.0);
+        let (o, i) = (
+            m.olm.step(&mut so, 0.3, 0.1, 28.0),
+            m.ilm.step(&mut si, 0.3, 0.1, 28.0),
+        );
+        let f: Vec<&str> = lines[2].split(',').collect();
+        assert_eq!(f[0].parse::<f64>().unwrap(), 0.004);
+        assert_eq!(
+            f[1].parse::<f64>().unwrap().to_bits(),
+            o.theta_rad.to_bits()
+        );
+        assert_eq!(f[2].parse::<f64>().unwrap().to_bits(), o.u.to_bits());
+        assert_eq!(f[3], o.count.to_string());
+        assert_eq!(
+            f[5].parse::<f64>().unwrap().to_bits(),
+            i.theta_rad.to_bits()
+        );
+        assert_eq!(f[6].parse::<f64>().unwrap().to_bits(), i.u.to_bits());
+    }
+
+    #[test]
+    fn non_finite_samples_are_accepted() {
+        let text = "time_s,theta_demand_rad,theta_feedback_rad,supply_voltage_v\n\
+                    0,0,0,28\n0.004,NaN,0,28\n0.008,0,inf,28\n0.012,0,0,-inf\n0.016, 0 ,0,28\n";
+        let (s, out) = run(text).unwrap();
+        assert_eq!((s.samples, s.bad_samples), (5, 3));
+        let lines: Vec<&str> = out.lines().collect();
+        assert_eq!(lines[2], "0.004,0,NaN,2,0,0,NaN,2,0");
+        assert_eq!(lines[4], "0.012,0,NaN,6,0,0,NaN,6,0");
+        assert_eq!(lines[5], "0.016,0,0,5,0,0,0,5,0");
+        assert_eq!(s.olm.peak_count, 6);
+        assert_eq!(
+            s.olm.to_string(),
+            "no fault detected (counter peak 6 of lat = 40)"
+        );
+    }
+
+    #[test]
+    fn flag_time_is_reported() {
+        let mut text =
+            String::from("time_s,theta_demand_rad,theta_feedback_rad,supply_voltage_v\n");
+        for k in 0..30 {
+            text.push_str(&format!(
+                "{},0,{},28\n",
+                k as f64 * 0.004,
+                if k < 5 { "0" } else { "nan" }
+            ));
+        }
+        let (s, _) = run(&text).unwrap();
+        let e = s.olm.first_flag.unwrap();
+        // Bad samples from sample 5; 20 exceedances flag at sample 24, line 26.
+        assert_eq!((e.sample, e.line), (24, 26));
+        assert_eq!(e.time_s, 24.0 * 0.004);
+        assert_eq!(s.ilm.first_flag, s.olm.first_flag);
+        assert!(
+            s.olm
+                .to_string()
+                .starts_with("fault detected at time_s = 0.096 (line 26, sample 24)")
+        );
+    }
+
+    #[test]
+    fn bad_inputs_name_file_line_and_column() {
+        let h = "time_s,theta_demand_rad,theta_feedback_rad,supply_voltage_v\n";
+        let cases = [
+            (
+                "time_s,theta_demand_rad,supply_voltage_v\n0,0,28\n".to_string(),
+                "log.csv, line 1: missing column `theta_feedback_rad`",
+            ),
+            ("".to_string(), "log.csv, line 1: missing column `time_s`"),
+            (
+                format!("{h}0,0,0,28\n0.004,0,abc,28\n"),
+                "log.csv, line 3, column 3 (`theta_feedback_rad`): `abc` is not a number",
+            ),
+            (
+                format!("{h}0,0,0,\n"),
+                "log.csv, line 2, column 4 (`supply_voltage_v`): `` is not a number",
+            ),
+            (
+                format!("{h}0,0,0,28\n0.004,0,0,28\n0.012,0,0,28\n"),
+                "log.csv, line 4, column 1 (`time_s`): sample spacing",
+            ),
+            (
+                format!("{h}0,0,0,28\n0.002,0,0,28\n"),
+                "log.csv, line 3, column 1 (`time_s`): sample spacing",
+            ),
+            (
+                format!("{h}0.004,0,0,28\n0.004,0,0,28\n"),
+                "log.csv, line 3, column 1 (`time_s`): time does not increase",
+            ),
+            (
+                format!("{h}0.004,0,0,28\n0,0,0,28\n"),
+                "log.csv, line 3, column 1 (`time_s`): time does not increase",
+            ),
+            (
+                format!("{h}NaN,0,0,28\n"),
+                "log.csv, line 2, column 1 (`time_s`): time must be finite",
+            ),
+            (
+                format!("{h}0,0,0,28\n0.004,0,0\n"),
+                "log.csv: CSV error: record 2 (line: 3",
+            ),
+            (
+                "time_s,time_s,theta_demand_rad,theta_feedback_rad,supply_voltage_v\n".to_string(),
+                "log.csv, line 1: column `time_s` appears twice",
+            ),
+        ];
+        for (text, expected) in cases {
+            let e = run(&text).unwrap_err().to_string();
+            assert!(
+                e.starts_with(expected),
+                "{e:?} does not start with {expected:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn spacing_within_one_percent_is_accepted() {
+        let h = "time_s,theta_demand_rad,theta_feedback_rad,supply_voltage_v\n";
+        assert!(run(&format!("{h}0,0,0,28\n0.00403,0,0,28\n0.00800,0,0,28\n")).is_ok());
+        assert!(run(&format!("{h}0,0,0,28\n0.00405,0,0,28\n")).is_err());
+    }
+
+    #[test]
+    fn file_output_is_atomic() {
+        let dir = tempfile::tempdir().unwrap();
+        let input = dir.path().join("in.csv");
+        let output = dir.path().join("out.csv");
+        std::fs::write(
+            &input,
+            "time_s,theta_demand_rad,theta_feedback_rad,supply_voltage_v\n0,0,0,28\n",
+        )
+        .unwrap();
+        let s = run_to_file(&input, &output, &table1()).unwrap();
+        assert_eq!(s.samples, 1);
+        assert!(
+            std::fs::read_to_string(&output)
+                .unwrap()
+                .starts_with(OUTPUT_HEADER)
+        );
+        std::fs::write(
+            &input,
+            "time_s,theta_demand_rad,theta_feedback_rad,supply_voltage_v\n0,0,x,28\n",
+        )
+        .unwrap();
+        std::fs::write(&output, "old").unwrap();
+        let e = run_to_file(&input, &output, &table1()).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                LogError::NotANumber {
+                    line: 2,
+                    index: 3,
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        assert_eq!(std::fs::read_to_string(&output).unwrap(), "old");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
+        let e = run_to_file(&dir.path().join("missing.csv"), &output, &table1()).unwrap_err();
+        assert!(matches!(e, LogError::Read { .. }));
+    }
+
+    #[test]
+    fn push_u16_digits() {
+        for n in [0u16, 7, 10, 40, 999, 65535] {
+            let mut b = Vec::new();
+            push_u16(&mut b, n);
+            assert_eq!(b, n.to_string().as_bytes());
+        }
+    }
+}

@@ -1,0 +1,5 @@
+//! Integration tests of the `ema` binary: one test binary, one module per
+//! subcommand, with the shared helpers in `util`.
+
+mod monitor;
+mod util;

@@ -1,0 +1,344 @@
+//! `ema monitor`: the monitors on a recorded log.
+
+use crate::util::{Dir, example};
+
+const HEADER: &str = "time_s,theta_demand_rad,theta_feedback_rad,supply_voltage_v\n";
+const OUT_HEADER: &str =
+    "time_s,olm_theta_rad,olm_u,olm_count,olm_flag,ilm_theta_rad,ilm_u,ilm_count,ilm_flag";
+
+/// A well-formed log of `n` samples at 4 ms.
+fn log(n: usize) -> String {
+    let mut s = String::from(HEADER);
+    for k in 0..n {
+        s.push_str(&format!("{:.3},0.01,0.01,28\n", k as f64 * 0.004));
+    }
+    s
+}
+
+#[test]
+fn example_log_shows_the_jam() {
+    let dir = Dir::new();
+    let input = example("jam-log.csv");
+    let run = dir.ema([
+        "monitor".as_ref(),
+        "--input".as_ref(),
+        input.as_os_str(),
+        "--output".as_ref(),
+        "out.csv".as_ref(),
+    ]);
+    let run = run.ok();
+    assert_eq!(run.stdout, "");
+    assert_eq!(
+        run.stderr,
+        "OLM: fault detected at time_s = 6.18 (line 1547, sample 1545)\n\
+         ILM: fault detected at time_s = 6.18 (line 1547, sample 1545)\n"
+    );
+    let out = dir.read("out.csv");
+    let input_rows = std::fs::read_to_string(&input).unwrap().lines().count() - 1;
+    let mut lines = out.lines();
+    assert_eq!(lines.next(), Some(OUT_HEADER));
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), input_rows);
+    for row in &rows {
+        assert_eq!(row.len(), 9);
+        for i in [0, 1, 2, 5, 6] {
+            row[i].parse::<f64>().unwrap();
+        }
+        for i in [3, 7] {
+            assert!(row[i].parse::<u16>().unwrap() <= 40);
+        }
+        for i in [4, 8] {
+            assert!(row[i] == "0" || row[i] == "1");
+        }
+    }
+    // The dropped feedback sample at 3.0 s: a NaN residual, counted.
+    let dropout = rows.iter().find(|r| r[0] == "3").unwrap();
+    assert_eq!(
+        (dropout[2], dropout[3], dropout[6], dropout[7]),
+        ("NaN", "2", "NaN", "2")
+    );
+    // The flag rises at 6.18 s and stays.
+    let first = rows.iter().position(|r| r[4] == "1").unwrap();
+    assert_eq!(rows[first][0], "6.18");
+    assert!(rows[first..].iter().all(|r| r[4] == "1" && r[8] == "1"));
+}
+
+#[test]
+fn standard_output_when_no_output_file() {
+    let dir = Dir::new();
+    dir.write("log.csv", &log(50));
+    let to_stdout = dir.ema(["monitor", "--input", "log.csv"]).ok();
+    dir.ema(["monitor", "--input", "log.csv", "--output", "out.csv"])
+        .ok();
+    assert_eq!(to_stdout.stdout, dir.read("out.csv"));
+    assert_eq!(to_stdout.stdout.lines().count(), 51);
+    assert!(
+        to_stdout
+            .stderr
+            .contains("OLM: no fault detected (counter peak 0 of lat = 40)")
+    );
+    assert!(to_stdout.stderr.contains("ILM: no fault detected"));
+}
+
+#[test]
+fn columns_in_any_order_and_non_finite_samples() {
+    let dir = Dir::new();
+    dir.write(
+        "log.csv",
+        "note,supply_voltage_v,theta_feedback_rad,theta_demand_rad,time_s\n\
+         a,28,0,0,0\nb,28,NaN,0,0.004\nc,inf,0,0,0.008\nd,28,0,-inf,0.012\ne,28,0,0,0.016\n",
+    );
+    let run = dir.ema(["monitor", "--input", "log.csv"]).ok();
+    let lines: Vec<&str> = run.stdout.lines().collect();
+    assert_eq!(lines[0], OUT_HEADER);
+    assert_eq!(lines[1], "0,0,0,0,0,0,0,0,0");
+    assert_eq!(lines[2], "0.004,0,NaN,2,0,0,NaN,2,0");
+    assert_eq!(lines[4], "0.012,0,NaN,6,0,0,NaN,6,0");
+    assert_eq!(lines[5], "0.016,0,0,5,0,0,0,5,0");
+}
+
+#[test]
+fn config_sets_the_monitors() {
+    let dir = Dir::new();
+    // Feedback stuck at 0 while the demand is 0.1 rad: both flag with the
+    // defaults, neither with a huge threshold, and a smaller lat flags
+    // earlier.
+    let mut text = String::from(HEADER);
+    for k in 0..100 {
+        text.push_str(&format!("{:.3},0.1,0,28\n", k as f64 * 0.004));
+    }
+    dir.write("log.csv", &text);
+    let run = dir
+        .ema(["monitor", "--input", "log.csv", "--output", "a.csv"])
+        .ok();
+    assert!(run.stderr.contains("OLM: fault detected"), "{}", run.stderr);
+    dir.write(
+        "calm.toml",
+        "[monitor.olm]\nu_th = 10.0\n[monitor.ilm]\nu_th = 10.0\n",
+    );
+    let run = dir
+        .ema([
+            "monitor",
+            "--input",
+            "log.csv",
+            "--config",
+            "calm.toml",
+            "--output",
+            "b.csv",
+        ])
+        .ok();
+    assert!(
+        run.stderr.contains("OLM: no fault detected"),
+        "{}",
+        run.stderr
+    );
+    assert!(
+        run.stderr.contains("ILM: no fault detected"),
+        "{}",
+        run.stderr
+    );
+    dir.write("quick.toml", "[monitor]\nlat = 4\n");
+    let quick = dir
+        .ema(["monitor", "--input", "log.csv", "--config", "quick.toml"])
+        .ok();
+    let slow = dir.ema(["monitor", "--input", "log.csv"]).ok();
+    let flag_line = |out: &str| out.lines().position(|l| l.ends_with(",1")).unwrap();
+    assert!(flag_line(&quick.stdout) < flag_line(&slow.stdout));
+    // A 2 ms log with t_m = 0.002 is accepted.
+    let mut text = String::from(HEADER);
+    for k in 0..10 {
+        text.push_str(&format!("{:.3},0,0,28\n", k as f64 * 0.002));
+    }
+    dir.write("fast.csv", &text);
+    dir.write("fast.toml", "[monitor]\nt_m = 0.002\n");
+    dir.ema(["monitor", "--input", "fast.csv", "--config", "fast.toml"])
+        .ok();
+    assert!(
+        dir.ema(["monitor", "--input", "fast.csv"])
+            .error()
+            .contains("sample spacing")
+    );
+}
+
+/// Every bad input stops the run with exit status 2, a message that names
+/// the file and the line and column, or the key, and no output file.
+#[test]
+fn bad_logs_are_refused_with_file_line_and_column() {
+    let h = HEADER;
+    let cases: &[(&str, String, &str)] = &[
+        (
+            "missing column",
+            "time_s,theta_demand_rad,supply_voltage_v\n0,0,28\n".into(),
+            "bad.csv, line 1: missing column `theta_feedback_rad`",
+        ),
+        (
+            "empty file",
+            String::new(),
+            "bad.csv, line 1: missing column `time_s`",
+        ),
+        (
+            "not a number",
+            format!("{h}0,0,0,28\n0.004,0,0.1x,28\n"),
+            "bad.csv, line 3, column 3 (`theta_feedback_rad`): `0.1x` is not a number",
+        ),
+        (
+            "empty field",
+            format!("{h}0,,0,28\n"),
+            "bad.csv, line 2, column 2 (`theta_demand_rad`): `` is not a number",
+        ),
+        (
+            "gap",
+            format!("{h}0,0,0,28\n0.004,0,0,28\n0.012,0,0,28\n"),
+            "bad.csv, line 4, column 1 (`time_s`): sample spacing 0.008 s (0.004 s to 0.012 s) \
+             is not the monitor sample time t_m = 0.004 s within 1 %",
+        ),
+        (
+            "wrong rate",
+            format!("{h}0,0,0,28\n0.005,0,0,28\n"),
+            "bad.csv, line 3, column 1 (`time_s`): sample spacing",
+        ),
+        (
+            "time repeats",
+            format!("{h}0,0,0,28\n0,0,0,28\n"),
+            "bad.csv, line 3, column 1 (`time_s`): time does not increase (0 s, then 0 s)",
+        ),
+        (
+            "time goes back",
+            format!("{h}0.008,0,0,28\n0.004,0,0,28\n"),
+            "bad.csv, line 3, column 1 (`time_s`): time does not increase",
+        ),
+        (
+            "NaN time",
+            format!("{h}0,0,0,28\nNaN,0,0,28\n"),
+            "bad.csv, line 3, column 1 (`time_s`): time must be finite",
+        ),
+        (
+            "short row",
+            format!("{h}0,0,0,28\n0.004,0,0\n"),
+            "bad.csv: CSV error: record 2 (line: 3",
+        ),
+    ];
+    for (what, text, expected) in cases {
+        let dir = Dir::new();
+        dir.write("bad.csv", text);
+        let err = dir
+            .ema(["monitor", "--input", "bad.csv", "--output", "out.csv"])
+            .error();
+        assert!(
+            err.starts_with(&format!("ema: error: {expected}")),
+            "{what}: {err}"
+        );
+        assert_eq!(err.lines().count(), 1, "{what}: {err}");
+        assert_eq!(dir.files(), ["bad.csv"], "{what}: an output file was left");
+    }
+}
+
+#[test]
+fn bad_configs_are_refused_with_the_key() {
+    let cases: &[(&str, &str, &[&str])] = &[
+        (
+            "unknown key",
+            "[monitor]\np_a = 40.0\npa = 1\n",
+            &["cfg.toml", "line 3", "unknown field `pa`"],
+        ),
+        (
+            "unknown section",
+            "[monitr]\nlat = 3\n",
+            &["cfg.toml", "line 1", "unknown field `monitr`"],
+        ),
+        (
+            "unknown olm key",
+            "[monitor.olm]\nlat = 3\n",
+            &["cfg.toml", "line 2", "unknown field `lat`"],
+        ),
+        (
+            "wrong type",
+            "[monitor]\nt_m = \"4 ms\"\n",
+            &["cfg.toml", "line 2"],
+        ),
+        ("not TOML", "[monitor\n", &["cfg.toml", "line 1"]),
+        (
+            "negative",
+            "[monitor]\np_a = -41.0\n",
+            &["cfg.toml: key `monitor.p_a`: parameter `p_a` must be positive"],
+        ),
+        (
+            "zero",
+            "[monitor]\ntheta_sat = 0.0\n",
+            &["cfg.toml: key `monitor.theta_sat`: parameter `theta_sat` must be positive"],
+        ),
+        (
+            "non-finite",
+            "[monitor]\nalpha_sat = nan\n",
+            &["cfg.toml: key `monitor.alpha_sat`: parameter `alpha_sat` must be finite"],
+        ),
+        (
+            "unstable p_a",
+            "[monitor]\np_a = 500.0\n",
+            &["cfg.toml: key `monitor.p_a`: p_a * t_m must be below 2"],
+        ),
+        (
+            "unstable p_v",
+            "[monitor]\nt_m = 0.01\n",
+            &["cfg.toml: key `monitor.p_v`: p_v * t_m must be below 2"],
+        ),
+        (
+            "lat zero",
+            "[monitor]\nlat = 0\n",
+            &["cfg.toml: key `monitor.lat`: parameter `lat` must be at least 1"],
+        ),
+        (
+            "lat range",
+            "[monitor]\nlat = 100000\n",
+            &["cfg.toml: key `monitor.lat`: 100000 is out of range"],
+        ),
+        (
+            "u_th",
+            "[monitor.ilm]\nu_th = -0.002\n",
+            &["cfg.toml: key `monitor.ilm.u_th`: parameter `u_th` must be positive"],
+        ),
+    ];
+    for (what, toml, expected) in cases {
+        let dir = Dir::new();
+        dir.write("log.csv", &log(5));
+        dir.write("cfg.toml", toml);
+        let err = dir
+            .ema([
+                "monitor", "--input", "log.csv", "--config", "cfg.toml", "--output", "out.csv",
+            ])
+            .error();
+        for e in *expected {
+            assert!(err.contains(e), "{what}: {err:?} lacks {e:?}");
+        }
+        assert_eq!(
+            dir.files(),
+            ["cfg.toml", "log.csv"],
+            "{what}: an output file was left"
+        );
+    }
+}
+
+#[test]
+fn missing_files_and_arguments() {
+    let dir = Dir::new();
+    let err = dir.ema(["monitor", "--input", "none.csv"]).error();
+    assert!(err.starts_with("ema: error: none.csv: "), "{err}");
+    dir.write("log.csv", &log(3));
+    let err = dir
+        .ema(["monitor", "--input", "log.csv", "--config", "none.toml"])
+        .error();
+    assert!(err.starts_with("ema: error: none.toml: "), "{err}");
+    let err = dir
+        .ema([
+            "monitor",
+            "--input",
+            "log.csv",
+            "--output",
+            "no/such/dir/out.csv",
+        ])
+        .error();
+    assert!(err.contains("cannot write the output"), "{err}");
+    let run = dir.ema(["monitor"]);
+    assert_eq!(run.status, Some(2));
+    assert!(run.stderr.contains("--input"), "{}", run.stderr);
+}

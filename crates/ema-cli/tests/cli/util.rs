@@ -1,0 +1,120 @@
+//! Shared helpers: a temporary directory to work in, and a way to run the
+//! built `ema` binary in it.
+
+use std::ffi::OsStr;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// A temporary working directory, removed when dropped.
+pub struct Dir {
+    tmp: tempfile::TempDir,
+}
+
+/// The outcome of one run of `ema`.
+#[derive(Debug)]
+pub struct Run {
+    /// Exit status (`None` if killed by a signal).
+    pub status: Option<i32>,
+    /// Standard output.
+    pub stdout: String,
+    /// Standard error.
+    pub stderr: String,
+}
+
+impl Run {
+    /// Asserts success and returns the run.
+    #[track_caller]
+    pub fn ok(self) -> Self {
+        assert_eq!(self.status, Some(0), "ema failed: {}", self.stderr);
+        self
+    }
+
+    /// Asserts exit status 2 with a one-line `ema: error: ...` message and
+    /// returns that message.
+    #[track_caller]
+    pub fn error(self) -> String {
+        assert_eq!(
+            self.status,
+            Some(2),
+            "expected exit status 2; stderr: {}",
+            self.stderr
+        );
+        assert!(
+            self.stderr.starts_with("ema: error: "),
+            "stderr: {}",
+            self.stderr
+        );
+        self.stderr
+    }
+}
+
+impl Dir {
+    /// A fresh empty directory.
+    pub fn new() -> Self {
+        Self {
+            tmp: tempfile::tempdir().expect("a temporary directory"),
+        }
+    }
+
+    /// Its path.
+    pub fn path(&self) -> &Path {
+        self.tmp.path()
+    }
+
+    /// The path of `name` in it.
+    pub fn join(&self, name: &str) -> PathBuf {
+        self.path().join(name)
+    }
+
+    /// Writes the file `name` and returns its path.
+    pub fn write(&self, name: &str, contents: &str) -> PathBuf {
+        let path = self.join(name);
+        std::fs::write(&path, contents).expect("write a test file");
+        path
+    }
+
+    /// Reads the file `name`.
+    pub fn read(&self, name: &str) -> String {
+        std::fs::read_to_string(self.join(name)).expect("read a test file")
+    }
+
+    /// The names of the files in it, sorted.
+    pub fn files(&self) -> Vec<String> {
+        let mut names: Vec<String> = std::fs::read_dir(self.path())
+            .expect("list the test directory")
+            .map(|e| {
+                e.expect("a directory entry")
+                    .file_name()
+                    .to_string_lossy()
+                    .into_owned()
+            })
+            .collect();
+        names.sort();
+        names
+    }
+
+    /// Runs `ema` with `args` in this directory.
+    pub fn ema<I, S>(&self, args: I) -> Run
+    where
+        I: IntoIterator<Item = S>,
+        S: AsRef<OsStr>,
+    {
+        let out = Command::new(env!("CARGO_BIN_EXE_ema"))
+            .args(args)
+            .current_dir(self.path())
+            .output()
+            .expect("run the ema binary");
+        Run {
+            status: out.status.code(),
+            stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
+            stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
+        }
+    }
+}
+
+/// A file of the project's `examples/` directory.
+pub fn example(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../examples")
+        .join(name)
+}

@@ -17,6 +17,7 @@ mod energy;
 mod model;
 mod params;
 mod sensors;
+mod trig;
 
 pub use config::{ConfigError, PlantConfig};
 pub use energy::EnergyLedger;
@@ -26,8 +27,8 @@ pub use model::{
 };
 pub use params::{
     AeroConfig, AeroParams, DriveConfig, DriveParams, GearboxConfig, GearboxParams,
-    MAX_STIFFNESS_PRODUCT, MotorConfig, MotorParams, PlantParams, RK4_REAL_STABILITY_LIMIT,
-    SolverConfig, SolverParams, StructureConfig, StructureParams, SupplyConfig, SupplyParams,
-    ThermalConfig, ThermalParams,
+    MAX_STABILITY_FRACTION, MotorConfig, MotorParams, PlantParams, RK4_REAL_STABILITY_LIMIT,
+    Scheme, SolverConfig, SolverParams, StructureConfig, StructureParams, SupplyConfig,
+    SupplyParams, ThermalConfig, ThermalParams,
 };
 pub use sensors::{SensorConfig, SensorParams, SensorsConfig, SensorsParams};

@@ -37,7 +37,8 @@
 //! current therefore reaches zero and stays there, without chattering.
 
 use crate::energy::EnergyLedger;
-use crate::params::{PlantParams, smooth_sign};
+use crate::params::{PlantParams, Scheme, smooth_sign};
+use crate::trig::sin_cos;
 
 /// `sqrt(3) / 2 = sin(2 pi / 3)`.
 const SQRT3_2: f64 = 0.866_025_403_784_438_6;
@@ -276,6 +277,7 @@ struct K {
     inv_r_th: f64,
     t_amb: f64,
     jammed: bool,
+    scheme: Scheme,
 }
 
 impl K {
@@ -329,6 +331,7 @@ impl K {
             inv_r_th: 1.0 / p.thermal.resistance_k_per_w,
             t_amb: p.thermal.ambient_temp_c,
             jammed,
+            scheme: p.solver.scheme,
         }
     }
 }
@@ -362,18 +365,20 @@ fn phase_sines(s: f64, c: f64) -> [f64; 3] {
     [s, -0.5 * s - SQRT3_2 * c, -0.5 * s + SQRT3_2 * c]
 }
 
-/// `sin` and `cos` of a small angle by their Taylor series (error below
-/// 3e-12 for |d| <= 0.1); falls back to the library for larger angles.
+/// `sin` and `cos` of a small angle by their Taylor series (errors below
+/// `d^7 / 5040` and `d^6 / 720`, 2e-11 at the 0.05 rad bound: far below the
+/// integrator's own error); falls back to the library for larger angles.
+/// The angle is the rotor's electrical advance within one sub-step,
+/// `p omega_m h`: 0.017 rad at the no-load speed and 50 us.
 #[inline]
 fn small_sin_cos(d: f64) -> (f64, f64) {
-    if d.abs() <= 0.1 {
+    if d.abs() <= 0.05 {
         let d2 = d * d;
-        let s =
-            d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0))));
-        let c = 1.0 - d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0)));
+        let s = d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0)));
+        let c = 1.0 - d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0));
         (s, c)
     } else {
-        d.sin_cos()
+        sin_cos(d)
     }
 }
 
@@ -477,12 +482,19 @@ fn contact(pen: f64, v_in: f64, k: f64, c: f64) -> (f64, f64) {
     (f, (f - f_el) * v_in)
 }
 
-/// The right-hand side: state derivative and power terms.
+/// Phase sines at the stage state `x`, by rotation from the sub-step's
+/// start angle (`th0`, `sin`/`cos` of `p th0`): one library-free rotation
+/// instead of three `sin` calls.
 #[inline(always)]
-fn rhs(k: &K, m: &[Mode; 3], x: &Xv, th0: f64, s0: f64, c0: f64) -> (Xv, Pv) {
-    // Phase angles by rotation from the sub-step's start angle.
+fn stage_sines(k: &K, x: &Xv, th0: f64, s0: f64, c0: f64) -> [f64; 3] {
     let (sd, cd) = small_sin_cos(k.p * (x[TH_M] - th0));
-    let sn = phase_sines(s0 * cd + c0 * sd, c0 * cd - s0 * sd);
+    phase_sines(s0 * cd + c0 * sd, c0 * cd - s0 * sd)
+}
+
+/// The right-hand side at state `x` with phase sines `sn`: state
+/// derivative and power terms.
+#[inline(always)]
+fn rhs(k: &K, m: &[Mode; 3], x: &Xv, sn: &[f64; 3]) -> (Xv, Pv) {
     let i = [x[0], x[1], x[2]];
     let omega_e = k.p * x[W_M];
     let (i_bus, v_bus) = bus(k, m, i);
@@ -604,10 +616,13 @@ fn axpy(x: &Xv, a: f64, d: &Xv) -> Xv {
 #[inline(always)]
 fn rk4(k: &K, m: &[Mode; 3], x: &Xv, s0: f64, c0: f64, h: f64) -> (Xv, Pv) {
     let th0 = x[TH_M];
-    let (k1, p1) = rhs(k, m, x, th0, s0, c0);
-    let (k2, p2) = rhs(k, m, &axpy(x, 0.5 * h, &k1), th0, s0, c0);
-    let (k3, p3) = rhs(k, m, &axpy(x, 0.5 * h, &k2), th0, s0, c0);
-    let (k4, p4) = rhs(k, m, &axpy(x, h, &k3), th0, s0, c0);
+    let (k1, p1) = rhs(k, m, x, &phase_sines(s0, c0));
+    let x2 = axpy(x, 0.5 * h, &k1);
+    let (k2, p2) = rhs(k, m, &x2, &stage_sines(k, &x2, th0, s0, c0));
+    let x3 = axpy(x, 0.5 * h, &k2);
+    let (k3, p3) = rhs(k, m, &x3, &stage_sines(k, &x3, th0, s0, c0));
+    let x4 = axpy(x, h, &k3);
+    let (k4, p4) = rhs(k, m, &x4, &stage_sines(k, &x4, th0, s0, c0));
     let h6 = h / 6.0;
     let mut y = *x;
     for n in 0..NX {
@@ -618,6 +633,35 @@ fn rk4(k: &K, m: &[Mode; 3], x: &Xv, s0: f64, c0: f64, h: f64) -> (Xv, Pv) {
         e[n] = h6 * (p1[n] + 2.0 * (p2[n] + p3[n]) + p4[n]);
     }
     (y, e)
+}
+
+/// One Heun step (explicit trapezoidal rule) of length `h` with frozen
+/// modes; returns the new state and the energy of each ledger term, J.
+#[inline(always)]
+fn heun(k: &K, m: &[Mode; 3], x: &Xv, s0: f64, c0: f64, h: f64) -> (Xv, Pv) {
+    let th0 = x[TH_M];
+    let (k1, p1) = rhs(k, m, x, &phase_sines(s0, c0));
+    let x2 = axpy(x, h, &k1);
+    let (k2, p2) = rhs(k, m, &x2, &stage_sines(k, &x2, th0, s0, c0));
+    let h2 = 0.5 * h;
+    let mut y = *x;
+    for n in 0..NX {
+        y[n] += h2 * (k1[n] + k2[n]);
+    }
+    let mut e = [0.0; NP];
+    for n in 0..NP {
+        e[n] = h2 * (p1[n] + p2[n]);
+    }
+    (y, e)
+}
+
+/// One step of the configured scheme.
+#[inline(always)]
+fn rk_step(k: &K, m: &[Mode; 3], x: &Xv, s0: f64, c0: f64, h: f64) -> (Xv, Pv) {
+    match k.scheme {
+        Scheme::Heun => heun(k, m, x, s0, c0, h),
+        Scheme::Rk4 => rk4(k, m, x, s0, c0, h),
+    }
 }
 
 #[inline(always)]
@@ -633,10 +677,10 @@ fn substep(k: &K, bridges: &[Bridge; 3], f: &PlantFaults, x: &mut Xv, acc: &mut 
     let mut remaining = h;
     // At most one cut per coil, plus the final piece.
     for _ in 0..4 {
-        let (s0, c0) = (k.p * x[TH_M]).sin_cos();
+        let (s0, c0) = sin_cos(k.p * x[TH_M]);
         let sn = phase_sines(s0, c0);
         let m = modes(k, bridges, f, x, &sn);
-        let (x1, e1) = rk4(k, &m, x, s0, c0, remaining);
+        let (x1, e1) = rk_step(k, &m, x, s0, c0, remaining);
         // Earliest zero crossing of a diode current that started non-zero.
         let mut frac = 1.0;
         let mut first = usize::MAX;
@@ -660,7 +704,7 @@ fn substep(k: &K, bridges: &[Bridge; 3], f: &PlantFaults, x: &mut Xv, acc: &mut 
             return;
         }
         let h1 = remaining * frac.clamp(0.0, 1.0);
-        let (x2, e2) = rk4(k, &m, x, s0, c0, h1);
+        let (x2, e2) = rk_step(k, &m, x, s0, c0, h1);
         *x = x2;
         add(acc, &e2);
         clamp_diodes(k, &m, x, acc, first);
@@ -839,7 +883,7 @@ pub fn bridge_isolated(f: &PlantFaults, phase: usize) -> bool {
 /// (`= 1.5 p lambda i_q`), N m.
 pub fn electromagnetic_torque_nm(p: &PlantParams, s: &PlantState, f: &PlantFaults) -> f64 {
     let k = K::new(p, f, false);
-    let (sn0, cs0) = electrical_angle(p, s).sin_cos();
+    let (sn0, cs0) = sin_cos(electrical_angle(p, s));
     let sn = phase_sines(sn0, cs0);
     -k.p * k.lambda * (sn[0] * s.i_abc_a[0] + sn[1] * s.i_abc_a[1] + sn[2] * s.i_abc_a[2])
 }
@@ -847,7 +891,7 @@ pub fn electromagnetic_torque_nm(p: &PlantParams, s: &PlantState, f: &PlantFault
 /// Phase back-EMFs `e_k = -omega_e lambda sin(theta_k)`, V.
 pub fn back_emf_v(p: &PlantParams, s: &PlantState, f: &PlantFaults) -> [f64; 3] {
     let k = K::new(p, f, false);
-    let (sn0, cs0) = electrical_angle(p, s).sin_cos();
+    let (sn0, cs0) = sin_cos(electrical_angle(p, s));
     let sn = phase_sines(sn0, cs0);
     let we = k.p * s.omega_m_rad_s;
     [
@@ -867,7 +911,7 @@ pub fn bus_current_a(
 ) -> f64 {
     let k = K::new(p, f, s.jam_theta_m_rad.is_some());
     let x = to_x(s);
-    let (sn0, cs0) = electrical_angle(p, s).sin_cos();
+    let (sn0, cs0) = sin_cos(electrical_angle(p, s));
     let m = modes(&k, bridges, f, &x, &phase_sines(sn0, cs0));
     bus(&k, &m, s.i_abc_a).0
 }
@@ -881,7 +925,7 @@ pub fn outputs(
 ) -> PlantOutputs {
     let k = K::new(p, f, s.jam_theta_m_rad.is_some());
     let x = to_x(s);
-    let (sn0, cs0) = electrical_angle(p, s).sin_cos();
+    let (sn0, cs0) = sin_cos(electrical_angle(p, s));
     let sn = phase_sines(sn0, cs0);
     let m = modes(&k, bridges, f, &x, &sn);
     let (_, v_bus) = bus(&k, &m, s.i_abc_a);

@@ -66,8 +66,8 @@ section! {
         coulomb_friction_nm: f64,
         /// Viscous friction coefficient of the motor, N m s/rad.
         viscous_friction_nm_s_per_rad: f64,
-        /// Motor speed at which the smoothed Coulomb friction reaches 71 % of
-        /// its full value (`x / sqrt(1 + x^2)` with `x = omega_m / this`), rad/s.
+        /// Motor speed from which the smoothed Coulomb friction has its full
+        /// value (a C1 cubic through zero speed, slope 1.5 / this), rad/s.
         coulomb_smoothing_speed_rad_s: f64,
     }
 }
@@ -120,8 +120,8 @@ section! {
         /// Inertia of the second stage and the lever, on the output side, kg m^2
         /// (the reference design lumps it into `j_rotor_kg_m2`: 0).
         j_output_kg_m2: f64,
-        /// Motor speed over which the direction-dependent loss torque is
-        /// smoothed through zero speed, rad/s (same law as the Coulomb friction).
+        /// Motor speed from which the direction-dependent loss torque has its
+        /// full value (same C1 cubic law as the Coulomb friction), rad/s.
         loss_smoothing_speed_rad_s: f64,
     }
 }
@@ -185,13 +185,38 @@ section! {
     }
 }
 
+/// The explicit Runge-Kutta scheme of the plant's integrator.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Scheme {
+    /// Heun's method (explicit trapezoidal rule): second order, two
+    /// right-hand-side evaluations per sub-step; real-axis stability limit 2.
+    Heun,
+    /// Classic fourth-order Runge-Kutta: four evaluations per sub-step;
+    /// real-axis stability limit 2.785.
+    Rk4,
+}
+
+impl Scheme {
+    /// Largest `h * |lambda|` on the negative real axis for which the scheme
+    /// is stable.
+    pub fn real_stability_limit(self) -> f64 {
+        match self {
+            Scheme::Heun => 2.0,
+            Scheme::Rk4 => RK4_REAL_STABILITY_LIMIT,
+        }
+    }
+}
+
 section! {
-    /// The integrator: classic fourth-order Runge-Kutta on the full state,
-    /// fixed step, with the interval split into equal sub-steps none longer
-    /// than `max_substep_s`.
+    /// The integrator: an explicit Runge-Kutta scheme on the full state and
+    /// on the energy ledger's power terms, fixed step, with each interval
+    /// split into equal sub-steps none longer than `max_substep_s`.
     SolverParams,
     /// TOML form of [`SolverParams`] (`[plant.solver]`).
     SolverConfig {
+        /// The scheme (`"heun"` or `"rk4"`).
+        scheme: Scheme,
         /// Longest integration sub-step, s.
         max_substep_s: f64,
     }
@@ -231,7 +256,7 @@ impl Default for MotorParams {
             j_rotor_kg_m2: 5.0e-5,
             coulomb_friction_nm: 0.005,
             viscous_friction_nm_s_per_rad: 1.0e-5,
-            coulomb_smoothing_speed_rad_s: 0.01,
+            coulomb_smoothing_speed_rad_s: 0.015,
         }
     }
 }
@@ -264,7 +289,7 @@ impl Default for GearboxParams {
             efficiency_driving: 0.90,
             efficiency_backdriven: 0.85,
             j_output_kg_m2: 0.0,
-            loss_smoothing_speed_rad_s: 1.0,
+            loss_smoothing_speed_rad_s: 1.5,
         }
     }
 }
@@ -308,6 +333,7 @@ impl Default for ThermalParams {
 impl Default for SolverParams {
     fn default() -> Self {
         Self {
+            scheme: Scheme::Heun,
             max_substep_s: 50.0e-6,
         }
     }
@@ -317,9 +343,9 @@ impl Default for SolverParams {
 /// z^3/6 + z^4/24| <= 1` for real `z = h * lambda` down to -2.785.
 pub const RK4_REAL_STABILITY_LIMIT: f64 = 2.785;
 
-/// Largest `h * |lambda|` that validation accepts for the stiffest element
-/// (a margin of about 1.1 to the RK4 limit; the default design runs at 0.77).
-pub const MAX_STIFFNESS_PRODUCT: f64 = 2.5;
+/// Largest fraction of the scheme's real-axis stability limit that
+/// validation accepts for `h * |lambda|` of the stiffest element.
+pub const MAX_STABILITY_FRACTION: f64 = 0.9;
 
 impl PlantParams {
     /// Total series resistance of one driven coil path: coil plus two MOSFETs, ohm.
@@ -513,7 +539,7 @@ impl PlantParams {
     /// spring-damper): end stops on the lever, the first mode, the smoothed
     /// Coulomb friction, the smoothed gearbox loss at the design lever torque,
     /// and the coil (`R/L + omega_e` at twice the no-load speed). The RK4
-    /// sub-step times this must stay below [`RK4_REAL_STABILITY_LIMIT`].
+    /// sub-step times this must stay below the scheme's stability limit.
     pub fn stiffness_bound_per_s(&self) -> f64 {
         let t = self.gearbox.ratio;
         let jm = self.j_motor_side_kg_m2();
@@ -525,23 +551,25 @@ impl PlantParams {
         let j_red = (j_lever * s.j_surface_kg_m2) / (j_lever + s.j_surface_kg_m2);
         let mode = s.first_mode_damping_nm_s_per_rad / j_red
             + (s.first_mode_stiffness_nm_per_rad / j_red).sqrt();
-        let coulomb = self.motor.coulomb_friction_nm
+        let coulomb = SMOOTH_SIGN_SLOPE * self.motor.coulomb_friction_nm
             / (self.motor.coulomb_smoothing_speed_rad_s * jm)
             + self.motor.viscous_friction_nm_s_per_rad / jm;
         let g = &self.gearbox;
         let c_loss = (1.0 / g.efficiency_driving - 1.0).max(1.0 - g.efficiency_backdriven);
-        let gear =
-            c_loss * self.design_lever_torque_bound_nm() / (t * g.loss_smoothing_speed_rad_s * jm);
+        let gear = SMOOTH_SIGN_SLOPE * c_loss * self.design_lever_torque_bound_nm()
+            / (t * g.loss_smoothing_speed_rad_s * jm);
         let p = f64::from(self.motor.pole_pairs);
         let w_nl = self.supply.nominal_voltage_v / self.back_emf_constant_v_s_per_rad();
         let coil = self.r_path_ohm() / self.motor.l_phase_h + 2.0 * p * w_nl;
         stop.max(mode).max(coulomb).max(gear).max(coil)
     }
 
-    /// `RK4_REAL_STABILITY_LIMIT / (max_substep * stiffness bound)`: how far
-    /// the chosen sub-step is from the stability limit (> 1 is stable).
+    /// `limit / (max_substep * stiffness bound)`, with `limit` the scheme's
+    /// real-axis stability limit: how far the chosen sub-step is from
+    /// instability (> 1 is stable).
     pub fn stability_margin(&self) -> f64 {
-        RK4_REAL_STABILITY_LIMIT / (self.solver.max_substep_s * self.stiffness_bound_per_s())
+        self.solver.scheme.real_stability_limit()
+            / (self.solver.max_substep_s * self.stiffness_bound_per_s())
     }
 
     /// Checks every value; the error names the key (`plant.motor.r_phase_ohm`)
@@ -679,14 +707,16 @@ impl PlantParams {
             "a value in (0, 1 ms]",
         )?;
         let bound = self.stiffness_bound_per_s();
+        let max = MAX_STABILITY_FRACTION * self.solver.scheme.real_stability_limit();
         let product = h * bound;
-        if product.is_nan() || product > MAX_STIFFNESS_PRODUCT {
+        if product.is_nan() || product > max {
             return Err(ConfigError::new(
                 "plant.solver.max_substep_s",
                 format!(
                     "at most {:.3e} s: the stiffest element of this plant has |lambda| = {bound:.3e} 1/s \
-                     and RK4 needs h * |lambda| <= {MAX_STIFFNESS_PRODUCT}",
-                    MAX_STIFFNESS_PRODUCT / bound
+                     and the {:?} scheme needs h * |lambda| <= {max:.3}",
+                    max / bound,
+                    self.solver.scheme
                 ),
                 format!("{h:e}"),
             ));
@@ -695,12 +725,19 @@ impl PlantParams {
     }
 }
 
-/// Smooth, odd, saturating sign: `x / sqrt(1 + x^2)` (slope 1 at 0, within
-/// 1 % of +-1 beyond |x| = 7). Cheaper than `tanh` and as smooth.
+/// Smooth, odd, saturating sign: the cubic `x (3 - x^2) / 2` on [-1, 1]
+/// and +-1 beyond (continuous with its slope at +-1; slope 1.5 at 0). It
+/// regularises Coulomb-type torques through zero speed so that they do not
+/// chatter at a fixed step, for a few multiplications (no `tanh`, no
+/// division).
 #[inline]
 pub(crate) fn smooth_sign(x: f64) -> f64 {
-    x / (1.0 + x * x).sqrt()
+    let c = x.clamp(-1.0, 1.0);
+    0.5 * c * (3.0 - c * c)
 }
+
+/// Slope of [`smooth_sign`] at zero.
+pub(crate) const SMOOTH_SIGN_SLOPE: f64 = 1.5;
 
 pub(crate) fn finite(key: &str, v: f64) -> Result<(), ConfigError> {
     if v.is_finite() {

@@ -89,10 +89,15 @@ fn bad_values_are_rejected_naming_the_key() {
 
 #[test]
 fn an_unstable_substep_is_rejected() {
-    // 200 us puts the smoothed gearbox loss beyond RK4's stability limit.
+    // 200 us puts the smoothed gearbox loss beyond the stability limit.
     let e = resolve("[solver]\nmax_substep_s = 200e-6\n").unwrap_err();
     assert_eq!(e.key, "plant.solver.max_substep_s");
-    assert!(e.expected.contains("RK4"), "{e}");
+    assert!(e.expected.contains("scheme"), "{e}");
+    let e = resolve("[solver]\nscheme = \"rk4\"\nmax_substep_s = 200e-6\n").unwrap_err();
+    assert!(e.expected.contains("Rk4"), "{e}");
+    // RK4's larger stability region accepts 100 us, Heun's does not.
+    assert!(resolve("[solver]\nscheme = \"rk4\"\nmax_substep_s = 100e-6\n").is_ok());
+    assert!(resolve("[solver]\nscheme = \"heun\"\nmax_substep_s = 100e-6\n").is_err());
     // A stiffer end stop at the default sub-step, too.
     let e = resolve("[structure]\nstop_stiffness_nm_per_rad = 1e12\n").unwrap_err();
     assert_eq!(e.key, "plant.solver.max_substep_s");
@@ -104,4 +109,6 @@ fn wrong_types_are_rejected() {
     assert!(e.contains("pole_pairs") || e.contains("integer"), "{e}");
     let e = parse("[sensors.resolver]\nwrap = 1\n").unwrap_err();
     assert!(e.contains("wrap") || e.contains("bool"), "{e}");
+    let e = parse("[solver]\nscheme = \"euler\"\n").unwrap_err();
+    assert!(e.contains("euler") || e.contains("heun"), "{e}");
 }

@@ -43,7 +43,7 @@ fn open_coil_carries_no_current() {
     }
     assert!(max_b > 0.1, "the healthy phases keep carrying current");
     // The field energy of the opened coil was booked: the ledger closes.
-    assert!(ledger.relative_residual() < 1e-6, "{ledger:?}");
+    assert!(ledger.relative_residual() < 1e-5, "{ledger:?}");
 }
 
 /// A heavy rotor turning at `omega` (nearly constant over the test), all
@@ -175,7 +175,7 @@ fn jam_holds_the_lever_while_the_surface_rings() {
     assert!(max_ws > 0.3 * w_lever, "surface speed {max_ws}");
     // The motor still produces torque against the jam.
     assert!(electromagnetic_torque_nm(&p, &s, &jam) > 1.0);
-    assert!(ledger.relative_residual() < 1e-6, "{ledger:?}");
+    assert!(ledger.relative_residual() < 1e-5, "{ledger:?}");
 }
 
 #[test]
@@ -212,7 +212,7 @@ fn off_bridge_current_decays_through_the_diodes_to_zero_and_stays() {
         assert!(i >= 0.0, "the diode current never reverses ({i} at {t})");
         if t < t_zero - dt {
             let rel = (i - closed(t)) / i0;
-            assert!(rel.abs() < 1e-7, "decay {i} vs {} at {t}", closed(t));
+            assert!(rel.abs() < 1e-5, "decay {i} vs {} at {t}", closed(t));
             assert!(i > 0.0);
         }
         if i == 0.0 && reached.is_none() {
@@ -229,7 +229,7 @@ fn off_bridge_current_decays_through_the_diodes_to_zero_and_stays() {
     );
     // The coil's energy went back to the supply.
     assert!(ledger.supply_j < supply_before);
-    assert!(ledger.relative_residual() < 1e-6, "{ledger:?}");
+    assert!(ledger.relative_residual() < 1e-5, "{ledger:?}");
 }
 
 #[test]
@@ -255,5 +255,5 @@ fn off_bridge_rectifies_a_back_emf_above_the_bus() {
         ledger.supply_j
     );
     assert!(ledger.diode_j > 0.0);
-    assert!(ledger.relative_residual() < 1e-6, "{ledger:?}");
+    assert!(ledger.relative_residual() < 1e-5, "{ledger:?}");
 }

@@ -1,0 +1,68 @@
+//! `sin` and `cos` of one angle in one call, without the library's two
+//! separate calls: Cody-Waite reduction by pi/2 and the minimax kernels of
+//! the FreeBSD/musl libm (error below one ulp on [-pi/4, pi/4]). Pure Rust,
+//! so the result is the same on every platform (bitwise determinism does
+//! not hang on the system libm).
+
+// The kernel coefficients are quoted as the reference libm prints them.
+#![allow(clippy::excessive_precision)]
+
+/// `2 / pi`.
+const INV_PIO2: f64 = std::f64::consts::FRAC_2_PI;
+/// First 33 bits of pi/2: `n * PIO2_1` is exact for |n| < 2^20.
+const PIO2_1: f64 = 1.570_796_326_734_125_6;
+/// `pi/2 - PIO2_1`.
+const PIO2_1T: f64 = 6.077_100_506_506_192_2e-11;
+
+const S1: f64 = -1.666_666_666_666_663_2e-1;
+const S2: f64 = 8.333_333_333_322_49e-3;
+const S3: f64 = -1.984_126_982_985_795e-4;
+const S4: f64 = 2.755_731_370_707_006_8e-6;
+const S5: f64 = -2.505_076_025_340_686_3e-8;
+const S6: f64 = 1.589_690_995_211_55e-10;
+
+const C1: f64 = 4.166_666_666_666_660_2e-2;
+const C2: f64 = -1.388_888_888_887_411e-3;
+const C3: f64 = 2.480_158_728_947_673e-5;
+const C4: f64 = -2.755_731_435_139_066_3e-7;
+const C5: f64 = 2.087_572_321_298_175e-9;
+const C6: f64 = -1.135_964_755_778_819_5e-11;
+
+/// `(sin x, cos x)`. For |x| beyond 1.6e6 rad (where the two-part reduction
+/// loses accuracy) it falls back to the library.
+#[inline]
+pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
+    if x.is_nan() || x.abs() >= 1.6e6 {
+        return x.sin_cos();
+    }
+    let n = (x * INV_PIO2).round();
+    let r = (x - n * PIO2_1) - n * PIO2_1T;
+    let z = r * r;
+    let s = r + r * z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
+    let c = 1.0 - 0.5 * z + z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
+    match (n as i64) & 3 {
+        0 => (s, c),
+        1 => (c, -s),
+        2 => (-s, -c),
+        _ => (-c, s),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::sin_cos;
+
+    #[test]
+    fn matches_the_library() {
+        let mut worst: f64 = 0.0;
+        let mut x = -2000.0;
+        while x < 2000.0 {
+            let (s, c) = sin_cos(x);
+            worst = worst.max((s - x.sin()).abs()).max((c - x.cos()).abs());
+            x += 0.012_345_6;
+        }
+        assert!(worst < 5e-16, "{worst:e}");
+        assert_eq!(sin_cos(1e7), 1e7_f64.sin_cos());
+        assert!(sin_cos(f64::NAN).0.is_nan());
+    }
+}

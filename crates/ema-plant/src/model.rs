@@ -17,16 +17,19 @@
 //!
 //! # Integrator
 //!
-//! Classic fourth-order Runge-Kutta on the whole state (three currents,
-//! motor angle and speed, surface angle and speed, PSU temperature) *and*
-//! on the ten power terms of the energy ledger, so the ledger is integrated
-//! by the same scheme as the states and the balance closes to the scheme's
-//! error on the quadratic stored energy (see the energy-balance test). An
-//! interval is split into equal sub-steps no longer than
-//! `solver.max_substep_s` (50 us by default: one sub-step per PWM period in
-//! averaged fidelity, one per edge interval in switching fidelity).
+//! An explicit Runge-Kutta scheme on the whole state (three currents, motor
+//! angle and speed, surface angle and speed, PSU temperature) *and* on the
+//! ten power terms of the energy ledger, so the ledger is integrated by the
+//! same scheme as the states and the balance closes to the scheme's error on
+//! the quadratic stored energy (see the energy-balance tests). The default
+//! is Heun's method (second order, two evaluations per sub-step); classic
+//! RK4 is the reference (`solver.scheme = "rk4"`). An interval is split into
+//! equal sub-steps no longer than `solver.max_substep_s` (50 us by default:
+//! one sub-step per PWM period in averaged fidelity, one per edge interval
+//! in switching fidelity, so a short interval costs one sub-step).
 //! `PlantParams::stiffness_bound_per_s` bounds the stiffest eigenvalue and
-//! validation keeps `h |lambda|` below 2.5 (RK4's real-axis limit is 2.785).
+//! validation keeps `h |lambda|` below 90 % of the scheme's real-axis
+//! stability limit (2 for Heun, 2.785 for RK4).
 //!
 //! The right-hand side is continuous everywhere except at one place, the
 //! body diodes of an Off bridge, which are handled as an event: within a

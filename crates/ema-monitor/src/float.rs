@@ -57,13 +57,11 @@ pub trait Float:
     /// monitors never feed it one: bad samples are screened first).
     #[inline(always)]
     fn clamp_sym(self, limit: Self) -> Self {
-        if self > limit {
-            limit
-        } else if self < -limit {
-            -limit
-        } else {
-            self
-        }
+        // Two plain selects (not an if-else chain), which compile to
+        // branch-free min/max instructions.
+        let upper = if self > limit { limit } else { self };
+        let lower = -limit;
+        if upper < lower { lower } else { upper }
     }
 
     /// `max(self, 0)`; NaN maps to 0.

@@ -293,7 +293,9 @@ pub fn process<R: Read, W: Write + ?Sized>(
             lat: ilm.fdl.lat(),
         },
     };
-    let mut buf = Vec::with_capacity(OUT_CHUNK + 512);
+    // Room for a full chunk plus the longest row (five floats of up to
+    // ~330 digits each in positional form), so the buffer never regrows.
+    let mut buf = Vec::with_capacity(OUT_CHUNK + 4096);
     buf.extend_from_slice(OUTPUT_HEADER.as_bytes());
     buf.push(b'\n');
     let mut record = csv::ByteRecord::new();

@@ -1,6 +1,6 @@
 //! Speed of the monitors: one PTM step (predictor and FDL update) of the
-//! OLM and the ILM, in f64 and f32, and both PTMs over a one-hour log at
-//! 250 Hz (900,000 samples).
+//! OLM and the ILM, in f64 and f32, on a smooth log and (f64) on an erratic
+//! one, and both PTMs over a one-hour log at 250 Hz (900,000 samples).
 //!
 //! `cargo bench -p ema-monitor -- --warm-up-time 1 --measurement-time 3`
 
@@ -31,9 +31,37 @@ fn log<F: Float>(n: usize) -> Vec<(F, F, F)> {
     out
 }
 
+/// An erratic log: demands jumping at random across the stroke, so the
+/// speed and acceleration limits engage in either direction at random (the
+/// worst case for branch prediction).
+fn erratic<F: Float>(n: usize) -> Vec<(F, F, F)> {
+    let mut x = 0x2545_F491_4F6C_DD1D_u64;
+    let mut draw = move || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        (x >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    };
+    (0..n)
+        .map(|_| {
+            let (d, fb, v) = (0.6 * draw(), 0.5 * draw(), 28.0 + 2.0 * draw());
+            (F::from_f64(d), F::from_f64(fb), F::from_f64(v))
+        })
+        .collect()
+}
+
 fn bench_step<F: Float, P: Predictor<F>>(c: &mut Criterion, name: &str, ptm: Ptm<F, P>) {
+    bench_step_on(c, name, ptm, log::<F>(4096));
+}
+
+fn bench_step_on<F: Float, P: Predictor<F>>(
+    c: &mut Criterion,
+    name: &str,
+    ptm: Ptm<F, P>,
+    inputs: Vec<(F, F, F)>,
+) {
     const N: usize = 4096;
-    let inputs = log::<F>(N);
+    assert_eq!(inputs.len(), N);
     let mut state = PtmState::default();
     let mut k = 0_usize;
     c.bench_function(name, |b| {
@@ -50,6 +78,18 @@ fn steps(c: &mut Criterion) {
     bench_step(c, "ilm_ptm_step_f64", IlmPtm::<f64>::table1());
     bench_step(c, "olm_ptm_step_f32", OlmPtm::<f32>::table1());
     bench_step(c, "ilm_ptm_step_f32", IlmPtm::<f32>::table1());
+    bench_step_on(
+        c,
+        "olm_ptm_step_f64_erratic",
+        OlmPtm::<f64>::table1(),
+        erratic(4096),
+    );
+    bench_step_on(
+        c,
+        "ilm_ptm_step_f64_erratic",
+        IlmPtm::<f64>::table1(),
+        erratic(4096),
+    );
 }
 
 fn run_both<F: Float>(olm: &OlmPtm<F>, ilm: &IlmPtm<F>, inputs: &[(F, F, F)]) -> (u16, u16) {

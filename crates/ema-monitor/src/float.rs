@@ -57,11 +57,17 @@ pub trait Float:
     /// monitors never feed it one: bad samples are screened first).
     #[inline(always)]
     fn clamp_sym(self, limit: Self) -> Self {
-        // Two plain selects (not an if-else chain), which compile to
-        // branch-free min/max instructions.
-        let upper = if self > limit { limit } else { self };
-        let lower = -limit;
-        if upper < lower { lower } else { upper }
+        // An if-else chain, which compiles to predicted branches on x86-64.
+        // Measured faster than branch-free min/max, even on erratic inputs:
+        // speculation takes the clamp off the predictors' loop-carried
+        // dependency chain.
+        if self > limit {
+            limit
+        } else if self < -limit {
+            -limit
+        } else {
+            self
+        }
     }
 
     /// `max(self, 0)`; NaN maps to 0.

@@ -9,8 +9,8 @@
 //! the prediction held).
 //!
 //! Output: the columns of [`OUTPUT_HEADER`]: flags as 0/1, counters as
-//! integers, floats in Rust's shortest round-trip form, so each reads back
-//! to the same `f64`.
+//! integers, floats exactly as `{}` writes them (Rust's shortest round-trip
+//! form), so each reads back to the same `f64`.
 //!
 //! The log streams through: memory use does not grow with its length, and
 //! the row loop does not allocate.
@@ -426,8 +426,8 @@ fn check_time(
     Ok(())
 }
 
-/// Appends one output row. Floats use `{}`, Rust's shortest representation
-/// that reads back to the same `f64`; no allocation once `buf` has room.
+/// Appends one output row. Floats are written exactly as `{}` writes them
+/// (see [`push_f64`]); no allocation once `buf` has room.
 #[inline]
 fn write_row(
     buf: &mut Vec<u8>,
@@ -435,13 +435,173 @@ fn write_row(
     o: &PtmOutput<f64>,
     i: &PtmOutput<f64>,
 ) -> io::Result<()> {
-    write!(buf, "{time_s},{},{},", o.theta_rad, o.u)?;
+    let mut ryu = ryu::Buffer::new();
+    push_f64(buf, &mut ryu, time_s)?;
+    buf.push(b',');
+    push_f64(buf, &mut ryu, o.theta_rad)?;
+    buf.push(b',');
+    push_f64(buf, &mut ryu, o.u)?;
+    buf.push(b',');
     push_u16(buf, o.count);
     buf.extend_from_slice(if o.flag { b",1," } else { b",0," });
-    write!(buf, "{},{},", i.theta_rad, i.u)?;
+    push_f64(buf, &mut ryu, i.theta_rad)?;
+    buf.push(b',');
+    push_f64(buf, &mut ryu, i.u)?;
+    buf.push(b',');
     push_u16(buf, i.count);
     buf.extend_from_slice(if i.flag { b",1\n" } else { b",0\n" });
     Ok(())
+}
+
+/// Appends `x` exactly as `format!("{x}")` writes it: the shortest digits
+/// that read back to the same `f64`, in positional notation (`0.000012`,
+/// `1500`, `-0`, `NaN`, `inf`, `-inf`).
+///
+/// The digits come from Ryu, which finds the same shortest, closest digits
+/// as the standard library at about a third of the cost; only the layout is
+/// redone here. A test compares the two on millions of values.
+#[inline]
+fn push_f64(buf: &mut Vec<u8>, ryu: &mut ryu::Buffer, x: f64) -> io::Result<()> {
+    if !x.is_finite() {
+        buf.extend_from_slice(match x {
+            x if x.is_nan() => b"NaN",
+            x if x > 0.0 => b"inf",
+            _ => b"-inf",
+        });
+        return Ok(());
+    }
+    let text = ryu.format_finite(x).as_bytes();
+    if !text.contains(&b'e') && !tie_possible(x) {
+        // Ryu's positional form is that of `{}` but for the `.0` it gives
+        // integers (`1500.0`, `-0.0`).
+        buf.extend_from_slice(text.strip_suffix(b".0").unwrap_or(text));
+        return Ok(());
+    }
+    push_f64_general(buf, x, text)
+}
+
+/// [`push_f64`] for Ryu's exponent form and for possible ties: rebuild the
+/// positional layout from the digits.
+fn push_f64_general(buf: &mut Vec<u8>, x: f64, text: &[u8]) -> io::Result<()> {
+    let (negative, text) = match text.split_first() {
+        Some((b'-', rest)) => (true, rest),
+        _ => (false, text),
+    };
+    // Ryu writes `I.F` or `IeE` / `I.FeE`: gather the digits D = I F and
+    // the decimal point position p, value = 0.D * 10^p.
+    let (mantissa, exponent) = match text.iter().position(|&c| c == b'e') {
+        Some(e) => (&text[..e], parse_exponent(&text[e + 1..])),
+        None => (text, 0),
+    };
+    let (int, frac) = match mantissa.iter().position(|&c| c == b'.') {
+        Some(dot) => (&mantissa[..dot], &mantissa[dot + 1..]),
+        None => (mantissa, &[][..]),
+    };
+    let mut digits = [0u8; 40];
+    let mut n = 0;
+    let mut point = int.len() as i32 + exponent;
+    for &d in int.iter().chain(frac) {
+        if n == 0 && d == b'0' {
+            point -= 1; // leading zero
+        } else if n < digits.len() {
+            digits[n] = d;
+            n += 1;
+        }
+    }
+    while n > 0 && digits[n - 1] == b'0' {
+        n -= 1;
+    }
+    let digits = &digits[..n];
+    if n >= 16 && is_tie(x, digits, point) {
+        // Two shortest candidates equally close: Ryu and the standard
+        // library break the tie differently. Rare; let `{}` decide.
+        return write!(buf, "{x}");
+    }
+    if negative {
+        buf.push(b'-');
+    }
+    if n == 0 {
+        buf.push(b'0');
+        return Ok(());
+    }
+    if point <= 0 {
+        buf.extend_from_slice(b"0.");
+        buf.resize(buf.len() + (-point) as usize, b'0');
+        buf.extend_from_slice(digits);
+    } else if point as usize >= n {
+        buf.extend_from_slice(digits);
+        buf.resize(buf.len() + (point as usize - n), b'0');
+    } else {
+        let (a, b) = digits.split_at(point as usize);
+        buf.extend_from_slice(a);
+        buf.push(b'.');
+        buf.extend_from_slice(b);
+    }
+    Ok(())
+}
+
+/// Whether `|x|` lies exactly halfway between the shortest digits `D`
+/// (value `D * 10^s`, `s = point - n`) and a neighbour `D ± 1`, that is
+/// `|x| = (2D ± 1) * 5^s * 2^(s-1)`: the only case in which two shortest
+/// representations are equally close. (With 15 digits or fewer, the
+/// rounding interval of an `f64` is too narrow to hold two candidates.)
+fn is_tie(x: f64, digits: &[u8], point: i32) -> bool {
+    let Some((odd, two_power)) = odd_times_two_power(x) else {
+        return false;
+    };
+    let odd = u128::from(odd);
+    let s = point - digits.len() as i32;
+    if two_power != s - 1 {
+        return false;
+    }
+    let d = digits
+        .iter()
+        .fold(0u128, |acc, &c| acc * 10 + u128::from(c - b'0'));
+    let pow5 = |k: u32| if k <= 27 { Some(5u128.pow(k)) } else { None };
+    [2 * d + 1, 2 * d - 1].into_iter().any(|c| {
+        if s >= 0 {
+            pow5(s as u32).is_some_and(|p| c * p == odd)
+        } else {
+            pow5((-s) as u32).is_some_and(|p| odd * p == c)
+        }
+    })
+}
+
+/// `|x| = odd * 2^E` with `odd` odd, for finite non-zero `x`.
+#[inline]
+fn odd_times_two_power(x: f64) -> Option<(u64, i32)> {
+    let bits = x.abs().to_bits();
+    let (biased, fraction) = ((bits >> 52) as i32, bits & ((1 << 52) - 1));
+    let (mantissa, exponent) = if biased == 0 {
+        (fraction, -1074)
+    } else {
+        (fraction | (1 << 52), biased - 1075)
+    };
+    if mantissa == 0 {
+        return None;
+    }
+    let zeros = mantissa.trailing_zeros();
+    Some((mantissa >> zeros, exponent + zeros as i32))
+}
+
+/// Whether [`is_tie`] can hold, from the bits alone: a tie needs
+/// `E = s - 1` with `c * 5^s = odd < 2^53` (`s <= 22`) or
+/// `odd * 5^-s = c < 2^58` (`-s <= 24`), so `-25 <= E <= 21`. Values
+/// computed in floating point almost never qualify.
+#[inline]
+fn tie_possible(x: f64) -> bool {
+    odd_times_two_power(x).is_some_and(|(_, e)| (-25..=21).contains(&e))
+}
+
+/// The decimal exponent after Ryu's `e` (`-7`, `22`).
+fn parse_exponent(text: &[u8]) -> i32 {
+    let (sign, digits) = match text.split_first() {
+        Some((b'-', rest)) => (-1, rest),
+        _ => (1, text),
+    };
+    sign * digits
+        .iter()
+        .fold(0i32, |acc, &d| acc * 10 + i32::from(d - b'0'))
 }
 
 /// Appends the decimal digits of `n`.
@@ -655,6 +815,99 @@ mod tests {
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
         let e = run_to_file(&dir.path().join("missing.csv"), &output, &table1()).unwrap_err();
         assert!(matches!(e, LogError::Read { .. }));
+    }
+
+    fn display_of(x: f64) -> String {
+        let mut b = Vec::new();
+        push_f64(&mut b, &mut ryu::Buffer::new(), x).unwrap();
+        String::from_utf8(b).unwrap()
+    }
+
+    #[test]
+    fn push_f64_writes_what_display_writes() {
+        let specials = [
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            0.1,
+            0.004,
+            6.18,
+            1500.0,
+            1e15,
+            1e16,
+            1e17,
+            1e21,
+            1e22,
+            1e-5,
+            1e-7,
+            1.234_567_890_123_456_8e17,
+            0.000012345,
+            f64::MAX,
+            f64::MIN,
+            f64::MIN_POSITIVE,
+            f64::EPSILON,
+            5e-324,
+            -5e-324,
+            f64::from_bits(0x000F_FFFF_FFFF_FFFF),
+            f64::from_bits(0x4340_0000_0000_0001),
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        for x in specials {
+            assert_eq!(display_of(x), format!("{x}"), "{x:e}");
+        }
+        for k in 0..100_000 {
+            let t = k as f64 * 0.004;
+            assert_eq!(display_of(t), format!("{t}"));
+        }
+        for e in -330..310 {
+            for m in [1.0, 2.5, 9.999, 7.0] {
+                let x = m * 10f64.powi(e);
+                assert_eq!(display_of(x), format!("{x}"), "{x:e}");
+            }
+        }
+        // Exact ties between two shortest candidates (`...562.25`), where
+        // Ryu rounds to even and `{}` does not.
+        for bits in [
+            0x4317_9085_685d_83c9_u64,
+            0x4340_0000_0000_0001,
+            0x4350_0000_0000_0003,
+        ] {
+            let x = f64::from_bits(bits);
+            assert_eq!(display_of(x), format!("{x}"), "{bits:#x}");
+            assert_eq!(display_of(-x), format!("{}", -x), "{bits:#x}");
+        }
+        // Random values from 2^48 to 2^62, where the exact value has few
+        // decimals and ties are common.
+        let mut bits = 0x2545_F491_4F6C_DD1D_u64;
+        let mut ties = 0;
+        for _ in 0..300_000 {
+            bits ^= bits << 13;
+            bits ^= bits >> 7;
+            bits ^= bits << 17;
+            let exponent = 1023 + 48 + (bits >> 60) % 14;
+            let x = f64::from_bits((exponent << 52) | (bits & ((1 << 52) - 1)));
+            assert_eq!(display_of(x), format!("{x}"), "{x:e}");
+            // A tie: Ryu's digits differ from those of `{}`.
+            let digits = |t: &str| -> String {
+                let m = t.split('e').next().unwrap_or("");
+                m.replace('.', "").trim_matches('0').to_string()
+            };
+            ties +=
+                usize::from(digits(ryu::Buffer::new().format_finite(x)) != digits(&format!("{x}")));
+        }
+        assert!(ties > 100, "only {ties} ties exercised");
+        // Random bit patterns: every exponent, subnormals included.
+        let mut bits = 0x9E37_79B9_7F4A_7C15_u64;
+        for _ in 0..1_000_000 {
+            bits ^= bits << 13;
+            bits ^= bits >> 7;
+            bits ^= bits << 17;
+            let x = f64::from_bits(bits);
+            assert_eq!(display_of(x), format!("{x}"), "{bits:#x}");
+        }
     }
 
     #[test]

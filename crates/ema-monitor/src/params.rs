@@ -47,6 +47,10 @@ pub struct PredictorParams<F> {
     pub theta_sat: F,
     /// Speed saturation per supply volt, rad/(s V): eq. (11) reads
     /// `omega_aSAT = omega_sat_per_volt * V_s` (default 1.047 / 28).
+    ///
+    /// Note 5: Table 1's `K_vw = 0.733 rad/(s V)` with eq. (11) as printed
+    /// would imply a 1.43 V supply, so the gain is derived from the 28 V
+    /// nominal supply and the 1.047 rad/s no-load speed instead.
     pub omega_sat_per_volt: F,
     /// Output acceleration saturation `alpha_aSAT`, rad/s² (eq. (19), ILM).
     pub alpha_sat: F,

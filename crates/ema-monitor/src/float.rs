@@ -57,6 +57,10 @@ pub trait Float:
     /// monitors never feed it one: bad samples are screened first).
     #[inline(always)]
     fn clamp_sym(self, limit: Self) -> Self {
+        // An if-else chain, which compiles to predicted branches on x86-64.
+        // Measured faster than branch-free min/max, even on erratic inputs:
+        // speculation takes the clamp off the predictors' loop-carried
+        // dependency chain.
         if self > limit {
             limit
         } else if self < -limit {

@@ -15,7 +15,6 @@
 mod controller;
 mod params;
 pub mod pi;
-mod plant_design;
 pub mod transforms;
 
 pub use controller::{ConMeasurements, ConOutput, ControlState};

@@ -31,8 +31,9 @@ impl ConfigError {
 }
 
 /// The plant's nominal data the control design needs (design time only: the
-/// CON lane never sees the plant state). Built from the plant parameters by
-/// [`PlantDesign::from_plant`], so the plant stays the one source of truth.
+/// CON lane never sees the plant state). The control library depends on no
+/// plant model: whoever knows the plant (the simulation loop, a rig's
+/// configuration) fills this in, so the plant stays the one source of truth.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct PlantDesign {
     /// Motor pole pairs.
@@ -56,13 +57,6 @@ pub struct PlantDesign {
     pub no_load_motor_speed_rad_s: f64,
     /// PWM frequency of the drive, Hz (the current loop samples once per period).
     pub pwm_frequency_hz: f64,
-}
-
-impl PlantDesign {
-    /// The design data of a plant, through the plant's own helper methods.
-    pub fn from_plant(p: &ema_plant::PlantParams) -> Self {
-        crate::plant_design::from_plant(p)
-    }
 }
 
 /// Closed-loop design targets and rates (Table 1 and the CON-lane timing).
@@ -208,24 +202,6 @@ impl ControlParams {
         };
         p.validate()?;
         Ok(p)
-    }
-
-    /// The reference design for a plant: its nominal data, the poles
-    /// `p_a`, `p_v` (rad/s) and the acceleration at current limit
-    /// `alpha_sat` (rad/s^2), with the default rates and bandwidth.
-    pub fn for_plant(
-        plant: &ema_plant::PlantParams,
-        p_a: f64,
-        p_v: f64,
-        alpha_sat: f64,
-    ) -> Result<Self, ConfigError> {
-        let t = DesignTargets {
-            p_a_rad_s: p_a,
-            p_v_rad_s: p_v,
-            alpha_sat_rad_s2: alpha_sat,
-            ..DesignTargets::default()
-        };
-        Self::design(&PlantDesign::from_plant(plant), &t)
     }
 
     /// Current-loop sample time `T_s`, s.
@@ -408,15 +384,9 @@ pub struct ControlConfig {
 }
 
 impl ControlConfig {
-    /// Resolves against a plant: derives the defaults from the plant's
-    /// nominal data ([`PlantDesign::from_plant`]) and the design targets,
-    /// applies the explicit overrides, validates.
-    pub fn resolve(&self, plant: &ema_plant::PlantParams) -> Result<ControlParams, ConfigError> {
-        self.resolve_design(&PlantDesign::from_plant(plant))
-    }
-
-    /// As [`ControlConfig::resolve`], from explicit design data.
-    pub fn resolve_design(&self, d: &PlantDesign) -> Result<ControlParams, ConfigError> {
+    /// Resolves against the plant's design data: derives the defaults from
+    /// it and the design targets, applies the explicit overrides, validates.
+    pub fn resolve(&self, d: &PlantDesign) -> Result<ControlParams, ConfigError> {
         let def = DesignTargets::default();
         let t = DesignTargets {
             p_a_rad_s: self.p_a_rad_s.unwrap_or(def.p_a_rad_s),
@@ -505,37 +475,31 @@ mod tests {
             k_w: Some(-1.0),
             ..Default::default()
         };
-        let e = c.resolve_design(&d).unwrap_err();
+        let e = c.resolve(&d).unwrap_err();
         assert_eq!(e.key, "control.k_w");
         let c = ControlConfig {
             speed_loop_rate_hz: Some(3000.0),
             ..Default::default()
         };
-        assert_eq!(
-            c.resolve_design(&d).unwrap_err().key,
-            "control.speed_loop_rate_hz"
-        );
+        assert_eq!(c.resolve(&d).unwrap_err().key, "control.speed_loop_rate_hz");
         let c = ControlConfig {
             position_loop_rate_hz: Some(2000.0 / 3.0),
             ..Default::default()
         };
         assert_eq!(
-            c.resolve_design(&d).unwrap_err().key,
+            c.resolve(&d).unwrap_err().key,
             "control.position_loop_rate_hz"
         );
         let c = ControlConfig {
             kp_dq_v_per_a: Some(1000.0),
             ..Default::default()
         };
-        assert_eq!(
-            c.resolve_design(&d).unwrap_err().key,
-            "control.kp_dq_v_per_a"
-        );
+        assert_eq!(c.resolve(&d).unwrap_err().key, "control.kp_dq_v_per_a");
         let c = ControlConfig {
             m_max: Some(1.2),
             ..Default::default()
         };
-        assert_eq!(c.resolve_design(&d).unwrap_err().key, "control.m_max");
+        assert_eq!(c.resolve(&d).unwrap_err().key, "control.m_max");
     }
 
     #[test]
@@ -545,7 +509,7 @@ mod tests {
             decoupling: Some(false),
             ..Default::default()
         };
-        let p = c.resolve_design(&design()).unwrap();
+        let p = c.resolve(&design()).unwrap();
         assert_eq!(p.k_w_i, 0.5);
         assert!(!p.decoupling);
     }

@@ -29,14 +29,8 @@ impl SimConfig {
     pub fn reference(fidelity: Fidelity, seed: u64) -> Self {
         let plant = ema_plant::PlantParams::default();
         let monitor = MonitorSetup::default();
-        let t = ema_control::DesignTargets::default();
-        let control = ema_control::ControlParams::for_plant(
-            &plant,
-            t.p_a_rad_s,
-            t.p_v_rad_s,
-            t.alpha_sat_rad_s2,
-        )
-        .expect("the built-in reference control design is valid");
+        let control = crate::design::reference_control(&plant)
+            .expect("the built-in reference control design is valid");
         Self {
             plant,
             control,

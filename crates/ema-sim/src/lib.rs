@@ -10,6 +10,7 @@
 //! built against: add to them, do not rename or remove.
 
 mod config;
+pub mod design;
 mod faults;
 mod profile;
 mod pwm;

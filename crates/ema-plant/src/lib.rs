@@ -16,6 +16,7 @@ mod config;
 mod energy;
 mod model;
 mod params;
+mod sensing;
 mod sensors;
 mod trig;
 
@@ -31,4 +32,5 @@ pub use params::{
     Scheme, SolverConfig, SolverParams, StructureConfig, StructureParams, SupplyConfig,
     SupplyParams, ThermalConfig, ThermalParams,
 };
+pub use sensing::line_currents_a;
 pub use sensors::{SensorConfig, SensorParams, SensorsConfig, SensorsParams};

@@ -22,8 +22,9 @@ mod trig;
 pub use config::{ConfigError, PlantConfig};
 pub use energy::EnergyLedger;
 pub use model::{
-    Bridge, PlantFaults, PlantOutputs, PlantState, back_emf_v, bridge_isolated, bus_current_a,
-    electrical_angle, electromagnetic_torque_nm, outputs, step, stored_energy_j, switching_edge,
+    Bridge, PlantFaults, PlantOutputs, PlantState, PreparedPlant, back_emf_v, bridge_isolated,
+    bus_current_a, electrical_angle, electromagnetic_torque_nm, outputs, step, stored_energy_j,
+    switching_edge,
 };
 pub use params::{
     AeroConfig, AeroParams, DriveConfig, DriveParams, GearboxConfig, GearboxParams,
@@ -32,3 +33,4 @@ pub use params::{
     SupplyParams, ThermalConfig, ThermalParams,
 };
 pub use sensors::{SensorConfig, SensorParams, SensorsConfig, SensorsParams};
+pub use trig::sin_cos;

@@ -244,6 +244,7 @@ const NP: usize = 10;
 type Pv = [f64; NP];
 
 /// Parameters of one call, in the form the right-hand side uses.
+#[derive(Debug, Clone, Copy)]
 struct K {
     p: f64,
     r: f64,
@@ -281,6 +282,8 @@ struct K {
     t_amb: f64,
     jammed: bool,
     scheme: Scheme,
+    /// Longest sub-step, s.
+    h_max: f64,
 }
 
 impl K {
@@ -335,6 +338,7 @@ impl K {
             t_amb: p.thermal.ambient_temp_c,
             jammed,
             scheme: p.solver.scheme,
+            h_max: p.solver.max_substep_s,
         }
     }
 }
@@ -495,7 +499,7 @@ fn stage_sines(k: &K, x: &Xv, th0: f64, s0: f64, c0: f64) -> [f64; 3] {
 }
 
 /// The right-hand side at state `x` with phase sines `sn`: state
-/// derivative and power terms.
+/// derivative and power terms, for any coil modes.
 #[inline(always)]
 fn rhs(k: &K, m: &[Mode; 3], x: &Xv, sn: &[f64; 3]) -> (Xv, Pv) {
     let i = [x[0], x[1], x[2]];
@@ -537,7 +541,88 @@ fn rhs(k: &K, m: &[Mode; 3], x: &Xv, sn: &[f64; 3]) -> (Xv, Pv) {
         p_cu += k.r * ii * ii;
         t_em -= k.p * k.lambda * sn[ph] * ii;
     }
+    let el = Electrical {
+        i_bus,
+        t_em,
+        p_cu,
+        p_cond,
+        p_diode,
+        p_sw,
+        p_heat_sw,
+    };
+    mechanics(k, x, &el, &mut dx)
+}
 
+/// Three bridges conducting (the modes of a healthy drive, in either
+/// fidelity): duty `a`, switching-loss coefficients of the ledger and of
+/// the PSU heating, per phase.
+#[derive(Debug, Clone, Copy)]
+struct Driven {
+    a: [f64; 3],
+    sw_ledger: [f64; 3],
+    sw_heat: [f64; 3],
+}
+
+/// [`rhs`] with every coil conducting through its bridge: the same
+/// arithmetic in the same order (so the same bits), without the per-phase
+/// mode dispatch.
+#[inline(always)]
+fn rhs_driven(k: &K, d: &Driven, x: &Xv, sn: &[f64; 3]) -> (Xv, Pv) {
+    let i = [x[0], x[1], x[2]];
+    let omega_e = k.p * x[W_M];
+    let mut i_bus = 0.0;
+    for (a, ii) in d.a.iter().zip(i) {
+        i_bus += a * ii;
+    }
+    let v_bus = k.v_src - k.r_src * i_bus;
+    let v_abs = v_bus.abs();
+
+    let mut dx = [0.0; NX];
+    let mut p_cu = 0.0;
+    let mut p_cond = 0.0;
+    let mut p_sw = 0.0;
+    let mut p_heat_sw = 0.0;
+    let mut t_em = 0.0;
+    for ph in 0..3 {
+        let ii = i[ph];
+        p_cond += k.r2on * ii * ii;
+        let ps = k.f_tsw * v_abs * ii.abs();
+        p_sw += d.sw_ledger[ph] * ps;
+        p_heat_sw += d.sw_heat[ph] * ps;
+        let u = d.a[ph] * v_bus - k.r2on * ii;
+        let e = -omega_e * k.lambda * sn[ph];
+        dx[ph] = (u - k.r * ii - e) * k.inv_l;
+        p_cu += k.r * ii * ii;
+        t_em -= k.p * k.lambda * sn[ph] * ii;
+    }
+    let el = Electrical {
+        i_bus,
+        t_em,
+        p_cu,
+        p_cond,
+        p_diode: 0.0,
+        p_sw,
+        p_heat_sw,
+    };
+    mechanics(k, x, &el, &mut dx)
+}
+
+/// What the coils give the rest of the right-hand side.
+struct Electrical {
+    i_bus: f64,
+    t_em: f64,
+    p_cu: f64,
+    p_cond: f64,
+    p_diode: f64,
+    p_sw: f64,
+    p_heat_sw: f64,
+}
+
+/// The mechanical and thermal part of the right-hand side (lever, first
+/// mode with freeplay, surface, end stops, friction, gearbox, PSU), and the
+/// power vector.
+#[inline(always)]
+fn mechanics(k: &K, x: &Xv, el: &Electrical, dx: &mut Xv) -> (Xv, Pv) {
     // Lever, first mode with freeplay, surface.
     let th_l = x[TH_M] * k.inv_tau;
     let w_l = x[W_M] * k.inv_tau;
@@ -578,7 +663,7 @@ fn rhs(k: &K, m: &[Mode; 3], x: &Xv, sn: &[f64; 3]) -> (Xv, Pv) {
         let t_loss = c * t_l.abs() * k.inv_tau * smooth_sign(w * k.inv_w_g);
         (
             w,
-            (t_em - t_f + t_l * k.inv_tau - t_loss) * k.inv_j_m,
+            (el.t_em - t_f + t_l * k.inv_tau - t_loss) * k.inv_j_m,
             t_f * w,
             t_loss * w,
         )
@@ -587,22 +672,23 @@ fn rhs(k: &K, m: &[Mode; 3], x: &Xv, sn: &[f64; 3]) -> (Xv, Pv) {
     dx[W_M] = dw_m;
     dx[TH_S] = x[W_S];
     dx[W_S] = (t_conn + h) * k.inv_j_s;
-    let p_heat = p_cond + p_diode + p_heat_sw;
+    let p_heat = el.p_cond + el.p_diode + el.p_heat_sw;
     dx[TEMP] = (p_heat - (x[TEMP] - k.t_amb) * k.inv_r_th) * k.inv_c_th;
 
+    let i_bus = el.i_bus;
     let pw = [
-        k.v_src * i_bus + p_sw,
+        k.v_src * i_bus + el.p_sw,
         k.r_src * i_bus * i_bus,
-        p_cu,
-        p_cond,
-        p_diode,
-        p_sw,
+        el.p_cu,
+        el.p_cond,
+        el.p_diode,
+        el.p_sw,
         p_fric,
         p_gb,
         p_conn + p_stop,
         -h * x[W_S],
     ];
-    (dx, pw)
+    (*dx, pw)
 }
 
 #[inline(always)]
@@ -614,18 +700,26 @@ fn axpy(x: &Xv, a: f64, d: &Xv) -> Xv {
     y
 }
 
-/// One classic RK4 step of length `h` with frozen modes; returns the new
-/// state and the energy of each ledger term over the step, J.
+/// One classic RK4 step of length `h` with frozen modes (right-hand side
+/// `f(x, phase sines)`); returns the new state and the energy of each
+/// ledger term over the step, J.
 #[inline(always)]
-fn rk4(k: &K, m: &[Mode; 3], x: &Xv, s0: f64, c0: f64, h: f64) -> (Xv, Pv) {
+fn rk4<F: Fn(&Xv, &[f64; 3]) -> (Xv, Pv)>(
+    k: &K,
+    f: F,
+    x: &Xv,
+    s0: f64,
+    c0: f64,
+    h: f64,
+) -> (Xv, Pv) {
     let th0 = x[TH_M];
-    let (k1, p1) = rhs(k, m, x, &phase_sines(s0, c0));
+    let (k1, p1) = f(x, &phase_sines(s0, c0));
     let x2 = axpy(x, 0.5 * h, &k1);
-    let (k2, p2) = rhs(k, m, &x2, &stage_sines(k, &x2, th0, s0, c0));
+    let (k2, p2) = f(&x2, &stage_sines(k, &x2, th0, s0, c0));
     let x3 = axpy(x, 0.5 * h, &k2);
-    let (k3, p3) = rhs(k, m, &x3, &stage_sines(k, &x3, th0, s0, c0));
+    let (k3, p3) = f(&x3, &stage_sines(k, &x3, th0, s0, c0));
     let x4 = axpy(x, h, &k3);
-    let (k4, p4) = rhs(k, m, &x4, &stage_sines(k, &x4, th0, s0, c0));
+    let (k4, p4) = f(&x4, &stage_sines(k, &x4, th0, s0, c0));
     let h6 = h / 6.0;
     let mut y = *x;
     for n in 0..NX {
@@ -641,11 +735,18 @@ fn rk4(k: &K, m: &[Mode; 3], x: &Xv, s0: f64, c0: f64, h: f64) -> (Xv, Pv) {
 /// One Heun step (explicit trapezoidal rule) of length `h` with frozen
 /// modes; returns the new state and the energy of each ledger term, J.
 #[inline(always)]
-fn heun(k: &K, m: &[Mode; 3], x: &Xv, s0: f64, c0: f64, h: f64) -> (Xv, Pv) {
+fn heun<F: Fn(&Xv, &[f64; 3]) -> (Xv, Pv)>(
+    k: &K,
+    f: F,
+    x: &Xv,
+    s0: f64,
+    c0: f64,
+    h: f64,
+) -> (Xv, Pv) {
     let th0 = x[TH_M];
-    let (k1, p1) = rhs(k, m, x, &phase_sines(s0, c0));
+    let (k1, p1) = f(x, &phase_sines(s0, c0));
     let x2 = axpy(x, h, &k1);
-    let (k2, p2) = rhs(k, m, &x2, &stage_sines(k, &x2, th0, s0, c0));
+    let (k2, p2) = f(&x2, &stage_sines(k, &x2, th0, s0, c0));
     let h2 = 0.5 * h;
     let mut y = *x;
     for n in 0..NX {
@@ -658,12 +759,23 @@ fn heun(k: &K, m: &[Mode; 3], x: &Xv, s0: f64, c0: f64, h: f64) -> (Xv, Pv) {
     (y, e)
 }
 
-/// One step of the configured scheme.
+/// One step of the configured scheme with any coil modes.
 #[inline(always)]
 fn rk_step(k: &K, m: &[Mode; 3], x: &Xv, s0: f64, c0: f64, h: f64) -> (Xv, Pv) {
+    let f = |x: &Xv, sn: &[f64; 3]| rhs(k, m, x, sn);
     match k.scheme {
-        Scheme::Heun => heun(k, m, x, s0, c0, h),
-        Scheme::Rk4 => rk4(k, m, x, s0, c0, h),
+        Scheme::Heun => heun(k, f, x, s0, c0, h),
+        Scheme::Rk4 => rk4(k, f, x, s0, c0, h),
+    }
+}
+
+/// One step of the configured scheme with every coil conducting.
+#[inline(always)]
+fn rk_step_driven(k: &K, d: &Driven, x: &Xv, s0: f64, c0: f64, h: f64) -> (Xv, Pv) {
+    let f = |x: &Xv, sn: &[f64; 3]| rhs_driven(k, d, x, sn);
+    match k.scheme {
+        Scheme::Heun => heun(k, f, x, s0, c0, h),
+        Scheme::Rk4 => rk4(k, f, x, s0, c0, h),
     }
 }
 
@@ -786,6 +898,42 @@ fn apply_faults(k: &K, f: &PlantFaults, s: &mut PlantState, ledger: &mut EnergyL
     }
 }
 
+/// The bridges as [`Driven`] when every coil conducts through its bridge
+/// (no open or shorted coil, no Off bridge): the modes [`modes`] gives them,
+/// which do not depend on the state.
+#[inline]
+fn driven(bridges: &[Bridge; 3], f: &PlantFaults) -> Option<Driven> {
+    let mut d = Driven {
+        a: [0.0; 3],
+        sw_ledger: [0.0; 3],
+        sw_heat: [0.0; 3],
+    };
+    for (ph, bridge) in bridges.iter().enumerate() {
+        if f.open[ph] || f.short[ph] {
+            return None;
+        }
+        let (a, sw_ledger, sw_heat) = match *bridge {
+            Bridge::Averaged(a) => {
+                let a = if a.is_finite() {
+                    a.clamp(-1.0, 1.0)
+                } else {
+                    0.0
+                };
+                let sw = if a.abs() < 1.0 { 1.0 } else { 0.0 };
+                (a, sw, sw)
+            }
+            Bridge::Positive => (1.0, 0.0, 1.0),
+            Bridge::Negative => (-1.0, 0.0, 1.0),
+            Bridge::Freewheel => (0.0, 0.0, 1.0),
+            Bridge::Off => return None,
+        };
+        d.a[ph] = a;
+        d.sw_ledger[ph] = sw_ledger;
+        d.sw_heat[ph] = sw_heat;
+    }
+    Some(d)
+}
+
 /// Advances the state by `dt_s` with constant bridge states and faults.
 ///
 /// The interval is integrated in `ceil(dt / max_substep)` equal RK4
@@ -794,6 +942,10 @@ fn apply_faults(k: &K, f: &PlantFaults, s: &mut PlantState, ledger: &mut EnergyL
 /// and `residual_j` is brought up to date, so the ledger is complete after
 /// any number of calls (the loop must not add the stored-energy change
 /// again). A non-positive or non-finite `dt_s` does nothing. Never panics.
+///
+/// Derives the equations' coefficients at every call: a loop that steps
+/// many times under the same faults builds a [`PreparedPlant`] once and
+/// calls [`PreparedPlant::step`] (the same result, bit for bit).
 pub fn step(
     p: &PlantParams,
     s: &mut PlantState,
@@ -802,54 +954,108 @@ pub fn step(
     dt_s: f64,
     ledger: &mut EnergyLedger,
 ) {
-    if !(dt_s > 0.0 && dt_s.is_finite()) {
-        return;
-    }
-    let k = K::new(p, f, f.jam);
-    let e0 = stored(&k, &to_x(s));
-    apply_faults(&k, f, s, ledger);
-    let mut x = to_x(s);
+    PreparedPlant::new(p, f).step(s, bridges, dt_s, ledger);
+}
 
-    let h_max = p.solver.max_substep_s;
-    let ratio = dt_s / h_max;
-    let n = if ratio <= 1.0 + 1e-9 {
-        1
-    } else {
-        (ratio - 1e-9).ceil().min(1.0e7) as usize
-    };
-    let h = dt_s / n as f64;
-    let mut acc = [0.0; NP];
-    for _ in 0..n {
-        substep(&k, bridges, f, &mut x, &mut acc, h);
-    }
-    if k.jammed {
-        x[W_M] = 0.0;
-    }
-    for (xi, open) in x.iter_mut().zip(f.open) {
-        if open {
-            *xi = 0.0;
+/// The plant's equations with every coefficient derived once, for one
+/// parameter set and one fault state: the fast form of [`step`] and
+/// [`outputs`] for a loop that calls them every PWM period. Build a new one
+/// whenever the faults change (`PreparedPlant::new` is cheap, but not free:
+/// about a dozen divisions).
+#[derive(Debug, Clone, Copy)]
+pub struct PreparedPlant {
+    k: K,
+    f: PlantFaults,
+}
+
+impl PreparedPlant {
+    /// The coefficients of `p` under the faults `f` (copied).
+    pub fn new(p: &PlantParams, f: &PlantFaults) -> Self {
+        Self {
+            k: K::new(p, f, f.jam),
+            f: *f,
         }
     }
 
-    s.i_abc_a = [x[0], x[1], x[2]];
-    s.theta_m_rad = x[TH_M];
-    s.omega_m_rad_s = x[W_M];
-    s.theta_s_rad = x[TH_S];
-    s.omega_s_rad_s = x[W_S];
-    s.psu_temp_c = x[TEMP];
+    /// The faults this was prepared for.
+    pub fn faults(&self) -> &PlantFaults {
+        &self.f
+    }
 
-    ledger.supply_j += acc[P_SUPPLY];
-    ledger.source_resistance_j += acc[P_SRC];
-    ledger.copper_j += acc[P_CU];
-    ledger.conduction_j += acc[P_COND];
-    ledger.diode_j += acc[P_DIODE];
-    ledger.switching_j += acc[P_SW];
-    ledger.friction_j += acc[P_FRIC];
-    ledger.gearbox_j += acc[P_GB];
-    ledger.structural_damping_j += acc[P_DAMP];
-    ledger.load_work_j += acc[P_LOAD];
-    ledger.stored_change_j += stored(&k, &x) - e0;
-    ledger.close();
+    /// [`step`] with the prepared parameters and faults.
+    #[inline]
+    pub fn step(
+        &self,
+        s: &mut PlantState,
+        bridges: &[Bridge; 3],
+        dt_s: f64,
+        ledger: &mut EnergyLedger,
+    ) {
+        if !(dt_s > 0.0 && dt_s.is_finite()) {
+            return;
+        }
+        let k = &self.k;
+        let f = &self.f;
+        let e0 = stored(k, &to_x(s));
+        apply_faults(k, f, s, ledger);
+        let mut x = to_x(s);
+
+        let ratio = dt_s / k.h_max;
+        let n = if ratio <= 1.0 + 1e-9 {
+            1
+        } else {
+            (ratio - 1e-9).ceil().min(1.0e7) as usize
+        };
+        let h = dt_s / n as f64;
+        let mut acc = [0.0; NP];
+        if let Some(d) = driven(bridges, f) {
+            // Every coil conducts: no mode to decide, no diode event.
+            for _ in 0..n {
+                let (s0, c0) = sin_cos(k.p * x[TH_M]);
+                let (x1, e1) = rk_step_driven(k, &d, &x, s0, c0, h);
+                x = x1;
+                add(&mut acc, &e1);
+            }
+        } else {
+            for _ in 0..n {
+                substep(k, bridges, f, &mut x, &mut acc, h);
+            }
+        }
+        if k.jammed {
+            x[W_M] = 0.0;
+        }
+        for (xi, open) in x.iter_mut().zip(f.open) {
+            if open {
+                *xi = 0.0;
+            }
+        }
+
+        s.i_abc_a = [x[0], x[1], x[2]];
+        s.theta_m_rad = x[TH_M];
+        s.omega_m_rad_s = x[W_M];
+        s.theta_s_rad = x[TH_S];
+        s.omega_s_rad_s = x[W_S];
+        s.psu_temp_c = x[TEMP];
+
+        ledger.supply_j += acc[P_SUPPLY];
+        ledger.source_resistance_j += acc[P_SRC];
+        ledger.copper_j += acc[P_CU];
+        ledger.conduction_j += acc[P_COND];
+        ledger.diode_j += acc[P_DIODE];
+        ledger.switching_j += acc[P_SW];
+        ledger.friction_j += acc[P_FRIC];
+        ledger.gearbox_j += acc[P_GB];
+        ledger.structural_damping_j += acc[P_DAMP];
+        ledger.load_work_j += acc[P_LOAD];
+        ledger.stored_change_j += stored(k, &x) - e0;
+        ledger.close();
+    }
+
+    /// [`outputs`] with the prepared parameters and faults.
+    #[inline]
+    pub fn outputs(&self, s: &PlantState, bridges: &[Bridge; 3]) -> PlantOutputs {
+        outputs_k(&self.k, &self.f, s, bridges)
+    }
 }
 
 /// Books the switching loss of one commutation of the bridge of `phase`:
@@ -926,12 +1132,16 @@ pub fn outputs(
     bridges: &[Bridge; 3],
     f: &PlantFaults,
 ) -> PlantOutputs {
-    let k = K::new(p, f, s.jam_theta_m_rad.is_some());
+    outputs_k(&K::new(p, f, s.jam_theta_m_rad.is_some()), f, s, bridges)
+}
+
+#[inline]
+fn outputs_k(k: &K, f: &PlantFaults, s: &PlantState, bridges: &[Bridge; 3]) -> PlantOutputs {
     let x = to_x(s);
-    let (sn0, cs0) = sin_cos(electrical_angle(p, s));
+    let (sn0, cs0) = sin_cos(k.p * s.theta_m_rad);
     let sn = phase_sines(sn0, cs0);
-    let m = modes(&k, bridges, f, &x, &sn);
-    let (_, v_bus) = bus(&k, &m, s.i_abc_a);
+    let m = modes(k, bridges, f, &x, &sn);
+    let (_, v_bus) = bus(k, &m, s.i_abc_a);
     let we = k.p * s.omega_m_rad_s;
     let mut v = [0.0; 3];
     for ph in 0..3 {

@@ -44,13 +44,13 @@ impl SensorParams {
         let r = self.range;
         let limited = if self.wrap {
             let span = 2.0 * r;
-            raw - span * ((raw + r) / span).floor()
+            raw - span * crate::trig::floor((raw + r) / span)
         } else {
             // max/min, not clamp: never panics, whatever the fields hold.
             raw.max(-r).min(r)
         };
         if self.quantum > 0.0 {
-            (limited / self.quantum).round() * self.quantum
+            crate::trig::round(limited / self.quantum) * self.quantum
         } else {
             limited
         }

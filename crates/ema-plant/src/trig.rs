@@ -3,6 +3,11 @@
 //! the FreeBSD/musl libm (error below one ulp on [-pi/4, pi/4]). Pure Rust,
 //! so the result is the same on every platform (bitwise determinism does
 //! not hang on the system libm).
+//!
+//! Also `round` and `floor` with the library's exact results, inline: on
+//! the baseline x86-64 target (no SSE4.1 `roundsd`) the library versions
+//! are function calls, and the sensors and the angle reduction use them at
+//! every PWM period.
 
 // The kernel coefficients are quoted as the reference libm prints them.
 #![allow(clippy::excessive_precision)]
@@ -28,14 +33,26 @@ const C4: f64 = -2.755_731_435_139_066_3e-7;
 const C5: f64 = 2.087_572_321_298_175e-9;
 const C6: f64 = -1.135_964_755_778_819_5e-11;
 
+/// `1.5 * 2^52`: adding and subtracting it rounds any |y| < 2^51 to the
+/// nearest integer (ties to even) in the default rounding mode.
+const TOINT: f64 = 6_755_399_441_055_744.0;
+
+/// `2^52`: every f64 of at least this magnitude is an integer.
+const TWO_52: f64 = 4_503_599_627_370_496.0;
+
 /// `(sin x, cos x)`. For |x| beyond 1.6e6 rad (where the two-part reduction
 /// loses accuracy) it falls back to the library.
+///
+/// Public as `ema_plant::sin_cos` for the CON lane's transforms: the same
+/// kernel on both sides of the loop, and no library call per PWM period.
 #[inline]
-pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
+pub fn sin_cos(x: f64) -> (f64, f64) {
     if x.is_nan() || x.abs() >= 1.6e6 {
         return x.sin_cos();
     }
-    let n = (x * INV_PIO2).round();
+    // Nearest quadrant (ties to even: either neighbour of a tie is exact
+    // enough for the kernels, which hold to one ulp slightly beyond pi/4).
+    let n = (x * INV_PIO2 + TOINT) - TOINT;
     let r = (x - n * PIO2_1) - n * PIO2_1T;
     let z = r * r;
     let s = r + r * z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
@@ -48,9 +65,84 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     }
 }
 
+/// `x.round()` (half away from zero, sign of zero kept), bit for bit,
+/// without a library call.
+#[inline]
+pub(crate) fn round(x: f64) -> f64 {
+    if x.is_nan() || x.abs() >= TWO_52 {
+        return x; // already an integer, or infinite, or NaN
+    }
+    let t = x as i64 as f64; // toward zero, exact below 2^52
+    let f = x - t; // exact
+    let r = if f >= 0.5 {
+        t + 1.0
+    } else if f <= -0.5 {
+        t - 1.0
+    } else {
+        t
+    };
+    r.copysign(x)
+}
+
+/// `x.floor()`, bit for bit, without a library call.
+#[inline]
+pub(crate) fn floor(x: f64) -> f64 {
+    if x.is_nan() || x.abs() >= TWO_52 {
+        return x;
+    }
+    let t = x as i64 as f64;
+    let r = if t > x { t - 1.0 } else { t };
+    r.copysign(x)
+}
+
 #[cfg(test)]
 mod tests {
-    use super::sin_cos;
+    use super::{floor, round, sin_cos};
+
+    #[test]
+    fn round_and_floor_match_the_library_bit_for_bit() {
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.5,
+            -1.5,
+            2.5,
+            -2.5,
+            0.499_999_999_999_999_94,
+            -0.499_999_999_999_999_94,
+            4_503_599_627_370_495.5,
+            -4_503_599_627_370_495.5,
+            4_503_599_627_370_496.0,
+            1e300,
+            -1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+        ];
+        let mut x = -3000.0;
+        while x < 3000.0 {
+            xs.push(x);
+            x += 0.012_345_6;
+        }
+        let mut u: u64 = 0x9e37_79b9_7f4a_7c15;
+        for _ in 0..100_000 {
+            u ^= u << 13;
+            u ^= u >> 7;
+            u ^= u << 17;
+            xs.push(f64::from_bits(u));
+        }
+        for x in xs {
+            if x.is_nan() {
+                assert!(round(x).is_nan() && floor(x).is_nan());
+                continue;
+            }
+            assert_eq!(round(x).to_bits(), x.round().to_bits(), "round {x:e}");
+            assert_eq!(floor(x).to_bits(), x.floor().to_bits(), "floor {x:e}");
+        }
+    }
 
     #[test]
     fn matches_the_library() {

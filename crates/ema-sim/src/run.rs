@@ -35,7 +35,7 @@ use crate::{
 };
 use ema_control::{ConMeasurements, ControlState};
 use ema_monitor::{Fdl, Ilm, IlmPtm, Olm, OlmPtm, PtmState};
-use ema_plant::{Bridge, EnergyLedger, PlantFaults, PlantState};
+use ema_plant::{Bridge, EnergyLedger, PlantFaults, PlantState, PreparedPlant};
 
 /// Runs one simulation of `duration_s` seconds of the profile with the fault schedule.
 /// `progress` is called with the fraction done (0..=1) at most ~100 times per run.
@@ -229,6 +229,8 @@ impl Cursor {
 struct Run {
     plant: PlantState,
     faults: PlantFaults,
+    /// The plant's coefficients under `faults` (rebuilt when they change).
+    prepared: PreparedPlant,
     sensors: SensorBank,
     con: ControlState,
     olm: PtmState<f64, <Olm<f64> as ema_monitor::Predictor<f64>>::State>,
@@ -252,6 +254,7 @@ impl Run {
         Self {
             plant,
             faults,
+            prepared: PreparedPlant::new(&cfg.plant, &faults),
             sensors: SensorBank::new(&cfg.plant.sensors, cfg.seed),
             con: ControlState::default(),
             olm: PtmState::default(),
@@ -267,7 +270,8 @@ impl Run {
         }
     }
 
-    fn apply_faults(&mut self, setup: &Setup, k: u64) {
+    fn apply_faults(&mut self, p: &ema_plant::PlantParams, setup: &Setup, k: u64) {
+        let before = self.next_fault;
         while let Some(f) = setup.faults.get(self.next_fault) {
             if f.period > k {
                 break;
@@ -284,6 +288,9 @@ impl Run {
                 FaultKind::SensorOpen { sensor } => self.sensors.set_open(sensor),
             }
             self.next_fault += 1;
+        }
+        if self.next_fault != before {
+            self.prepared = PreparedPlant::new(p, &self.faults);
         }
     }
 
@@ -307,9 +314,9 @@ impl Run {
 
         for k in 0..=n {
             let t = k as f64 * t_pwm;
-            self.apply_faults(setup, k);
+            self.apply_faults(p, setup, k);
             let avg = duty_applied.map(Bridge::Averaged);
-            let y = ema_plant::outputs(p, &self.plant, &avg, &self.faults);
+            let y = self.prepared.outputs(&self.plant, &avg);
 
             let mon_sample = k % setup.mon_divider == 0;
             let pos_sample = k % pos_div == 0;
@@ -377,14 +384,8 @@ impl Run {
 
             match cfg.fidelity {
                 Fidelity::Averaged => {
-                    ema_plant::step(
-                        p,
-                        &mut self.plant,
-                        &avg,
-                        &self.faults,
-                        t_pwm,
-                        &mut self.ledger,
-                    );
+                    self.prepared
+                        .step(&mut self.plant, &avg, t_pwm, &mut self.ledger);
                     self.plant_steps += 1;
                 }
                 Fidelity::Switching => {
@@ -420,14 +421,8 @@ impl Run {
                 let i = self.plant.i_abc_a;
                 let bridges =
                     [0, 1, 2].map(|k| bridge_state(&timings[k], mid, t_pwm, t_dead, i[k]));
-                ema_plant::step(
-                    p,
-                    &mut self.plant,
-                    &bridges,
-                    &self.faults,
-                    dt,
-                    &mut self.ledger,
-                );
+                self.prepared
+                    .step(&mut self.plant, &bridges, dt, &mut self.ledger);
                 self.plant_steps += 1;
                 t0 = e.t;
             }

@@ -99,10 +99,10 @@ impl ControlParams {
             // Eq. (5): i_d(emand) = K_w (omega_md - omega_m), here as the
             // q-axis current demand, with an optional integral term.
             let e = s.omega_md_rad_s - s.omega_m_meas_rad_s;
-            let t_w = f64::from(self.speed_loop_divider) * self.sample_time_s();
             let u = self.k_w * e + s.speed_integral_a;
             let u_sat = limit(u, self.i_max_a);
             if self.k_w_i > 0.0 {
+                let t_w = f64::from(self.speed_loop_divider) * self.sample_time_s();
                 // Realisable-reference anti-windup, as in [`crate::pi`].
                 s.speed_integral_a += self.k_w_i * t_w * (e + (u_sat - u) / self.k_w);
             }
@@ -150,8 +150,9 @@ impl ControlParams {
             }
         }
         if s.sample > 0 && s.sample.is_multiple_of(u64::from(self.speed_loop_divider)) {
-            let t_w = f64::from(self.speed_loop_divider) * self.sample_time_s();
-            s.omega_m_meas_rad_s = (s.theta_m_unwrapped_rad - s.theta_m_at_speed_sample_rad) / t_w;
+            // Over the speed period `divider * T_s`: `f_s / divider`, one division.
+            let f_w = self.sample_rate_hz / f64::from(self.speed_loop_divider);
+            s.omega_m_meas_rad_s = (s.theta_m_unwrapped_rad - s.theta_m_at_speed_sample_rad) * f_w;
             s.theta_m_at_speed_sample_rad = s.theta_m_unwrapped_rad;
         }
     }
@@ -170,7 +171,7 @@ impl ControlParams {
         let pp = f64::from(self.pole_pairs);
         let theta_e = pp * m.theta_resolver_rad + self.resolver_offset_rad;
         let omega_e = pp * s.omega_m_meas_rad_s;
-        let (sin_e, cos_e) = theta_e.sin_cos();
+        let (sin_e, cos_e) = ema_plant::sin_cos(theta_e);
         let i = park(clarke(m.i_abc_a), cos_e, sin_e);
         let e = [i_ref[0] - i[0], i_ref[1] - i[1], i_ref[2] - i[2]];
 
@@ -233,10 +234,11 @@ impl ControlParams {
             let cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0));
             (sin_e * cd + cos_e * sd, cos_e * cd - sin_e * sd)
         } else {
-            (theta_e + delta).sin_cos()
+            ema_plant::sin_cos(theta_e + delta)
         };
         let v_abc = inverse_clarke(inverse_park(v_sat, cos_a, sin_a));
-        let mut duty = v_abc.map(|v| limit(v / v_bus, 1.0));
+        let inv_v_bus = 1.0 / v_bus;
+        let mut duty = v_abc.map(|v| limit(v * inv_v_bus, 1.0));
         if duty.iter().any(|d| !d.is_finite()) {
             // A non-finite measurement: apply nothing this period and restart
             // the regulators rather than carry the NaN forward.

@@ -26,10 +26,11 @@ pub type Dq0 = [f64; 3];
 #[inline]
 pub fn clarke(x_abc: [f64; 3]) -> AlphaBeta0 {
     let [a, b, c] = x_abc;
+    const THIRD: f64 = 1.0 / 3.0;
     [
-        (2.0 * a - b - c) / 3.0,
+        (2.0 * a - b - c) * THIRD,
         (b - c) * INV_SQRT3,
-        (a + b + c) / 3.0,
+        (a + b + c) * THIRD,
     ]
 }
 
@@ -86,7 +87,13 @@ pub fn dq0_to_abc(x_dq0: Dq0, theta_e_rad: f64) -> [f64; 3] {
 #[inline]
 pub fn wrap_pi(angle_rad: f64) -> f64 {
     use core::f64::consts::{PI, TAU};
-    let mut a = angle_rad % TAU;
+    // `a % TAU` is `a` itself below one turn (the usual case: the difference
+    // of two wrapped readings): skip the library's fmod.
+    let mut a = if angle_rad.abs() < TAU {
+        angle_rad
+    } else {
+        angle_rad % TAU
+    };
     if a > PI {
         a -= TAU;
     } else if a <= -PI {

@@ -1137,6 +1137,36 @@ pub fn outputs(
 
 #[inline]
 fn outputs_k(k: &K, f: &PlantFaults, s: &PlantState, bridges: &[Bridge; 3]) -> PlantOutputs {
+    let (v, v_bus) = if let Some(d) = driven(bridges, f) {
+        // Every coil conducts: the bridge outputs, no angle needed.
+        let mut i_bus = 0.0;
+        for (a, ii) in d.a.iter().zip(s.i_abc_a) {
+            i_bus += a * ii;
+        }
+        let v_bus = k.v_src - k.r_src * i_bus;
+        let mut v = [0.0; 3];
+        for ((v, a), ii) in v.iter_mut().zip(d.a).zip(s.i_abc_a) {
+            *v = a * v_bus - k.r2on * ii;
+        }
+        (v, v_bus)
+    } else {
+        coil_voltages(k, f, s, bridges)
+    };
+    PlantOutputs {
+        theta_lever_rad: s.theta_m_rad * k.inv_tau,
+        theta_surface_rad: s.theta_s_rad,
+        theta_m_rad: s.theta_m_rad,
+        omega_m_rad_s: s.omega_m_rad_s,
+        i_abc_a: s.i_abc_a,
+        v_coil_abc_v: v,
+        v_bus_v: v_bus,
+        hinge_moment_nm: k.k_a * s.theta_s_rad + k.h0,
+        psu_temp_c: s.psu_temp_c,
+    }
+}
+
+/// Coil terminal voltages and bus voltage for any coil modes.
+fn coil_voltages(k: &K, f: &PlantFaults, s: &PlantState, bridges: &[Bridge; 3]) -> ([f64; 3], f64) {
     let x = to_x(s);
     let (sn0, cs0) = sin_cos(k.p * s.theta_m_rad);
     let sn = phase_sines(sn0, cs0);
@@ -1159,17 +1189,7 @@ fn outputs_k(k: &K, f: &PlantFaults, s: &PlantState, bridges: &[Bridge; 3]) -> P
             },
         };
     }
-    PlantOutputs {
-        theta_lever_rad: s.theta_m_rad * k.inv_tau,
-        theta_surface_rad: s.theta_s_rad,
-        theta_m_rad: s.theta_m_rad,
-        omega_m_rad_s: s.omega_m_rad_s,
-        i_abc_a: s.i_abc_a,
-        v_coil_abc_v: v,
-        v_bus_v: v_bus,
-        hinge_moment_nm: k.k_a * s.theta_s_rad + k.h0,
-        psu_temp_c: s.psu_temp_c,
-    }
+    (v, v_bus)
 }
 
 /// Energy stored in the plant, J: inductive (`0.5 L sum i^2`), kinetic

@@ -631,7 +631,7 @@ fn mechanics(k: &K, x: &Xv, el: &Electrical, dx: &mut Xv) -> (Xv, Pv) {
     let (t_conn, p_conn) = if k.b_fp > 0.0 {
         let pen = delta.abs() - k.b_fp;
         if pen > 0.0 {
-            let sg = delta.signum();
+            let sg = if delta > 0.0 { 1.0 } else { -1.0 };
             let (fc, pl) = contact(pen, sg * ddelta, k.k_m, k.c_m);
             (sg * fc, pl)
         } else {
@@ -642,7 +642,7 @@ fn mechanics(k: &K, x: &Xv, el: &Electrical, dx: &mut Xv) -> (Xv, Pv) {
     };
     let pen = th_l.abs() - k.th_sat;
     let (t_stop, p_stop) = if pen > 0.0 {
-        let sg = th_l.signum();
+        let sg = if th_l > 0.0 { 1.0 } else { -1.0 };
         let (fc, pl) = contact(pen, sg * w_l, k.k_st, k.c_st);
         (-sg * fc, pl)
     } else {

@@ -312,14 +312,23 @@ impl Run {
         let mut theta_demand = profile.sample(0.0);
         let mut rvdt1 = 0.0;
 
+        // Countdowns to the next MON, position-loop and progress samples
+        // (k % divider without a division per period).
+        let (mut to_mon, mut to_pos, mut to_progress) = (0u64, 0u64, 0u64);
         for k in 0..=n {
             let t = k as f64 * t_pwm;
             self.apply_faults(p, setup, k);
             let avg = duty_applied.map(Bridge::Averaged);
             let y = self.prepared.outputs(&self.plant, &avg);
 
-            let mon_sample = k % setup.mon_divider == 0;
-            let pos_sample = k % pos_div == 0;
+            let mon_sample = to_mon == 0;
+            let pos_sample = to_pos == 0;
+            to_mon = if mon_sample {
+                setup.mon_divider - 1
+            } else {
+                to_mon - 1
+            };
+            to_pos = if pos_sample { pos_div - 1 } else { to_pos - 1 };
             if pos_sample || mon_sample {
                 theta_demand = self.cursor.sample(profile, t);
                 // RVDT1 is converted at the position-loop rate, the only
@@ -394,9 +403,11 @@ impl Run {
             }
             duty_applied = out.duty_abc;
 
-            if k % progress_every == 0 {
+            if to_progress == 0 {
                 progress(k as f64 / n as f64);
+                to_progress = progress_every;
             }
+            to_progress -= 1;
         }
         progress(1.0);
     }

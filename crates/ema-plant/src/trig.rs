@@ -37,9 +37,6 @@ const C6: f64 = -1.135_964_755_778_819_5e-11;
 /// nearest integer (ties to even) in the default rounding mode.
 const TOINT: f64 = 6_755_399_441_055_744.0;
 
-/// `2^52`: every f64 of at least this magnitude is an integer.
-const TWO_52: f64 = 4_503_599_627_370_496.0;
-
 /// `(sin x, cos x)`. For |x| beyond 1.6e6 rad (where the two-part reduction
 /// loses accuracy) it falls back to the library.
 ///
@@ -65,33 +62,38 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     }
 }
 
+/// `2^51`: below it, adding and subtracting [`TOINT`] rounds exactly.
+const TWO_51: f64 = 2_251_799_813_685_248.0;
+
 /// `x.round()` (half away from zero, sign of zero kept), bit for bit,
-/// without a library call.
+/// without a library call and without a data-dependent branch (the
+/// fraction of a quantised reading is random: a branch on it would be
+/// mispredicted half the time).
 #[inline]
 pub(crate) fn round(x: f64) -> f64 {
-    if x.is_nan() || x.abs() >= TWO_52 {
-        return x; // already an integer, or infinite, or NaN
+    if x.is_nan() || x.abs() >= TWO_51 {
+        return x.round(); // integers, infinities, NaN (never in the loop)
     }
-    let t = x as i64 as f64; // toward zero, exact below 2^52
-    let f = x - t; // exact
-    let r = if f >= 0.5 {
-        t + 1.0
-    } else if f <= -0.5 {
-        t - 1.0
+    let r = (x + TOINT) - TOINT; // nearest, ties to even
+    let d = x - r; // exact, in [-0.5, 0.5]
+    // A tie rounded toward zero goes away from zero instead (rare: a branch).
+    let r = if d.abs() == 0.5 && (d > 0.0) == (x > 0.0) {
+        r + 2.0 * d
     } else {
-        t
+        r
     };
     r.copysign(x)
 }
 
-/// `x.floor()`, bit for bit, without a library call.
+/// `x.floor()`, bit for bit, without a library call and without a
+/// data-dependent branch.
 #[inline]
 pub(crate) fn floor(x: f64) -> f64 {
-    if x.is_nan() || x.abs() >= TWO_52 {
-        return x;
+    if x.is_nan() || x.abs() >= TWO_51 {
+        return x.floor();
     }
-    let t = x as i64 as f64;
-    let r = if t > x { t - 1.0 } else { t };
+    let r = (x + TOINT) - TOINT;
+    let r = r - f64::from(u8::from(r > x));
     r.copysign(x)
 }
 

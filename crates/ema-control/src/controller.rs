@@ -171,7 +171,7 @@ impl ControlParams {
         let pp = f64::from(self.pole_pairs);
         let theta_e = pp * m.theta_resolver_rad + self.resolver_offset_rad;
         let omega_e = pp * s.omega_m_meas_rad_s;
-        let (sin_e, cos_e) = ema_plant::sin_cos(theta_e);
+        let (sin_e, cos_e) = theta_e.sin_cos();
         let i = park(clarke(m.i_abc_a), cos_e, sin_e);
         let e = [i_ref[0] - i[0], i_ref[1] - i[1], i_ref[2] - i[2]];
 
@@ -234,7 +234,7 @@ impl ControlParams {
             let cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0));
             (sin_e * cd + cos_e * sd, cos_e * cd - sin_e * sd)
         } else {
-            ema_plant::sin_cos(theta_e + delta)
+            (theta_e + delta).sin_cos()
         };
         let v_abc = inverse_clarke(inverse_park(v_sat, cos_a, sin_a));
         let inv_v_bus = 1.0 / v_bus;

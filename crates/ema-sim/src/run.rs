@@ -336,13 +336,16 @@ impl Run {
                 rvdt1 = self.sensors.get(SensorId::Rvdt1).read(y.theta_lever_rad, t);
             }
 
-            // CON-lane sensors, sampled at the period start.
+            // CON-lane sensors, sampled at the period start. The current
+            // sensors carry the phase-line currents (a shorted coil's current
+            // circulates inside the motor, see `ema_plant::line_currents_a`).
+            let i_line = ema_plant::line_currents_a(&self.plant, &self.faults);
             let s = &mut self.sensors;
             let m = ConMeasurements {
                 i_abc_a: [
-                    s.get(SensorId::CsA1).read(y.i_abc_a[0], t),
-                    s.get(SensorId::CsB1).read(y.i_abc_a[1], t),
-                    s.get(SensorId::CsC1).read(y.i_abc_a[2], t),
+                    s.get(SensorId::CsA1).read(i_line[0], t),
+                    s.get(SensorId::CsB1).read(i_line[1], t),
+                    s.get(SensorId::CsC1).read(i_line[2], t),
                 ],
                 theta_resolver_rad: s.get(SensorId::Resolver).read(y.theta_m_rad, t),
                 theta_rvdt1_rad: rvdt1,

@@ -69,19 +69,28 @@ fn shorted_coil_carries_current_and_brakes() {
             .collect();
         v.iter().sum::<f64>() / v.len() as f64
     };
-    let (w_h, w_s) = (cruise(&healthy), cruise(&shorted));
+    // The same phase open: the same loss of a torque-producing coil, but no
+    // circulating current. The difference is the short's braking torque.
+    let open = run_with(
+        &cfg,
+        &prof,
+        &one(0.0, FaultKind::OpenCoil { phase: Phase::B }),
+        1.6,
+    );
+    let (w_h, w_s, w_o) = (cruise(&healthy), cruise(&shorted), cruise(&open));
     let i_short = (0..shorted.timeseries.len())
         .filter(|&k| shorted.timeseries.theta_lever_rad[k].abs() < 0.15)
         .map(|k| shorted.timeseries.i_b_a[k].abs())
         .fold(0.0, f64::max);
     println!(
-        "cruise motor speed healthy {w_h:.2} rad/s, one coil shorted {w_s:.2} rad/s; shorted-coil current peak {i_short:.3} A"
+        "cruise motor speed healthy {w_h:.2} rad/s, one coil open {w_o:.2} rad/s, one coil shorted {w_s:.2} rad/s; shorted-coil current peak {i_short:.3} A"
     );
     assert!(
         i_short > 0.5,
         "the shorted coil carries its back-EMF-driven current"
     );
-    assert!(w_s < 0.97 * w_h, "the short brakes the motor");
+    assert!(w_s < w_o - 0.2, "the short brakes the motor");
+    assert!(w_s < w_h, "the short brakes the motor");
 }
 
 #[test]

@@ -1,0 +1,500 @@
+//! What a monitor is worth on a run: detection, latency as the paper's
+//! Table 2 measures it, and the counter margin in normal operation.
+
+use ema_sim::{CommandProfile, FaultSchedule, Timeseries};
+
+use crate::faults::Case;
+
+/// Times closer than this are the same instant (a fault injected at a
+/// manoeuvre's start belongs to that manoeuvre, whatever the rounding).
+const SAME_INSTANT_S: f64 = 1e-9;
+
+/// One of the two position-tracking monitors.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Monitor {
+    /// The outer loop monitor (first-order predictor, eq. 9-12).
+    Olm,
+    /// The inner loop monitor (second-order predictor, eq. 18-23).
+    Ilm,
+}
+
+impl Monitor {
+    /// Both monitors, in the paper's order.
+    pub const ALL: [Monitor; 2] = [Monitor::Olm, Monitor::Ilm];
+
+    /// `olm` or `ilm`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Monitor::Olm => "olm",
+            Monitor::Ilm => "ilm",
+        }
+    }
+
+    /// `OLM` or `ILM`, as the paper writes it.
+    pub fn label(self) -> &'static str {
+        match self {
+            Monitor::Olm => "OLM",
+            Monitor::Ilm => "ILM",
+        }
+    }
+
+    /// The monitor's flag column.
+    pub fn flags(self, ts: &Timeseries) -> &[bool] {
+        match self {
+            Monitor::Olm => &ts.olm_flag,
+            Monitor::Ilm => &ts.ilm_flag,
+        }
+    }
+
+    /// The monitor's fault-state counter column.
+    pub fn counts(self, ts: &Timeseries) -> &[u32] {
+        match self {
+            Monitor::Olm => &ts.olm_count,
+            Monitor::Ilm => &ts.ilm_count,
+        }
+    }
+
+    /// The monitor's normalised residual column (eq. 1).
+    pub fn residuals(self, ts: &Timeseries) -> &[f64] {
+        match self {
+            Monitor::Olm => &ts.olm_u,
+            Monitor::Ilm => &ts.ilm_u,
+        }
+    }
+}
+
+/// A row of Table 2: which case (and which fault of it) the row is about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Table2Case {
+    /// Normal operation (false alarms).
+    Normal,
+    /// FM1, first open coil.
+    Fm1First,
+    /// FM1, second open coil.
+    Fm1Second,
+    /// FM2, first short coil.
+    Fm2First,
+    /// FM2, second short coil.
+    Fm2Second,
+    /// FM3, magnet degradation.
+    Fm3,
+    /// FM4, supply decrease.
+    Fm4,
+}
+
+impl Table2Case {
+    /// All rows, in the paper's order.
+    pub const ALL: [Table2Case; 7] = [
+        Table2Case::Normal,
+        Table2Case::Fm1First,
+        Table2Case::Fm1Second,
+        Table2Case::Fm2First,
+        Table2Case::Fm2Second,
+        Table2Case::Fm3,
+        Table2Case::Fm4,
+    ];
+
+    /// The name in `table2.csv`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Table2Case::Normal => "normal",
+            Table2Case::Fm1First => "fm1_1st",
+            Table2Case::Fm1Second => "fm1_2nd",
+            Table2Case::Fm2First => "fm2_1st",
+            Table2Case::Fm2Second => "fm2_2nd",
+            Table2Case::Fm3 => "fm3",
+            Table2Case::Fm4 => "fm4",
+        }
+    }
+
+    /// The column heading in the paper's layout (`FM1 1st`, ...).
+    pub fn label(self) -> &'static str {
+        match self {
+            Table2Case::Normal => "normal",
+            Table2Case::Fm1First => "FM1 1st",
+            Table2Case::Fm1Second => "FM1 2nd",
+            Table2Case::Fm2First => "FM2 1st",
+            Table2Case::Fm2Second => "FM2 2nd",
+            Table2Case::Fm3 => "FM3",
+            Table2Case::Fm4 => "FM4",
+        }
+    }
+
+    /// The test case the row comes from.
+    pub fn case(self) -> Case {
+        match self {
+            Table2Case::Normal => Case::Normal,
+            Table2Case::Fm1First | Table2Case::Fm1Second => Case::Fm1,
+            Table2Case::Fm2First | Table2Case::Fm2Second => Case::Fm2,
+            Table2Case::Fm3 => Case::Fm3,
+            Table2Case::Fm4 => Case::Fm4,
+        }
+    }
+
+    /// The rows of a test case.
+    pub fn of_case(case: Case) -> &'static [Table2Case] {
+        match case {
+            Case::Normal => &[Table2Case::Normal],
+            Case::Fm1 => &[Table2Case::Fm1First, Table2Case::Fm1Second],
+            Case::Fm2 => &[Table2Case::Fm2First, Table2Case::Fm2Second],
+            Case::Fm3 => &[Table2Case::Fm3],
+            Case::Fm4 => &[Table2Case::Fm4],
+        }
+    }
+
+    /// The paper's latency (Table 2), s; `None` for "n.d." (not detected)
+    /// and for normal operation (no alarm).
+    pub fn paper_latency_s(self, monitor: Monitor) -> Option<f64> {
+        match (self, monitor) {
+            (Table2Case::Fm1Second, Monitor::Olm) => Some(1.04),
+            (Table2Case::Fm1Second, Monitor::Ilm) => Some(1.0),
+            (Table2Case::Fm2Second, _) => Some(0.1),
+            (Table2Case::Fm3, Monitor::Ilm) => Some(0.41),
+            (Table2Case::Fm4, Monitor::Olm) => Some(0.29),
+            (Table2Case::Fm4, Monitor::Ilm) => Some(0.20),
+            _ => None,
+        }
+    }
+}
+
+/// One row of Table 2.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Table2Row {
+    /// Which case and fault.
+    pub case: Table2Case,
+    /// Which monitor.
+    pub monitor: Monitor,
+    /// Whether the monitor's flag rose in the row's window (for normal
+    /// operation: a false alarm anywhere in the run).
+    pub detected: bool,
+    /// Time of the flag, s from the start of the run, when detected.
+    pub flag_time_s: Option<f64>,
+    /// Latency from the start of the first manoeuvre at or after the
+    /// injection, as the paper measures it, s (when detected).
+    pub latency_s: Option<f64>,
+    /// Latency from the injection, s (when detected).
+    pub latency_from_injection_s: Option<f64>,
+    /// The paper's latency, s (`None` for n.d.).
+    pub paper_latency_s: Option<f64>,
+    /// Largest counter value divided by `lat` before the case's first
+    /// fault (over the whole run in normal operation).
+    pub max_count_ratio: f64,
+}
+
+/// How a row compares with the paper.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Agreement {
+    /// Same detection outcome, and (when detected) a latency within a
+    /// factor of two of the paper's.
+    Agrees,
+    /// Detected where the paper does not, or the reverse.
+    PatternDiffers,
+    /// Detected as in the paper, but the latency is more than twice, or
+    /// less than half, the paper's.
+    LatencyOutsideFactorTwo,
+}
+
+impl Table2Row {
+    /// Whether the paper reports a detection for this row.
+    pub fn paper_detected(&self) -> bool {
+        self.paper_latency_s.is_some()
+    }
+
+    /// How this row compares with the paper's.
+    pub fn agreement(&self) -> Agreement {
+        match (self.latency_s, self.paper_latency_s) {
+            (None, None) if !self.detected => Agreement::Agrees,
+            (Some(ours), Some(paper)) if self.detected => {
+                // Boundaries included (to rounding: latencies are differences of sample times).
+                if ours <= 2.0 * paper + SAME_INSTANT_S && ours >= 0.5 * paper - SAME_INSTANT_S {
+                    Agreement::Agrees
+                } else {
+                    Agreement::LatencyOutsideFactorTwo
+                }
+            }
+            _ => Agreement::PatternDiffers,
+        }
+    }
+}
+
+/// The time of the first sample at or after `from_s` whose flag is raised.
+pub fn first_flag_at_or_after(time_s: &[f64], flag: &[bool], from_s: f64) -> Option<f64> {
+    time_s
+        .iter()
+        .zip(flag)
+        .find(|&(&t, &f)| f && t >= from_s - SAME_INSTANT_S)
+        .map(|(&t, _)| t)
+}
+
+/// The largest counter value over the samples before `before_s` (all
+/// samples if `None`), divided by `lat`.
+pub fn max_count_ratio(time_s: &[f64], count: &[u32], lat: u16, before_s: Option<f64>) -> f64 {
+    let end = before_s.unwrap_or(f64::INFINITY);
+    let max = time_s
+        .iter()
+        .zip(count)
+        .take_while(|&(&t, _)| t < end - SAME_INSTANT_S)
+        .map(|(_, &c)| c)
+        .max()
+        .unwrap_or(0);
+    f64::from(max) / f64::from(lat.max(1))
+}
+
+/// The reference of the paper's latency: the start of the first manoeuvre
+/// at or after `injection_s` (the injection itself if no manoeuvre starts
+/// after it).
+pub fn latency_reference_s(profile: &CommandProfile, injection_s: f64) -> f64 {
+    profile
+        .manoeuvre_starts_s
+        .iter()
+        .copied()
+        .find(|&s| s >= injection_s - SAME_INSTANT_S)
+        .unwrap_or(injection_s)
+}
+
+/// The Table 2 rows of one case's run, both monitors.
+///
+/// A case with two injection times (FM1, FM2) gives a `_1st` row, detected
+/// when the flag first rises between the two injections, and a `_2nd` row,
+/// detected when it first rises after the second injection (none before).
+/// A case with one injection gives one row, detected when the flag first
+/// rises at or after it. Normal operation gives one row, detected (a false
+/// alarm) when the flag rises at all, with its latency from the start of the
+/// run. `max_count_ratio` is taken before the first injection (over the
+/// whole run for normal operation).
+pub fn table2_rows(
+    case: Case,
+    ts: &Timeseries,
+    faults: &FaultSchedule,
+    profile: &CommandProfile,
+    lat: u16,
+) -> Vec<Table2Row> {
+    let injections = faults.injection_times_s();
+    let first_injection = injections.first().copied();
+    let mut rows = Vec::new();
+    for &which in Table2Case::of_case(case) {
+        // The row's window [from, to) of the flag's first rise.
+        let (from_s, to_s) = match which {
+            Table2Case::Normal => (0.0, f64::INFINITY),
+            Table2Case::Fm1First | Table2Case::Fm2First => (
+                injections.first().copied().unwrap_or(0.0),
+                injections.get(1).copied().unwrap_or(f64::INFINITY),
+            ),
+            Table2Case::Fm1Second | Table2Case::Fm2Second => (
+                injections.get(1).copied().unwrap_or(f64::INFINITY),
+                f64::INFINITY,
+            ),
+            Table2Case::Fm3 | Table2Case::Fm4 => (first_injection.unwrap_or(0.0), f64::INFINITY),
+        };
+        let reference_s = latency_reference_s(profile, from_s);
+        for monitor in Monitor::ALL {
+            let first_flag = first_flag_at_or_after(&ts.time_s, monitor.flags(ts), 0.0);
+            let flag_time_s =
+                first_flag.filter(|&t| t >= from_s - SAME_INSTANT_S && t < to_s - SAME_INSTANT_S);
+            let before = if which == Table2Case::Normal {
+                None
+            } else {
+                first_injection
+            };
+            rows.push(Table2Row {
+                case: which,
+                monitor,
+                detected: flag_time_s.is_some(),
+                flag_time_s,
+                latency_s: flag_time_s.map(|t| t - reference_s),
+                latency_from_injection_s: flag_time_s.map(|t| t - from_s),
+                paper_latency_s: which.paper_latency_s(monitor),
+                max_count_ratio: max_count_ratio(&ts.time_s, monitor.counts(ts), lat, before),
+            });
+        }
+    }
+    rows
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::faults::parse_fault;
+
+    const T_M: f64 = 0.004;
+
+    /// A synthetic run of `n` MON samples: both flags rise at the given
+    /// times (latched), counters ramp to `lat` over the 20 samples before,
+    /// plus a bump of `bump` counts at 2 s.
+    fn run(n: usize, olm_flag_s: Option<f64>, ilm_flag_s: Option<f64>, bump: u32) -> Timeseries {
+        let time_s: Vec<f64> = (0..n).map(|k| k as f64 * T_M).collect();
+        let flags = |at: Option<f64>| -> Vec<bool> {
+            time_s
+                .iter()
+                .map(|&t| at.is_some_and(|a| t >= a - 1e-12))
+                .collect()
+        };
+        let counts = |at: Option<f64>| -> Vec<u32> {
+            time_s
+                .iter()
+                .map(|&t| {
+                    let mut c = if (t - 2.0).abs() < 0.05 { bump } else { 0 };
+                    if let Some(a) = at {
+                        let k = ((a - t) / T_M).round();
+                        if t >= a - 1e-12 {
+                            c = 40;
+                        } else if k < 20.0 {
+                            c = c.max(40 - 2 * k as u32);
+                        }
+                    }
+                    c
+                })
+                .collect()
+        };
+        Timeseries {
+            olm_flag: flags(olm_flag_s),
+            ilm_flag: flags(ilm_flag_s),
+            olm_count: counts(olm_flag_s),
+            ilm_count: counts(ilm_flag_s),
+            time_s,
+            ..Timeseries::default()
+        }
+    }
+
+    fn profile() -> CommandProfile {
+        CommandProfile {
+            time_s: vec![0.0, 31.2],
+            theta_demand_rad: vec![0.0, 0.0],
+            manoeuvre_starts_s: vec![0.0, 10.4, 20.8],
+        }
+    }
+
+    fn schedule(specs: &[&str]) -> FaultSchedule {
+        specs.iter().map(|s| parse_fault(s).unwrap()).collect()
+    }
+
+    fn close(a: Option<f64>, b: f64) -> bool {
+        a.is_some_and(|a| (a - b).abs() < 1e-9)
+    }
+
+    #[test]
+    fn first_flag_and_count_ratio() {
+        let ts = run(1000, Some(1.0), None, 12);
+        assert!(close(
+            first_flag_at_or_after(&ts.time_s, &ts.olm_flag, 0.0),
+            1.0
+        ));
+        assert!(close(
+            first_flag_at_or_after(&ts.time_s, &ts.olm_flag, 1.5),
+            1.5
+        ));
+        assert_eq!(first_flag_at_or_after(&ts.time_s, &ts.ilm_flag, 0.0), None);
+        assert_eq!(max_count_ratio(&ts.time_s, &ts.olm_count, 40, None), 1.0);
+        // Before the ramp to the flag: 0; the ramp's first samples count.
+        assert_eq!(
+            max_count_ratio(&ts.time_s, &ts.olm_count, 40, Some(0.9)),
+            0.0
+        );
+        assert_eq!(
+            max_count_ratio(&ts.time_s, &ts.olm_count, 40, Some(1.0)),
+            38.0 / 40.0
+        );
+        assert_eq!(max_count_ratio(&ts.time_s, &[], 40, None), 0.0);
+    }
+
+    #[test]
+    fn fm1_rows_first_not_detected_second_detected() {
+        // OLM flags 1.04 s after the manoeuvre at 20.8 s; ILM 1.0 s after.
+        let ts = run(7801, Some(21.84), Some(21.8), 10);
+        let rows = table2_rows(
+            Case::Fm1,
+            &ts,
+            &schedule(&["open_coil:a@10.4", "open_coil:b@20.8"]),
+            &profile(),
+            40,
+        );
+        assert_eq!(rows.len(), 4);
+        let (first, second) = rows.split_at(2);
+        for r in first {
+            assert_eq!(r.case, Table2Case::Fm1First);
+            assert!(!r.detected && r.latency_s.is_none() && r.latency_from_injection_s.is_none());
+            assert_eq!(r.paper_latency_s, None);
+            assert_eq!(r.agreement(), Agreement::Agrees);
+            // The bump at 2 s, before the first fault.
+            assert_eq!(r.max_count_ratio, 0.25);
+        }
+        assert_eq!(second[0].monitor, Monitor::Olm);
+        assert!(second[0].detected);
+        assert!(close(second[0].latency_s, 1.04));
+        assert!(close(second[0].latency_from_injection_s, 1.04));
+        assert_eq!(second[0].paper_latency_s, Some(1.04));
+        assert!(close(second[1].latency_s, 1.0));
+        assert_eq!(second[1].agreement(), Agreement::Agrees);
+    }
+
+    #[test]
+    fn flag_before_second_fault_is_a_first_fault_detection_only() {
+        let ts = run(7801, Some(12.0), None, 0);
+        let rows = table2_rows(
+            Case::Fm2,
+            &ts,
+            &schedule(&["short_coil:a@10.4", "short_coil:b@20.8"]),
+            &profile(),
+            40,
+        );
+        let olm_1st = rows[0];
+        let olm_2nd = rows[2];
+        assert!(olm_1st.detected && close(olm_1st.latency_s, 1.6));
+        assert_eq!(olm_1st.agreement(), Agreement::PatternDiffers);
+        assert!(!olm_2nd.detected && olm_2nd.latency_s.is_none());
+        // The paper detects the 2nd short coil: our n.d. differs.
+        assert_eq!(olm_2nd.agreement(), Agreement::PatternDiffers);
+    }
+
+    #[test]
+    fn latency_from_the_next_manoeuvre_start() {
+        // Injection at 5 s, inside the first manoeuvre: latency runs from 10.4 s.
+        let ts = run(7801, Some(10.6), Some(10.5), 0);
+        let rows = table2_rows(Case::Fm4, &ts, &schedule(&["supply:0.7@5"]), &profile(), 40);
+        assert!(close(rows[0].latency_s, 0.2));
+        assert!(close(rows[0].latency_from_injection_s, 5.6));
+        // 0.2 s against the paper's 0.29 s: within a factor of two.
+        assert_eq!(rows[0].agreement(), Agreement::Agrees);
+        assert!(close(rows[1].latency_s, 0.1));
+        // 0.1 s against the paper's 0.20 s: exactly half, still within.
+        assert_eq!(rows[1].agreement(), Agreement::Agrees);
+        // After the last manoeuvre start: from the injection.
+        assert_eq!(latency_reference_s(&profile(), 25.0), 25.0);
+        assert_eq!(latency_reference_s(&profile(), 10.4), 10.4);
+    }
+
+    #[test]
+    fn fm3_latency_outside_factor_two_and_olm_pattern() {
+        let ts = run(7801, Some(12.0), Some(11.4), 0);
+        let rows = table2_rows(
+            Case::Fm3,
+            &ts,
+            &schedule(&["magnet:0.6@10.4"]),
+            &profile(),
+            40,
+        );
+        assert_eq!(rows[0].agreement(), Agreement::PatternDiffers); // OLM: paper n.d.
+        assert!(close(rows[1].latency_s, 1.0));
+        assert_eq!(rows[1].agreement(), Agreement::LatencyOutsideFactorTwo); // 1.0 > 2 * 0.41
+    }
+
+    #[test]
+    fn normal_false_alarm_and_margin() {
+        let ts = run(7801, None, None, 14);
+        let rows = table2_rows(Case::Normal, &ts, &FaultSchedule::new(), &profile(), 40);
+        assert_eq!(rows.len(), 2);
+        for r in &rows {
+            assert!(!r.detected);
+            assert_eq!(r.max_count_ratio, 0.35);
+            assert_eq!(r.agreement(), Agreement::Agrees);
+        }
+        let ts = run(7801, Some(3.0), None, 0);
+        let rows = table2_rows(Case::Normal, &ts, &FaultSchedule::new(), &profile(), 40);
+        assert!(rows[0].detected && close(rows[0].latency_s, 3.0));
+        assert_eq!(rows[0].max_count_ratio, 1.0);
+        assert_eq!(rows[0].agreement(), Agreement::PatternDiffers);
+    }
+}

@@ -1,0 +1,516 @@
+//! Output files of a run: the time series (Parquet or CSV) and
+//! `summary.json`. Every file is written atomically ([`crate::fsio`]).
+
+use std::io::{self, Write};
+use std::path::Path;
+use std::sync::Arc;
+
+use arrow_array::{ArrayRef, BooleanArray, Float64Array, RecordBatch, UInt32Array};
+use arrow_schema::{DataType, Field, Schema};
+use ema_sim::{EnergyLedger, Fault, Fidelity, RunStats, Timeseries};
+use parquet::arrow::ArrowWriter;
+use parquet::basic::Compression;
+use parquet::file::properties::WriterProperties;
+use serde::Serialize;
+
+use crate::fsio::{FileError, write_atomic};
+
+/// Why an output file could not be written.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum OutputError {
+    /// Writing the file failed.
+    #[error(transparent)]
+    File(#[from] FileError),
+    /// The time series' columns do not all have the same length.
+    #[error("column `{column}` has {len} rows where `time_s` has {expected}")]
+    Shape {
+        /// The column.
+        column: &'static str,
+        /// Its length.
+        len: usize,
+        /// The length of `time_s`.
+        expected: usize,
+    },
+    /// Arrow or Parquet refused the data.
+    #[error("parquet encoding: {0}")]
+    Parquet(String),
+    /// The summary could not be encoded.
+    #[error("summary encoding: {0}")]
+    Json(#[from] serde_json::Error),
+}
+
+/// The on-disk format of a time series.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Format {
+    /// Apache Parquet, Snappy-compressed.
+    Parquet,
+    /// Comma-separated values with a header.
+    Csv,
+}
+
+impl Format {
+    /// The time-series file name in an output directory.
+    pub fn file_name(self) -> &'static str {
+        match self {
+            Format::Parquet => "timeseries.parquet",
+            Format::Csv => "timeseries.csv",
+        }
+    }
+}
+
+/// One column of a time series, borrowed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Column<'a> {
+    /// A float column.
+    F64(&'a [f64]),
+    /// A counter column.
+    U32(&'a [u32]),
+    /// A flag column.
+    Bool(&'a [bool]),
+}
+
+impl Column<'_> {
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        match self {
+            Column::F64(v) => v.len(),
+            Column::U32(v) => v.len(),
+            Column::Bool(v) => v.len(),
+        }
+    }
+
+    /// True when the column has no rows.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// The columns of a time series in file order: the columns `ema simulate`
+/// promises (issue order), the PTM columns as `ema monitor` writes them,
+/// then the extra columns.
+pub fn columns(ts: &Timeseries) -> Vec<(&'static str, Column<'_>)> {
+    // Destructured without `..`: a column added to `Timeseries` fails to
+    // compile here until it is given its place in the files.
+    let Timeseries {
+        time_s,
+        theta_demand_rad,
+        theta_surface_rad,
+        theta_lever_rad,
+        theta_rvdt1_rad,
+        theta_rvdt2_rad,
+        motor_speed_rad_s,
+        i_a_a,
+        i_b_a,
+        i_c_a,
+        supply_voltage_v,
+        hinge_moment_nm,
+        olm_theta_rad,
+        olm_u,
+        olm_count,
+        olm_flag,
+        ilm_theta_rad,
+        ilm_u,
+        ilm_count,
+        ilm_flag,
+    } = ts;
+    use Column::{Bool, F64, U32};
+    vec![
+        ("time_s", F64(time_s)),
+        ("theta_demand_rad", F64(theta_demand_rad)),
+        ("theta_surface_rad", F64(theta_surface_rad)),
+        ("theta_rvdt1_rad", F64(theta_rvdt1_rad)),
+        ("theta_rvdt2_rad", F64(theta_rvdt2_rad)),
+        ("motor_speed_rad_s", F64(motor_speed_rad_s)),
+        ("i_a_a", F64(i_a_a)),
+        ("i_b_a", F64(i_b_a)),
+        ("i_c_a", F64(i_c_a)),
+        ("supply_voltage_v", F64(supply_voltage_v)),
+        ("hinge_moment_nm", F64(hinge_moment_nm)),
+        ("olm_theta_rad", F64(olm_theta_rad)),
+        ("olm_u", F64(olm_u)),
+        ("olm_count", U32(olm_count)),
+        ("olm_flag", Bool(olm_flag)),
+        ("ilm_theta_rad", F64(ilm_theta_rad)),
+        ("ilm_u", F64(ilm_u)),
+        ("ilm_count", U32(ilm_count)),
+        ("ilm_flag", Bool(ilm_flag)),
+        ("theta_lever_rad", F64(theta_lever_rad)),
+    ]
+}
+
+/// The columns, checked to have the same number of rows.
+fn checked_columns(ts: &Timeseries) -> Result<Vec<(&'static str, Column<'_>)>, OutputError> {
+    let cols = columns(ts);
+    let expected = ts.time_s.len();
+    for (name, c) in &cols {
+        if c.len() != expected {
+            return Err(OutputError::Shape {
+                column: name,
+                len: c.len(),
+                expected,
+            });
+        }
+    }
+    Ok(cols)
+}
+
+/// The time series as an Arrow record batch (Float64, UInt32 counters,
+/// Boolean flags; no nulls).
+pub fn to_record_batch(ts: &Timeseries) -> Result<RecordBatch, OutputError> {
+    let cols = checked_columns(ts)?;
+    let mut fields = Vec::with_capacity(cols.len());
+    let mut arrays: Vec<ArrayRef> = Vec::with_capacity(cols.len());
+    for (name, c) in cols {
+        let (ty, array): (DataType, ArrayRef) = match c {
+            Column::F64(v) => (DataType::Float64, Arc::new(Float64Array::from(v.to_vec()))),
+            Column::U32(v) => (DataType::UInt32, Arc::new(UInt32Array::from(v.to_vec()))),
+            Column::Bool(v) => (DataType::Boolean, Arc::new(BooleanArray::from(v.to_vec()))),
+        };
+        fields.push(Field::new(name, ty, false));
+        arrays.push(array);
+    }
+    RecordBatch::try_new(Arc::new(Schema::new(fields)), arrays)
+        .map_err(|e| OutputError::Parquet(e.to_string()))
+}
+
+/// The time series encoded as a Parquet file, in memory.
+pub fn parquet_bytes(ts: &Timeseries) -> Result<Vec<u8>, OutputError> {
+    let batch = to_record_batch(ts)?;
+    let props = WriterProperties::builder()
+        .set_compression(Compression::SNAPPY)
+        .set_created_by(format!("ema {}", env!("CARGO_PKG_VERSION")))
+        .build();
+    let pq = |e: parquet::errors::ParquetError| OutputError::Parquet(e.to_string());
+    let mut buf = Vec::new();
+    let mut writer = ArrowWriter::try_new(&mut buf, batch.schema(), Some(props)).map_err(pq)?;
+    writer.write(&batch).map_err(pq)?;
+    writer.close().map_err(pq)?;
+    Ok(buf)
+}
+
+/// Writes the time series to `path` as Parquet, atomically.
+pub fn write_parquet(path: &Path, ts: &Timeseries) -> Result<(), OutputError> {
+    let bytes = parquet_bytes(ts)?;
+    write_atomic(path, |w| w.write_all(&bytes))?;
+    Ok(())
+}
+
+fn csv_rows(w: &mut dyn Write, cols: &[(&'static str, Column<'_>)], rows: usize) -> io::Result<()> {
+    let header: Vec<&str> = cols.iter().map(|(n, _)| *n).collect();
+    writeln!(w, "{}", header.join(","))?;
+    for i in 0..rows {
+        for (j, (_, c)) in cols.iter().enumerate() {
+            if j > 0 {
+                w.write_all(b",")?;
+            }
+            match c {
+                Column::F64(v) => write!(w, "{}", v[i])?,
+                Column::U32(v) => write!(w, "{}", v[i])?,
+                Column::Bool(v) => w.write_all(if v[i] { b"1" } else { b"0" })?,
+            }
+        }
+        w.write_all(b"\n")?;
+    }
+    Ok(())
+}
+
+/// Writes the time series to `path` as CSV, atomically: a header of column
+/// names, then one line per row; floats in Rust's shortest round-trip form,
+/// flags 0/1.
+pub fn write_csv(path: &Path, ts: &Timeseries) -> Result<(), OutputError> {
+    let cols = checked_columns(ts)?;
+    write_atomic(path, |w| csv_rows(w, &cols, ts.len()))?;
+    Ok(())
+}
+
+/// Writes the time series to `path` in `format`, atomically.
+pub fn write_timeseries(path: &Path, ts: &Timeseries, format: Format) -> Result<(), OutputError> {
+    match format {
+        Format::Parquet => write_parquet(path, ts),
+        Format::Csv => write_csv(path, ts),
+    }
+}
+
+/// A fault of the schedule with its specification.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FaultEntry {
+    /// The specification (`open_coil:a@10.4`).
+    pub spec: String,
+    /// The fault.
+    #[serde(flatten)]
+    pub fault: Fault,
+}
+
+/// First flag time of each monitor, s (`null` when it did not rise).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FirstFlags {
+    /// Outer loop monitor.
+    pub olm_s: Option<f64>,
+    /// Inner loop monitor.
+    pub ilm_s: Option<f64>,
+}
+
+/// The content of `summary.json`: everything needed to know what a run
+/// was and what it gave.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    /// The `ema` version that wrote it.
+    pub ema_version: String,
+    /// The test case preset, if one was used.
+    pub case: Option<String>,
+    /// The profile: `trainer` or the CSV file given.
+    pub profile: String,
+    /// Start times of the profile's manoeuvres, s.
+    pub manoeuvre_starts_s: Vec<f64>,
+    /// Simulated duration, s.
+    pub duration_s: f64,
+    /// The drive fidelity.
+    pub fidelity: Fidelity,
+    /// The seed of every random draw.
+    pub seed: u64,
+    /// The plant, control and monitor parameters as they were used.
+    pub configuration: serde_json::Value,
+    /// The fault schedule, in order of injection.
+    pub faults: Vec<FaultEntry>,
+    /// First flag time of each monitor.
+    pub first_flag: FirstFlags,
+    /// Wall time of the simulation, s.
+    pub wall_s: f64,
+    /// Simulated time over wall time.
+    pub real_time_factor: f64,
+    /// The run statistics as the simulation reported them.
+    pub run: RunStats,
+    /// The energy ledger over the run (each term in J, and the residual).
+    pub energy_j: EnergyLedger,
+}
+
+/// Writes `summary.json` (pretty-printed), atomically.
+pub fn write_summary(path: &Path, summary: &Summary) -> Result<(), OutputError> {
+    let text = serde_json::to_string_pretty(summary)?;
+    write_atomic(path, |w| {
+        w.write_all(text.as_bytes())?;
+        w.write_all(b"\n")
+    })?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use arrow_array::Array;
+    use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+
+    fn synthetic(n: usize) -> Timeseries {
+        let f = |k: f64| -> Vec<f64> { (0..n).map(|i| (i as f64 * 0.1 + k).sin() / 3.0).collect() };
+        let mut ts = Timeseries {
+            time_s: (0..n).map(|i| i as f64 * 0.004).collect(),
+            theta_demand_rad: f(0.0),
+            theta_surface_rad: f(0.1),
+            theta_lever_rad: f(0.2),
+            theta_rvdt1_rad: f(0.3),
+            theta_rvdt2_rad: f(0.4),
+            motor_speed_rad_s: f(0.5),
+            i_a_a: f(0.6),
+            i_b_a: f(0.7),
+            i_c_a: f(0.8),
+            supply_voltage_v: f(0.9),
+            hinge_moment_nm: f(1.0),
+            olm_theta_rad: f(1.1),
+            olm_u: f(1.2),
+            olm_count: (0..n as u32).map(|i| i % 41).collect(),
+            olm_flag: (0..n).map(|i| i > n / 2).collect(),
+            ilm_theta_rad: f(1.3),
+            ilm_u: f(1.4),
+            ilm_count: (0..n as u32).map(|i| (i * 7) % 41).collect(),
+            ilm_flag: (0..n).map(|i| i % 3 == 0).collect(),
+        };
+        // Values that must survive: a bad sample's residual, tiny and huge numbers.
+        ts.olm_u[1] = f64::NAN;
+        ts.ilm_u[2] = f64::INFINITY;
+        ts.i_a_a[3] = 1e-300;
+        ts.i_b_a[3] = -1.234_567_890_123_456_7e200;
+        ts.theta_demand_rad[4] = 0.1 + 0.2;
+        ts
+    }
+
+    const EXPECTED_HEADER: &str = "time_s,theta_demand_rad,theta_surface_rad,theta_rvdt1_rad,theta_rvdt2_rad,\
+motor_speed_rad_s,i_a_a,i_b_a,i_c_a,supply_voltage_v,hinge_moment_nm,olm_theta_rad,olm_u,olm_count,olm_flag,\
+ilm_theta_rad,ilm_u,ilm_count,ilm_flag,theta_lever_rad";
+
+    /// Bitwise equality of float columns (NaN included).
+    fn same_bits(a: &[f64], b: &[f64]) -> bool {
+        a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+    }
+
+    #[test]
+    fn parquet_reads_back_bit_identical() {
+        let ts = synthetic(1234);
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("timeseries.parquet");
+        write_parquet(&path, &ts).unwrap();
+        let file = std::fs::File::open(&path).unwrap();
+        let reader = ParquetRecordBatchReaderBuilder::try_new(file)
+            .unwrap()
+            .build()
+            .unwrap();
+        let batches: Vec<RecordBatch> = reader.map(|b| b.unwrap()).collect();
+        let batch = arrow_select_concat(&batches);
+        let names: Vec<String> = batch
+            .schema()
+            .fields()
+            .iter()
+            .map(|f| f.name().clone())
+            .collect();
+        assert_eq!(names.join(","), EXPECTED_HEADER);
+        assert_eq!(batch.num_rows(), ts.len());
+        for (name, col) in columns(&ts) {
+            let array = batch.column_by_name(name).unwrap();
+            assert_eq!(array.null_count(), 0);
+            match col {
+                Column::F64(v) => {
+                    let a = array.as_any().downcast_ref::<Float64Array>().unwrap();
+                    assert!(same_bits(a.values(), v), "{name}");
+                }
+                Column::U32(v) => {
+                    let a = array.as_any().downcast_ref::<UInt32Array>().unwrap();
+                    assert_eq!(a.values().as_ref(), v, "{name}");
+                }
+                Column::Bool(v) => {
+                    let a = array.as_any().downcast_ref::<BooleanArray>().unwrap();
+                    let got: Vec<bool> = (0..a.len()).map(|i| a.value(i)).collect();
+                    assert_eq!(got, v, "{name}");
+                }
+            }
+        }
+    }
+
+    /// The reader may split a file in several batches; join them per column.
+    fn arrow_select_concat(batches: &[RecordBatch]) -> RecordBatch {
+        if batches.len() == 1 {
+            return batches[0].clone();
+        }
+        let schema = batches[0].schema();
+        let mut arrays: Vec<ArrayRef> = Vec::new();
+        for (j, f) in schema.fields().iter().enumerate() {
+            let a: ArrayRef = match f.data_type() {
+                DataType::Float64 => Arc::new(Float64Array::from_iter_values(
+                    batches.iter().flat_map(|b| {
+                        let c = b.column(j).as_any().downcast_ref::<Float64Array>().unwrap();
+                        c.values().to_vec()
+                    }),
+                )),
+                DataType::UInt32 => Arc::new(UInt32Array::from_iter_values(
+                    batches.iter().flat_map(|b| {
+                        let c = b.column(j).as_any().downcast_ref::<UInt32Array>().unwrap();
+                        c.values().to_vec()
+                    }),
+                )),
+                _ => Arc::new(BooleanArray::from(
+                    batches
+                        .iter()
+                        .flat_map(|b| {
+                            let c = b.column(j).as_any().downcast_ref::<BooleanArray>().unwrap();
+                            (0..c.len()).map(|i| c.value(i)).collect::<Vec<_>>()
+                        })
+                        .collect::<Vec<bool>>(),
+                )),
+            };
+            arrays.push(a);
+        }
+        RecordBatch::try_new(schema, arrays).unwrap()
+    }
+
+    #[test]
+    fn csv_round_trips() {
+        let ts = synthetic(500);
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("timeseries.csv");
+        write_csv(&path, &ts).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let mut lines = text.lines();
+        assert_eq!(lines.next(), Some(EXPECTED_HEADER));
+        let cols = columns(&ts);
+        let mut n = 0;
+        for (i, line) in lines.enumerate() {
+            let fields: Vec<&str> = line.split(',').collect();
+            assert_eq!(fields.len(), cols.len());
+            for ((name, c), s) in cols.iter().zip(&fields) {
+                match c {
+                    Column::F64(v) => {
+                        let x: f64 = s.parse().unwrap();
+                        assert_eq!(x.to_bits(), v[i].to_bits(), "{name} row {i}: {s}");
+                    }
+                    Column::U32(v) => assert_eq!(s.parse::<u32>().unwrap(), v[i]),
+                    Column::Bool(v) => assert_eq!(*s, if v[i] { "1" } else { "0" }),
+                }
+            }
+            n += 1;
+        }
+        assert_eq!(n, ts.len());
+    }
+
+    #[test]
+    fn ragged_series_is_refused() {
+        let mut ts = synthetic(10);
+        ts.hinge_moment_nm.pop();
+        let e = to_record_batch(&ts).unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "column `hinge_moment_nm` has 9 rows where `time_s` has 10"
+        );
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.csv");
+        assert!(write_csv(&path, &ts).is_err());
+        assert!(!path.exists());
+    }
+
+    #[test]
+    fn summary_json_has_the_promised_keys() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("summary.json");
+        let fault = crate::faults::parse_fault("open_coil:a@10.4").unwrap();
+        let s = Summary {
+            ema_version: "0.1.0".into(),
+            case: Some("fm1".into()),
+            profile: "trainer".into(),
+            manoeuvre_starts_s: vec![0.0, 10.4, 20.8],
+            duration_s: 31.2,
+            fidelity: Fidelity::Averaged,
+            seed: 7,
+            configuration: serde_json::json!({"monitor": {"lat": 40}}),
+            faults: vec![FaultEntry {
+                spec: "open_coil:a@10.4".into(),
+                fault,
+            }],
+            first_flag: FirstFlags {
+                olm_s: None,
+                ilm_s: Some(21.8),
+            },
+            wall_s: 0.5,
+            real_time_factor: 62.4,
+            run: RunStats::default(),
+            energy_j: EnergyLedger {
+                supply_j: 10.0,
+                residual_j: 0.01,
+                ..EnergyLedger::default()
+            },
+        };
+        write_summary(&path, &s).unwrap();
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        assert_eq!(v["seed"], 7);
+        assert_eq!(v["fidelity"], "averaged");
+        assert_eq!(v["faults"][0]["spec"], "open_coil:a@10.4");
+        assert_eq!(v["faults"][0]["kind"], "open_coil");
+        assert_eq!(v["faults"][0]["phase"], "a");
+        assert_eq!(v["faults"][0]["time_s"], 10.4);
+        assert!(v["first_flag"]["olm_s"].is_null());
+        assert_eq!(v["first_flag"]["ilm_s"], 21.8);
+        assert_eq!(v["energy_j"]["supply_j"], 10.0);
+        assert_eq!(v["energy_j"]["residual_j"], 0.01);
+        assert_eq!(v["configuration"]["monitor"]["lat"], 40);
+        assert_eq!(v["real_time_factor"], 62.4);
+    }
+}

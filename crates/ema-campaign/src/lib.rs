@@ -1,7 +1,10 @@
 //! Campaign layer: profiles, cases, metrics, files, figures and reports.
 
+pub mod campaign;
 pub mod faults;
+pub mod figures;
 pub mod fsio;
 pub mod metrics;
 pub mod output;
 pub mod profile;
+pub mod report;

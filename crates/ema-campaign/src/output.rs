@@ -7,12 +7,15 @@ use std::sync::Arc;
 
 use arrow_array::{ArrayRef, BooleanArray, Float64Array, RecordBatch, UInt32Array};
 use arrow_schema::{DataType, Field, Schema};
-use ema_sim::{EnergyLedger, Fault, Fidelity, RunStats, Timeseries};
+use ema_sim::{
+    CommandProfile, EnergyLedger, Fault, FaultSchedule, Fidelity, RunStats, SimResult, Timeseries,
+};
 use parquet::arrow::ArrowWriter;
 use parquet::basic::Compression;
 use parquet::file::properties::WriterProperties;
 use serde::Serialize;
 
+use crate::faults::{Case, format_fault};
 use crate::fsio::{FileError, write_atomic};
 
 /// Why an output file could not be written.
@@ -284,6 +287,60 @@ pub struct Summary {
     pub run: RunStats,
     /// The energy ledger over the run (each term in J, and the residual).
     pub energy_j: EnergyLedger,
+}
+
+/// What a run was, for its [`Summary`].
+#[derive(Debug, Clone, Copy)]
+pub struct RunDescription<'a> {
+    /// The test case preset, if one was used.
+    pub case: Option<Case>,
+    /// `trainer` or the profile file.
+    pub profile_name: &'a str,
+    /// The profile.
+    pub profile: &'a CommandProfile,
+    /// Simulated duration, s.
+    pub duration_s: f64,
+    /// The drive fidelity.
+    pub fidelity: Fidelity,
+    /// The seed.
+    pub seed: u64,
+    /// The parameters as used.
+    pub configuration: &'a serde_json::Value,
+    /// The fault schedule.
+    pub faults: &'a FaultSchedule,
+}
+
+impl Summary {
+    /// The summary of a finished run.
+    pub fn new(run: &RunDescription<'_>, result: &SimResult) -> Self {
+        Summary {
+            ema_version: env!("CARGO_PKG_VERSION").to_string(),
+            case: run.case.map(|c| c.as_str().to_string()),
+            profile: run.profile_name.to_string(),
+            manoeuvre_starts_s: run.profile.manoeuvre_starts_s.clone(),
+            duration_s: run.duration_s,
+            fidelity: run.fidelity,
+            seed: run.seed,
+            configuration: run.configuration.clone(),
+            faults: run
+                .faults
+                .faults()
+                .iter()
+                .map(|f| FaultEntry {
+                    spec: format_fault(f),
+                    fault: *f,
+                })
+                .collect(),
+            first_flag: FirstFlags {
+                olm_s: result.olm_first_flag_s,
+                ilm_s: result.ilm_first_flag_s,
+            },
+            wall_s: result.stats.wall_s,
+            real_time_factor: result.stats.real_time_factor,
+            run: result.stats,
+            energy_j: result.energy,
+        }
+    }
 }
 
 /// Writes `summary.json` (pretty-printed), atomically.

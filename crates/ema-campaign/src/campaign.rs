@@ -1,0 +1,476 @@
+//! The paper's test campaign end to end: the five cases in parallel, their
+//! data, Table 1 and Table 2, the figures and the report.
+//!
+//! The order of the files is part of the contract: each case's data is
+//! written (atomically) as soon as the case finishes; only once every case
+//! has finished come `table1.csv`, the figures, `table2.csv` (last but one)
+//! and `report.html` (last). Stale `table2.csv` and `report.html` of an
+//! earlier run are removed before any simulation starts, so a run
+//! interrupted half way leaves no `table2.csv` that looks complete.
+
+use std::error::Error;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use ema_sim::{CommandProfile, FaultSchedule, Fidelity, SimResult};
+use rayon::prelude::*;
+
+use crate::faults::{Case, format_fault};
+use crate::figures::{self, CaseRun, FigureError, FigureSpec, Normalisation, Thresholds};
+use crate::fsio::{FileError, ensure_writable_dir, write_atomic};
+use crate::metrics::{Table2Row, table2_rows};
+use crate::output::{self, Format, OutputError, RunDescription, Summary};
+use crate::report::{self, KeyDatum, ParamRow, Report, ReportFigure, ReportRun};
+
+/// What the campaign needs to know besides the runs themselves.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CampaignInfo {
+    /// The `ema` version shown in the report.
+    pub version: String,
+    /// The exact command line shown in the report.
+    pub command_line: String,
+    /// The drive fidelity of the runs.
+    pub fidelity: Fidelity,
+    /// The seed of every run (the same for every case, so the cases differ
+    /// by their faults only).
+    pub seed: u64,
+    /// The figures' normalisation.
+    pub normalisation: Normalisation,
+    /// The monitors' thresholds.
+    pub thresholds: Thresholds,
+    /// Table 1 as used.
+    pub table1: Vec<ParamRow>,
+    /// The actuator's key data.
+    pub key_data: Vec<KeyDatum>,
+    /// The plant, control and monitor parameters as used (for each case's
+    /// `summary.json`).
+    pub configuration: serde_json::Value,
+}
+
+/// Why the campaign stopped.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum CampaignError {
+    /// A file or directory could not be written.
+    #[error(transparent)]
+    File(#[from] FileError),
+    /// A time series or summary could not be written.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    /// A figure could not be drawn.
+    #[error(transparent)]
+    Figure(#[from] FigureError),
+    /// A case's simulation failed.
+    #[error("case {case}: {source}")]
+    Run {
+        /// The case.
+        case: &'static str,
+        /// What went wrong.
+        #[source]
+        source: Box<dyn Error + Send + Sync>,
+    },
+}
+
+/// The output directory of a campaign and its parts.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct OutLayout {
+    /// The output directory.
+    pub root: PathBuf,
+}
+
+impl OutLayout {
+    /// Creates the output directory and its `data/<case>/` and `figures/`
+    /// directories, checks that each is writable, and removes a stale
+    /// `table2.csv` and `report.html`. Call it before any simulation, so an
+    /// unwritable directory is reported first.
+    pub fn prepare(root: &Path) -> Result<Self, CampaignError> {
+        let layout = OutLayout {
+            root: root.to_path_buf(),
+        };
+        ensure_writable_dir(root)?;
+        ensure_writable_dir(&layout.figures_dir())?;
+        for case in Case::ALL {
+            ensure_writable_dir(&layout.case_dir(case))?;
+        }
+        for stale in [layout.table2_path(), layout.report_path()] {
+            match std::fs::remove_file(&stale) {
+                Ok(()) => {}
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+                Err(source) => {
+                    return Err(FileError {
+                        path: stale,
+                        source,
+                    }
+                    .into());
+                }
+            }
+        }
+        Ok(layout)
+    }
+
+    /// `data/<case>/`: what `ema simulate --case <case>` writes.
+    pub fn case_dir(&self, case: Case) -> PathBuf {
+        self.root.join("data").join(case.as_str())
+    }
+
+    /// `figures/`.
+    pub fn figures_dir(&self) -> PathBuf {
+        self.root.join("figures")
+    }
+
+    /// `table1.csv`.
+    pub fn table1_path(&self) -> PathBuf {
+        self.root.join("table1.csv")
+    }
+
+    /// `table2.csv`.
+    pub fn table2_path(&self) -> PathBuf {
+        self.root.join("table2.csv")
+    }
+
+    /// `report.html`.
+    pub fn report_path(&self) -> PathBuf {
+        self.root.join("report.html")
+    }
+}
+
+/// What a finished campaign gives.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CampaignOutcome {
+    /// Table 2.
+    pub rows: Vec<Table2Row>,
+    /// Per-case run statistics.
+    pub runs: Vec<ReportRun>,
+    /// Wall time of the whole campaign (runs and files), s.
+    pub wall_s: f64,
+    /// Path of `table2.csv`.
+    pub table2_path: PathBuf,
+    /// Path of `report.html`.
+    pub report_path: PathBuf,
+}
+
+/// One finished case.
+struct Finished {
+    case: Case,
+    schedule: FaultSchedule,
+    result: SimResult,
+}
+
+/// Runs the five cases of the paper on `profile` (its whole length), one
+/// per core, and writes everything into `layout` (see the module doc for
+/// the order). `runner` runs one case: it is given the case, its fault
+/// schedule and a progress callback (fraction done, 0..=1). `progress` is
+/// told each case's progress.
+pub fn run_campaign<R, E>(
+    info: &CampaignInfo,
+    profile: &CommandProfile,
+    layout: &OutLayout,
+    runner: R,
+    progress: &(dyn Fn(Case, f64) + Sync),
+) -> Result<CampaignOutcome, CampaignError>
+where
+    R: Fn(Case, &FaultSchedule, &mut dyn FnMut(f64)) -> Result<SimResult, E> + Sync,
+    E: Into<Box<dyn Error + Send + Sync>>,
+{
+    let start = Instant::now();
+    let duration_s = profile.duration_s();
+    let finished: Vec<Result<Finished, CampaignError>> = Case::ALL
+        .par_iter()
+        .map(|&case| {
+            let schedule = case.schedule();
+            let mut tick = |f: f64| progress(case, f);
+            let result = runner(case, &schedule, &mut tick).map_err(|e| CampaignError::Run {
+                case: case.as_str(),
+                source: e.into(),
+            })?;
+            // The case's data, while the other cases still run.
+            let dir = layout.case_dir(case);
+            output::write_timeseries(
+                &dir.join(Format::Parquet.file_name()),
+                &result.timeseries,
+                Format::Parquet,
+            )?;
+            let summary = Summary::new(
+                &RunDescription {
+                    case: Some(case),
+                    profile_name: "trainer",
+                    profile,
+                    duration_s,
+                    fidelity: info.fidelity,
+                    seed: info.seed,
+                    configuration: &info.configuration,
+                    faults: &schedule,
+                },
+                &result,
+            );
+            output::write_summary(&dir.join("summary.json"), &summary)?;
+            progress(case, 1.0);
+            Ok(Finished {
+                case,
+                schedule,
+                result,
+            })
+        })
+        .collect();
+    let finished: Vec<Finished> = finished.into_iter().collect::<Result<_, _>>()?;
+
+    // Every case has finished: now the campaign's own files.
+    let lat = info.thresholds.lat;
+    let rows: Vec<Table2Row> = finished
+        .iter()
+        .flat_map(|f| table2_rows(f.case, &f.result.timeseries, &f.schedule, profile, lat))
+        .collect();
+    let runs: Vec<ReportRun> = finished
+        .iter()
+        .map(|f| ReportRun {
+            case: f.case.as_str().to_string(),
+            faults: f.schedule.faults().iter().map(format_fault).collect(),
+            wall_s: f.result.stats.wall_s,
+            real_time_factor: f.result.stats.real_time_factor,
+            supply_j: f.result.energy.supply_j,
+            residual_j: f.result.energy.residual_j,
+        })
+        .collect();
+    let injections: Vec<(Case, Vec<f64>)> = finished
+        .iter()
+        .map(|f| (f.case, f.schedule.injection_times_s()))
+        .collect();
+
+    write_text(&layout.table1_path(), &report::table1_csv(&info.table1))?;
+
+    let figures: Vec<Result<ReportFigure, CampaignError>> = FigureSpec::all()
+        .par_iter()
+        .map(|&spec| {
+            let case_runs: Vec<CaseRun<'_>> = spec
+                .cases()
+                .iter()
+                .filter_map(|&c| {
+                    let f = finished.iter().find(|f| f.case == c)?;
+                    let inj = injections.iter().find(|(ic, _)| *ic == c)?;
+                    Some(CaseRun {
+                        case: c,
+                        ts: &f.result.timeseries,
+                        injections_s: &inj.1,
+                    })
+                })
+                .collect();
+            let svg = figures::render(spec, &case_runs, &info.normalisation, &info.thresholds)?;
+            write_text(&layout.figures_dir().join(spec.file_name()), &svg)?;
+            Ok(ReportFigure {
+                caption: spec.caption(),
+                svg,
+            })
+        })
+        .collect();
+    let figures: Vec<ReportFigure> = figures.into_iter().collect::<Result<_, _>>()?;
+
+    write_text(&layout.table2_path(), &report::table2_csv(&rows))?;
+    let wall_s = start.elapsed().as_secs_f64();
+    let html = report::report_html(&Report {
+        version: &info.version,
+        command_line: &info.command_line,
+        fidelity: info.fidelity.as_str(),
+        seed: info.seed,
+        table1: &info.table1,
+        table2: &rows,
+        key_data: &info.key_data,
+        normalisation: &info.normalisation,
+        figures: &figures,
+        runs: &runs,
+        campaign_wall_s: wall_s,
+    });
+    write_text(&layout.report_path(), &html)?;
+    Ok(CampaignOutcome {
+        rows,
+        runs,
+        wall_s,
+        table2_path: layout.table2_path(),
+        report_path: layout.report_path(),
+    })
+}
+
+fn write_text(path: &Path, text: &str) -> Result<(), FileError> {
+    write_atomic(path, |w| w.write_all(text.as_bytes()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ema_sim::Timeseries;
+    use std::sync::Mutex;
+
+    /// A synthetic run: the flags of the faulted cases rise at fixed
+    /// latencies after the last injection, and the ILM alone sees FM3.
+    fn synthetic(case: Case, schedule: &FaultSchedule, n: usize) -> SimResult {
+        let time_s: Vec<f64> = (0..n).map(|k| k as f64 * 0.004).collect();
+        let last = schedule.injection_times_s().last().copied();
+        let flag_at = |delay: Option<f64>| -> Vec<bool> {
+            time_s
+                .iter()
+                .map(|&t| matches!((last, delay), (Some(l), Some(d)) if t >= l + d))
+                .collect()
+        };
+        let (olm, ilm) = match case {
+            Case::Normal => (None, None),
+            Case::Fm1 => (Some(1.0), Some(0.96)),
+            Case::Fm2 => (Some(0.1), Some(0.1)),
+            Case::Fm3 => (None, Some(0.5)),
+            Case::Fm4 => (Some(0.3), Some(0.2)),
+        };
+        let olm_flag = flag_at(olm);
+        let ilm_flag = flag_at(ilm);
+        let zeros = vec![0.0; n];
+        SimResult {
+            timeseries: Timeseries {
+                olm_count: olm_flag.iter().map(|&f| if f { 40 } else { 3 }).collect(),
+                ilm_count: ilm_flag.iter().map(|&f| if f { 40 } else { 1 }).collect(),
+                olm_flag,
+                ilm_flag,
+                theta_demand_rad: zeros.clone(),
+                theta_surface_rad: zeros.clone(),
+                theta_lever_rad: zeros.clone(),
+                theta_rvdt1_rad: zeros.clone(),
+                theta_rvdt2_rad: zeros.clone(),
+                motor_speed_rad_s: zeros.clone(),
+                i_a_a: zeros.clone(),
+                i_b_a: zeros.clone(),
+                i_c_a: zeros.clone(),
+                supply_voltage_v: zeros.clone(),
+                hinge_moment_nm: zeros.clone(),
+                olm_theta_rad: zeros.clone(),
+                olm_u: zeros.clone(),
+                ilm_theta_rad: zeros.clone(),
+                ilm_u: zeros,
+                time_s,
+            },
+            ..SimResult::default()
+        }
+    }
+
+    fn info() -> CampaignInfo {
+        CampaignInfo {
+            version: "0.1.0".into(),
+            command_line: "ema reproduce".into(),
+            fidelity: Fidelity::Averaged,
+            seed: 0,
+            normalisation: Normalisation {
+                theta_sat_rad: 0.524,
+                motor_speed_ref_rad_s: 83.8,
+                current_ref_a: 4.0,
+                hinge_moment_ref_nm: 30.0,
+                hinge_moment_ref_name: "stall torque".into(),
+            },
+            thresholds: Thresholds {
+                olm_u_th: 0.004,
+                ilm_u_th: 0.002,
+                lat: 40,
+            },
+            table1: vec![],
+            key_data: vec![],
+            configuration: serde_json::json!({}),
+        }
+    }
+
+    fn profile() -> CommandProfile {
+        CommandProfile {
+            time_s: vec![0.0, 31.2],
+            theta_demand_rad: vec![0.0, 0.0],
+            manoeuvre_starts_s: vec![0.0, 10.4, 20.8],
+        }
+    }
+
+    #[test]
+    fn campaign_writes_everything_table2_and_report_last() {
+        let dir = tempfile::tempdir().unwrap();
+        let root = dir.path().join("report");
+        // A stale table2.csv from an earlier run must not survive.
+        std::fs::create_dir_all(&root).unwrap();
+        std::fs::write(root.join("table2.csv"), "stale").unwrap();
+        let layout = OutLayout::prepare(&root).unwrap();
+        assert!(!root.join("table2.csv").exists());
+        let seen = Mutex::new(Vec::new());
+        let outcome = run_campaign(
+            &info(),
+            &profile(),
+            &layout,
+            |case, schedule, tick| {
+                tick(0.5);
+                Ok::<_, std::io::Error>(synthetic(case, schedule, 7801))
+            },
+            &|case, f| seen.lock().unwrap().push((case, f)),
+        )
+        .unwrap();
+        assert_eq!(outcome.rows.len(), 14);
+        for case in Case::ALL {
+            let d = layout.case_dir(case);
+            assert!(d.join("timeseries.parquet").is_file());
+            let s: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap())
+                    .unwrap();
+            assert_eq!(s["case"], case.as_str());
+            assert_eq!(
+                s["faults"].as_array().unwrap().len(),
+                case.fault_specs().len()
+            );
+            assert!(seen.lock().unwrap().contains(&(case, 1.0)));
+        }
+        let t2 = std::fs::read_to_string(root.join("table2.csv")).unwrap();
+        assert!(
+            t2.contains("fm1_2nd,olm,true,1.000,1.000,1.04,0.075"),
+            "{t2}"
+        );
+        assert!(t2.contains("fm3,olm,false,,,,0.075"));
+        assert!(root.join("table1.csv").is_file());
+        assert_eq!(std::fs::read_dir(layout.figures_dir()).unwrap().count(), 9);
+        let mtime = |p: PathBuf| std::fs::metadata(p).unwrap().modified().unwrap();
+        let report = mtime(layout.report_path());
+        let table2 = mtime(layout.table2_path());
+        assert!(report >= table2);
+        for spec in FigureSpec::all() {
+            assert!(mtime(layout.figures_dir().join(spec.file_name())) <= table2);
+        }
+        let html = std::fs::read_to_string(layout.report_path()).unwrap();
+        assert_eq!(html.matches("<figure><svg").count(), 9);
+        // No temporary files left behind.
+        let leftovers: Vec<_> = std::fs::read_dir(&root)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+            .collect();
+        assert!(leftovers.is_empty());
+    }
+
+    #[test]
+    fn a_failed_case_writes_no_table2() {
+        let dir = tempfile::tempdir().unwrap();
+        let layout = OutLayout::prepare(dir.path()).unwrap();
+        let err = run_campaign(
+            &info(),
+            &profile(),
+            &layout,
+            |case, schedule, _| {
+                if case == Case::Fm3 {
+                    Err(std::io::Error::other("diverged"))
+                } else {
+                    Ok(synthetic(case, schedule, 100))
+                }
+            },
+            &|_, _| {},
+        )
+        .unwrap_err();
+        assert_eq!(err.to_string(), "case fm3: diverged");
+        assert!(!layout.table2_path().exists());
+        assert!(!layout.report_path().exists());
+    }
+
+    #[test]
+    fn unwritable_out_is_refused_before_running() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("a-file");
+        std::fs::write(&file, "x").unwrap();
+        let err = OutLayout::prepare(&file.join("sub"))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("a-file"), "{err}");
+    }
+}

@@ -1,0 +1,570 @@
+//! The campaign's tables and report: `table1.csv`, `table2.csv`, Table 2 in
+//! the paper's layout for the terminal, and the self-contained
+//! `report.html`.
+
+use std::fmt::Write as _;
+
+use crate::figures::Normalisation;
+use crate::metrics::{Agreement, Monitor, Table2Case, Table2Row};
+
+/// One row of Table 1 (a monitor parameter as used).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct ParamRow {
+    /// Name, as the paper writes it (`theta_sat`, `u_th`).
+    pub parameter: String,
+    /// Unit (`rad`, `rad/s`, `-`).
+    pub unit: String,
+    /// Value used by the OLM (`None`: not applicable).
+    pub olm: Option<String>,
+    /// Value used by the ILM (`None`: not applicable).
+    pub ilm: Option<String>,
+    /// Where it comes from.
+    pub derivation: String,
+}
+
+/// One line of the actuator's key data shown in the report.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct KeyDatum {
+    /// What it is.
+    pub quantity: String,
+    /// Its value, formatted.
+    pub value: String,
+    /// Its unit.
+    pub unit: String,
+}
+
+/// A CSV field: quoted when it holds a comma, a quote or a line break.
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+fn opt_s(v: Option<f64>) -> String {
+    v.map_or_else(String::new, |x| format!("{x:.3}"))
+}
+
+/// The header of `table2.csv`.
+pub const TABLE2_HEADER: &str =
+    "case,monitor,detected,latency_s,latency_from_injection_s,paper_latency_s,max_count_ratio";
+
+/// `table2.csv`: one row per case and monitor. Latencies in s with three
+/// decimals (the MON lane samples every 4 ms), empty when not detected; the
+/// paper's value empty for "n.d.".
+pub fn table2_csv(rows: &[Table2Row]) -> String {
+    let mut s = String::from(TABLE2_HEADER);
+    s.push('\n');
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{:.3}",
+            r.case.as_str(),
+            r.monitor.as_str(),
+            r.detected,
+            opt_s(r.latency_s),
+            opt_s(r.latency_from_injection_s),
+            r.paper_latency_s
+                .map_or_else(String::new, |x| format!("{x}")),
+            r.max_count_ratio
+        );
+    }
+    s
+}
+
+/// `table1.csv`: `parameter,unit,olm,ilm,derivation` (empty: not applicable).
+pub fn table1_csv(rows: &[ParamRow]) -> String {
+    let mut s = String::from("parameter,unit,olm,ilm,derivation\n");
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{}",
+            csv_field(&r.parameter),
+            csv_field(&r.unit),
+            csv_field(r.olm.as_deref().unwrap_or("")),
+            csv_field(r.ilm.as_deref().unwrap_or("")),
+            csv_field(&r.derivation)
+        );
+    }
+    s
+}
+
+/// The row of `rows` for a case and monitor.
+fn find(rows: &[Table2Row], case: Table2Case, monitor: Monitor) -> Option<&Table2Row> {
+    rows.iter().find(|r| r.case == case && r.monitor == monitor)
+}
+
+fn latency_text(detected: bool, latency_s: Option<f64>) -> String {
+    match (detected, latency_s) {
+        (true, Some(l)) => format!("{l:.2} s"),
+        _ => "n.d.".to_string(),
+    }
+}
+
+/// The paper's cell for a row.
+fn paper_text(r: &Table2Row) -> String {
+    r.paper_latency_s
+        .map_or_else(|| "n.d.".to_string(), |l| format!("{l} s"))
+}
+
+/// Table 2 in the paper's layout, for the terminal: columns FM1 1st/2nd,
+/// FM2 1st/2nd, FM3, FM4; rows OLM and ILM; each cell "ours (paper)", with
+/// `*` where ours differs from the paper's (detection pattern, or latency
+/// outside a factor of two); then the normal-operation line.
+pub fn table2_terminal(rows: &[Table2Row]) -> String {
+    const W: usize = 19;
+    let cases = &Table2Case::ALL[1..];
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "Table 2: detection latency from the start of the manoeuvre next to the fault, ours (paper)"
+    );
+    let _ = write!(s, "{:5}", "");
+    for c in cases {
+        let _ = write!(s, "{:>W$}", c.label());
+    }
+    s.push('\n');
+    let mut any_flag = false;
+    for m in Monitor::ALL {
+        let _ = write!(s, "{:5}", m.label());
+        for &c in cases {
+            let cell = match find(rows, c, m) {
+                Some(r) => {
+                    let flag = if r.agreement() == Agreement::Agrees {
+                        ""
+                    } else {
+                        any_flag = true;
+                        "*"
+                    };
+                    format!(
+                        "{}{flag} ({})",
+                        latency_text(r.detected, r.latency_s),
+                        paper_text(r)
+                    )
+                }
+                None => "-".to_string(),
+            };
+            let _ = write!(s, "{cell:>W$}");
+        }
+        s.push('\n');
+    }
+    let normal: Vec<&Table2Row> = rows
+        .iter()
+        .filter(|r| r.case == Table2Case::Normal)
+        .collect();
+    if !normal.is_empty() {
+        let _ = write!(s, "normal operation:");
+        for r in normal {
+            let limit = match r.monitor {
+                Monitor::Olm => 40,
+                Monitor::Ilm => 30,
+            };
+            let _ = write!(
+                s,
+                " {} {}, counter peak {:.0} % of lat (paper < {limit} %);",
+                r.monitor.label(),
+                if r.detected {
+                    any_flag = true;
+                    "FALSE ALARM*"
+                } else {
+                    "no false alarm"
+                },
+                100.0 * r.max_count_ratio
+            );
+        }
+        s.pop();
+        s.push('\n');
+    }
+    if any_flag {
+        let _ = writeln!(
+            s,
+            "* differs from the paper: detected/not detected, or latency outside a factor of two"
+        );
+    }
+    s
+}
+
+/// Escapes text for HTML.
+pub fn html_escape(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for ch in s.chars() {
+        match ch {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&#39;"),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// One figure of the report.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReportFigure {
+    /// Its caption.
+    pub caption: String,
+    /// Its SVG document.
+    pub svg: String,
+}
+
+/// One case's run statistics in the report.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReportRun {
+    /// The case name.
+    pub case: String,
+    /// The fault specifications.
+    pub faults: Vec<String>,
+    /// Wall time, s.
+    pub wall_s: f64,
+    /// Real-time factor.
+    pub real_time_factor: f64,
+    /// Energy from the supply, J.
+    pub supply_j: f64,
+    /// Energy-balance residual, J.
+    pub residual_j: f64,
+}
+
+/// Everything `report.html` shows.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Report<'a> {
+    /// The `ema` version.
+    pub version: &'a str,
+    /// The exact command line.
+    pub command_line: &'a str,
+    /// Fidelity name.
+    pub fidelity: &'a str,
+    /// Seed.
+    pub seed: u64,
+    /// Table 1 as used.
+    pub table1: &'a [ParamRow],
+    /// Table 2 rows.
+    pub table2: &'a [Table2Row],
+    /// The actuator's key data.
+    pub key_data: &'a [KeyDatum],
+    /// The figures' normalisation.
+    pub normalisation: &'a Normalisation,
+    /// The figures, in order.
+    pub figures: &'a [ReportFigure],
+    /// Run statistics per case.
+    pub runs: &'a [ReportRun],
+    /// Wall time of the whole campaign, s.
+    pub campaign_wall_s: f64,
+}
+
+const CSS: &str = "body{font-family:sans-serif;max-width:1250px;margin:2em auto;padding:0 1em;color:#222}\
+table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:4px 8px;text-align:right}\
+th{background:#eee}td.l,th.l{text-align:left}td.bad{background:#fde2e1}td.ok{background:#e5f5e0}\
+figure{margin:2em 0}figure svg{max-width:100%;height:auto}figcaption{font-style:italic;margin-top:.3em}\
+code,pre{background:#f4f4f4;padding:2px 4px}pre{padding:8px;overflow-x:auto}";
+
+/// The self-contained HTML report (figures inline, no network resources).
+pub fn report_html(r: &Report<'_>) -> String {
+    let e = html_escape;
+    let mut h = String::new();
+    let _ = write!(
+        h,
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
+<title>ema reproduce: Di Rito and Schettini (2018), Table 2 and Figures 5-13</title><style>{CSS}</style></head><body>\n"
+    );
+    let _ = writeln!(
+        h,
+        "<h1>Position-tracking monitors on the reference actuator: the paper's test campaign</h1>\
+<p>Rerun of the test campaign of Di Rito and Schettini (2018): five cases (normal operation, FM1 open coils, \
+FM2 short coils, FM3 magnet degradation, FM4 supply decrease) on the trainer profile, with the outer loop \
+monitor (OLM) and the inner loop monitor (ILM) at the Table 1 parameters.</p>"
+    );
+    let _ = writeln!(
+        h,
+        "<p>Produced by <code>ema {}</code> with<br><code>{}</code><br>fidelity <b>{}</b>, seed {}, \
+campaign wall time {:.2} s.</p>",
+        e(r.version),
+        e(r.command_line),
+        e(r.fidelity),
+        r.seed,
+        r.campaign_wall_s
+    );
+
+    // Table 2.
+    let _ = writeln!(
+        h,
+        "<h2>Table 2: fault detection latency</h2><p>Latency from the start of the manoeuvre next to the \
+fault injection, as the paper measures it (in brackets: from the injection itself). n.d.: not detected. \
+Cells in red differ from the paper's: a detection where the paper has none or the reverse, or a latency \
+outside a factor of two of the paper's.</p>"
+    );
+    let _ = write!(h, "<table><tr><th class=\"l\">monitor</th>");
+    let cases = &Table2Case::ALL[1..];
+    for c in cases {
+        let _ = write!(h, "<th colspan=\"2\">{}</th>", e(c.label()));
+    }
+    let _ = write!(h, "</tr><tr><th></th>");
+    for _ in cases {
+        let _ = write!(h, "<th>ours</th><th>paper</th>");
+    }
+    h.push_str("</tr>\n");
+    for m in Monitor::ALL {
+        let _ = write!(h, "<tr><th class=\"l\">{}</th>", m.label());
+        for &c in cases {
+            match find(r.table2, c, m) {
+                Some(row) => {
+                    let class = if row.agreement() == Agreement::Agrees {
+                        "ok"
+                    } else {
+                        "bad"
+                    };
+                    let ours = match (row.detected, row.latency_s, row.latency_from_injection_s) {
+                        (true, Some(l), Some(li)) => format!("{l:.2} s ({li:.2} s)"),
+                        _ => "n.d.".to_string(),
+                    };
+                    let _ = write!(
+                        h,
+                        "<td class=\"{class}\">{}</td><td>{}</td>",
+                        e(&ours),
+                        e(&paper_text(row))
+                    );
+                }
+                None => h.push_str("<td>-</td><td>-</td>"),
+            }
+        }
+        h.push_str("</tr>\n");
+    }
+    h.push_str("</table>\n");
+    // Normal operation and counter margins.
+    let _ = writeln!(
+        h,
+        "<p>Counter peak before the first fault (whole run in normal operation), as a fraction of \
+<code>lat</code>. The paper: in normal operation below 40 % (OLM) and 30 % (ILM), no false alarm.</p>\
+<table><tr><th class=\"l\">case</th><th class=\"l\">monitor</th><th>detected</th><th>max count / lat</th></tr>"
+    );
+    for row in r.table2 {
+        let bad = row.case == Table2Case::Normal
+            && (row.detected
+                || row.max_count_ratio
+                    >= match row.monitor {
+                        Monitor::Olm => 0.4,
+                        Monitor::Ilm => 0.3,
+                    });
+        let _ = writeln!(
+            h,
+            "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td><td class=\"{}\">{:.0} %</td></tr>",
+            row.case.as_str(),
+            row.monitor.as_str(),
+            row.detected,
+            if bad { "bad" } else { "ok" },
+            100.0 * row.max_count_ratio
+        );
+    }
+    h.push_str("</table>\n");
+
+    // Table 1.
+    let _ = writeln!(
+        h,
+        "<h2>Table 1: monitor parameters used</h2><table><tr><th class=\"l\">parameter</th>\
+<th class=\"l\">unit</th><th>OLM</th><th>ILM</th><th class=\"l\">derivation</th></tr>"
+    );
+    for p in r.table1 {
+        let na = "not applicable";
+        let _ = writeln!(
+            h,
+            "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td><td class=\"l\">{}</td></tr>",
+            e(&p.parameter),
+            e(&p.unit),
+            e(p.olm.as_deref().unwrap_or(na)),
+            e(p.ilm.as_deref().unwrap_or(na)),
+            e(&p.derivation)
+        );
+    }
+    h.push_str("</table>\n");
+
+    // Key data.
+    let _ = writeln!(
+        h,
+        "<h2>The reference actuator: key data</h2><table><tr><th class=\"l\">quantity</th><th>value</th>\
+<th class=\"l\">unit</th></tr>"
+    );
+    for k in r.key_data {
+        let _ = writeln!(
+            h,
+            "<tr><td class=\"l\">{}</td><td>{}</td><td class=\"l\">{}</td></tr>",
+            e(&k.quantity),
+            e(&k.value),
+            e(&k.unit)
+        );
+    }
+    h.push_str("</table>\n");
+
+    // Figures.
+    let n = r.normalisation;
+    let _ = writeln!(
+        h,
+        "<h2>Figures 5-13</h2><p>Normalised as the paper plots them: position divided by the end stroke \
+theta_sat = {:.3} rad; motor speed by the nominal no-load motor speed at the nominal supply, {:.2} rad/s; \
+phase currents by the CON lane's current limit, {:.3} A; hinge moment by {}, {:.3} N m. Dashed vertical lines: \
+fault injections. Residuals are clipped at three times the larger threshold.</p>",
+        n.theta_sat_rad,
+        n.motor_speed_ref_rad_s,
+        n.current_ref_a,
+        e(&n.hinge_moment_ref_name),
+        n.hinge_moment_ref_nm
+    );
+    for f in r.figures {
+        let svg = f
+            .svg
+            .trim_start_matches(|c: char| c != '<')
+            .trim_start_matches("<?xml version=\"1.0\" encoding=\"UTF-8\"?>");
+        let _ = writeln!(
+            h,
+            "<figure>{}<figcaption>{}</figcaption></figure>",
+            svg.trim(),
+            e(&f.caption)
+        );
+    }
+
+    // Runs.
+    let _ = writeln!(
+        h,
+        "<h2>Runs</h2><table><tr><th class=\"l\">case</th><th class=\"l\">faults</th><th>wall time [s]</th>\
+<th>real-time factor</th><th>supply energy [J]</th><th>energy residual [J]</th></tr>"
+    );
+    for run in r.runs {
+        let _ = writeln!(
+            h,
+            "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{:.2}</td><td>{:.1}</td><td>{:.3}</td><td>{:.2e}</td></tr>",
+            e(&run.case),
+            e(&if run.faults.is_empty() {
+                "none".to_string()
+            } else {
+                run.faults.join(", ")
+            }),
+            run.wall_s,
+            run.real_time_factor,
+            run.supply_j,
+            run.residual_j
+        );
+    }
+    h.push_str("</table>\n</body></html>\n");
+    h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(case: Table2Case, monitor: Monitor, latency: Option<f64>, ratio: f64) -> Table2Row {
+        Table2Row {
+            case,
+            monitor,
+            detected: latency.is_some(),
+            flag_time_s: latency.map(|l| 20.8 + l),
+            latency_s: latency,
+            latency_from_injection_s: latency,
+            paper_latency_s: case.paper_latency_s(monitor),
+            max_count_ratio: ratio,
+        }
+    }
+
+    fn rows() -> Vec<Table2Row> {
+        let lat = |c: Table2Case, m: Monitor| match (c, m) {
+            (Table2Case::Fm1Second, _) => Some(1.2),
+            (Table2Case::Fm2Second, _) => Some(0.096),
+            (Table2Case::Fm3, Monitor::Ilm) => Some(1.0),
+            (Table2Case::Fm4, _) => Some(0.25),
+            _ => None,
+        };
+        Table2Case::ALL
+            .iter()
+            .flat_map(|&c| Monitor::ALL.map(|m| row(c, m, lat(c, m), 0.15)))
+            .collect()
+    }
+
+    #[test]
+    fn table2_csv_format() {
+        let s = table2_csv(&rows());
+        let lines: Vec<&str> = s.lines().collect();
+        assert_eq!(lines[0], TABLE2_HEADER);
+        assert_eq!(lines.len(), 15);
+        assert_eq!(lines[1], "normal,olm,false,,,,0.150");
+        assert_eq!(lines[3], "fm1_1st,olm,false,,,,0.150");
+        assert_eq!(lines[5], "fm1_2nd,olm,true,1.200,1.200,1.04,0.150");
+        assert_eq!(lines[10], "fm2_2nd,ilm,true,0.096,0.096,0.1,0.150");
+        assert_eq!(lines[11], "fm3,olm,false,,,,0.150");
+        assert_eq!(lines[12], "fm3,ilm,true,1.000,1.000,0.41,0.150");
+        assert_eq!(lines[14], "fm4,ilm,true,0.250,0.250,0.2,0.150");
+    }
+
+    #[test]
+    fn table1_csv_quotes_commas() {
+        let s = table1_csv(&[ParamRow {
+            parameter: "alpha_sat".into(),
+            unit: "rad/s^2".into(),
+            olm: None,
+            ilm: Some("121.671".into()),
+            derivation: "system data (acceleration at current limit, eq. 3)".into(),
+        }]);
+        assert_eq!(
+            s,
+            "parameter,unit,olm,ilm,derivation\nalpha_sat,rad/s^2,,121.671,\"system data (acceleration at current limit, eq. 3)\"\n"
+        );
+    }
+
+    #[test]
+    fn terminal_table_in_the_paper_layout() {
+        let t = table2_terminal(&rows());
+        let lines: Vec<&str> = t.lines().collect();
+        assert!(lines[1].contains("FM1 1st") && lines[1].contains("FM4"));
+        assert!(lines[2].starts_with("OLM"));
+        assert!(lines[2].contains("n.d. (n.d.)"));
+        assert!(lines[2].contains("1.20 s (1.04 s)"));
+        assert!(lines[2].contains("0.10 s (0.1 s)"));
+        assert!(lines[3].starts_with("ILM"));
+        // FM3 ILM: 1.0 s against 0.41 s is outside a factor of two.
+        assert!(lines[3].contains("1.00 s* (0.41 s)"), "{}", lines[3]);
+        assert!(lines[4].contains("OLM no false alarm, counter peak 15 % of lat (paper < 40 %)"));
+        assert!(lines[5].starts_with("* differs"));
+    }
+
+    #[test]
+    fn html_is_self_contained_and_flags_differences() {
+        let n = Normalisation {
+            theta_sat_rad: 0.524,
+            motor_speed_ref_rad_s: 83.76,
+            current_ref_a: 4.0,
+            hinge_moment_ref_nm: 30.0,
+            hinge_moment_ref_name: "the stall torque <at the output>".into(),
+        };
+        let figures = [ReportFigure {
+            caption: "Figure 5".into(),
+            svg: "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<svg width=\"10\"></svg>".into(),
+        }];
+        let rows = rows();
+        let html = report_html(&Report {
+            version: "0.1.0",
+            command_line: "ema reproduce --out 'a b'",
+            fidelity: "switching",
+            seed: 0,
+            table1: &[],
+            table2: &rows,
+            key_data: &[KeyDatum {
+                quantity: "end stroke".into(),
+                value: "0.524".into(),
+                unit: "rad".into(),
+            }],
+            normalisation: &n,
+            figures: &figures,
+            runs: &[],
+            campaign_wall_s: 4.2,
+        });
+        assert!(html.starts_with("<!DOCTYPE html>"));
+        assert!(html.ends_with("</html>\n"));
+        assert!(!html.contains("http://") && !html.contains("https://") && !html.contains("src="));
+        assert!(html.contains("<figure><svg width=\"10\"></svg><figcaption>Figure 5</figcaption>"));
+        assert!(!html.contains("<?xml"));
+        assert!(html.contains("ema reproduce --out &#39;a b&#39;"));
+        assert!(html.contains("the stall torque &lt;at the output&gt;"));
+        assert!(html.contains("<td class=\"bad\">1.00 s (1.00 s)</td><td>0.41 s</td>"));
+        assert!(html.contains("<td class=\"ok\">0.10 s (0.10 s)</td><td>0.1 s</td>"));
+    }
+}

@@ -430,13 +430,18 @@ mod tests {
             let i0 = (start / dt).round() as usize;
             let s1 = max_abs(&k.speed_rad_s[i0..i0 + first_second]);
             let smax = max_abs(&k.speed_rad_s[i0..i0 + n_man]);
+            let i13 = i0 + (1.3 / dt).round() as usize;
+            let reversal = max_abs(&k.speed_rad_s[i13..i13 + first_second]);
+            let amax = max_abs(&k.accel_rad_s2[i0..i0 + n_man]);
             let th = &p.theta_demand_rad[i0..i0 + n_man];
             let (lo, hi) = th
                 .iter()
                 .fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
             println!(
-                "manoeuvre {m}: first-second peak speed {s1:.4} rad/s ({:.1} %), manoeuvre peak {smax:.4} rad/s, theta in [{lo:.4}, {hi:.4}] rad",
-                100.0 * s1 / OMEGA_SAT
+                "manoeuvre {m}: first-second peak speed {s1:.4} rad/s ({:.1} %), reversal peak {reversal:.4} rad/s ({:.1} %), \
+manoeuvre peak {smax:.4} rad/s, peak accel {amax:.3} rad/s^2, theta in [{lo:.4}, {hi:.4}] rad",
+                100.0 * s1 / OMEGA_SAT,
+                100.0 * reversal / OMEGA_SAT
             );
             // Severe: the first second demands 70-85 % of the nominal maximum speed,
             // and that is the manoeuvre's peak.

@@ -353,7 +353,7 @@ fn panels(
             [
                 mk(
                     "PTM residuals",
-                    "residual u [-] (clipped at 3 u_th)",
+                    "residual u [-]",
                     vec![
                         line("OLM u", C_BLUE, false, decimate(t, &ts.olm_u, 1.0, clip)),
                         line("ILM u", C_RED, false, decimate(t, &ts.ilm_u, 1.0, clip)),
@@ -400,7 +400,7 @@ fn draw_panel<DB: DrawingBackend>(
         .caption(&panel.title, ("sans-serif", 20))
         .margin(8)
         .x_label_area_size(44)
-        .y_label_area_size(58)
+        .y_label_area_size(70)
         .build_cartesian_2d(0.0..t_end.max(1e-3), y0..y1)?;
     chart
         .configure_mesh()
@@ -469,13 +469,17 @@ pub fn render(
         .filter_map(|r| r.ts.time_s.last().copied())
         .fold(0.0, f64::max);
     let cols = runs.len();
-    let (w, h) = (560 * cols as u32 + 40, 640);
+    let (w, h) = if cols == 1 {
+        (900, 660)
+    } else {
+        (600 * cols as u32, 660)
+    };
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
         let draw = || -> Result<(), DrawingAreaErrorKind<_>> {
             root.fill(&WHITE)?;
-            let body = root.titled(&spec.caption(), ("sans-serif", 20))?;
+            let body = root.titled(&spec.caption(), ("sans-serif", 19))?;
             let grid = body.split_evenly((2, cols));
             for (c, run) in runs.iter().enumerate() {
                 let [top, bottom] = panels(spec.kind, run, norm, thr);

@@ -10,3 +10,4 @@ pub mod monitor_log;
 pub mod output;
 pub mod profile;
 pub mod report;
+pub mod setup;

@@ -1,10 +1,116 @@
-//! `ema reproduce`.
+//! `ema reproduce`: the paper's test campaign end to end.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+use anyhow::Context;
+use ema_campaign::campaign::{OutLayout, run_campaign};
+use ema_campaign::faults::Case;
+use ema_campaign::report::table2_terminal;
+use ema_campaign::{profile, setup};
+use ema_sim::Fidelity;
+use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+use crate::simulate::FidelityArg;
 
 /// Arguments of `ema reproduce`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Output directory: table1.csv, table2.csv, figures/, data/, report.html.
+    #[arg(long, value_name = "DIR", default_value = "ema-report")]
+    pub out: PathBuf,
+    /// Drive fidelity of every case.
+    #[arg(long, value_enum, default_value_t = FidelityArg::Switching)]
+    pub fidelity: FidelityArg,
+    /// Seed of every random draw (the same for every case).
+    #[arg(
+        long,
+        value_name = "N",
+        default_value_t = 0,
+        allow_hyphen_values = true
+    )]
+    pub seed: u64,
+    /// Configuration file (TOML) with [plant], [control] and [monitor]
+    /// sections; missing keys take the reference actuator's values.
+    #[arg(long, value_name = "FILE.toml")]
+    pub config: Option<PathBuf>,
+}
+
+/// The command line as typed, each argument quoted for a POSIX shell where needed.
+fn command_line() -> String {
+    std::env::args_os()
+        .map(|a| {
+            let s = a.to_string_lossy().into_owned();
+            let plain = !s.is_empty()
+                && s.chars()
+                    .all(|c| c.is_ascii_alphanumeric() || "-_./=:@,+%".contains(c));
+            if plain {
+                s
+            } else {
+                format!("'{}'", s.replace('\'', "'\\''"))
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
+}
 
 /// Runs `ema reproduce`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`ema reproduce` is not built yet")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let fidelity = Fidelity::from(args.fidelity);
+    // A bad --config or an unwritable --out is reported before any simulation.
+    let cfg = match &args.config {
+        Some(path) => setup::load_config(path, fidelity, args.seed).context("--config")?,
+        None => setup::reference(fidelity, args.seed),
+    };
+    let layout = OutLayout::prepare(&args.out).context("--out")?;
+    let info = setup::campaign_info(&cfg, env!("CARGO_PKG_VERSION").to_string(), command_line());
+    let profile = profile::trainer();
+    let duration_s = profile.duration_s();
+
+    let multi = MultiProgress::with_draw_target(if std::io::stderr().is_terminal() {
+        ProgressDrawTarget::stderr()
+    } else {
+        ProgressDrawTarget::hidden()
+    });
+    let style = ProgressStyle::with_template(
+        "{msg:>8} [{bar:40.cyan/blue}] {percent:>3}% {elapsed_precise}",
+    )
+    .map(|s| s.progress_chars("=> "))
+    .unwrap_or_else(|_| ProgressStyle::default_bar());
+    let bars: Vec<(Case, ProgressBar)> = Case::ALL
+        .iter()
+        .map(|&c| {
+            let bar = multi.add(ProgressBar::new(1000));
+            bar.set_style(style.clone());
+            bar.set_message(c.as_str());
+            (c, bar)
+        })
+        .collect();
+    let progress = |case: Case, f: f64| {
+        if let Some((_, bar)) = bars.iter().find(|(c, _)| *c == case) {
+            bar.set_position((f.clamp(0.0, 1.0) * 1000.0) as u64);
+        }
+    };
+
+    let outcome = run_campaign(
+        &info,
+        &profile,
+        &layout,
+        |_case, schedule, tick| ema_sim::simulate(&cfg, &profile, schedule, duration_s, tick),
+        &progress,
+    );
+    for (_, bar) in &bars {
+        bar.finish_and_clear();
+    }
+    let outcome = outcome?;
+    print!("{}", table2_terminal(&outcome.rows));
+    println!(
+        "{} cases in {:.2} s ({} fidelity, seed {})",
+        outcome.runs.len(),
+        outcome.wall_s,
+        fidelity.as_str(),
+        args.seed
+    );
+    println!("report: {}", outcome.report_path.display());
+    Ok(())
 }

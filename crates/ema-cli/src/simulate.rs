@@ -1,10 +1,237 @@
-//! `ema simulate`.
+//! `ema simulate`: one run of the actuator model with faults, the monitors
+//! on its MON lane, written to a directory.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+use anyhow::Context;
+use ema_campaign::faults::{Case, parse_fault};
+use ema_campaign::fsio::ensure_writable_dir;
+use ema_campaign::output::{self, Format, RunDescription, Summary};
+use ema_campaign::{profile, setup};
+use ema_sim::{Fault, FaultSchedule, Fidelity};
+use indicatif::{ProgressBar, ProgressStyle};
+
+/// A test case preset on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum CaseArg {
+    /// No fault.
+    Normal,
+    /// Open coil on phase a at 10.4 s, on phase b at 20.8 s.
+    Fm1,
+    /// Short coil on phase a at 10.4 s, on phase b at 20.8 s.
+    Fm2,
+    /// Magnet degraded to 60 % at 10.4 s.
+    Fm3,
+    /// Supply decreased to 70 % at 10.4 s.
+    Fm4,
+}
+
+impl From<CaseArg> for Case {
+    fn from(c: CaseArg) -> Case {
+        match c {
+            CaseArg::Normal => Case::Normal,
+            CaseArg::Fm1 => Case::Fm1,
+            CaseArg::Fm2 => Case::Fm2,
+            CaseArg::Fm3 => Case::Fm3,
+            CaseArg::Fm4 => Case::Fm4,
+        }
+    }
+}
+
+/// The drive fidelity on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FidelityArg {
+    /// Every PWM edge of every bridge resolved.
+    Switching,
+    /// Duty-cycle average of each bridge, for speed.
+    Averaged,
+}
+
+impl From<FidelityArg> for Fidelity {
+    fn from(f: FidelityArg) -> Fidelity {
+        match f {
+            FidelityArg::Switching => Fidelity::Switching,
+            FidelityArg::Averaged => Fidelity::Averaged,
+        }
+    }
+}
+
+/// The time-series file format on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FormatArg {
+    /// Apache Parquet (timeseries.parquet).
+    Parquet,
+    /// CSV (timeseries.csv).
+    Csv,
+}
+
+impl From<FormatArg> for Format {
+    fn from(f: FormatArg) -> Format {
+        match f {
+            FormatArg::Parquet => Format::Parquet,
+            FormatArg::Csv => Format::Csv,
+        }
+    }
+}
+
+/// A run length: a finite number of seconds > 0.
+fn duration_arg(s: &str) -> anyhow::Result<f64> {
+    match s.parse::<f64>() {
+        Ok(d) if d.is_finite() && d > 0.0 => Ok(d),
+        _ => anyhow::bail!("`{s}` must be a finite number of seconds > 0"),
+    }
+}
 
 /// Arguments of `ema simulate`.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Fault schedule of one of the paper's test cases.
+    #[arg(long, value_enum, default_value_t = CaseArg::Normal)]
+    pub case: CaseArg,
+    /// Adds a fault, KIND[:ARG[:ARG]]@TIME_S: open_coil:PHASE, short_coil:PHASE,
+    /// magnet:REMAINING, supply:REMAINING, jam, sensor_bias:SENSOR:BIAS,
+    /// sensor_stuck:SENSOR, sensor_open:SENSOR (PHASE a|b|c; SENSOR svs, ts,
+    /// cs_a1..cs_c2, vs_a..vs_c, resolver, rvdt1, rvdt2). Repeatable; added to
+    /// the --case schedule.
+    #[arg(long = "fault", value_name = "SPEC")]
+    pub faults: Vec<String>,
+    /// Position demand: `trainer` (three severe 10.4 s manoeuvres) or a CSV
+    /// file with columns time_s, theta_demand_rad [, manoeuvre_start].
+    #[arg(long, value_name = "trainer|FILE.csv", default_value = "trainer")]
+    pub profile: String,
+    /// Simulated time, s [default: the profile's length].
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
+    pub duration: Option<String>,
+    /// Seed of every random draw (sensor noise).
+    #[arg(
+        long,
+        value_name = "N",
+        default_value_t = 0,
+        allow_hyphen_values = true
+    )]
+    pub seed: u64,
+    /// Drive fidelity.
+    #[arg(long, value_enum, default_value_t = FidelityArg::Switching)]
+    pub fidelity: FidelityArg,
+    /// Configuration file (TOML) with [plant], [control] and [monitor]
+    /// sections; missing keys take the reference actuator's values.
+    #[arg(long, value_name = "FILE.toml")]
+    pub config: Option<PathBuf>,
+    /// Output directory.
+    #[arg(long, value_name = "DIR", default_value = "ema-out")]
+    pub out: PathBuf,
+    /// Time-series file format.
+    #[arg(long, value_enum, default_value_t = FormatArg::Parquet)]
+    pub format: FormatArg,
+}
+
+/// A progress bar on standard error, hidden when it is not a terminal.
+pub fn progress_bar(message: &str) -> ProgressBar {
+    if !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(1000);
+    if let Ok(style) = ProgressStyle::with_template(
+        "{msg:>12} [{bar:40.cyan/blue}] {percent:>3}% {elapsed_precise}",
+    ) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar.set_message(message.to_string());
+    bar
+}
 
 /// Runs `ema simulate`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`ema simulate` is not built yet")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let fidelity = Fidelity::from(args.fidelity);
+    // Everything is validated before the simulation starts.
+    let extra: Vec<Fault> = args
+        .faults
+        .iter()
+        .map(|s| parse_fault(s))
+        .collect::<Result<_, _>>()
+        .context("--fault")?;
+    let duration = args
+        .duration
+        .as_deref()
+        .map(duration_arg)
+        .transpose()
+        .context("--duration")?;
+    let cfg = match &args.config {
+        Some(path) => setup::load_config(path, fidelity, args.seed).context("--config")?,
+        None => setup::reference(fidelity, args.seed),
+    };
+    let (profile, profile_name) = if args.profile == "trainer" {
+        (profile::trainer(), "trainer".to_string())
+    } else {
+        let path = PathBuf::from(&args.profile);
+        (
+            profile::load_csv(&path).context("--profile")?,
+            path.display().to_string(),
+        )
+    };
+    let case = Case::from(args.case);
+    let mut schedule: FaultSchedule = case.schedule();
+    for f in &extra {
+        schedule.push(*f);
+    }
+    let duration_s = duration.unwrap_or_else(|| profile.duration_s());
+    ensure_writable_dir(&args.out).context("--out")?;
+    let format = Format::from(args.format);
+
+    let bar = progress_bar("simulating");
+    let result = ema_sim::simulate(&cfg, &profile, &schedule, duration_s, &mut |f| {
+        bar.set_position((f.clamp(0.0, 1.0) * 1000.0) as u64);
+    });
+    bar.finish_and_clear();
+    let result = result.context("simulation")?;
+
+    let configuration = setup::configuration_json(&cfg);
+    let summary = Summary::new(
+        &RunDescription {
+            case: (case != Case::Normal || extra.is_empty()).then_some(case),
+            profile_name: &profile_name,
+            profile: &profile,
+            duration_s,
+            fidelity,
+            seed: args.seed,
+            configuration: &configuration,
+            faults: &schedule,
+        },
+        &result,
+    );
+    let ts_path = args.out.join(format.file_name());
+    output::write_timeseries(&ts_path, &result.timeseries, format)?;
+    let summary_path = args.out.join("summary.json");
+    output::write_summary(&summary_path, &summary)?;
+
+    let flag =
+        |t: Option<f64>| t.map_or_else(|| "no flag".to_string(), |t| format!("flag at {t:.3} s"));
+    println!(
+        "simulated {duration_s} s ({}, seed {}, {} fault{}): OLM {}, ILM {}",
+        fidelity.as_str(),
+        args.seed,
+        schedule.faults().len(),
+        if schedule.faults().len() == 1 {
+            ""
+        } else {
+            "s"
+        },
+        flag(result.olm_first_flag_s),
+        flag(result.ilm_first_flag_s)
+    );
+    println!(
+        "wall time {:.2} s ({:.1} x real time); energy from the supply {:.3} J, balance residual {:.3e} J",
+        result.stats.wall_s,
+        result.stats.real_time_factor,
+        result.energy.supply_j,
+        result.energy.residual_j
+    );
+    println!(
+        "wrote {} ({} rows) and {}",
+        ts_path.display(),
+        result.timeseries.len(),
+        summary_path.display()
+    );
+    Ok(())
 }

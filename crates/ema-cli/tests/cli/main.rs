@@ -2,4 +2,6 @@
 //! subcommand, with the shared helpers in `util`.
 
 mod monitor;
+mod reproduce;
+mod simulate;
 mod util;

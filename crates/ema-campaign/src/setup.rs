@@ -1,0 +1,414 @@
+//! From a configuration file to what a run needs: the [`SimConfig`], and
+//! what the campaign shows of it (Table 1, the actuator's key data, the
+//! figures' normalisation, the parameters as used).
+//!
+//! The configuration file is read here and only here ([`load_config`]).
+
+use std::path::{Path, PathBuf};
+
+use ema_sim::{Fidelity, MonitorSetup, SimConfig};
+use serde::Deserialize;
+
+use crate::campaign::CampaignInfo;
+use crate::config::MonitorConfig;
+use crate::figures::{Normalisation, Thresholds};
+use crate::report::{KeyDatum, ParamRow};
+
+/// A configuration file that cannot be used; the message names the file
+/// and the key.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SetupError {
+    /// The file cannot be read.
+    #[error("{}: {source}", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+    /// Not valid TOML, an unknown key or a value of the wrong type (the
+    /// message gives the line, column and key).
+    #[error("{}: {message}", path.display())]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// Where and why.
+        message: String,
+    },
+    /// A value is refused (the message names the key).
+    #[error("{}: {message}", path.display())]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// Which key and why.
+        message: String,
+    },
+}
+
+/// The configuration file: `[plant]`, `[control]` and `[monitor]`, each
+/// optional, every key optional (missing keys keep the reference
+/// actuator's values), unknown keys refused.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileConfig {
+    #[serde(default)]
+    plant: ema_plant::PlantConfig,
+    #[serde(default)]
+    control: ema_control::ControlConfig,
+    #[serde(default)]
+    monitor: MonitorConfig,
+}
+
+/// The reference actuator with the Table 1 monitors.
+pub fn reference(fidelity: Fidelity, seed: u64) -> SimConfig {
+    SimConfig::reference(fidelity, seed)
+}
+
+/// Reads a configuration file (`[plant]`, `[control]`, `[monitor]`) and
+/// resolves it over the reference actuator: the control design follows a
+/// changed plant unless `[control]` overrides it. Every value is validated;
+/// an error names the file and the key.
+pub fn load_config(path: &Path, fidelity: Fidelity, seed: u64) -> Result<SimConfig, SetupError> {
+    let text = std::fs::read_to_string(path).map_err(|source| SetupError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    parse_config(&text, path, fidelity, seed)
+}
+
+/// [`load_config`] on the text of the file; `path` names it in errors.
+pub fn parse_config(
+    text: &str,
+    path: &Path,
+    fidelity: Fidelity,
+    seed: u64,
+) -> Result<SimConfig, SetupError> {
+    let file: FileConfig = toml::from_str(text).map_err(|e| SetupError::Parse {
+        path: path.to_path_buf(),
+        message: e.to_string().trim_end().to_string(),
+    })?;
+    let invalid = |message: String| SetupError::Invalid {
+        path: path.to_path_buf(),
+        message,
+    };
+    let plant = file.plant.resolve().map_err(|e| invalid(e.to_string()))?;
+    let control = file
+        .control
+        .resolve(&plant)
+        .map_err(|e| invalid(e.to_string()))?;
+    let monitors = file
+        .monitor
+        .resolve::<f64>()
+        .map_err(|e| invalid(e.to_string()))?;
+    let monitor = MonitorSetup {
+        predictor: *monitors.olm.predictor.params(),
+        olm_u_th: monitors.olm.fdl.u_th(),
+        ilm_u_th: monitors.ilm.fdl.u_th(),
+        lat: monitors.olm.fdl.lat(),
+    };
+    Ok(SimConfig {
+        plant,
+        control,
+        monitor,
+        fidelity,
+        seed,
+    })
+}
+
+/// The monitor parameters as a JSON object (the monitor library has no
+/// serde).
+fn monitor_json(m: &MonitorSetup) -> serde_json::Value {
+    let p = &m.predictor;
+    serde_json::json!({
+        "theta_sat": p.theta_sat,
+        "omega_sat_per_volt": p.omega_sat_per_volt,
+        "alpha_sat": p.alpha_sat,
+        "p_a": p.p_a,
+        "p_v": p.p_v,
+        "t_m": p.t_m,
+        "lat": m.lat,
+        "olm": { "u_th": m.olm_u_th },
+        "ilm": { "u_th": m.ilm_u_th },
+    })
+}
+
+/// The parameters of a run as used: `plant`, `control`, `monitor`,
+/// `fidelity` (for `summary.json`).
+pub fn configuration_json(cfg: &SimConfig) -> serde_json::Value {
+    serde_json::json!({
+        "plant": serde_json::to_value(&cfg.plant).unwrap_or(serde_json::Value::Null),
+        "control": serde_json::to_value(cfg.control).unwrap_or(serde_json::Value::Null),
+        "monitor": monitor_json(&cfg.monitor),
+        "fidelity": cfg.fidelity.as_str(),
+    })
+}
+
+/// The figures' references: position over `theta_sat`, motor speed over
+/// the no-load motor speed at the nominal supply, current over the CON
+/// lane's current limit, hinge moment over the largest design hinge moment
+/// (the aerodynamic hinge moment at full stroke).
+pub fn normalisation(cfg: &SimConfig) -> Normalisation {
+    let p = &cfg.plant;
+    let theta_sat = cfg.monitor.predictor.theta_sat;
+    let h_max = p.hinge_moment_nm(p.structure.theta_sat_rad).abs();
+    let (hinge_moment_ref_nm, hinge_moment_ref_name) = if h_max > 0.0 && h_max.is_finite() {
+        (
+            h_max,
+            "the largest design hinge moment (the aerodynamic hinge moment at full stroke)"
+                .to_string(),
+        )
+    } else {
+        (
+            p.stall_torque_nm(p.supply.nominal_voltage_v) * p.gearbox.ratio,
+            "the actuator's stall torque at the output".to_string(),
+        )
+    };
+    Normalisation {
+        theta_sat_rad: theta_sat,
+        motor_speed_ref_rad_s: p.no_load_motor_speed_rad_s(p.supply.nominal_voltage_v),
+        current_ref_a: cfg.control.i_max_a,
+        hinge_moment_ref_nm,
+        hinge_moment_ref_name,
+    }
+}
+
+/// Table 1 as used.
+pub fn table1(cfg: &SimConfig) -> Vec<ParamRow> {
+    let m = &cfg.monitor;
+    let p = &m.predictor;
+    let v_nom = cfg.plant.supply.nominal_voltage_v;
+    let both = |parameter: &str, unit: &str, v: String, derivation: &str| ParamRow {
+        parameter: parameter.into(),
+        unit: unit.into(),
+        olm: Some(v.clone()),
+        ilm: Some(v),
+        derivation: derivation.into(),
+    };
+    let ilm_only = |parameter: &str, unit: &str, v: String, derivation: &str| ParamRow {
+        parameter: parameter.into(),
+        unit: unit.into(),
+        olm: None,
+        ilm: Some(v),
+        derivation: derivation.into(),
+    };
+    vec![
+        both(
+            "theta_sat",
+            "rad",
+            format!("{}", p.theta_sat),
+            "System data (end stroke)",
+        ),
+        both(
+            "K_vw (omega_sat_per_volt)",
+            "rad/(s V)",
+            format!("{:.6}", p.omega_sat_per_volt),
+            "System data: omega_sat / nominal supply (eq. 11; the paper prints 0.733)",
+        ),
+        both(
+            "omega_sat",
+            "rad/s",
+            format!("{:.3}", p.omega_sat_per_volt * v_nom),
+            "System data: K_vw times the nominal supply",
+        ),
+        ilm_only(
+            "alpha_sat",
+            "rad/s^2",
+            format!("{}", p.alpha_sat),
+            "System data",
+        ),
+        both(
+            "p_a",
+            "rad/s",
+            format!("{}", p.p_a),
+            "Dynamic response (eq. 8)",
+        ),
+        ilm_only(
+            "p_v",
+            "rad/s",
+            format!("{}", p.p_v),
+            "Dynamic response (eq. 16)",
+        ),
+        both("T_M", "ms", format!("{}", 1e3 * p.t_m), "Requirement"),
+        both("lat_PTM", "-", format!("{}", m.lat), "Requirement"),
+        ParamRow {
+            parameter: "u_th".into(),
+            unit: "-".into(),
+            olm: Some(format!("{}", m.olm_u_th)),
+            ilm: Some(format!("{}", m.ilm_u_th)),
+            derivation: "Tuning".into(),
+        },
+    ]
+}
+
+/// The actuator's key data shown in the report.
+pub fn key_data(cfg: &SimConfig) -> Vec<KeyDatum> {
+    let p = &cfg.plant;
+    let c = &cfg.control;
+    let v_nom = p.supply.nominal_voltage_v;
+    let tau = p.gearbox.ratio;
+    let k_t = p.torque_constant_nm_per_a();
+    let j_eq = p.j_eq_kg_m2();
+    let d = |q: &str, v: String, u: &str| KeyDatum {
+        quantity: q.into(),
+        value: v,
+        unit: u.into(),
+    };
+    vec![
+        d(
+            "end stroke theta_sat",
+            format!("±{}", p.structure.theta_sat_rad),
+            "rad",
+        ),
+        d("nominal supply", format!("{v_nom}"), "V"),
+        d(
+            "no-load output speed at nominal supply (target 1.047)",
+            format!("{:.4}", p.no_load_speed_estimate_rad_s(v_nom)),
+            "rad/s",
+        ),
+        d(
+            "output acceleration at current limit (target 121.671)",
+            format!("{:.3}", c.i_max_a * k_t * tau / j_eq),
+            "rad/s²",
+        ),
+        d(
+            "position-loop pole p_a = K_theta / tau_g (target 41.469)",
+            format!("{:.3}", c.k_theta / tau),
+            "rad/s",
+        ),
+        d(
+            "speed-loop pole p_v = K_w K_t tau_g² / J_eq (target 207.345)",
+            format!("{:.3}", c.k_w * k_t * tau * tau / j_eq),
+            "rad/s",
+        ),
+        d("current limit", format!("{:.3}", c.i_max_a), "A"),
+        d("gearbox ratio tau_g", format!("{tau}"), "-"),
+        d("motor pole pairs", format!("{}", p.motor.pole_pairs), "-"),
+        d("phase resistance", format!("{}", p.motor.r_phase_ohm), "Ω"),
+        d(
+            "phase inductance",
+            format!("{}", p.motor.l_phase_h * 1e3),
+            "mH",
+        ),
+        d("torque constant K_t", format!("{k_t:.4}"), "N m/A"),
+        d("output-side inertia J_eq", format!("{j_eq:.4}"), "kg m²"),
+        d(
+            "stall torque at the output, nominal supply",
+            format!("{:.1}", p.stall_torque_nm(v_nom) * tau),
+            "N m",
+        ),
+        d(
+            "PWM frequency",
+            format!("{}", p.drive.pwm_frequency_hz),
+            "Hz",
+        ),
+        d(
+            "first mode (lever held)",
+            format!("{:.1}", p.first_mode_frequency_hz()),
+            "Hz",
+        ),
+        d(
+            "hinge freeplay half-width",
+            format!("{}", p.structure.freeplay_half_width_rad * 1e3),
+            "mrad",
+        ),
+        d(
+            "hinge-moment gradient",
+            format!("{:.3}", p.hinge_moment_gradient_nm_per_rad()),
+            "N m/rad",
+        ),
+        d(
+            "largest design hinge moment (at full stroke)",
+            format!("{:.3}", p.hinge_moment_nm(p.structure.theta_sat_rad).abs()),
+            "N m",
+        ),
+    ]
+}
+
+/// What the campaign report shows of a configuration.
+pub fn campaign_info(cfg: &SimConfig, version: String, command_line: String) -> CampaignInfo {
+    CampaignInfo {
+        version,
+        command_line,
+        fidelity: cfg.fidelity,
+        seed: cfg.seed,
+        normalisation: normalisation(cfg),
+        thresholds: Thresholds {
+            olm_u_th: cfg.monitor.olm_u_th,
+            ilm_u_th: cfg.monitor.ilm_u_th,
+            lat: cfg.monitor.lat,
+        },
+        table1: table1(cfg),
+        key_data: key_data(cfg),
+        configuration: configuration_json(cfg),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<SimConfig, SetupError> {
+        parse_config(text, Path::new("c.toml"), Fidelity::Averaged, 3)
+    }
+
+    #[test]
+    fn empty_file_is_the_reference() {
+        let cfg = parse("").unwrap();
+        let r = reference(Fidelity::Averaged, 3);
+        assert_eq!(cfg.plant, r.plant);
+        assert_eq!(cfg.control, r.control);
+        assert_eq!(cfg.monitor, r.monitor);
+        assert_eq!(cfg.seed, 3);
+    }
+
+    #[test]
+    fn sections_are_applied() {
+        let cfg = parse("[monitor]\nlat = 50\n[monitor.ilm]\nu_th = 0.003\n").unwrap();
+        assert_eq!(cfg.monitor.lat, 50);
+        assert_eq!(cfg.monitor.ilm_u_th, 0.003);
+        assert_eq!(cfg.monitor.olm_u_th, 0.004);
+    }
+
+    #[test]
+    fn errors_name_the_file_and_key() {
+        let e = |t: &str| parse(t).unwrap_err().to_string();
+        let m = e("[monitr]\nlat = 1\n");
+        assert!(m.starts_with("c.toml: ") && m.contains("monitr"), "{m}");
+        let m = e("[monitor]\np_a = -1.0\n");
+        assert!(m.starts_with("c.toml: ") && m.contains("p_a"), "{m}");
+        let m = e("[monitor]\nlat = 0\n");
+        assert!(m.contains("lat"), "{m}");
+        let m = e("[plant.motor]\nr_phase_ohm = -2.0\n");
+        assert!(m.contains("plant.motor.r_phase_ohm"), "{m}");
+        let m = e("[plant]\nmotr = 1\n");
+        assert!(m.contains("motr"), "{m}");
+        let m = e("[monitor\n");
+        assert!(m.starts_with("c.toml: "), "{m}");
+        let m = load_config(Path::new("no/such.toml"), Fidelity::Averaged, 0)
+            .unwrap_err()
+            .to_string();
+        assert!(m.starts_with("no/such.toml: "), "{m}");
+    }
+
+    #[test]
+    fn reference_meets_the_system_data_and_table1() {
+        let cfg = reference(Fidelity::Switching, 0);
+        let info = campaign_info(&cfg, "v".into(), "ema reproduce".into());
+        assert_eq!(info.thresholds.lat, 40);
+        assert_eq!(info.table1.len(), 9);
+        assert_eq!(info.table1[8].olm.as_deref(), Some("0.004"));
+        assert_eq!(info.table1[8].ilm.as_deref(), Some("0.002"));
+        assert_eq!(info.table1[3].olm, None);
+        let n = &info.normalisation;
+        assert_eq!(n.theta_sat_rad, 0.524);
+        assert!(
+            n.motor_speed_ref_rad_s > 0.0 && n.current_ref_a > 0.0 && n.hinge_moment_ref_nm > 0.0
+        );
+        let j = &info.configuration;
+        assert!(j["plant"].is_object() && j["control"].is_object());
+        assert_eq!(j["monitor"]["lat"], 40);
+        assert_eq!(j["monitor"]["ilm"]["u_th"], 0.002);
+    }
+}

@@ -1,0 +1,204 @@
+//! `ema simulate`: short runs in averaged fidelity, both formats, and the
+//! refusal of bad input (exit status 2, a message naming the flag, file,
+//! line or key) before anything is simulated or written.
+
+use crate::util::Dir;
+
+/// Short runs keep the suite fast; averaged fidelity is the fast one.
+const SHORT: [&str; 4] = ["--duration", "0.2", "--fidelity", "averaged"];
+
+fn simulate(dir: &Dir, extra: &[&str]) -> crate::util::Run {
+    let mut args = vec!["simulate"];
+    args.extend_from_slice(&SHORT);
+    args.extend_from_slice(extra);
+    dir.ema(args)
+}
+
+/// The value of `"key": value` in a pretty-printed JSON text.
+fn json_value<'a>(text: &'a str, key: &str) -> Option<&'a str> {
+    let pat = format!("\"{key}\": ");
+    let at = text.find(&pat)? + pat.len();
+    let rest = &text[at..];
+    let end = rest.find([',', '\n']).unwrap_or(rest.len());
+    Some(rest[..end].trim())
+}
+
+#[test]
+fn parquet_run_writes_timeseries_and_summary() {
+    let dir = Dir::new();
+    let run = simulate(&dir, &["--case", "fm4", "--out", "o"]).ok();
+    assert!(run.stdout.contains("seed 0"), "{}", run.stdout);
+    let bytes = std::fs::read(dir.join("o/timeseries.parquet")).unwrap();
+    assert!(bytes.starts_with(b"PAR1") && bytes.ends_with(b"PAR1"));
+    let summary = dir.read("o/summary.json");
+    assert_eq!(json_value(&summary, "seed"), Some("0"));
+    assert_eq!(json_value(&summary, "fidelity"), Some("\"averaged\""));
+    assert_eq!(json_value(&summary, "case"), Some("\"fm4\""));
+    assert_eq!(json_value(&summary, "profile"), Some("\"trainer\""));
+    assert_eq!(json_value(&summary, "spec"), Some("\"supply:0.7@10.4\""));
+    for key in [
+        "supply_j",
+        "copper_j",
+        "residual_j",
+        "wall_s",
+        "real_time_factor",
+        "olm_s",
+        "ilm_s",
+    ] {
+        assert!(
+            json_value(&summary, key).is_some(),
+            "{key} missing: {summary}"
+        );
+    }
+    assert!(
+        summary.contains("\"plant\"")
+            && summary.contains("\"control\"")
+            && summary.contains("\"monitor\"")
+    );
+}
+
+#[test]
+fn csv_run_has_the_promised_columns_and_one_row_per_mon_sample() {
+    let dir = Dir::new();
+    simulate(
+        &dir,
+        &[
+            "--format",
+            "csv",
+            "--fault",
+            "jam@0.1",
+            "--fault",
+            "sensor_bias:rvdt2:0.01@0.05",
+            "--seed",
+            "7",
+            "--out",
+            "o",
+        ],
+    )
+    .ok();
+    let text = dir.read("o/timeseries.csv");
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    assert!(header.starts_with(
+        "time_s,theta_demand_rad,theta_surface_rad,theta_rvdt1_rad,theta_rvdt2_rad,motor_speed_rad_s,\
+i_a_a,i_b_a,i_c_a,supply_voltage_v,hinge_moment_nm,olm_theta_rad,olm_u,olm_count,olm_flag,\
+ilm_theta_rad,ilm_u,ilm_count,ilm_flag"
+    ));
+    // 0.2 s at t_m = 4 ms, first row at t = 0.
+    assert_eq!(lines.count(), 51);
+    let summary = dir.read("o/summary.json");
+    assert_eq!(json_value(&summary, "seed"), Some("7"));
+    assert!(summary.contains("\"sensor_bias:rvdt2:0.01@0.05\"") && summary.contains("\"jam@0.1\""));
+}
+
+#[test]
+fn same_seed_same_bytes() {
+    let dir = Dir::new();
+    simulate(&dir, &["--format", "csv", "--out", "a"]).ok();
+    simulate(&dir, &["--format", "csv", "--out", "b"]).ok();
+    assert_eq!(dir.read("a/timeseries.csv"), dir.read("b/timeseries.csv"));
+}
+
+#[test]
+fn csv_profile_is_played() {
+    let dir = Dir::new();
+    dir.write(
+        "p.csv",
+        "time_s,theta_demand_rad,manoeuvre_start\n0,0,1\n0.1,0.01,0\n0.3,0.01,0\n",
+    );
+    simulate(
+        &dir,
+        &["--profile", "p.csv", "--format", "csv", "--out", "o"],
+    )
+    .ok();
+    let summary = dir.read("o/summary.json");
+    assert_eq!(json_value(&summary, "profile"), Some("\"p.csv\""));
+    let last = dir
+        .read("o/timeseries.csv")
+        .lines()
+        .last()
+        .unwrap()
+        .to_string();
+    let demand: f64 = last.split(',').nth(1).unwrap().parse().unwrap();
+    assert_eq!(demand, 0.01);
+}
+
+#[test]
+fn bad_fault_spec_says_what_was_expected() {
+    let dir = Dir::new();
+    let e = simulate(&dir, &["--fault", "open_coil:d@10", "--out", "o"]).error();
+    assert!(
+        e.contains("--fault: `open_coil:d@10`: phase must be a, b or c"),
+        "{e}"
+    );
+    let e = simulate(&dir, &["--fault", "magnet:0.6", "--out", "o"]).error();
+    assert!(e.contains("missing `@TIME_S`"), "{e}");
+    let e = simulate(&dir, &["--fault", "sensor_open:rvdt9@1", "--out", "o"]).error();
+    assert!(e.contains("unknown sensor `rvdt9`"), "{e}");
+    assert!(!dir.join("o").exists(), "nothing is written on bad input");
+}
+
+#[test]
+fn bad_flags_are_refused_with_status_2() {
+    let dir = Dir::new();
+    let e = dir.ema(["simulate", "--duration", "-1"]).error();
+    assert!(
+        e.contains("--duration: `-1` must be a finite number of seconds > 0"),
+        "{e}"
+    );
+    let e = dir.ema(["simulate", "--duration", "soon"]).error();
+    assert!(e.contains("--duration"), "{e}");
+    // clap's own usage errors also exit with 2 and name the flag.
+    for args in [
+        vec!["simulate", "--case", "fm9"],
+        vec!["simulate", "--fidelity", "exact"],
+        vec!["simulate", "--format", "xlsx"],
+        vec!["simulate", "--seed", "-3"],
+    ] {
+        let run = dir.ema(&args);
+        assert_eq!(run.status, Some(2), "{args:?}: {}", run.stderr);
+        assert!(run.stderr.contains(args[1]), "{args:?}: {}", run.stderr);
+    }
+    assert!(
+        dir.files().is_empty(),
+        "nothing is written on bad input: {:?}",
+        dir.files()
+    );
+}
+
+#[test]
+fn bad_profile_names_file_line_and_column() {
+    let dir = Dir::new();
+    dir.write("p.csv", "time_s,theta_demand_rad\n0,0\n0.1,zero\n");
+    let e = simulate(&dir, &["--profile", "p.csv"]).error();
+    assert!(
+        e.contains(
+            "--profile: p.csv: line 3, column 2 (`theta_demand_rad`): `zero` is not a number"
+        ),
+        "{e}"
+    );
+    let e = simulate(&dir, &["--profile", "missing.csv"]).error();
+    assert!(e.contains("--profile: missing.csv"), "{e}");
+}
+
+#[test]
+fn bad_config_names_the_key() {
+    let dir = Dir::new();
+    dir.write("c.toml", "[monitor]\np_a = -1.0\n");
+    let e = simulate(&dir, &["--config", "c.toml", "--out", "o"]).error();
+    assert!(e.contains("--config") && e.contains("p_a"), "{e}");
+    dir.write("d.toml", "[monitr]\np_a = 1.0\n");
+    let e = simulate(&dir, &["--config", "d.toml", "--out", "o"]).error();
+    assert!(e.contains("--config") && e.contains("monitr"), "{e}");
+    let e = simulate(&dir, &["--config", "none.toml", "--out", "o"]).error();
+    assert!(e.contains("none.toml"), "{e}");
+    assert!(!dir.join("o").exists());
+}
+
+#[test]
+fn unwritable_out_is_refused() {
+    let dir = Dir::new();
+    dir.write("f", "a file");
+    let e = simulate(&dir, &["--out", "f/sub"]).error();
+    assert!(e.contains("--out") && e.contains("f/sub"), "{e}");
+}

@@ -143,6 +143,8 @@ pub struct CampaignOutcome {
     pub runs: Vec<ReportRun>,
     /// Wall time of the whole campaign (runs and files), s.
     pub wall_s: f64,
+    /// Wall time until every case had finished (and written its data), s.
+    pub cases_wall_s: f64,
     /// Path of `table2.csv`.
     pub table2_path: PathBuf,
     /// Path of `report.html`.
@@ -213,6 +215,7 @@ where
         })
         .collect();
     let finished: Vec<Finished> = finished.into_iter().collect::<Result<_, _>>()?;
+    let cases_wall_s = start.elapsed().as_secs_f64();
 
     // Every case has finished: now the campaign's own files.
     let lat = info.thresholds.lat;
@@ -284,6 +287,7 @@ where
         rows,
         runs,
         wall_s,
+        cases_wall_s,
         table2_path: layout.table2_path(),
         report_path: layout.report_path(),
     })

@@ -52,10 +52,10 @@ pub struct TrainerDesign {
 /// 10.4 s (31.2 s in all), so that faults injected at 10.4 s and 20.8 s fall
 /// between manoeuvres. Negative deflection is trailing edge up (pull-up).
 ///
-/// Each manoeuvre: a sharp pull-up to -31 % of full stroke, an abrupt
-/// reversal at 1.3 s to a push-down at +10 %, a second, smaller pull at
-/// 3.2 s, and a slow return to trim from 5.5 s, then trim held until the
-/// next manoeuvre. See `docs/profile.md` for the resulting speeds and
+/// Each manoeuvre: a fast, sustained pull-up to -50 % of full stroke (0.3 s
+/// near 0.85 rad/s), an abrupt reversal at 1.3 s to a push-down at +10 %, a
+/// second, smaller pull at 3.2 s, and a slow return to trim from 5.5 s,
+/// then trim held until the next manoeuvre. See `docs/profile.md` for the resulting speeds and
 /// accelerations.
 pub const TRAINER: TrainerDesign = TrainerDesign {
     manoeuvre_starts_s: [0.0, 10.4, 20.8],
@@ -63,12 +63,12 @@ pub const TRAINER: TrainerDesign = TrainerDesign {
     moves: &[
         PilotMove {
             at_s: 0.0,
-            ramp_s: 0.10,
-            level_rad: -0.160,
+            ramp_s: 0.30,
+            level_rad: -0.260,
         },
         PilotMove {
             at_s: 1.3,
-            ramp_s: 0.30,
+            ramp_s: 0.45,
             level_rad: 0.052,
         },
         PilotMove {
@@ -451,7 +451,7 @@ manoeuvre peak {smax:.4} rad/s, peak accel {amax:.3} rad/s^2, theta in [{lo:.4},
             assert!(lo < -0.2 * THETA_SAT && hi > 0.05 * THETA_SAT);
         }
         assert!(peak_accel < 0.5 * ALPHA_SAT, "{peak_accel}");
-        assert!(peak_theta < 0.5 * THETA_SAT);
+        assert!(peak_theta < 0.6 * THETA_SAT);
         assert_eq!(p.manoeuvre_starts_s, vec![0.0, 10.4, 20.8]);
         assert_eq!(p.time_s.len(), 31_201);
         assert_eq!(p.duration_s(), 31.2);
@@ -537,7 +537,8 @@ manoeuvre peak {smax:.4} rad/s, peak accel {amax:.3} rad/s^2, theta in [{lo:.4},
     fn pilot_input_holds_and_ramps() {
         assert_eq!(TRAINER.pilot_input_rad(-1.0), 0.0);
         assert_eq!(TRAINER.pilot_input_rad(0.0), 0.0);
-        assert!((TRAINER.pilot_input_rad(0.05) - 0.5 * TRAINER.moves[0].level_rad).abs() < 1e-12);
+        let m0 = TRAINER.moves[0];
+        assert!((TRAINER.pilot_input_rad(0.5 * m0.ramp_s) - 0.5 * m0.level_rad).abs() < 1e-12);
         assert_eq!(TRAINER.pilot_input_rad(1.0), TRAINER.moves[0].level_rad);
         assert_eq!(TRAINER.pilot_input_rad(9.0), 0.0);
         assert_eq!(TRAINER.pilot_input_rad(10.4), 0.0);

@@ -11,7 +11,7 @@ use ema_campaign::{profile, setup};
 use ema_sim::Fidelity;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use crate::simulate::FidelityArg;
+use crate::simulate::{FidelityArg, print_stdout};
 
 /// Arguments of `ema reproduce`.
 #[derive(Debug, clap::Args)]
@@ -103,14 +103,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         bar.finish_and_clear();
     }
     let outcome = outcome?;
-    print!("{}", table2_terminal(&outcome.rows));
-    println!(
-        "{} cases in {:.2} s ({} fidelity, seed {})",
+    let text = format!(
+        "{}{} cases in {:.2} s (simulations {:.2} s, tables, figures and report {:.2} s; {} fidelity, seed {})\nreport: {}\n",
+        table2_terminal(&outcome.rows),
         outcome.runs.len(),
         outcome.wall_s,
+        outcome.cases_wall_s,
+        outcome.wall_s - outcome.cases_wall_s,
         fidelity.as_str(),
-        args.seed
+        args.seed,
+        outcome.report_path.display()
     );
-    println!("report: {}", outcome.report_path.display());
-    Ok(())
+    print_stdout(&text)
 }

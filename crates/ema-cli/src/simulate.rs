@@ -1,7 +1,7 @@
 //! `ema simulate`: one run of the actuator model with faults, the monitors
 //! on its MON lane, written to a directory.
 
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 
 use anyhow::Context;
@@ -141,6 +141,16 @@ pub fn progress_bar(message: &str) -> ProgressBar {
     bar
 }
 
+/// Prints `text` on standard output; a reader that has gone away (`| head`)
+/// is not an error: the files are written already.
+pub fn print_stdout(text: &str) -> anyhow::Result<()> {
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e).context("standard output"),
+        _ => Ok(()),
+    }
+}
+
 /// Runs `ema simulate`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let fidelity = Fidelity::from(args.fidelity);
@@ -207,31 +217,23 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
     let flag =
         |t: Option<f64>| t.map_or_else(|| "no flag".to_string(), |t| format!("flag at {t:.3} s"));
-    println!(
-        "simulated {duration_s} s ({}, seed {}, {} fault{}): OLM {}, ILM {}",
+    let n = schedule.faults().len();
+    let text = format!(
+        "simulated {duration_s} s ({}, seed {}, {n} fault{}): OLM {}, ILM {}\n\
+wall time {:.2} s ({:.1} x real time); energy from the supply {:.3} J, balance residual {:.3e} J\n\
+wrote {} ({} rows) and {}\n",
         fidelity.as_str(),
         args.seed,
-        schedule.faults().len(),
-        if schedule.faults().len() == 1 {
-            ""
-        } else {
-            "s"
-        },
+        if n == 1 { "" } else { "s" },
         flag(result.olm_first_flag_s),
-        flag(result.ilm_first_flag_s)
-    );
-    println!(
-        "wall time {:.2} s ({:.1} x real time); energy from the supply {:.3} J, balance residual {:.3e} J",
+        flag(result.ilm_first_flag_s),
         result.stats.wall_s,
         result.stats.real_time_factor,
         result.energy.supply_j,
-        result.energy.residual_j
-    );
-    println!(
-        "wrote {} ({} rows) and {}",
+        result.energy.residual_j,
         ts_path.display(),
         result.timeseries.len(),
         summary_path.display()
     );
-    Ok(())
+    print_stdout(&text)
 }

@@ -36,10 +36,20 @@ pub struct Args {
     pub config: Option<PathBuf>,
 }
 
-/// The command line as typed, each argument quoted for a POSIX shell where needed.
+/// The command line as typed, the program by its file name (`ema`), each
+/// argument quoted for a POSIX shell where needed.
 fn command_line() -> String {
-    std::env::args_os()
-        .map(|a| {
+    let mut args = std::env::args_os();
+    let program = args
+        .next()
+        .and_then(|p| {
+            std::path::Path::new(&p)
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+        })
+        .unwrap_or_else(|| "ema".to_string());
+    std::iter::once(program)
+        .chain(args.map(|a| {
             let s = a.to_string_lossy().into_owned();
             let plain = !s.is_empty()
                 && s.chars()
@@ -49,7 +59,7 @@ fn command_line() -> String {
             } else {
                 format!("'{}'", s.replace('\'', "'\\''"))
             }
-        })
+        }))
         .collect::<Vec<_>>()
         .join(" ")
 }

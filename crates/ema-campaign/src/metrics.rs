@@ -220,6 +220,133 @@ impl Table2Row {
     }
 }
 
+/// One criterion of the paper's result pattern (issue "What it must show").
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct PatternCheck {
+    /// What the paper shows.
+    pub criterion: &'static str,
+    /// Whether this campaign shows it too.
+    pub passed: bool,
+    /// What this campaign shows.
+    pub detail: String,
+}
+
+/// The paper's pattern, checked on Table 2 rows:
+///
+/// - normal operation: no false alarm, counter peaks below 40 % of `lat`
+///   (OLM) and 30 % (ILM);
+/// - FM1 and FM2: the first coil fault detected by neither monitor, the
+///   second by both, the short circuits faster than the open circuits;
+/// - FM3: detected by the ILM only;
+/// - FM4: detected by both, the ILM no later than the OLM.
+///
+/// A criterion whose rows are missing fails.
+pub fn pattern_checks(rows: &[Table2Row]) -> Vec<PatternCheck> {
+    let get = |c: Table2Case, m: Monitor| rows.iter().find(|r| r.case == c && r.monitor == m);
+    let det = |c: Table2Case, m: Monitor| get(c, m).is_some_and(|r| r.detected);
+    let lat = |c: Table2Case, m: Monitor| get(c, m).and_then(|r| r.latency_s);
+    let all_present = |cases: &[Table2Case]| {
+        cases
+            .iter()
+            .all(|&c| Monitor::ALL.iter().all(|&m| get(c, m).is_some()))
+    };
+    let show = |c: Table2Case, m: Monitor| match get(c, m) {
+        None => "missing".to_string(),
+        Some(r) => match r.latency_s {
+            Some(l) if r.detected => format!("{l:.2} s"),
+            _ => "n.d.".to_string(),
+        },
+    };
+    let mut out = Vec::new();
+
+    let (o, i) = (
+        get(Table2Case::Normal, Monitor::Olm),
+        get(Table2Case::Normal, Monitor::Ilm),
+    );
+    out.push(PatternCheck {
+        criterion: "normal operation: no false alarm; counter peaks below 40 % (OLM) and 30 % (ILM) of lat",
+        passed: matches!((o, i), (Some(o), Some(i))
+            if !o.detected && !i.detected && o.max_count_ratio < 0.4 && i.max_count_ratio < 0.3),
+        detail: match (o, i) {
+            (Some(o), Some(i)) => format!(
+                "OLM {}, peak {:.0} %; ILM {}, peak {:.0} %",
+                if o.detected { "false alarm" } else { "no alarm" },
+                100.0 * o.max_count_ratio,
+                if i.detected { "false alarm" } else { "no alarm" },
+                100.0 * i.max_count_ratio
+            ),
+            _ => "missing".to_string(),
+        },
+    });
+
+    for (first, second, name) in [
+        (Table2Case::Fm1First, Table2Case::Fm1Second, "FM1"),
+        (Table2Case::Fm2First, Table2Case::Fm2Second, "FM2"),
+    ] {
+        let passed = all_present(&[first, second])
+            && Monitor::ALL
+                .iter()
+                .all(|&m| !det(first, m) && det(second, m));
+        out.push(PatternCheck {
+            criterion: if name == "FM1" {
+                "FM1: 1st open coil detected by neither monitor, 2nd by both"
+            } else {
+                "FM2: 1st short coil detected by neither monitor, 2nd by both"
+            },
+            passed,
+            detail: format!(
+                "1st: OLM {}, ILM {}; 2nd: OLM {}, ILM {}",
+                show(first, Monitor::Olm),
+                show(first, Monitor::Ilm),
+                show(second, Monitor::Olm),
+                show(second, Monitor::Ilm)
+            ),
+        });
+    }
+    let faster = Monitor::ALL.iter().all(|&m| {
+        matches!(
+            (lat(Table2Case::Fm2Second, m), lat(Table2Case::Fm1Second, m)),
+            (Some(short), Some(open)) if short < open
+        )
+    });
+    out.push(PatternCheck {
+        criterion: "2nd coil fault: the short circuits detected much faster than the open circuits",
+        passed: faster,
+        detail: format!(
+            "short: OLM {}, ILM {}; open: OLM {}, ILM {}",
+            show(Table2Case::Fm2Second, Monitor::Olm),
+            show(Table2Case::Fm2Second, Monitor::Ilm),
+            show(Table2Case::Fm1Second, Monitor::Olm),
+            show(Table2Case::Fm1Second, Monitor::Ilm)
+        ),
+    });
+    out.push(PatternCheck {
+        criterion: "FM3: detected by the ILM only",
+        passed: all_present(&[Table2Case::Fm3])
+            && !det(Table2Case::Fm3, Monitor::Olm)
+            && det(Table2Case::Fm3, Monitor::Ilm),
+        detail: format!(
+            "OLM {}, ILM {}",
+            show(Table2Case::Fm3, Monitor::Olm),
+            show(Table2Case::Fm3, Monitor::Ilm)
+        ),
+    });
+    out.push(PatternCheck {
+        criterion: "FM4: detected by both, the ILM no later than the OLM",
+        passed: matches!(
+            (lat(Table2Case::Fm4, Monitor::Olm), lat(Table2Case::Fm4, Monitor::Ilm)),
+            (Some(o), Some(i)) if i <= o + SAME_INSTANT_S
+        ) && det(Table2Case::Fm4, Monitor::Olm)
+            && det(Table2Case::Fm4, Monitor::Ilm),
+        detail: format!(
+            "OLM {}, ILM {}",
+            show(Table2Case::Fm4, Monitor::Olm),
+            show(Table2Case::Fm4, Monitor::Ilm)
+        ),
+    });
+    out
+}
+
 /// The time of the first sample at or after `from_s` whose flag is raised.
 pub fn first_flag_at_or_after(time_s: &[f64], flag: &[bool], from_s: f64) -> Option<f64> {
     time_s
@@ -479,6 +606,61 @@ mod tests {
         assert_eq!(rows[0].agreement(), Agreement::PatternDiffers); // OLM: paper n.d.
         assert!(close(rows[1].latency_s, 1.0));
         assert_eq!(rows[1].agreement(), Agreement::LatencyOutsideFactorTwo); // 1.0 > 2 * 0.41
+    }
+
+    /// Rows with the given latencies (None: n.d.) and counter ratio.
+    fn rows_with(lat: impl Fn(Table2Case, Monitor) -> Option<f64>, ratio: f64) -> Vec<Table2Row> {
+        Table2Case::ALL
+            .iter()
+            .flat_map(|&c| {
+                Monitor::ALL.map(|m| Table2Row {
+                    case: c,
+                    monitor: m,
+                    detected: lat(c, m).is_some(),
+                    flag_time_s: lat(c, m),
+                    latency_s: lat(c, m),
+                    latency_from_injection_s: lat(c, m),
+                    paper_latency_s: c.paper_latency_s(m),
+                    max_count_ratio: ratio,
+                })
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_papers_own_table_passes_the_pattern() {
+        let rows = rows_with(|c, m| c.paper_latency_s(m), 0.2);
+        let checks = pattern_checks(&rows);
+        assert_eq!(checks.len(), 6);
+        assert!(checks.iter().all(|c| c.passed), "{checks:#?}");
+        assert!(rows.iter().all(|r| r.agreement() == Agreement::Agrees));
+    }
+
+    #[test]
+    fn pattern_failures_are_named() {
+        // FM2's 1st short coil detected, FM3 by the OLM too, FM4's ILM late, OLM margin too small.
+        let rows = rows_with(
+            |c, m| match (c, m) {
+                (Table2Case::Fm2First, _) => Some(0.2),
+                (Table2Case::Fm3, _) => Some(0.5),
+                (Table2Case::Fm4, Monitor::Olm) => Some(0.2),
+                (Table2Case::Fm4, Monitor::Ilm) => Some(0.3),
+                _ => c.paper_latency_s(m),
+            },
+            0.35,
+        );
+        let failed: Vec<&str> = pattern_checks(&rows)
+            .iter()
+            .filter(|c| !c.passed)
+            .map(|c| c.criterion)
+            .collect();
+        assert_eq!(failed.len(), 4, "{failed:?}");
+        assert!(failed[0].starts_with("normal operation"));
+        assert!(failed[1].starts_with("FM2"));
+        assert!(failed[2].starts_with("FM3"));
+        assert!(failed[3].starts_with("FM4"));
+        // Missing rows fail.
+        assert!(pattern_checks(&[]).iter().all(|c| !c.passed));
     }
 
     #[test]

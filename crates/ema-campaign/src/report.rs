@@ -5,7 +5,7 @@
 use std::fmt::Write as _;
 
 use crate::figures::Normalisation;
-use crate::metrics::{Agreement, Monitor, Table2Case, Table2Row};
+use crate::metrics::{Agreement, Monitor, PatternCheck, Table2Case, Table2Row, pattern_checks};
 
 /// One row of Table 1 (a monitor parameter as used).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -182,7 +182,36 @@ pub fn table2_terminal(rows: &[Table2Row]) -> String {
             "* differs from the paper: detected/not detected, or latency outside a factor of two"
         );
     }
+    let checks = pattern_checks(rows);
+    let passed = checks.iter().filter(|c| c.passed).count();
+    let _ = writeln!(
+        s,
+        "the paper's pattern: {passed} of {} criteria met",
+        checks.len()
+    );
+    for c in checks.iter().filter(|c| !c.passed) {
+        let _ = writeln!(s, "  not met: {} ({})", c.criterion, c.detail);
+    }
     s
+}
+
+fn pattern_html(h: &mut String, checks: &[PatternCheck]) {
+    let _ = writeln!(
+        h,
+        "<h2>The paper's pattern</h2><table><tr><th class=\"l\">the paper shows</th>\
+<th class=\"l\">this run</th><th>met</th></tr>"
+    );
+    for c in checks {
+        let _ = writeln!(
+            h,
+            "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td class=\"{}\">{}</td></tr>",
+            html_escape(c.criterion),
+            html_escape(&c.detail),
+            if c.passed { "ok" } else { "bad" },
+            if c.passed { "yes" } else { "no" }
+        );
+    }
+    h.push_str("</table>\n");
 }
 
 /// Escapes text for HTML.
@@ -332,6 +361,7 @@ outside a factor of two of the paper's.</p>"
         h.push_str("</tr>\n");
     }
     h.push_str("</table>\n");
+    pattern_html(&mut h, &pattern_checks(r.table2));
     // Normal operation and counter margins.
     let _ = writeln!(
         h,
@@ -524,6 +554,13 @@ mod tests {
         assert!(lines[3].contains("1.00 s* (0.41 s)"), "{}", lines[3]);
         assert!(lines[4].contains("OLM no false alarm, counter peak 15 % of lat (paper < 40 %)"));
         assert!(lines[5].starts_with("* differs"));
+        // Latencies may differ from the paper's and the pattern still hold.
+        assert_eq!(lines[6], "the paper's pattern: 6 of 6 criteria met");
+        assert_eq!(lines.len(), 7);
+        let mut bad = rows();
+        bad.retain(|r| r.case != Table2Case::Fm3);
+        let t = table2_terminal(&bad);
+        assert!(t.contains("the paper's pattern: 5 of 6 criteria met\n  not met: FM3: detected by the ILM only (OLM missing, ILM missing)"), "{t}");
     }
 
     #[test]
@@ -566,5 +603,7 @@ mod tests {
         assert!(html.contains("the stall torque &lt;at the output&gt;"));
         assert!(html.contains("<td class=\"bad\">1.00 s (1.00 s)</td><td>0.41 s</td>"));
         assert!(html.contains("<td class=\"ok\">0.10 s (0.10 s)</td><td>0.1 s</td>"));
+        assert!(html.contains("<h2>The paper's pattern</h2>"));
+        assert!(html.contains("FM3: detected by the ILM only</td><td class=\"l\">OLM n.d., ILM 1.00 s</td><td class=\"ok\">yes"));
     }
 }

@@ -423,7 +423,9 @@ fn draw_panel<DB: DrawingBackend>(
         ))?;
         if k == 0 {
             s.label("fault injection").legend(|(x, y)| {
-                PathElement::new(vec![(x, y), (x + 18, y)], C_MARKER.stroke_width(2))
+                EmptyElement::at((x, y))
+                    + PathElement::new(vec![(0, 0), (7, 0)], C_MARKER.stroke_width(2))
+                    + PathElement::new(vec![(11, 0), (18, 0)], C_MARKER.stroke_width(2))
             });
         }
     }
@@ -435,8 +437,13 @@ fn draw_panel<DB: DrawingBackend>(
         } else {
             chart.draw_series(LineSeries::new(s.points.iter().copied(), style))?
         };
+        let dashed = s.dashed;
         anno.label(s.label.as_str()).legend(move |(x, y)| {
-            PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+            // A dashed series shows as two dashes in the legend.
+            let (a, b) = if dashed { (7, 11) } else { (18, 18) };
+            EmptyElement::at((x, y))
+                + PathElement::new(vec![(0, 0), (a, 0)], color.stroke_width(2))
+                + PathElement::new(vec![(b, 0), (18, 0)], color.stroke_width(2))
         });
     }
     chart

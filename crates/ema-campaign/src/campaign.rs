@@ -29,6 +29,8 @@ pub struct CampaignInfo {
     pub version: String,
     /// The exact command line shown in the report.
     pub command_line: String,
+    /// The profile's name in each case's `summary.json` (`trainer`).
+    pub profile_name: String,
     /// The drive fidelity of the runs.
     pub fidelity: Fidelity,
     /// The seed of every run (the same for every case, so the cases differ
@@ -195,7 +197,7 @@ where
             let summary = Summary::new(
                 &RunDescription {
                     case: Some(case),
-                    profile_name: "trainer",
+                    profile_name: &info.profile_name,
                     profile,
                     duration_s,
                     fidelity: info.fidelity,
@@ -355,6 +357,7 @@ mod tests {
         CampaignInfo {
             version: "0.1.0".into(),
             command_line: "ema reproduce".into(),
+            profile_name: "trainer".into(),
             fidelity: Fidelity::Averaged,
             seed: 0,
             normalisation: Normalisation {

@@ -326,11 +326,13 @@ pub fn key_data(cfg: &SimConfig) -> Vec<KeyDatum> {
     ]
 }
 
-/// What the campaign report shows of a configuration.
+/// What the campaign report shows of a configuration, for a campaign on
+/// the trainer profile.
 pub fn campaign_info(cfg: &SimConfig, version: String, command_line: String) -> CampaignInfo {
     CampaignInfo {
         version,
         command_line,
+        profile_name: "trainer".to_string(),
         fidelity: cfg.fidelity,
         seed: cfg.seed,
         normalisation: normalisation(cfg),

@@ -94,9 +94,7 @@ pub fn parse_config(
         message,
     };
     let plant = file.plant.resolve().map_err(|e| invalid(e.to_string()))?;
-    let control = file
-        .control
-        .resolve(&plant)
+    let control = ema_sim::design::resolve_control(&file.control, &plant)
         .map_err(|e| invalid(e.to_string()))?;
     let monitors = file
         .monitor

@@ -250,9 +250,9 @@ impl Default for MotorParams {
     fn default() -> Self {
         Self {
             pole_pairs: 4,
-            r_phase_ohm: 2.0,
-            l_phase_h: 0.045,
-            flux_linkage_wb: 0.08349,
+            r_phase_ohm: 10.0,
+            l_phase_h: 0.25,
+            flux_linkage_wb: 0.08124,
             j_rotor_kg_m2: 5.0e-5,
             coulomb_friction_nm: 0.005,
             viscous_friction_nm_s_per_rad: 1.0e-5,
@@ -311,10 +311,10 @@ impl Default for StructureParams {
 impl Default for AeroParams {
     fn default() -> Self {
         Self {
-            dch_ddelta_per_rad: -0.03,
-            surface_area_m2: 0.05,
-            chord_m: 0.10,
-            dynamic_pressure_pa: 13_781.0,
+            dch_ddelta_per_rad: -0.026,
+            surface_area_m2: 0.12,
+            chord_m: 0.16,
+            dynamic_pressure_pa: 25_000.0,
             hinge_moment_offset_nm: 0.0,
         }
     }

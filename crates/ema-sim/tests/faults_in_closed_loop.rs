@@ -77,9 +77,13 @@ fn shorted_coil_carries_current_and_brakes() {
     println!(
         "cruise motor speed healthy {w_h:.2} rad/s, one coil shorted {w_s:.2} rad/s; shorted-coil current peak {i_short:.3} A"
     );
+    // Closed form of the steady short-circuit current at the cruise speed,
+    // |e| / |R + j omega_e L| (it tends to lambda / L at high speed).
+    let i_sc = cfg.plant.short_circuit_current_a(w_s);
+    println!("short-circuit current, closed form at the shorted cruise speed: {i_sc:.3} A");
     assert!(
-        i_short > 0.5,
-        "the shorted coil carries its back-EMF-driven current"
+        i_short > 0.8 * i_sc,
+        "the shorted coil carries its back-EMF-driven current: {i_short} vs {i_sc}"
     );
     assert!(w_s < 0.97 * w_h, "the short brakes the motor");
 }

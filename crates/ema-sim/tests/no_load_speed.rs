@@ -1,4 +1,4 @@
-//! No-load speed: 1.047 rad/s at 28 V within 2 % (a large step demand, no
+//! No-load speed: 1.047 rad/s at 28 V within 0.5 % (a large step demand, no
 //! aerodynamic load), and it drops in proportion to the supply with a
 //! supply-decrease fault. Both also match the plant's closed form
 //! (`PlantParams::no_load_speed_estimate_rad_s`) evaluated at the CON
@@ -42,7 +42,7 @@ fn no_load_speed_at_28_v_is_1_047_rad_s() {
         .plant
         .no_load_speed_estimate_rad_s(cfg.control.m_max * 28.0);
     println!("no-load speed at 28 V: {w:.4} rad/s (closed form at m_max: {closed_form:.4})");
-    assert!(((w - 1.047) / 1.047).abs() < 0.02, "no-load speed {w}");
+    assert!(((w - 1.047) / 1.047).abs() < 0.005, "no-load speed {w}");
     assert!(((w - closed_form) / closed_form).abs() < 0.01);
 }
 

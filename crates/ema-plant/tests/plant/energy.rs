@@ -29,12 +29,27 @@ fn manoeuvre_bridges(p: &PlantParams, s: &PlantState, t: f64, dt: f64) -> [Bridg
     }
 }
 
+/// The reference actuator under a sixth of its dynamic pressure (about
+/// 80 m/s at sea level). The manoeuvre is open loop: with no position loop
+/// holding it, the reference hinge-moment gradient (12.5 N m/rad on
+/// `J_eq = 0.36 kg m^2`, a 0.9 Hz aerodynamic spring) swings the lever from
+/// the end stop through zero and back-drives the motor to 2.3 times its
+/// no-load speed, which the high-inductance winding barely brakes (its
+/// current at speed tends to `lambda / L`). That is outside the envelope
+/// the integrator's step is sized for (the coil up to twice the no-load
+/// speed); the lighter load keeps the manoeuvre inside it.
+fn manoeuvre_params() -> PlantParams {
+    let mut p = PlantParams::default();
+    p.aero.dynamic_pressure_pa /= 6.0;
+    p
+}
+
 /// Runs the averaged manoeuvre (1.2 s, intervals of 50 us) under the
-/// default aero load; returns the final state, the ledger and whether the
+/// given aero load; returns the final state, the ledger and whether the
 /// supply took energy back at some point.
 fn averaged_manoeuvre(p: &PlantParams) -> (PlantState, EnergyLedger, bool, f64) {
     let dt = 50e-6;
-    let mut s = PlantState::at_rest(p, 0.3);
+    let mut s = PlantState::at_rest(p, 0.45);
     let f = PlantFaults::default();
     let mut ledger = EnergyLedger::default();
     let e0 = stored_energy_j(p, &s, &f);
@@ -56,8 +71,9 @@ fn averaged_manoeuvre(p: &PlantParams) -> (PlantState, EnergyLedger, bool, f64) 
 
 #[test]
 fn energy_balance_closes_over_an_averaged_manoeuvre() {
-    let p = PlantParams::default();
+    let p = manoeuvre_params();
     let (_, ledger, regenerated, max_lever) = averaged_manoeuvre(&p);
+    println!("averaged manoeuvre: largest lever angle {max_lever:.4} rad");
     assert!(regenerated, "the manoeuvre must regenerate");
     assert!(
         max_lever > p.structure.theta_sat_rad,
@@ -140,7 +156,7 @@ fn energy_balance_closes_with_switching_edges_and_dead_time() {
 fn halving_the_substep_changes_the_averaged_result_by_less_than_the_tolerance() {
     // Same inputs (the duties are held over the same 50 us intervals); the
     // integrator's sub-step goes from 50 us (one per interval) to 25 us.
-    let p = PlantParams::default();
+    let p = manoeuvre_params();
     let mut p_half = p.clone();
     p_half.solver.max_substep_s = 25e-6;
     let (s1, l1, _, _) = averaged_manoeuvre(&p);
@@ -184,7 +200,7 @@ fn halving_the_substep_changes_the_switching_result_by_less_than_the_tolerance()
 fn default_scheme_agrees_with_a_fine_rk4_reference() {
     // Heun at 50 us (the default) against RK4 at 12.5 us on the averaged
     // manoeuvre with its end-stop impact, reversal and regeneration.
-    let p = PlantParams::default();
+    let p = manoeuvre_params();
     let mut reference = p.clone();
     reference.solver.scheme = Scheme::Rk4;
     reference.solver.max_substep_s = 12.5e-6;

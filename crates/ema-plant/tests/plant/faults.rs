@@ -64,7 +64,8 @@ fn shorted_spin(omega: f64) -> (f64, f64, f64) {
     let off = [Bridge::Off; 3];
     let dt = 10e-6;
     // 15 L/R to settle.
-    for _ in 0..34_000 {
+    let n_settle = (15.0 * p.electrical_time_constant_s() / dt).ceil() as usize;
+    for _ in 0..n_settle {
         step(&p, &mut s, &off, &f, dt, &mut ledger);
     }
     let period = 2.0 * std::f64::consts::PI / (f64::from(p.motor.pole_pairs) * omega);
@@ -104,15 +105,22 @@ fn shorted_coil_current_is_driven_by_its_back_emf() {
 
 #[test]
 fn shorted_coil_brakes_the_motor() {
+    // The coast starts at four times the speed of the drag peak, omega_m =
+    // R / (p L) (10 rad/s for the reference winding), and lasts four
+    // electrical time constants L / R: the short-circuit current needs about
+    // L / R to build up, and as the rotor slows the drag grows towards its
+    // peak. Friction alone keeps most of the speed over that time.
     let p = free_params();
+    let pp = f64::from(p.motor.pole_pairs);
+    let w_peak = 1.0 / (pp * p.electrical_time_constant_s());
+    let w0 = 4.0 * w_peak;
+    let n = (4.0 * p.electrical_time_constant_s() / DT).round() as usize;
     let coast = |f: &PlantFaults| {
         let mut s = PlantState::at_rest(&p, 0.0);
-        s.omega_m_rad_s = 80.0;
-        s.omega_s_rad_s = 80.0 / p.gearbox.ratio;
+        s.omega_m_rad_s = w0;
+        s.omega_s_rad_s = w0 / p.gearbox.ratio;
         let mut ledger = EnergyLedger::default();
-        run(&p, &mut s, f, &mut ledger, DT, 1_000, |_, _| {
-            [Bridge::Off; 3]
-        });
+        run(&p, &mut s, f, &mut ledger, DT, n, |_, _| [Bridge::Off; 3]);
         s.omega_m_rad_s
     };
     let free = coast(&PlantFaults::default());
@@ -120,7 +128,8 @@ fn shorted_coil_brakes_the_motor() {
         short: [false, true, false],
         ..PlantFaults::default()
     });
-    assert!(free > 60.0, "friction alone: {free}");
+    println!("coast from {w0:.1} rad/s for {n} steps: free {free:.2}, shorted {shorted:.2} rad/s");
+    assert!(free > 0.75 * w0, "friction alone: {free}");
     assert!(shorted < 0.5 * free, "short {shorted} vs free {free}");
 }
 
@@ -161,7 +170,8 @@ fn jam_holds_the_lever_while_the_surface_rings() {
     };
     let mut held = None;
     let mut max_ws: f64 = 0.0;
-    for _ in 0..4_000 {
+    let n_jam = (8.0 * p.electrical_time_constant_s() / DT).ceil() as usize;
+    for _ in 0..n_jam {
         let b = averaged(rotor_frame_duties(&p, &s, 0.0, 0.5, DT));
         step(&p, &mut s, &b, &jam, DT, &mut ledger);
         let lever = s.theta_lever_rad(&p);
@@ -173,8 +183,15 @@ fn jam_holds_the_lever_while_the_surface_rings() {
     // The surface, moving with the lever when it stopped, oscillates on the
     // first mode: its speed is of the order of the lever's before the jam.
     assert!(max_ws > 0.3 * w_lever, "surface speed {max_ws}");
-    // The motor still produces torque against the jam.
-    assert!(electromagnetic_torque_nm(&p, &s, &jam) > 1.0);
+    // The motor still produces torque against the jam: after 8 L/R locked,
+    // the locked-rotor torque of half modulation, half the full-modulation
+    // stall torque (the bus sag differs by 1.1 % between the two).
+    let t_em = electromagnetic_torque_nm(&p, &s, &jam);
+    let t_lock = 0.5 * p.stall_torque_nm(p.supply.nominal_voltage_v);
+    assert!(
+        ((t_em - t_lock) / t_lock).abs() < 0.02,
+        "torque against the jam {t_em} vs {t_lock}"
+    );
     assert!(ledger.relative_residual() < 1e-5, "{ledger:?}");
 }
 
@@ -192,9 +209,13 @@ fn off_bridge_current_decays_through_the_diodes_to_zero_and_stays() {
     let mut ledger = EnergyLedger::default();
     let pos = [Bridge::Positive, Bridge::Off, Bridge::Off];
     let dt = 20e-6;
-    run(&p, &mut s, &jam, &mut ledger, dt, 5_000, |_, _| pos);
+    // Charge the coil for 5 L/R: it is then within 1 % of V_src / (R_path + R_src).
+    let tau = p.electrical_time_constant_s();
+    let n_charge = (5.0 * tau / dt).ceil() as usize;
+    run(&p, &mut s, &jam, &mut ledger, dt, n_charge, |_, _| pos);
     let i0 = s.i_abc_a[0];
-    assert!(i0 > 5.0, "{i0}");
+    let i_dc = p.supply.nominal_voltage_v / (p.r_path_ohm() + p.supply.source_resistance_ohm);
+    assert!(i0 > 0.98 * i_dc, "{i0} vs {i_dc}");
     assert_eq!(s.i_abc_a[1], 0.0);
     let a = p.supply.nominal_voltage_v + 2.0 * p.drive.diode_drop_v;
     let b = p.motor.r_phase_ohm + p.supply.source_resistance_ohm;
@@ -205,7 +226,10 @@ fn off_bridge_current_decays_through_the_diodes_to_zero_and_stays() {
     let off = [Bridge::Off; 3];
     let mut t = 0.0;
     let mut reached = None;
-    for n in 0..5_000 {
+    // Run well past the zero (closed form: 0.66 L/R for the reference coil).
+    assert!(t_zero < 2.0 * tau);
+    let n_decay = (4.0 * tau / dt).ceil() as usize;
+    for n in 0..n_decay {
         step(&p, &mut s, &off, &jam, dt, &mut ledger);
         t += dt;
         let i = s.i_abc_a[0];
@@ -236,24 +260,45 @@ fn off_bridge_current_decays_through_the_diodes_to_zero_and_stays() {
 fn off_bridge_rectifies_a_back_emf_above_the_bus() {
     // A collapsed supply (10 %) and a fast heavy rotor: the back-EMF exceeds
     // the bus plus two diode drops, the diodes conduct into the bus and brake.
+    // The speed is chosen from the parameters: a back-EMF amplitude of 4.5
+    // times the diode-clamped bus. The rectified current is limited by the
+    // coil's reactance (it tends to lambda / L at high speed), so the run
+    // lasts 32 L/R (0.8 s for the reference coil) to return more than 1 J.
     let mut p = free_params();
     p.motor.j_rotor_kg_m2 = 1.0;
+    let sf = 0.1;
     let f = PlantFaults {
-        supply_fraction: 0.1,
+        supply_fraction: sf,
         ..PlantFaults::default()
     };
+    let v_src = sf * p.supply.nominal_voltage_v;
+    let v_clamp = v_src + 2.0 * p.drive.diode_drop_v;
+    let w0 = 4.5 * v_clamp / p.back_emf_constant_v_s_per_rad();
     let mut s = PlantState::at_rest(&p, 0.0);
-    s.omega_m_rad_s = 60.0;
-    s.omega_s_rad_s = 60.0 / p.gearbox.ratio; // 20 V peak back-EMF against 2.8 + 1.6 V
+    s.omega_m_rad_s = w0;
+    s.omega_s_rad_s = w0 / p.gearbox.ratio;
     let mut ledger = EnergyLedger::default();
-    run(&p, &mut s, &f, &mut ledger, DT, 4_000, |_, _| {
-        [Bridge::Off; 3]
-    });
+    let n = (32.0 * p.electrical_time_constant_s() / DT).round() as usize;
+    run(&p, &mut s, &f, &mut ledger, DT, n, |_, _| [Bridge::Off; 3]);
+    println!(
+        "rectification from {w0:.1} rad/s over {n} steps: supply {:.4} J, diodes {:.4} J, speed {:.3} rad/s",
+        ledger.supply_j, ledger.diode_j, s.omega_m_rad_s
+    );
     assert!(
         ledger.supply_j < -1.0,
         "energy into the supply: {}",
         ledger.supply_j
     );
-    assert!(ledger.diode_j > 0.0);
+    // The same rectified charge flows through two diodes and into the
+    // source: energy into the source / diode loss = V_src / (2 V_d), but for
+    // the field energy left in the coils at each zero crossing (booked as
+    // diode loss).
+    let ratio = -ledger.supply_j / ledger.diode_j;
+    let expected = v_src / (2.0 * p.drive.diode_drop_v);
+    assert!(
+        ratio < expected && ratio > 0.95 * expected,
+        "supply / diode energy {ratio} vs {expected}"
+    );
+    assert!(s.omega_m_rad_s < w0, "the rectification brakes the rotor");
     assert!(ledger.relative_residual() < 1e-5, "{ledger:?}");
 }

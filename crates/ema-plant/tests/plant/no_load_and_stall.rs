@@ -44,38 +44,66 @@ pub fn closed_form_no_load_speed(p: &PlantParams, f: &PlantFaults, m_d: f64, m_q
     0.5 * (lo + hi)
 }
 
-/// Runs the unloaded motor under the rotor-frame voltage `(m_d, m_q)` for
-/// 1.2 s at 50 us (4 s when `slow`: the speed settles with a time constant
-/// that grows with `omega_e L / R`, 0.4 s at 140 rad/s) and returns the
-/// final state and the speed 0.1 s earlier.
+/// The CON lane's modulation limit (`ControlParams::m_max` of `ema-control`,
+/// 0.98): the field-oriented drive's phase-voltage amplitude stops at
+/// `m_max V_bus`, so its no-load speed is the closed form at `m_max V`. The
+/// closed-loop check of the same number is `ema-sim`'s `no_load_speed` test.
+const CON_M_MAX: f64 = 0.98;
+
+/// Time constant of the unloaded motor's speed near `omega_m` under a fixed
+/// rotor-frame voltage, s: the linearised electrical damping
+/// `1.5 (p lambda)^2 R_path / (R_path^2 + (p omega_m L)^2)` plus the viscous
+/// friction, on the motor-side inertia with the surface riding on the lever.
+/// The high-inductance winding makes it long at speed (0.25 s at the no-load
+/// speed of the reference motor, 1.4 s with 60 % flux).
+fn speed_time_constant_s(p: &PlantParams, f: &PlantFaults, omega_m: f64) -> f64 {
+    let pp = f64::from(p.motor.pole_pairs);
+    let ke = p.back_emf_constant_v_s_per_rad() * f.flux_fraction;
+    let r = p.r_path_ohm();
+    let x = pp * omega_m * p.motor.l_phase_h;
+    let b = 1.5 * ke * ke * r / (r * r + x * x) + p.motor.viscous_friction_nm_s_per_rad;
+    let t = p.gearbox.ratio;
+    let j = p.j_motor_side_kg_m2() + p.structure.j_surface_kg_m2 / (t * t);
+    j / b
+}
+
+/// Runs the unloaded motor under the rotor-frame voltage `(m_d, m_q)` from
+/// rest at 50 us for 12 speed time constants at the expected speed
+/// `omega_m` (at least 1.2 s) and returns the final state and the speed
+/// 0.1 s earlier.
 fn spin_up_for(
     p: &PlantParams,
     f: &PlantFaults,
     m_d: f64,
     m_q: f64,
-    slow: bool,
+    omega_m: f64,
 ) -> (PlantState, f64) {
     let dt = 50e-6;
     let mut s = PlantState::at_rest(p, 0.0);
     let mut ledger = EnergyLedger::default();
     let drive = |_t: f64, s: &PlantState| averaged(rotor_frame_duties(p, s, m_d, m_q, dt));
-    let n = if slow { 78_000 } else { 22_000 };
+    let t_run = (12.0 * speed_time_constant_s(p, f, omega_m)).max(1.1);
+    let n = (t_run / dt).ceil() as usize;
     run(p, &mut s, f, &mut ledger, dt, n, drive);
     let w_before = s.omega_m_rad_s;
     run(p, &mut s, f, &mut ledger, dt, 2_000, drive);
     (s, w_before)
 }
 
-fn spin_up(p: &PlantParams, f: &PlantFaults, m_d: f64, m_q: f64) -> (PlantState, f64) {
-    spin_up_for(p, f, m_d, m_q, false)
+/// The q-axis voltage drive (`u_d = 0`) at modulation `m_q`, run long enough
+/// for its closed-form speed; returns the final state, the speed 0.1 s
+/// earlier and the closed form.
+fn spin_up(p: &PlantParams, f: &PlantFaults, m_q: f64) -> (PlantState, f64, f64) {
+    let expected = closed_form_no_load_speed(p, f, 0.0, m_q);
+    let (s, w_before) = spin_up_for(p, f, 0.0, m_q, expected);
+    (s, w_before, expected)
 }
 
 #[test]
 fn no_load_speed_under_q_axis_voltage_matches_closed_form() {
     let p = free_params();
     let f = PlantFaults::default();
-    let expected = closed_form_no_load_speed(&p, &f, 0.0, 1.0);
-    let (s, w_before) = spin_up(&p, &f, 0.0, 1.0);
+    let (s, w_before, expected) = spin_up(&p, &f, 1.0);
     assert!(
         (s.omega_m_rad_s - w_before).abs() < 1e-4 * expected,
         "not settled"
@@ -89,22 +117,31 @@ fn no_load_speed_under_q_axis_voltage_matches_closed_form() {
 }
 
 /// The steady rotor-frame voltage vector of the field-oriented drive at no
-/// load (`i_d = 0`, full modulation) of the design closed form on `p_eff`,
-/// with the source at `v_src`: returns `(m_d, m_q, omega_m, i_q)`.
-fn foc_no_load_vector(p_eff: &PlantParams, v_src: f64) -> (f64, f64, f64, f64) {
-    let w = p_eff.no_load_motor_speed_rad_s(v_src);
+/// load (`i_d = 0`) at modulation `m` of the design closed form on `p_eff`,
+/// with the source at `v_src`: returns `(m_d, m_q, omega_m, i_q)`. The
+/// closed form is evaluated with the source at `m v_src` (the bus sag of
+/// the friction current, 2 mV, differs by a negligible amount).
+fn foc_no_load_vector(p_eff: &PlantParams, v_src: f64, m: f64) -> (f64, f64, f64, f64) {
+    let w = p_eff.no_load_motor_speed_rad_s(m * v_src);
     let iq = p_eff.motor_friction_nm(w) / p_eff.torque_constant_nm_per_a();
     let ud = -f64::from(p_eff.motor.pole_pairs) * w * p_eff.motor.l_phase_h * iq;
     let uq = p_eff.back_emf_constant_v_s_per_rad() * w + p_eff.r_path_ohm() * iq;
-    let v_bus = (ud * ud + uq * uq).sqrt();
-    (ud / v_bus, uq / v_bus, w, iq)
+    let v_amp = (ud * ud + uq * uq).sqrt();
+    (m * ud / v_amp, m * uq / v_amp, w, iq)
 }
 
 /// Spins the plant `p` under faults `f` with the vector of the design
-/// closed form on `p_eff`, and checks the speed and `i_d = 0`.
-fn check_foc_no_load(p: &PlantParams, f: &PlantFaults, p_eff: &PlantParams, v_src: f64) -> f64 {
-    let (m_d, m_q, w, iq) = foc_no_load_vector(p_eff, v_src);
-    let (s, w_before) = spin_up_for(p, f, m_d, m_q, w > 100.0);
+/// closed form on `p_eff` at modulation `m`, and checks the speed and
+/// `i_d = 0`.
+fn check_foc_no_load(
+    p: &PlantParams,
+    f: &PlantFaults,
+    p_eff: &PlantParams,
+    v_src: f64,
+    m: f64,
+) -> f64 {
+    let (m_d, m_q, w, iq) = foc_no_load_vector(p_eff, v_src, m);
+    let (s, w_before) = spin_up_for(p, f, m_d, m_q, w);
     assert!((s.omega_m_rad_s - w_before).abs() < 2e-4 * w, "not settled");
     let rel = (s.omega_m_rad_s - w) / w;
     assert!(
@@ -120,31 +157,36 @@ fn check_foc_no_load(p: &PlantParams, f: &PlantFaults, p_eff: &PlantParams, v_sr
 
 #[test]
 fn field_oriented_no_load_speed_meets_table_1() {
-    // The design closed form (i_d = 0, full modulation) gives 1.047 rad/s at
-    // 28 V; the plant, driven with its steady voltage vector, settles there.
+    // The design closed form (i_d = 0) at the CON lane's modulation limit
+    // gives 1.047 rad/s at 28 V; the plant, driven with its steady voltage
+    // vector, settles there. At full modulation the closed form holds too
+    // (2.3 % faster).
     let p = free_params();
     let v = p.supply.nominal_voltage_v;
-    assert!((p.no_load_speed_estimate_rad_s(v) - 1.047).abs() < 1e-3);
-    let w = check_foc_no_load(&p, &PlantFaults::default(), &p, v);
-    assert!((w / p.gearbox.ratio - 1.047).abs() < 2e-3);
+    let w_con = p.no_load_speed_estimate_rad_s(CON_M_MAX * v);
+    println!("no-load output speed, closed form at m_max: {w_con:.5} rad/s");
+    assert!((w_con - 1.047).abs() < 5e-3);
+    let w = check_foc_no_load(&p, &PlantFaults::default(), &p, v, CON_M_MAX);
+    assert!((w / p.gearbox.ratio - 1.047).abs() < 5e-3);
+    let w_full = check_foc_no_load(&p, &PlantFaults::default(), &p, v, 1.0);
+    assert!(w_full > w);
 }
 
 #[test]
 fn supply_fraction_lowers_no_load_speed_proportionally() {
     let p = free_params();
     let v = p.supply.nominal_voltage_v;
-    let healthy = check_foc_no_load(&p, &PlantFaults::default(), &p, v);
+    let healthy = check_foc_no_load(&p, &PlantFaults::default(), &p, v, 1.0);
     let low = PlantFaults {
         supply_fraction: 0.7,
         ..PlantFaults::default()
     };
-    let w07 = check_foc_no_load(&p, &low, &p, 0.7 * v);
+    let w07 = check_foc_no_load(&p, &low, &p, 0.7 * v, 1.0);
     let ratio = w07 / healthy;
     // Proportional but for the friction current's resistive drop.
     assert!((ratio - 0.7).abs() < 2e-3, "ratio {ratio}");
     // The q-axis-voltage drive agrees with its own closed form too.
-    let expected = closed_form_no_load_speed(&p, &low, 0.0, 1.0);
-    let (s, _) = spin_up(&p, &low, 0.0, 1.0);
+    let (s, _, expected) = spin_up(&p, &low, 1.0);
     assert!(((s.omega_m_rad_s - expected) / expected).abs() < 1e-3);
 }
 
@@ -160,19 +202,25 @@ fn flux_fraction_scales_back_emf_in_the_no_load_speed() {
     let mut p_eff = p.clone();
     p_eff.motor.flux_linkage_wb *= 0.6;
     let v = p.supply.nominal_voltage_v;
-    let w = check_foc_no_load(&p, &f, &p_eff, v);
+    let w = check_foc_no_load(&p, &f, &p_eff, v, 1.0);
     let healthy = p.no_load_motor_speed_rad_s(v);
+    // About 1/0.6: lower by the friction current's drops, which the weaker
+    // magnet raises by 1/0.6 (at 141 rad/s its reactive drop p omega L i_q
+    // is 2.8 V, perpendicular, 0.5 % of the bus; resistive 0.2 V). The
+    // closed forms give the ratio exactly.
+    let ratio_closed = w / healthy;
+    let ratio_cf = p_eff.no_load_motor_speed_rad_s(v) / healthy;
+    println!("60 % flux: speed ratio {ratio_closed:.4}, closed form {ratio_cf:.4}");
+    assert!((ratio_closed / ratio_cf - 1.0).abs() < 1e-3);
     assert!(
-        (w / healthy * 0.6 - 1.0).abs() < 5e-3,
-        "ratio {}",
-        w / healthy
+        (ratio_closed * 0.6 - 1.0).abs() < 1.5e-2,
+        "ratio {ratio_closed}"
     );
-    let expected = closed_form_no_load_speed(&p, &f, 0.0, 1.0);
-    let (s, _) = spin_up_for(&p, &f, 0.0, 1.0, true);
+    let (s, _, expected) = spin_up(&p, &f, 1.0);
     assert!(((s.omega_m_rad_s - expected) / expected).abs() < 1e-3);
 }
 
-/// Locked rotor (jam), rotor-frame voltage `(0, m_q)` for 0.3 s (13 L/R).
+/// Locked rotor (jam), rotor-frame voltage `(0, m_q)` for 0.3 s (12 L/R of the reference coil).
 fn stall(p: &PlantParams, f: &PlantFaults, theta_m: f64, m_q: f64) -> f64 {
     let dt = 50e-6;
     let mut s = PlantState::at_rest(p, theta_m / p.gearbox.ratio);

@@ -52,37 +52,47 @@ pub struct TrainerDesign {
 /// 10.4 s (31.2 s in all), so that faults injected at 10.4 s and 20.8 s fall
 /// between manoeuvres. Negative deflection is trailing edge up (pull-up).
 ///
-/// Each manoeuvre: a fast, sustained pull-up to -50 % of full stroke (0.3 s
-/// near 0.85 rad/s), an abrupt reversal at 1.3 s to a push-down at +10 %, a
-/// second, smaller pull at 3.2 s, and a slow return to trim from 5.5 s,
-/// then trim held until the next manoeuvre. See `docs/profile.md` for the resulting speeds and
-/// accelerations.
+/// Each manoeuvre: a sharp pull-up to -29 % of full stroke right at the
+/// start, an abrupt return to trim at 1.3 s, a push-down to +23 % at 2.5 s
+/// and back at 4.0 s, a smaller pull-up to -19 % at 5.5 s and a slow
+/// return to trim from 7.0 s, then trim held until the next manoeuvre. See
+/// `docs/profile.md` for the resulting speeds and accelerations.
 pub const TRAINER: TrainerDesign = TrainerDesign {
     manoeuvre_starts_s: [0.0, 10.4, 20.8],
     manoeuvre_length_s: 10.4,
     moves: &[
         PilotMove {
             at_s: 0.0,
-            ramp_s: 0.30,
-            level_rad: -0.260,
+            ramp_s: 0.10,
+            level_rad: -0.150,
         },
         PilotMove {
             at_s: 1.3,
-            ramp_s: 0.45,
-            level_rad: 0.052,
+            ramp_s: 0.02,
+            level_rad: 0.0,
         },
         PilotMove {
-            at_s: 3.2,
-            ramp_s: 0.40,
-            level_rad: -0.060,
+            at_s: 2.5,
+            ramp_s: 0.20,
+            level_rad: 0.120,
+        },
+        PilotMove {
+            at_s: 4.0,
+            ramp_s: 0.30,
+            level_rad: 0.0,
         },
         PilotMove {
             at_s: 5.5,
-            ramp_s: 1.50,
+            ramp_s: 0.30,
+            level_rad: -0.100,
+        },
+        PilotMove {
+            at_s: 7.0,
+            ramp_s: 0.50,
             level_rad: 0.0,
         },
     ],
-    filter_natural_hz: 2.0,
+    filter_natural_hz: 2.5,
     filter_damping: 0.8,
     sample_s: 1e-3,
     substeps: 10,
@@ -443,10 +453,12 @@ manoeuvre peak {smax:.4} rad/s, peak accel {amax:.3} rad/s^2, theta in [{lo:.4},
                 100.0 * s1 / OMEGA_SAT,
                 100.0 * reversal / OMEGA_SAT
             );
-            // Severe: the first second demands 70-85 % of the nominal maximum speed,
-            // and that is the manoeuvre's peak.
-            assert!((0.70..=0.85).contains(&(s1 / OMEGA_SAT)), "{s1}");
-            assert!(smax <= s1 + 1e-12);
+            // Severe: the first second demands more than 80 % of the nominal
+            // maximum speed (beyond what the actuator gives on 70 % of its
+            // supply), and no move asks for more than 96 % of it (the healthy
+            // actuator keeps a voltage margin).
+            assert!((0.80..=0.90).contains(&(s1 / OMEGA_SAT)), "{s1}");
+            assert!(smax <= 0.96 * OMEGA_SAT, "{smax}");
             // Tens of percent of full stroke.
             assert!(lo < -0.2 * THETA_SAT && hi > 0.05 * THETA_SAT);
         }
@@ -488,8 +500,9 @@ manoeuvre peak {smax:.4} rad/s, peak accel {amax:.3} rad/s^2, theta in [{lo:.4},
     }
 
     /// Smooth: no corners in position, speed or acceleration at the 1 kHz
-    /// sample rate (the acceleration changes by far less than alpha_sat per
-    /// sample; a corner in speed would show a jump of the acceleration).
+    /// sample rate (the acceleration changes by less than 2 % of alpha_sat
+    /// per sample: the filter bounds the jerk of the pilot's abrupt inputs;
+    /// a corner in speed would show a jump of the acceleration).
     #[test]
     fn trainer_is_smooth() {
         let k = TRAINER.build();
@@ -498,16 +511,18 @@ manoeuvre peak {smax:.4} rad/s, peak accel {amax:.3} rad/s^2, theta in [{lo:.4},
             .windows(2)
             .fold(0.0_f64, |m, w| m.max((w[1] - w[0]).abs()));
         assert!(
-            max_jump < 0.5,
+            max_jump < 0.02 * ALPHA_SAT,
             "acceleration jump {max_jump} rad/s^2 per sample"
         );
-        // The stored speed is the derivative of the stored position.
+        // The stored speed is the derivative of the stored position (the
+        // central difference errs by about dt^2/6 times the jerk, at most
+        // about 3e-4 rad/s at the sharpest input).
         let dt = TRAINER.sample_s;
         for i in 1..k.profile.time_s.len() - 1 {
             let fd = (k.profile.theta_demand_rad[i + 1] - k.profile.theta_demand_rad[i - 1])
                 / (2.0 * dt);
             assert!(
-                (fd - k.speed_rad_s[i]).abs() < 1e-4,
+                (fd - k.speed_rad_s[i]).abs() < 5e-4,
                 "at {i}: {fd} vs {}",
                 k.speed_rad_s[i]
             );

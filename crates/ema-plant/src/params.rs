@@ -251,7 +251,7 @@ impl Default for MotorParams {
         Self {
             pole_pairs: 4,
             r_phase_ohm: 10.0,
-            l_phase_h: 0.25,
+            l_phase_h: 0.12,
             flux_linkage_wb: 0.08124,
             j_rotor_kg_m2: 5.0e-5,
             coulomb_friction_nm: 0.005,

@@ -108,6 +108,16 @@ macro_rules! sensors {
                 }
             }
 
+            /// Removes every sensor's noise and quantisation (biases, drifts
+            /// and ranges stay): for tests of the continuous dynamics, whose
+            /// results a quantised reading would otherwise flip by a count.
+            pub fn remove_noise_and_quantisation(&mut self) {
+                $(
+                    self.$name.noise_std = 0.0;
+                    self.$name.quantum = 0.0;
+                )*
+            }
+
             /// The sensor names, in declaration order.
             pub const NAMES: [&'static str; 14] = [ $( stringify!($name), )* ];
         }

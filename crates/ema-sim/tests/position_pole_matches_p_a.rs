@@ -11,7 +11,9 @@
 //! to the settled
 //! position (the proportional loops leave a small static offset from the
 //! motor friction). The demand steps just before a position-loop sample, so
-//! the area measures the loop, not the wait for the next sample.
+//! the area measures the loop, not the wait for the next sample. The
+//! aerodynamic load is off: the reduced model and its pole are defined at
+//! zero external torque (eq. 13).
 
 mod common;
 use common::*;
@@ -19,7 +21,8 @@ use ema_sim::Fidelity;
 
 /// The fitted pole of one step response from `theta0` by `step` at 0.1 s.
 fn fitted_pole(theta0: f64, step: f64) -> f64 {
-    let cfg = config(Fidelity::Averaged);
+    let mut cfg = config(Fidelity::Averaged);
+    cfg.plant.aero.dynamic_pressure_pa = 0.0;
     let t_step = 0.1;
     let t_end = 0.5;
     let prof = step_profile(theta0, theta0 + step, t_step - 2e-9, t_end);

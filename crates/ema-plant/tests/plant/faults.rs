@@ -106,7 +106,7 @@ fn shorted_coil_current_is_driven_by_its_back_emf() {
 #[test]
 fn shorted_coil_brakes_the_motor() {
     // The coast starts at four times the speed of the drag peak, omega_m =
-    // R / (p L) (10 rad/s for the reference winding), and lasts four
+    // R / (p L) (about 21 rad/s for the reference winding), and lasts eight
     // electrical time constants L / R: the short-circuit current needs about
     // L / R to build up, and as the rotor slows the drag grows towards its
     // peak. Friction alone keeps most of the speed over that time.
@@ -114,7 +114,7 @@ fn shorted_coil_brakes_the_motor() {
     let pp = f64::from(p.motor.pole_pairs);
     let w_peak = 1.0 / (pp * p.electrical_time_constant_s());
     let w0 = 4.0 * w_peak;
-    let n = (4.0 * p.electrical_time_constant_s() / DT).round() as usize;
+    let n = (8.0 * p.electrical_time_constant_s() / DT).round() as usize;
     let coast = |f: &PlantFaults| {
         let mut s = PlantState::at_rest(&p, 0.0);
         s.omega_m_rad_s = w0;

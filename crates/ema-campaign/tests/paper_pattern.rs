@@ -1,0 +1,103 @@
+//! The paper's test campaign on the default actuator: which parts of the
+//! pattern of Table 2 the project reproduces, and the deviations it
+//! documents (README, `docs/campaign.md`). Averaged fidelity for the five
+//! cases, plus FM3 in switching fidelity, so the suite stays fast.
+//!
+//! The deviations are pinned too: if a change to the model turns one of them
+//! into agreement (or breaks an agreement), this test says so, and the
+//! documentation must follow.
+
+use ema_campaign::faults::Case;
+use ema_campaign::metrics::{Monitor, Table2Case, Table2Row, pattern_checks, table2_rows};
+use ema_campaign::profile::trainer;
+use ema_sim::{Fidelity, SimConfig, simulate};
+
+fn rows_of(case: Case, fidelity: Fidelity) -> Vec<Table2Row> {
+    let cfg = SimConfig::reference(fidelity, 0);
+    let profile = trainer();
+    let faults = case.schedule();
+    let r = simulate(&cfg, &profile, &faults, profile.duration_s(), &mut |_| {})
+        .expect("the reference campaign runs");
+    table2_rows(case, &r.timeseries, &faults, &profile, cfg.monitor.lat)
+}
+
+fn campaign() -> Vec<Table2Row> {
+    Case::ALL
+        .into_iter()
+        .flat_map(|c| rows_of(c, Fidelity::Averaged))
+        .collect()
+}
+
+fn row(rows: &[Table2Row], case: Table2Case, monitor: Monitor) -> Table2Row {
+    *rows
+        .iter()
+        .find(|r| r.case == case && r.monitor == monitor)
+        .expect("every Table 2 row is there")
+}
+
+#[test]
+fn the_campaign_reproduces_normal_operation_fm1_and_fm3_and_documents_fm2_and_fm4() {
+    let rows = campaign();
+    let checks = pattern_checks(&rows);
+    for c in &checks {
+        println!(
+            "{} {}: {}",
+            if c.passed { "met" } else { "NOT met" },
+            c.criterion,
+            c.detail
+        );
+    }
+    let met = |needle: &str| {
+        checks
+            .iter()
+            .find(|c| c.criterion.contains(needle))
+            .unwrap_or_else(|| panic!("no criterion about {needle}"))
+            .passed
+    };
+
+    // Reproduced: no false alarm, counter peaks below 40 % / 30 % of lat.
+    assert!(met("normal operation"));
+    let olm = row(&rows, Table2Case::Normal, Monitor::Olm);
+    let ilm = row(&rows, Table2Case::Normal, Monitor::Ilm);
+    assert!(!olm.detected && olm.max_count_ratio < 0.4);
+    assert!(!ilm.detected && ilm.max_count_ratio < 0.3);
+    // Reproduced: FM1, the first open coil seen by neither, the second by both.
+    assert!(met("FM1"));
+    // Reproduced: FM3 seen by the ILM only, within a factor of two of 0.41 s.
+    assert!(met("FM3"));
+    let fm3 = row(&rows, Table2Case::Fm3, Monitor::Ilm);
+    let l = fm3.latency_s.expect("the ILM detects FM3");
+    assert!((0.205..=0.82).contains(&l), "FM3 ILM latency {l}");
+
+    // Documented deviation: the first shorted coil's drag is caught by the
+    // ILM (the paper: n.d.); the OLM, with twice the threshold, misses it.
+    assert!(row(&rows, Table2Case::Fm2First, Monitor::Ilm).detected);
+    assert!(!row(&rows, Table2Case::Fm2First, Monitor::Olm).detected);
+    // Documented deviation: the second coil faults are caught within 0.2 s of
+    // the manoeuvre start for opens and shorts alike (the paper: ~1 s for the
+    // opens).
+    for m in Monitor::ALL {
+        let l = row(&rows, Table2Case::Fm1Second, m)
+            .latency_s
+            .expect("2nd open coil detected");
+        assert!(l < 0.25, "{m:?} FM1 2nd latency {l}");
+    }
+    // Documented deviation: FM4 is seen late by the ILM and not by the OLM.
+    assert!(!row(&rows, Table2Case::Fm4, Monitor::Olm).detected);
+    assert!(row(&rows, Table2Case::Fm4, Monitor::Ilm).detected);
+}
+
+#[test]
+fn fm3_in_switching_fidelity_is_seen_by_the_ilm_only() {
+    let rows = rows_of(Case::Fm3, Fidelity::Switching);
+    let ilm = row(&rows, Table2Case::Fm3, Monitor::Ilm);
+    let olm = row(&rows, Table2Case::Fm3, Monitor::Olm);
+    println!(
+        "FM3 switching: ILM {:?} s, OLM detected {}",
+        ilm.latency_s, olm.detected
+    );
+    assert!(!olm.detected);
+    let l = ilm.latency_s.expect("the ILM detects FM3");
+    assert!((0.205..=0.82).contains(&l), "FM3 ILM latency {l}");
+    assert!(ilm.max_count_ratio < 0.3 && olm.max_count_ratio < 0.4);
+}

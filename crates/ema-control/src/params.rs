@@ -436,23 +436,29 @@ impl ControlConfig {
     }
 }
 
+/// Design data of a test plant, shared by the crate's unit tests.
+#[cfg(test)]
+pub(crate) fn test_design() -> PlantDesign {
+    PlantDesign {
+        pole_pairs: 4,
+        r_phase_ohm: 2.0,
+        l_phase_h: 0.045,
+        flux_linkage_wb: 0.0819,
+        torque_constant_nm_per_a: 1.5 * 4.0 * 0.0819,
+        gear_ratio: 80.0,
+        j_eq_kg_m2: 0.36,
+        nominal_supply_v: 28.0,
+        no_load_motor_speed_rad_s: 83.8,
+        pwm_frequency_hz: 20_000.0,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     fn design() -> PlantDesign {
-        PlantDesign {
-            pole_pairs: 4,
-            r_phase_ohm: 2.0,
-            l_phase_h: 0.045,
-            flux_linkage_wb: 0.0819,
-            torque_constant_nm_per_a: 1.5 * 4.0 * 0.0819,
-            gear_ratio: 80.0,
-            j_eq_kg_m2: 0.36,
-            nominal_supply_v: 28.0,
-            no_load_motor_speed_rad_s: 83.8,
-            pwm_frequency_hz: 20_000.0,
-        }
+        test_design()
     }
 
     #[test]

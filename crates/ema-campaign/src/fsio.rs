@@ -5,9 +5,10 @@
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-/// An I/O error, with the path it concerns.
+/// An I/O error, with the path it concerns. Its message is the path; the
+/// I/O error is its source (printed after it by an error chain).
 #[derive(Debug, thiserror::Error)]
-#[error("{path}: {source}")]
+#[error("{path}")]
 pub struct FileError {
     /// The file or directory concerned.
     pub path: PathBuf,

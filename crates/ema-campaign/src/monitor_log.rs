@@ -148,8 +148,8 @@ pub enum LogError {
     #[error("cannot write the output: {0}")]
     Write(io::Error),
     /// The output file cannot be written.
-    #[error("cannot write the output: {0}")]
-    WriteFile(FileError),
+    #[error("cannot write the output")]
+    WriteFile(#[source] FileError),
 }
 
 /// The first sample at which a monitor's flag rose.

@@ -772,10 +772,35 @@ fn rk_step(k: &K, m: &[Mode; 3], x: &Xv, s0: f64, c0: f64, h: f64) -> (Xv, Pv) {
 /// One step of the configured scheme with every coil conducting.
 #[inline(always)]
 fn rk_step_driven(k: &K, d: &Driven, x: &Xv, s0: f64, c0: f64, h: f64) -> (Xv, Pv) {
-    let f = |x: &Xv, sn: &[f64; 3]| rhs_driven(k, d, x, sn);
     match k.scheme {
-        Scheme::Heun => heun(k, f, x, s0, c0, h),
-        Scheme::Rk4 => rk4(k, f, x, s0, c0, h),
+        // [`heun`] written out with `rhs_driven` called directly (the same
+        // arithmetic in the same order, so the same bits): the closure form
+        // is compiled as a function returning both vectors through memory,
+        // called twice per step, in the loop's most frequent path.
+        Scheme::Heun => {
+            let th0 = x[TH_M];
+            let (k1, p1) = rhs_driven(k, d, x, &phase_sines(s0, c0));
+            let x2 = axpy(x, h, &k1);
+            let (k2, p2) = rhs_driven(k, d, &x2, &stage_sines(k, &x2, th0, s0, c0));
+            let h2 = 0.5 * h;
+            let mut y = *x;
+            for n in 0..NX {
+                y[n] += h2 * (k1[n] + k2[n]);
+            }
+            let mut e = [0.0; NP];
+            for n in 0..NP {
+                e[n] = h2 * (p1[n] + p2[n]);
+            }
+            (y, e)
+        }
+        Scheme::Rk4 => rk4(
+            k,
+            |x: &Xv, sn: &[f64; 3]| rhs_driven(k, d, x, sn),
+            x,
+            s0,
+            c0,
+            h,
+        ),
     }
 }
 

@@ -46,8 +46,17 @@ impl SensorParams {
             let span = 2.0 * r;
             raw - span * crate::trig::floor((raw + r) / span)
         } else {
-            // max/min, not clamp: never panics, whatever the fields hold.
-            raw.max(-r).min(r)
+            // Not clamp: never panics, whatever the fields hold; the same
+            // result as `raw.max(-r).min(r)` (a NaN reads `-r`), with two
+            // compares instead of the NaN-aware `max` and `min`.
+            let above_min = raw >= -r; // false for NaN
+            if !above_min {
+                -r
+            } else if raw > r {
+                r
+            } else {
+                raw
+            }
         };
         if self.quantum > 0.0 {
             crate::trig::round(limited / self.quantum) * self.quantum

@@ -71,7 +71,9 @@ const TWO_51: f64 = 2_251_799_813_685_248.0;
 /// mispredicted half the time).
 #[inline]
 pub(crate) fn round(x: f64) -> f64 {
-    if x.is_nan() || x.abs() >= TWO_51 {
+    // One compare, false for NaN as well.
+    let in_range = x.abs() < TWO_51;
+    if !in_range {
         return x.round(); // integers, infinities, NaN (never in the loop)
     }
     let r = (x + TOINT) - TOINT; // nearest, ties to even
@@ -89,7 +91,9 @@ pub(crate) fn round(x: f64) -> f64 {
 /// data-dependent branch.
 #[inline]
 pub(crate) fn floor(x: f64) -> f64 {
-    if x.is_nan() || x.abs() >= TWO_51 {
+    // One compare, false for NaN as well.
+    let in_range = x.abs() < TWO_51;
+    if !in_range {
         return x.floor();
     }
     let r = (x + TOINT) - TOINT;

@@ -87,15 +87,19 @@ impl ControlParams {
         m: &ConMeasurements,
         theta_demand_rad: f64,
     ) -> ConOutput {
-        self.measure_speed(s, m);
         let k = s.sample;
-        if k.is_multiple_of(u64::from(self.position_loop_divider)) {
+        // One integer division per sample where possible: the position
+        // samples are a subset of the speed samples (validation keeps the
+        // position divider a multiple of the speed divider).
+        let speed_sample = k.is_multiple_of(u64::from(self.speed_loop_divider));
+        self.measure_speed(s, m, speed_sample);
+        if speed_sample && k.is_multiple_of(u64::from(self.position_loop_divider)) {
             // Eq. (6): omega_md = K_theta (theta_d - theta_a), limited so the
             // voltage, not this limit, bounds the speed.
             let e = theta_demand_rad - m.theta_rvdt1_rad;
             s.omega_md_rad_s = limit(self.k_theta * e, self.omega_m_cmd_max_rad_s);
         }
-        if k.is_multiple_of(u64::from(self.speed_loop_divider)) {
+        if speed_sample {
             // Eq. (5): i_d(emand) = K_w (omega_md - omega_m), here as the
             // q-axis current demand, with an optional integral term.
             let e = s.omega_md_rad_s - s.omega_m_meas_rad_s;
@@ -122,7 +126,8 @@ impl ControlParams {
         m: &ConMeasurements,
         i_dq0_ref_a: [f64; 3],
     ) -> ConOutput {
-        self.measure_speed(s, m);
+        let speed_sample = s.sample.is_multiple_of(u64::from(self.speed_loop_divider));
+        self.measure_speed(s, m, speed_sample);
         let out = self.current_loop(s, m, i_dq0_ref_a);
         s.sample = s.sample.wrapping_add(1);
         out
@@ -134,7 +139,8 @@ impl ControlParams {
     /// cannot alias); on each speed-loop sample the speed is the change of
     /// the unwrapped angle since the previous speed-loop sample over that
     /// interval: the mean speed over the last speed period.
-    fn measure_speed(&self, s: &mut ControlState, m: &ConMeasurements) {
+    /// `speed_sample`: this sample is a speed-loop sample.
+    fn measure_speed(&self, s: &mut ControlState, m: &ConMeasurements, speed_sample: bool) {
         let th = m.theta_resolver_rad;
         if !s.initialised {
             s.initialised = true;
@@ -149,7 +155,7 @@ impl ControlParams {
                 s.theta_resolver_prev_rad = th;
             }
         }
-        if s.sample > 0 && s.sample.is_multiple_of(u64::from(self.speed_loop_divider)) {
+        if s.sample > 0 && speed_sample {
             // Over the speed period `divider * T_s`: `f_s / divider`, one division.
             let f_w = self.sample_rate_hz / f64::from(self.speed_loop_divider);
             s.omega_m_meas_rad_s = (s.theta_m_unwrapped_rad - s.theta_m_at_speed_sample_rad) * f_w;

@@ -959,6 +959,13 @@ fn driven(bridges: &[Bridge; 3], f: &PlantFaults) -> Option<Driven> {
     Some(d)
 }
 
+/// [`driven`] without an open or shorted coil: the same result, without
+/// the per-phase fault checks.
+#[inline]
+fn driven_healthy(bridges: &[Bridge; 3]) -> Option<Driven> {
+    driven(bridges, &PlantFaults::default())
+}
+
 /// Advances the state by `dt_s` with constant bridge states and faults.
 ///
 /// The interval is integrated in `ceil(dt / max_substep)` equal RK4
@@ -991,6 +998,9 @@ pub fn step(
 pub struct PreparedPlant {
     k: K,
     f: PlantFaults,
+    /// No open or shorted coil and no jam: the faults have no discrete
+    /// effect on the state, and every bridge state but `Off` conducts.
+    coils_healthy: bool,
 }
 
 impl PreparedPlant {
@@ -999,6 +1009,7 @@ impl PreparedPlant {
         Self {
             k: K::new(p, f, f.jam),
             f: *f,
+            coils_healthy: !f.jam && f.open == [false; 3] && f.short == [false; 3],
         }
     }
 
@@ -1022,7 +1033,12 @@ impl PreparedPlant {
         let k = &self.k;
         let f = &self.f;
         let e0 = stored(k, &to_x(s));
-        apply_faults(k, f, s, ledger);
+        if !self.coils_healthy {
+            apply_faults(k, f, s, ledger);
+        } else {
+            // What `apply_faults` does without a jam or an open coil.
+            s.jam_theta_m_rad = None;
+        }
         let mut x = to_x(s);
 
         let ratio = dt_s / k.h_max;
@@ -1033,7 +1049,12 @@ impl PreparedPlant {
         };
         let h = dt_s / n as f64;
         let mut acc = [0.0; NP];
-        if let Some(d) = driven(bridges, f) {
+        let d = if self.coils_healthy {
+            driven_healthy(bridges)
+        } else {
+            driven(bridges, f)
+        };
+        if let Some(d) = d {
             // Every coil conducts: no mode to decide, no diode event.
             for _ in 0..n {
                 let (s0, c0) = sin_cos(k.p * x[TH_M]);
@@ -1049,9 +1070,11 @@ impl PreparedPlant {
         if k.jammed {
             x[W_M] = 0.0;
         }
-        for (xi, open) in x.iter_mut().zip(f.open) {
-            if open {
-                *xi = 0.0;
+        if !self.coils_healthy {
+            for (xi, open) in x.iter_mut().zip(f.open) {
+                if open {
+                    *xi = 0.0;
+                }
             }
         }
 

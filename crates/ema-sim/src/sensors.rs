@@ -45,7 +45,7 @@ impl Channel {
     /// error model (bias, drift, noise, range, quantisation), then the
     /// injected faults (bias added, stuck at its first faulted reading, open
     /// reads 0).
-    #[inline]
+    #[inline(always)]
     pub fn read(&mut self, true_value: f64, t_s: f64) -> f64 {
         let n: f64 = StandardNormal.sample(&mut self.rng);
         let y = self.params.measure(true_value, t_s, n) + self.fault_bias;

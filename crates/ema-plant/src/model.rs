@@ -772,10 +772,35 @@ fn rk_step(k: &K, m: &[Mode; 3], x: &Xv, s0: f64, c0: f64, h: f64) -> (Xv, Pv) {
 /// One step of the configured scheme with every coil conducting.
 #[inline(always)]
 fn rk_step_driven(k: &K, d: &Driven, x: &Xv, s0: f64, c0: f64, h: f64) -> (Xv, Pv) {
-    let f = |x: &Xv, sn: &[f64; 3]| rhs_driven(k, d, x, sn);
     match k.scheme {
-        Scheme::Heun => heun(k, f, x, s0, c0, h),
-        Scheme::Rk4 => rk4(k, f, x, s0, c0, h),
+        // [`heun`] written out with `rhs_driven` called directly (the same
+        // arithmetic in the same order, so the same bits): the closure form
+        // is compiled as a function returning both vectors through memory,
+        // called twice per step, in the loop's most frequent path.
+        Scheme::Heun => {
+            let th0 = x[TH_M];
+            let (k1, p1) = rhs_driven(k, d, x, &phase_sines(s0, c0));
+            let x2 = axpy(x, h, &k1);
+            let (k2, p2) = rhs_driven(k, d, &x2, &stage_sines(k, &x2, th0, s0, c0));
+            let h2 = 0.5 * h;
+            let mut y = *x;
+            for n in 0..NX {
+                y[n] += h2 * (k1[n] + k2[n]);
+            }
+            let mut e = [0.0; NP];
+            for n in 0..NP {
+                e[n] = h2 * (p1[n] + p2[n]);
+            }
+            (y, e)
+        }
+        Scheme::Rk4 => rk4(
+            k,
+            |x: &Xv, sn: &[f64; 3]| rhs_driven(k, d, x, sn),
+            x,
+            s0,
+            c0,
+            h,
+        ),
     }
 }
 
@@ -934,6 +959,13 @@ fn driven(bridges: &[Bridge; 3], f: &PlantFaults) -> Option<Driven> {
     Some(d)
 }
 
+/// [`driven`] without an open or shorted coil: the same result, without
+/// the per-phase fault checks.
+#[inline]
+fn driven_healthy(bridges: &[Bridge; 3]) -> Option<Driven> {
+    driven(bridges, &PlantFaults::default())
+}
+
 /// Advances the state by `dt_s` with constant bridge states and faults.
 ///
 /// The interval is integrated in `ceil(dt / max_substep)` equal RK4
@@ -966,6 +998,9 @@ pub fn step(
 pub struct PreparedPlant {
     k: K,
     f: PlantFaults,
+    /// No open or shorted coil and no jam: the faults have no discrete
+    /// effect on the state, and every bridge state but `Off` conducts.
+    coils_healthy: bool,
 }
 
 impl PreparedPlant {
@@ -974,6 +1009,7 @@ impl PreparedPlant {
         Self {
             k: K::new(p, f, f.jam),
             f: *f,
+            coils_healthy: !f.jam && f.open == [false; 3] && f.short == [false; 3],
         }
     }
 
@@ -997,7 +1033,12 @@ impl PreparedPlant {
         let k = &self.k;
         let f = &self.f;
         let e0 = stored(k, &to_x(s));
-        apply_faults(k, f, s, ledger);
+        if !self.coils_healthy {
+            apply_faults(k, f, s, ledger);
+        } else {
+            // What `apply_faults` does without a jam or an open coil.
+            s.jam_theta_m_rad = None;
+        }
         let mut x = to_x(s);
 
         let ratio = dt_s / k.h_max;
@@ -1008,7 +1049,12 @@ impl PreparedPlant {
         };
         let h = dt_s / n as f64;
         let mut acc = [0.0; NP];
-        if let Some(d) = driven(bridges, f) {
+        let d = if self.coils_healthy {
+            driven_healthy(bridges)
+        } else {
+            driven(bridges, f)
+        };
+        if let Some(d) = d {
             // Every coil conducts: no mode to decide, no diode event.
             for _ in 0..n {
                 let (s0, c0) = sin_cos(k.p * x[TH_M]);
@@ -1024,9 +1070,11 @@ impl PreparedPlant {
         if k.jammed {
             x[W_M] = 0.0;
         }
-        for (xi, open) in x.iter_mut().zip(f.open) {
-            if open {
-                *xi = 0.0;
+        if !self.coils_healthy {
+            for (xi, open) in x.iter_mut().zip(f.open) {
+                if open {
+                    *xi = 0.0;
+                }
             }
         }
 

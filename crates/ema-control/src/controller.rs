@@ -16,7 +16,7 @@
 
 use crate::params::ControlParams;
 use crate::pi::limit;
-use crate::transforms::{clarke, inverse_clarke, inverse_park, park, sin_cos, wrap_pi};
+use crate::transforms::{clarke, inverse_clarke, inverse_park, park, wrap_pi};
 
 /// What the CON lane measures at the start of a PWM period.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -177,7 +177,7 @@ impl ControlParams {
         let pp = f64::from(self.pole_pairs);
         let theta_e = pp * m.theta_resolver_rad + self.resolver_offset_rad;
         let omega_e = pp * s.omega_m_meas_rad_s;
-        let (sin_e, cos_e) = sin_cos(theta_e);
+        let (sin_e, cos_e) = theta_e.sin_cos();
         let i = park(clarke(m.i_abc_a), cos_e, sin_e);
         let e = [i_ref[0] - i[0], i_ref[1] - i[1], i_ref[2] - i[2]];
 

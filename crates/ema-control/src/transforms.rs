@@ -83,49 +83,6 @@ pub fn dq0_to_abc(x_dq0: Dq0, theta_e_rad: f64) -> [f64; 3] {
     inverse_clarke(inverse_park(x_dq0, c, s))
 }
 
-/// `(sin x, cos x)` in one call: Cody-Waite reduction by pi/2 and the
-/// minimax kernels of the FreeBSD/musl libm (error below one ulp on
-/// [-pi/4, pi/4]), the same kernel as the plant's. The current loop needs
-/// the sine and cosine of the resolver's electrical angle every sample: the
-/// library computes them in two calls and with a general reduction. For
-/// |x| beyond 1.6e6 rad, and for NaN, it falls back to the library.
-#[inline]
-#[allow(clippy::excessive_precision)] // the coefficients as the reference libm prints them
-pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
-    const INV_PIO2: f64 = core::f64::consts::FRAC_2_PI;
-    // First 33 bits of pi/2 (`n * PIO2_1` exact for |n| < 2^20) and the rest.
-    const PIO2_1: f64 = 1.570_796_326_734_125_6;
-    const PIO2_1T: f64 = 6.077_100_506_506_192_2e-11;
-    const S1: f64 = -1.666_666_666_666_663_2e-1;
-    const S2: f64 = 8.333_333_333_322_49e-3;
-    const S3: f64 = -1.984_126_982_985_795e-4;
-    const S4: f64 = 2.755_731_370_707_006_8e-6;
-    const S5: f64 = -2.505_076_025_340_686_3e-8;
-    const S6: f64 = 1.589_690_995_211_55e-10;
-    const C1: f64 = 4.166_666_666_666_660_2e-2;
-    const C2: f64 = -1.388_888_888_887_411e-3;
-    const C3: f64 = 2.480_158_728_947_673e-5;
-    const C4: f64 = -2.755_731_435_139_066_3e-7;
-    const C5: f64 = 2.087_572_321_298_175e-9;
-    const C6: f64 = -1.135_964_755_778_819_5e-11;
-    // `1.5 * 2^52`: adding and subtracting it rounds to the nearest integer.
-    const TOINT: f64 = 6_755_399_441_055_744.0;
-    if x.is_nan() || x.abs() >= 1.6e6 {
-        return x.sin_cos();
-    }
-    let n = (x * INV_PIO2 + TOINT) - TOINT;
-    let r = (x - n * PIO2_1) - n * PIO2_1T;
-    let z = r * r;
-    let s = r + r * z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
-    let c = 1.0 - 0.5 * z + z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
-    match (n as i64) & 3 {
-        0 => (s, c),
-        1 => (c, -s),
-        2 => (-s, -c),
-        _ => (-c, s),
-    }
-}
-
 /// Wraps an angle into `(-pi, pi]`.
 #[inline]
 pub fn wrap_pi(angle_rad: f64) -> f64 {
@@ -150,25 +107,6 @@ mod tests {
     use super::*;
     use core::f64::consts::TAU;
     use proptest::prelude::*;
-
-    #[test]
-    fn sin_cos_kernel_matches_the_library() {
-        let mut x = -2000.0;
-        while x < 2000.0 {
-            let (s, c) = sin_cos(x);
-            assert!(
-                (s - x.sin()).abs() <= 4e-16 * (1.0 + x.abs() * 1e-3),
-                "sin {x}"
-            );
-            assert!(
-                (c - x.cos()).abs() <= 4e-16 * (1.0 + x.abs() * 1e-3),
-                "cos {x}"
-            );
-            x += 0.001_234_5;
-        }
-        assert!(sin_cos(f64::NAN).0.is_nan());
-        assert_eq!(sin_cos(1e7), 1e7f64.sin_cos());
-    }
 
     #[test]
     fn balanced_set_maps_to_constant_dq() {

@@ -261,8 +261,8 @@ pub fn key_data(cfg: &SimConfig) -> Vec<KeyDatum> {
         ),
         d("nominal supply", format!("{v_nom}"), "V"),
         d(
-            "no-load output speed at nominal supply (target 1.047)",
-            format!("{:.4}", p.no_load_speed_estimate_rad_s(v_nom)),
+            "no-load output speed at nominal supply, closed form at the CON lane's modulation limit (target 1.047)",
+            format!("{:.4}", p.no_load_speed_estimate_rad_s(c.m_max * v_nom)),
             "rad/s",
         ),
         d(

@@ -1248,3 +1248,48 @@ pub fn stored_energy_j(p: &PlantParams, s: &PlantState, f: &PlantFaults) -> f64 
     let k = K::new(p, f, false);
     stored(&k, &to_x(s))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The all-conducting fast path [`rhs_driven`] is the general [`rhs`]
+    /// with every coil in `Mode::Drive`, bit for bit: the fast path must
+    /// never drift from the physics it shortcuts.
+    #[test]
+    fn driven_fast_path_matches_the_general_right_hand_side() {
+        let p = PlantParams::default();
+        let k = K::new(&p, &PlantFaults::default(), false);
+        let duties = [[0.3, -0.7, 0.0], [1.0, -1.0, 0.0], [-0.25, 0.5, 0.99]];
+        let states = [
+            [0.2, -0.1, -0.05, 3.0, 40.0, 0.03, 0.4, 30.0],
+            [-0.8, 0.6, 0.3, -11.0, -75.0, -0.12, -0.9, 45.0],
+            [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 25.0],
+        ];
+        for a in duties {
+            let sw = a.map(|d: f64| if d.abs() < 1.0 { 1.0 } else { 0.0 });
+            let m = [0, 1, 2].map(|ph| Mode::Drive {
+                a: a[ph],
+                sw_ledger: sw[ph],
+                sw_heat: sw[ph],
+            });
+            let d = Driven {
+                a,
+                sw_ledger: sw,
+                sw_heat: sw,
+            };
+            for x in &states {
+                let (s, c) = sin_cos(k.p * x[TH_M]);
+                let sn = phase_sines(s, c);
+                let (dx_g, p_g) = rhs(&k, &m, x, &sn);
+                let (dx_f, p_f) = rhs_driven(&k, &d, x, &sn);
+                assert_eq!(
+                    dx_g.map(f64::to_bits),
+                    dx_f.map(f64::to_bits),
+                    "{a:?} {x:?}"
+                );
+                assert_eq!(p_g.map(f64::to_bits), p_f.map(f64::to_bits), "{a:?} {x:?}");
+            }
+        }
+    }
+}

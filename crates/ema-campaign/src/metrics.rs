@@ -231,12 +231,18 @@ pub struct PatternCheck {
     pub detail: String,
 }
 
+/// "Much faster": the second short coil's latency is at most this fraction
+/// of the second open coil's (the paper: 0.1 s against about 1 s).
+pub const MUCH_FASTER: f64 = 0.5;
+
 /// The paper's pattern, checked on Table 2 rows:
 ///
 /// - normal operation: no false alarm, counter peaks below 40 % of `lat`
 ///   (OLM) and 30 % (ILM);
 /// - FM1 and FM2: the first coil fault detected by neither monitor, the
-///   second by both, the short circuits faster than the open circuits;
+///   second by both, the short circuits much faster than the open circuits
+///   ([`MUCH_FASTER`]: at most half the latency, for each monitor; the
+///   paper's ratio is about ten);
 /// - FM3: detected by the ILM only;
 /// - FM4: detected by both, the ILM no later than the OLM.
 ///
@@ -306,7 +312,7 @@ pub fn pattern_checks(rows: &[Table2Row]) -> Vec<PatternCheck> {
     let faster = Monitor::ALL.iter().all(|&m| {
         matches!(
             (lat(Table2Case::Fm2Second, m), lat(Table2Case::Fm1Second, m)),
-            (Some(short), Some(open)) if short < open
+            (Some(short), Some(open)) if short <= MUCH_FASTER * open
         )
     });
     out.push(PatternCheck {
@@ -634,6 +640,27 @@ mod tests {
         assert_eq!(checks.len(), 6);
         assert!(checks.iter().all(|c| c.passed), "{checks:#?}");
         assert!(rows.iter().all(|r| r.agreement() == Agreement::Agrees));
+    }
+
+    #[test]
+    fn much_faster_means_half_the_latency_or_less() {
+        let contrast = |short: f64| {
+            let rows = rows_with(
+                |c, m| match c {
+                    Table2Case::Fm2Second => Some(short),
+                    Table2Case::Fm1Second => Some(0.25),
+                    _ => c.paper_latency_s(m),
+                },
+                0.0,
+            );
+            pattern_checks(&rows)
+                .into_iter()
+                .find(|c| c.criterion.contains("much faster"))
+                .expect("the contrast criterion")
+                .passed
+        };
+        assert!(contrast(0.125));
+        assert!(!contrast(0.16));
     }
 
     #[test]

@@ -320,8 +320,16 @@ mod tests {
     /// the start-up transient, before the first speed sample, is a
     /// disturbance the pole-cancelling PI rejects at the coil's own rate
     /// `R / L`), then a step of the q demand; returns the currents after it.
-    fn run_current_step(omega_m: f64, i_q_step: f64, n: usize) -> Vec<[f64; 3]> {
-        let p = params();
+    fn run_current_step(
+        omega_m: f64,
+        i_q_step: f64,
+        n: usize,
+        q_axis_priority: bool,
+    ) -> Vec<[f64; 3]> {
+        let p = ControlParams {
+            q_axis_priority,
+            ..params()
+        };
         let mut s = ControlState::default();
         let mut mot = RlMotor {
             r: 2.0,
@@ -362,21 +370,28 @@ mod tests {
         // samples, about 6 time constants of the 500 Hz loop with its delay)
         // for a small step (0.1 A, the regulator stays inside the voltage
         // limit), after 4 ms for a 1 A step (voltage-limited: the 45 mH coil
-        // slews at most m_max V_bus / L = 610 A/s).
-        for (step, settle) in [(0.1, 40), (1.0, 80)] {
-            for omega_m in [0.0, 40.0, -70.0] {
-                let h = run_current_step(omega_m, step, 400);
-                let peak = h.iter().map(|x| x[1]).fold(f64::MIN, f64::max);
-                assert!(peak < step * 1.02, "omega {omega_m}: overshoot to {peak}");
-                for x in &h[settle..] {
-                    assert!(
-                        (x[1] - step).abs() < 0.01 * step,
-                        "omega {omega_m}: q {x:?}"
-                    );
-                }
-                for x in &h {
-                    assert!(x[0].abs() < 0.02 * step, "omega {omega_m}: d {x:?}");
-                    assert!(x[2].abs() < 0.02 * step, "omega {omega_m}: 0 {x:?}");
+        // slews at most m_max V_bus / L = 610 A/s). With d first (the
+        // default) the d current stays within 2 % of the step throughout.
+        // With `q_axis_priority` the voltage limit cuts v_d during the large
+        // step at speed, and the d current drifts (to 25 % of a 1 A step at 40 rad/s)
+        // before it returns within 2 % of the step by the end of the run
+        // (20 ms).
+        for (q_first, d_bound) in [(false, 0.02), (true, 0.3)] {
+            for (step, settle) in [(0.1, 40), (1.0, 80)] {
+                for omega_m in [0.0, 40.0, -70.0] {
+                    let h = run_current_step(omega_m, step, 400, q_first);
+                    let peak = h.iter().map(|x| x[1]).fold(f64::MIN, f64::max);
+                    assert!(peak < step * 1.02, "omega {omega_m}: overshoot to {peak}");
+                    for x in &h[settle..] {
+                        assert!(
+                            (x[1] - step).abs() < 0.01 * step,
+                            "omega {omega_m}: q {x:?}"
+                        );
+                    }
+                    for x in &h {
+                        assert!(x[0].abs() < d_bound * step, "omega {omega_m}: d {x:?}");
+                        assert!(x[2].abs() < 0.02 * step, "omega {omega_m}: 0 {x:?}");
+                    }
                 }
             }
         }

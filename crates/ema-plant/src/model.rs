@@ -1027,12 +1027,62 @@ impl PreparedPlant {
         dt_s: f64,
         ledger: &mut EnergyLedger,
     ) {
+        self.step_impl(s, bridges, dt_s, ledger, true);
+    }
+
+    /// [`PreparedPlant::step`] booking the energy *flows* only (supply,
+    /// losses, load work): `stored_change_j` and `residual_j` are left as
+    /// they are. For a loop that closes its ledger once, from
+    /// [`stored_energy_j`] at both ends of the run and
+    /// [`EnergyLedger::close`], rather than at every call (the stored-energy
+    /// change telescopes, so the closed ledger is the same up to the
+    /// rounding of the sum). Every state and flow is the same, bit for bit.
+    #[inline]
+    pub fn step_flows(
+        &self,
+        s: &mut PlantState,
+        bridges: &[Bridge; 3],
+        dt_s: f64,
+        ledger: &mut EnergyLedger,
+    ) {
+        self.step_impl(s, bridges, dt_s, ledger, false);
+    }
+
+    /// [`PreparedPlant::step_flows`] with the three bridges
+    /// [`Bridge::Averaged`] at `duty_abc` (the averaged fidelity's every
+    /// PWM period): the same result, bit for bit, compiled for that case.
+    pub fn step_averaged_flows(
+        &self,
+        s: &mut PlantState,
+        duty_abc: &[f64; 3],
+        dt_s: f64,
+        ledger: &mut EnergyLedger,
+    ) {
+        let bridges = duty_abc.map(Bridge::Averaged);
+        self.step_impl(s, &bridges, dt_s, ledger, false);
+    }
+
+    /// The step; `book_stored`: bring `stored_change_j` and `residual_j`
+    /// up to date as well.
+    #[inline(always)]
+    fn step_impl(
+        &self,
+        s: &mut PlantState,
+        bridges: &[Bridge; 3],
+        dt_s: f64,
+        ledger: &mut EnergyLedger,
+        book_stored: bool,
+    ) {
         if !(dt_s > 0.0 && dt_s.is_finite()) {
             return;
         }
         let k = &self.k;
         let f = &self.f;
-        let e0 = stored(k, &to_x(s));
+        let e0 = if book_stored {
+            stored(k, &to_x(s))
+        } else {
+            0.0
+        };
         if !self.coils_healthy {
             apply_faults(k, f, s, ledger);
         } else {
@@ -1042,12 +1092,13 @@ impl PreparedPlant {
         let mut x = to_x(s);
 
         let ratio = dt_s / k.h_max;
-        let n = if ratio <= 1.0 + 1e-9 {
-            1
+        let (n, h) = if ratio <= 1.0 + 1e-9 {
+            // `dt_s / 1.0` is `dt_s`: no division.
+            (1, dt_s)
         } else {
-            (ratio - 1e-9).ceil().min(1.0e7) as usize
+            let n = (ratio - 1e-9).ceil().min(1.0e7) as usize;
+            (n, dt_s / n as f64)
         };
-        let h = dt_s / n as f64;
         let mut acc = [0.0; NP];
         let d = if self.coils_healthy {
             driven_healthy(bridges)
@@ -1095,8 +1146,10 @@ impl PreparedPlant {
         ledger.gearbox_j += acc[P_GB];
         ledger.structural_damping_j += acc[P_DAMP];
         ledger.load_work_j += acc[P_LOAD];
-        ledger.stored_change_j += stored(k, &x) - e0;
-        ledger.close();
+        if book_stored {
+            ledger.stored_change_j += stored(k, &x) - e0;
+            ledger.close();
+        }
     }
 
     /// [`outputs`] with the prepared parameters and faults.

@@ -12,6 +12,7 @@ use crate::model::{PlantFaults, PlantState, bridge_isolated};
 /// motor, while the drive's protection isolates that phase's bridge, so the
 /// line and its sensors carry no current. Otherwise the line current is the
 /// coil current (an open coil carries none).
+#[inline]
 pub fn line_currents_a(s: &PlantState, f: &PlantFaults) -> [f64; 3] {
     core::array::from_fn(|k| {
         if bridge_isolated(f, k) {

@@ -92,11 +92,29 @@ fn main() {
                 }
             }
             let e = &r.energy;
+            let mut he = DefaultHasher::new();
+            for x in [
+                e.supply_j,
+                e.source_resistance_j,
+                e.copper_j,
+                e.conduction_j,
+                e.switching_j,
+                e.diode_j,
+                e.friction_j,
+                e.gearbox_j,
+                e.structural_damping_j,
+                e.load_work_j,
+                e.stored_change_j,
+                e.residual_j,
+            ] {
+                he.write_u64(x.to_bits());
+            }
             println!(
-                "{} case{} {:016x} last_lever {:.9e} supply_j {:.12e} resid {:.3e}",
+                "{} case{} {:016x} energy {:016x} last_lever {:.9e} supply_j {:.12e} resid {:.3e}",
                 fid.as_str(),
                 case,
                 h.finish(),
+                he.finish(),
                 t.theta_lever_rad.last().unwrap(),
                 e.supply_j,
                 e.residual_j

@@ -15,7 +15,9 @@
 //! 4. every `t_m` (from `t = 0`), the MON lane samples RVDT2 (and reads the
 //!    SVS conversion of this instant), receives the position demand over the
 //!    cross-lane link, runs both PTMs, and the recorder writes one row;
-//! 5. the plant is integrated over the period: `Averaged`, one plant step
+//! 5. the plant is integrated over the period (booking the energy flows;
+//!    the stored-energy change and the residual are closed once, at the
+//!    end of the run, from the stored energy at both ends): `Averaged`, one plant step
 //!    with each bridge's duty; `Switching`, one plant step between each pair
 //!    of consecutive edges of the three bridges (closed-form edge times,
 //!    see [`crate::pwm`]), with a switching loss booked at each leg
@@ -396,8 +398,12 @@ impl Run {
 
             match cfg.fidelity {
                 Fidelity::Averaged => {
-                    self.prepared
-                        .step(&mut self.plant, &avg, t_pwm, &mut self.ledger);
+                    self.prepared.step_averaged_flows(
+                        &mut self.plant,
+                        &duty_applied,
+                        t_pwm,
+                        &mut self.ledger,
+                    );
                     self.plant_steps += 1;
                 }
                 Fidelity::Switching => {
@@ -436,7 +442,7 @@ impl Run {
                 let bridges =
                     [0, 1, 2].map(|k| bridge_state(&timings[k], mid, t_pwm, t_dead, i[k]));
                 self.prepared
-                    .step(&mut self.plant, &bridges, dt, &mut self.ledger);
+                    .step_flows(&mut self.plant, &bridges, dt, &mut self.ledger);
                 self.plant_steps += 1;
                 t0 = e.t;
             }

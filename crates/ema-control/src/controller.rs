@@ -81,6 +81,7 @@ pub struct ConOutput {
 impl ControlParams {
     /// One CON-lane sample: position loop (eq. 6), speed loop (eq. 5) and
     /// the dq0 current loop (eq. 4 as FOC). Never fails, never allocates.
+    #[inline]
     pub fn step(
         &self,
         s: &mut ControlState,

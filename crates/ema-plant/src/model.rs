@@ -1073,7 +1073,8 @@ impl PreparedPlant {
         ledger: &mut EnergyLedger,
         book_stored: bool,
     ) {
-        if !(dt_s > 0.0 && dt_s.is_finite()) {
+        // `dt_s > 0 && dt_s.is_finite()` as two compares (NaN fails both).
+        if !(dt_s > 0.0 && dt_s < f64::INFINITY) {
             return;
         }
         let k = &self.k;
@@ -1107,11 +1108,19 @@ impl PreparedPlant {
         };
         if let Some(d) = d {
             // Every coil conducts: no mode to decide, no diode event.
-            for _ in 0..n {
+            if n == 1 {
+                // The usual case (one sub-step per PWM period), straight-line.
                 let (s0, c0) = sin_cos(k.p * x[TH_M]);
                 let (x1, e1) = rk_step_driven(k, &d, &x, s0, c0, h);
                 x = x1;
                 add(&mut acc, &e1);
+            } else {
+                for _ in 0..n {
+                    let (s0, c0) = sin_cos(k.p * x[TH_M]);
+                    let (x1, e1) = rk_step_driven(k, &d, &x, s0, c0, h);
+                    x = x1;
+                    add(&mut acc, &e1);
+                }
             }
         } else {
             for _ in 0..n {

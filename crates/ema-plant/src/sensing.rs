@@ -14,6 +14,10 @@ use crate::model::{PlantFaults, PlantState, bridge_isolated};
 /// coil current (an open coil carries none).
 #[inline]
 pub fn line_currents_a(s: &PlantState, f: &PlantFaults) -> [f64; 3] {
+    if f.short == [false; 3] {
+        // No bridge isolated (the usual case): one test for the three lines.
+        return s.i_abc_a;
+    }
     core::array::from_fn(|k| {
         if bridge_isolated(f, k) {
             0.0

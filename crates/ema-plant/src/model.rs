@@ -1051,6 +1051,7 @@ impl PreparedPlant {
     /// [`PreparedPlant::step_flows`] with the three bridges
     /// [`Bridge::Averaged`] at `duty_abc` (the averaged fidelity's every
     /// PWM period): the same result, bit for bit, compiled for that case.
+    #[inline]
     pub fn step_averaged_flows(
         &self,
         s: &mut PlantState,
@@ -1314,6 +1315,76 @@ pub fn stored_energy_j(p: &PlantParams, s: &PlantState, f: &PlantFaults) -> f64 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// [`PreparedPlant::step_flows`] and [`PreparedPlant::step_averaged_flows`]
+    /// are [`PreparedPlant::step`] without the stored-energy bookkeeping:
+    /// the same states and flow terms, bit for bit, over a run with faults
+    /// (open and shorted coils, a weak magnet) and a sub-divided interval;
+    /// the stored-energy change, closed once from both ends, agrees with the
+    /// per-step sum to rounding.
+    #[test]
+    fn flows_only_steps_match_the_full_step() {
+        let p = PlantParams::default();
+        let mut faults = PlantFaults::default();
+        let mut full = PlantState::at_rest(&p, 0.05);
+        let (mut flows, mut avg) = (full, full);
+        let (mut l_full, mut l_flows, mut l_avg) = (
+            EnergyLedger::default(),
+            EnergyLedger::default(),
+            EnergyLedger::default(),
+        );
+        let start = stored_energy_j(&p, &full, &faults);
+        for n in 0..3000u32 {
+            match n {
+                1000 => faults.flux_fraction = 0.7,
+                1500 => faults.open[0] = true,
+                2200 => faults.short[1] = true,
+                _ => {}
+            }
+            let pp = PreparedPlant::new(&p, &faults);
+            let t = f64::from(n) * 5.0e-5;
+            let duty = [0.0, 1.0, 2.0].map(|k: f64| 0.6 * (40.0 * t - k * 2.1).sin());
+            // Every 7th interval is three sub-steps long.
+            let dt = if n % 7 == 0 { 1.4e-4 } else { 5.0e-5 };
+            let bridges = duty.map(Bridge::Averaged);
+            pp.step(&mut full, &bridges, dt, &mut l_full);
+            pp.step_flows(&mut flows, &bridges, dt, &mut l_flows);
+            pp.step_averaged_flows(&mut avg, &duty, dt, &mut l_avg);
+        }
+        for s in [flows, avg] {
+            assert_eq!(format!("{full:?}"), format!("{s:?}"));
+            assert_eq!(full.omega_m_rad_s.to_bits(), s.omega_m_rad_s.to_bits());
+        }
+        assert!(full.omega_m_rad_s.abs() > 1.0, "the motor turned");
+        for mut l in [l_flows, l_avg] {
+            let bits = |l: &EnergyLedger| {
+                [
+                    l.supply_j,
+                    l.source_resistance_j,
+                    l.copper_j,
+                    l.conduction_j,
+                    l.switching_j,
+                    l.diode_j,
+                    l.friction_j,
+                    l.gearbox_j,
+                    l.structural_damping_j,
+                    l.load_work_j,
+                ]
+                .map(f64::to_bits)
+            };
+            assert_eq!(bits(&l_full), bits(&l));
+            assert_eq!(l.stored_change_j, 0.0);
+            l.stored_change_j = stored_energy_j(&p, &flows, &faults) - start;
+            l.close();
+            assert!(
+                (l.stored_change_j - l_full.stored_change_j).abs() <= 1e-12,
+                "{} vs {}",
+                l.stored_change_j,
+                l_full.stored_change_j
+            );
+            assert!((l.residual_j - l_full.residual_j).abs() <= 1e-12);
+        }
+    }
 
     /// The all-conducting fast path [`rhs_driven`] is the general [`rhs`]
     /// with every coil in `Mode::Drive`, bit for bit: the fast path must

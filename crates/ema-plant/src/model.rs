@@ -1027,12 +1027,64 @@ impl PreparedPlant {
         dt_s: f64,
         ledger: &mut EnergyLedger,
     ) {
-        if !(dt_s > 0.0 && dt_s.is_finite()) {
+        self.step_impl(s, bridges, dt_s, ledger, true);
+    }
+
+    /// [`PreparedPlant::step`] booking the energy *flows* only (supply,
+    /// losses, load work): `stored_change_j` and `residual_j` are left as
+    /// they are. For a loop that closes its ledger once, from
+    /// [`stored_energy_j`] at both ends of the run and
+    /// [`EnergyLedger::close`], rather than at every call (the stored-energy
+    /// change telescopes, so the closed ledger is the same up to the
+    /// rounding of the sum). Every state and flow is the same, bit for bit.
+    #[inline]
+    pub fn step_flows(
+        &self,
+        s: &mut PlantState,
+        bridges: &[Bridge; 3],
+        dt_s: f64,
+        ledger: &mut EnergyLedger,
+    ) {
+        self.step_impl(s, bridges, dt_s, ledger, false);
+    }
+
+    /// [`PreparedPlant::step_flows`] with the three bridges
+    /// [`Bridge::Averaged`] at `duty_abc` (the averaged fidelity's every
+    /// PWM period): the same result, bit for bit, compiled for that case.
+    #[inline]
+    pub fn step_averaged_flows(
+        &self,
+        s: &mut PlantState,
+        duty_abc: &[f64; 3],
+        dt_s: f64,
+        ledger: &mut EnergyLedger,
+    ) {
+        let bridges = duty_abc.map(Bridge::Averaged);
+        self.step_impl(s, &bridges, dt_s, ledger, false);
+    }
+
+    /// The step; `book_stored`: bring `stored_change_j` and `residual_j`
+    /// up to date as well.
+    #[inline(always)]
+    fn step_impl(
+        &self,
+        s: &mut PlantState,
+        bridges: &[Bridge; 3],
+        dt_s: f64,
+        ledger: &mut EnergyLedger,
+        book_stored: bool,
+    ) {
+        // `dt_s > 0 && dt_s.is_finite()` as two compares (NaN fails both).
+        if !(dt_s > 0.0 && dt_s < f64::INFINITY) {
             return;
         }
         let k = &self.k;
         let f = &self.f;
-        let e0 = stored(k, &to_x(s));
+        let e0 = if book_stored {
+            stored(k, &to_x(s))
+        } else {
+            0.0
+        };
         if !self.coils_healthy {
             apply_faults(k, f, s, ledger);
         } else {
@@ -1042,12 +1094,13 @@ impl PreparedPlant {
         let mut x = to_x(s);
 
         let ratio = dt_s / k.h_max;
-        let n = if ratio <= 1.0 + 1e-9 {
-            1
+        let (n, h) = if ratio <= 1.0 + 1e-9 {
+            // `dt_s / 1.0` is `dt_s`: no division.
+            (1, dt_s)
         } else {
-            (ratio - 1e-9).ceil().min(1.0e7) as usize
+            let n = (ratio - 1e-9).ceil().min(1.0e7) as usize;
+            (n, dt_s / n as f64)
         };
-        let h = dt_s / n as f64;
         let mut acc = [0.0; NP];
         let d = if self.coils_healthy {
             driven_healthy(bridges)
@@ -1056,11 +1109,19 @@ impl PreparedPlant {
         };
         if let Some(d) = d {
             // Every coil conducts: no mode to decide, no diode event.
-            for _ in 0..n {
+            if n == 1 {
+                // The usual case (one sub-step per PWM period), straight-line.
                 let (s0, c0) = sin_cos(k.p * x[TH_M]);
                 let (x1, e1) = rk_step_driven(k, &d, &x, s0, c0, h);
                 x = x1;
                 add(&mut acc, &e1);
+            } else {
+                for _ in 0..n {
+                    let (s0, c0) = sin_cos(k.p * x[TH_M]);
+                    let (x1, e1) = rk_step_driven(k, &d, &x, s0, c0, h);
+                    x = x1;
+                    add(&mut acc, &e1);
+                }
             }
         } else {
             for _ in 0..n {
@@ -1095,8 +1156,10 @@ impl PreparedPlant {
         ledger.gearbox_j += acc[P_GB];
         ledger.structural_damping_j += acc[P_DAMP];
         ledger.load_work_j += acc[P_LOAD];
-        ledger.stored_change_j += stored(k, &x) - e0;
-        ledger.close();
+        if book_stored {
+            ledger.stored_change_j += stored(k, &x) - e0;
+            ledger.close();
+        }
     }
 
     /// [`outputs`] with the prepared parameters and faults.
@@ -1252,6 +1315,76 @@ pub fn stored_energy_j(p: &PlantParams, s: &PlantState, f: &PlantFaults) -> f64 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// [`PreparedPlant::step_flows`] and [`PreparedPlant::step_averaged_flows`]
+    /// are [`PreparedPlant::step`] without the stored-energy bookkeeping:
+    /// the same states and flow terms, bit for bit, over a run with faults
+    /// (open and shorted coils, a weak magnet) and a sub-divided interval;
+    /// the stored-energy change, closed once from both ends, agrees with the
+    /// per-step sum to rounding.
+    #[test]
+    fn flows_only_steps_match_the_full_step() {
+        let p = PlantParams::default();
+        let mut faults = PlantFaults::default();
+        let mut full = PlantState::at_rest(&p, 0.05);
+        let (mut flows, mut avg) = (full, full);
+        let (mut l_full, mut l_flows, mut l_avg) = (
+            EnergyLedger::default(),
+            EnergyLedger::default(),
+            EnergyLedger::default(),
+        );
+        let start = stored_energy_j(&p, &full, &faults);
+        for n in 0..3000u32 {
+            match n {
+                1000 => faults.flux_fraction = 0.7,
+                1500 => faults.open[0] = true,
+                2200 => faults.short[1] = true,
+                _ => {}
+            }
+            let pp = PreparedPlant::new(&p, &faults);
+            let t = f64::from(n) * 5.0e-5;
+            let duty = [0.0, 1.0, 2.0].map(|k: f64| 0.6 * (40.0 * t - k * 2.1).sin());
+            // Every 7th interval is three sub-steps long.
+            let dt = if n % 7 == 0 { 1.4e-4 } else { 5.0e-5 };
+            let bridges = duty.map(Bridge::Averaged);
+            pp.step(&mut full, &bridges, dt, &mut l_full);
+            pp.step_flows(&mut flows, &bridges, dt, &mut l_flows);
+            pp.step_averaged_flows(&mut avg, &duty, dt, &mut l_avg);
+        }
+        for s in [flows, avg] {
+            assert_eq!(format!("{full:?}"), format!("{s:?}"));
+            assert_eq!(full.omega_m_rad_s.to_bits(), s.omega_m_rad_s.to_bits());
+        }
+        assert!(full.omega_m_rad_s.abs() > 1.0, "the motor turned");
+        for mut l in [l_flows, l_avg] {
+            let bits = |l: &EnergyLedger| {
+                [
+                    l.supply_j,
+                    l.source_resistance_j,
+                    l.copper_j,
+                    l.conduction_j,
+                    l.switching_j,
+                    l.diode_j,
+                    l.friction_j,
+                    l.gearbox_j,
+                    l.structural_damping_j,
+                    l.load_work_j,
+                ]
+                .map(f64::to_bits)
+            };
+            assert_eq!(bits(&l_full), bits(&l));
+            assert_eq!(l.stored_change_j, 0.0);
+            l.stored_change_j = stored_energy_j(&p, &flows, &faults) - start;
+            l.close();
+            assert!(
+                (l.stored_change_j - l_full.stored_change_j).abs() <= 1e-12,
+                "{} vs {}",
+                l.stored_change_j,
+                l_full.stored_change_j
+            );
+            assert!((l.residual_j - l_full.residual_j).abs() <= 1e-12);
+        }
+    }
 
     /// The all-conducting fast path [`rhs_driven`] is the general [`rhs`]
     /// with every coil in `Mode::Drive`, bit for bit: the fast path must

@@ -12,7 +12,12 @@ use crate::model::{PlantFaults, PlantState, bridge_isolated};
 /// motor, while the drive's protection isolates that phase's bridge, so the
 /// line and its sensors carry no current. Otherwise the line current is the
 /// coil current (an open coil carries none).
+#[inline]
 pub fn line_currents_a(s: &PlantState, f: &PlantFaults) -> [f64; 3] {
+    if f.short == [false; 3] {
+        // No bridge isolated (the usual case): one test for the three lines.
+        return s.i_abc_a;
+    }
     core::array::from_fn(|k| {
         if bridge_isolated(f, k) {
             0.0

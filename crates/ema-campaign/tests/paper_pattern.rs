@@ -13,10 +13,13 @@ use ema_campaign::profile::trainer;
 use ema_sim::{Fidelity, SimConfig, simulate};
 
 fn rows_of(case: Case, fidelity: Fidelity) -> Vec<Table2Row> {
-    let cfg = SimConfig::reference(fidelity, 0);
+    rows_with(&SimConfig::reference(fidelity, 0), case)
+}
+
+fn rows_with(cfg: &SimConfig, case: Case) -> Vec<Table2Row> {
     let profile = trainer();
     let faults = case.schedule();
-    let r = simulate(&cfg, &profile, &faults, profile.duration_s(), &mut |_| {})
+    let r = simulate(cfg, &profile, &faults, profile.duration_s(), &mut |_| {})
         .expect("the reference campaign runs");
     table2_rows(case, &r.timeseries, &faults, &profile, cfg.monitor.lat)
 }
@@ -100,4 +103,39 @@ fn fm3_in_switching_fidelity_is_seen_by_the_ilm_only() {
     let l = ilm.latency_s.expect("the ILM detects FM3");
     assert!((0.205..=0.82).contains(&l), "FM3 ILM latency {l}");
     assert!(ilm.max_count_ratio < 0.3 && olm.max_count_ratio < 0.4);
+}
+
+/// The variant shipped as `examples/speed-loop-integral.toml` (an integral
+/// term in the speed loop, zero at 10 rad/s), as `docs/campaign.md`
+/// reports it: the other half of the paper's pattern. The first short coil
+/// goes unseen and both monitors see the second and FM4; the ILM no longer
+/// sees the magnet fault.
+#[test]
+fn the_speed_loop_integral_variant_trades_fm3_for_fm2_and_fm4() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../examples/speed-loop-integral.toml");
+    let cfg = ema_campaign::setup::load_config(&path, Fidelity::Averaged, 0)
+        .expect("the shipped example configuration loads");
+    assert!(cfg.control.k_w_i > 0.0);
+    let rows: Vec<Table2Row> = Case::ALL
+        .into_iter()
+        .flat_map(|c| rows_with(&cfg, c))
+        .collect();
+    let checks = pattern_checks(&rows);
+    for c in &checks {
+        println!(
+            "{} {}: {}",
+            if c.passed { "met" } else { "NOT met" },
+            c.criterion,
+            c.detail
+        );
+    }
+    let met = |needle: &str| {
+        checks
+            .iter()
+            .any(|c| c.criterion.contains(needle) && c.passed)
+    };
+    assert!(met("normal operation") && met("FM1") && met("FM2") && met("FM4"));
+    assert!(!met("FM3") && !met("much faster"));
+    assert!(!row(&rows, Table2Case::Fm3, Monitor::Ilm).detected);
 }

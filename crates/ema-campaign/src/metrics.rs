@@ -181,6 +181,11 @@ pub struct Table2Row {
     /// Largest counter value divided by `lat` before the case's first
     /// fault (over the whole run in normal operation).
     pub max_count_ratio: f64,
+    /// The flag had already risen before the row's window opened (a `_2nd`
+    /// row after a detection of the first fault): it stays raised (latched),
+    /// so it cannot rise again and the row is not detected. Not a column of
+    /// `table2.csv`; the terminal and the report show "latched".
+    pub latched_before: bool,
 }
 
 /// How a row compares with the paper.
@@ -441,6 +446,7 @@ pub fn table2_rows(
                 latency_from_injection_s: flag_time_s.map(|t| t - from_s),
                 paper_latency_s: which.paper_latency_s(monitor),
                 max_count_ratio: max_count_ratio(&ts.time_s, monitor.counts(ts), lat, before),
+                latched_before: first_flag.is_some_and(|t| t < from_s - SAME_INSTANT_S),
             });
         }
     }
@@ -628,6 +634,7 @@ mod tests {
                     latency_from_injection_s: lat(c, m),
                     paper_latency_s: c.paper_latency_s(m),
                     max_count_ratio: ratio,
+                    latched_before: false,
                 })
             })
             .collect()

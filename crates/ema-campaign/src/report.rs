@@ -95,9 +95,12 @@ fn find(rows: &[Table2Row], case: Table2Case, monitor: Monitor) -> Option<&Table
     rows.iter().find(|r| r.case == case && r.monitor == monitor)
 }
 
-fn latency_text(detected: bool, latency_s: Option<f64>) -> String {
-    match (detected, latency_s) {
+/// Our cell for a row: the latency, "n.d.", or "latched" when the flag
+/// had already risen (at the first fault) and so cannot rise in this row.
+fn latency_text(r: &Table2Row) -> String {
+    match (r.detected, r.latency_s) {
         (true, Some(l)) => format!("{l:.2} s"),
+        _ if r.latched_before => "latched".to_string(),
         _ => "n.d.".to_string(),
     }
 }
@@ -126,6 +129,7 @@ pub fn table2_terminal(rows: &[Table2Row]) -> String {
     }
     s.push('\n');
     let mut any_flag = false;
+    let mut any_latched = false;
     for m in Monitor::ALL {
         let _ = write!(s, "{:5}", m.label());
         for &c in cases {
@@ -137,11 +141,8 @@ pub fn table2_terminal(rows: &[Table2Row]) -> String {
                         any_flag = true;
                         "*"
                     };
-                    format!(
-                        "{}{flag} ({})",
-                        latency_text(r.detected, r.latency_s),
-                        paper_text(r)
-                    )
+                    any_latched |= r.latched_before;
+                    format!("{}{flag} ({})", latency_text(r), paper_text(r))
                 }
                 None => "-".to_string(),
             };
@@ -180,6 +181,12 @@ pub fn table2_terminal(rows: &[Table2Row]) -> String {
         let _ = writeln!(
             s,
             "* differs from the paper: detected/not detected, or latency outside a factor of two"
+        );
+    }
+    if any_latched {
+        let _ = writeln!(
+            s,
+            "latched: the flag rose at the first fault and stays raised (fail-safe), so it cannot rise again"
         );
     }
     let checks = pattern_checks(rows);
@@ -321,6 +328,7 @@ campaign wall time {:.2} s.</p>",
         h,
         "<h2>Table 2: fault detection latency</h2><p>Latency from the start of the manoeuvre next to the \
 fault injection, as the paper measures it (in brackets: from the injection itself). n.d.: not detected. \
+latched: the flag rose at the first fault and stays raised (the fail-safe mode), so it cannot rise again. \
 Cells in red differ from the paper's: a detection where the paper has none or the reverse, or a latency \
 outside a factor of two of the paper's.</p>"
     );
@@ -346,7 +354,7 @@ outside a factor of two of the paper's.</p>"
                     };
                     let ours = match (row.detected, row.latency_s, row.latency_from_injection_s) {
                         (true, Some(l), Some(li)) => format!("{l:.2} s ({li:.2} s)"),
-                        _ => "n.d.".to_string(),
+                        _ => latency_text(row),
                     };
                     let _ = write!(
                         h,
@@ -493,6 +501,7 @@ mod tests {
             latency_from_injection_s: latency,
             paper_latency_s: case.paper_latency_s(monitor),
             max_count_ratio: ratio,
+            latched_before: false,
         }
     }
 
@@ -561,6 +570,39 @@ mod tests {
         bad.retain(|r| r.case != Table2Case::Fm3);
         let t = table2_terminal(&bad);
         assert!(t.contains("the paper's pattern: 5 of 6 criteria met\n  not met: FM3: detected by the ILM only (OLM missing, ILM missing)"), "{t}");
+    }
+
+    #[test]
+    fn a_flag_latched_at_the_first_fault_shows_as_latched() {
+        let mut rs = rows();
+        for r in rs.iter_mut() {
+            if r.monitor == Monitor::Ilm {
+                match r.case {
+                    Table2Case::Fm2First => {
+                        r.detected = true;
+                        r.latency_s = Some(0.16);
+                    }
+                    Table2Case::Fm2Second => {
+                        r.detected = false;
+                        r.latency_s = None;
+                        r.latched_before = true;
+                    }
+                    _ => {}
+                }
+            }
+        }
+        let t = table2_terminal(&rs);
+        let ilm = t.lines().find(|l| l.starts_with("ILM")).expect("ILM row");
+        assert!(
+            ilm.contains("0.16 s* (n.d.)") && ilm.contains("latched* (0.1 s)"),
+            "{ilm}"
+        );
+        assert!(
+            t.contains("\nlatched: the flag rose at the first fault"),
+            "{t}"
+        );
+        // Without a latched row there is no legend line for it.
+        assert!(!table2_terminal(&rows()).contains("latched"));
     }
 
     #[test]

@@ -76,6 +76,10 @@ fn the_campaign_reproduces_normal_operation_fm1_and_fm3_and_documents_fm2_and_fm
     // ILM (the paper: n.d.); the OLM, with twice the threshold, misses it.
     assert!(row(&rows, Table2Case::Fm2First, Monitor::Ilm).detected);
     assert!(!row(&rows, Table2Case::Fm2First, Monitor::Olm).detected);
+    // So the ILM's flag is latched through the second short.
+    let second = row(&rows, Table2Case::Fm2Second, Monitor::Ilm);
+    assert!(second.latched_before && !second.detected);
+    assert!(!row(&rows, Table2Case::Fm2Second, Monitor::Olm).latched_before);
     // Documented deviation: the second coil faults are caught within 0.2 s of
     // the manoeuvre start for opens and shorts alike (the paper: ~1 s for the
     // opens).

@@ -265,6 +265,7 @@ pub fn pattern_checks(rows: &[Table2Row]) -> Vec<PatternCheck> {
         None => "missing".to_string(),
         Some(r) => match r.latency_s {
             Some(l) if r.detected => format!("{l:.2} s"),
+            _ if r.latched_before => "latched".to_string(),
             _ => "n.d.".to_string(),
         },
     };

@@ -1,7 +1,8 @@
 //! The paper's test campaign on the default actuator: which parts of the
 //! pattern of Table 2 the project reproduces, and the deviations it
 //! documents (README, `docs/campaign.md`). Averaged fidelity for the five
-//! cases, plus FM3 in switching fidelity, so the suite stays fast.
+//! cases, plus FM3 in switching fidelity, so the suite stays fast; and the
+//! shipped speed-loop-integral variant, averaged.
 //!
 //! The deviations are pinned too: if a change to the model turns one of them
 //! into agreement (or breaks an agreement), this test says so, and the
@@ -24,11 +25,39 @@ fn rows_with(cfg: &SimConfig, case: Case) -> Vec<Table2Row> {
     table2_rows(case, &r.timeseries, &faults, &profile, cfg.monitor.lat)
 }
 
-fn campaign() -> Vec<Table2Row> {
+/// The five cases on `cfg`.
+fn campaign_with(cfg: &SimConfig) -> Vec<Table2Row> {
     Case::ALL
         .into_iter()
-        .flat_map(|c| rows_of(c, Fidelity::Averaged))
+        .flat_map(|c| rows_with(cfg, c))
         .collect()
+}
+
+/// The reference campaign in averaged fidelity.
+fn campaign() -> Vec<Table2Row> {
+    campaign_with(&SimConfig::reference(Fidelity::Averaged, 0))
+}
+
+/// Prints the pattern checks of `rows` and returns whether the criterion
+/// whose text contains a needle passed (a needle that names no criterion
+/// panics).
+fn pattern_of(rows: &[Table2Row]) -> impl Fn(&str) -> bool {
+    let checks = pattern_checks(rows);
+    for c in &checks {
+        println!(
+            "{} {}: {}",
+            if c.passed { "met" } else { "NOT met" },
+            c.criterion,
+            c.detail
+        );
+    }
+    move |needle: &str| {
+        checks
+            .iter()
+            .find(|c| c.criterion.contains(needle))
+            .unwrap_or_else(|| panic!("no criterion about {needle}"))
+            .passed
+    }
 }
 
 fn row(rows: &[Table2Row], case: Table2Case, monitor: Monitor) -> Table2Row {
@@ -41,22 +70,7 @@ fn row(rows: &[Table2Row], case: Table2Case, monitor: Monitor) -> Table2Row {
 #[test]
 fn the_campaign_reproduces_normal_operation_fm1_and_fm3_and_documents_fm2_and_fm4() {
     let rows = campaign();
-    let checks = pattern_checks(&rows);
-    for c in &checks {
-        println!(
-            "{} {}: {}",
-            if c.passed { "met" } else { "NOT met" },
-            c.criterion,
-            c.detail
-        );
-    }
-    let met = |needle: &str| {
-        checks
-            .iter()
-            .find(|c| c.criterion.contains(needle))
-            .unwrap_or_else(|| panic!("no criterion about {needle}"))
-            .passed
-    };
+    let met = pattern_of(&rows);
 
     // Reproduced: no false alarm, counter peaks below 40 % / 30 % of lat.
     assert!(met("normal operation"));
@@ -121,24 +135,8 @@ fn the_speed_loop_integral_variant_trades_fm3_for_fm2_and_fm4() {
     let cfg = ema_campaign::setup::load_config(&path, Fidelity::Averaged, 0)
         .expect("the shipped example configuration loads");
     assert!(cfg.control.k_w_i > 0.0);
-    let rows: Vec<Table2Row> = Case::ALL
-        .into_iter()
-        .flat_map(|c| rows_with(&cfg, c))
-        .collect();
-    let checks = pattern_checks(&rows);
-    for c in &checks {
-        println!(
-            "{} {}: {}",
-            if c.passed { "met" } else { "NOT met" },
-            c.criterion,
-            c.detail
-        );
-    }
-    let met = |needle: &str| {
-        checks
-            .iter()
-            .any(|c| c.criterion.contains(needle) && c.passed)
-    };
+    let rows = campaign_with(&cfg);
+    let met = pattern_of(&rows);
     assert!(met("normal operation") && met("FM1") && met("FM2") && met("FM4"));
     assert!(!met("FM3") && !met("much faster"));
     assert!(!row(&rows, Table2Case::Fm3, Monitor::Ilm).detected);

@@ -208,6 +208,17 @@ impl Table2Row {
         self.paper_latency_s.is_some()
     }
 
+    /// Our result as the terminal and the report show it: the latency
+    /// (`0.16 s`), `latched` when the flag had already risen before the
+    /// row's window (so it cannot rise in it), otherwise `n.d.`.
+    pub fn latency_text(&self) -> String {
+        match self.latency_s {
+            Some(l) if self.detected => format!("{l:.2} s"),
+            _ if self.latched_before => "latched".to_string(),
+            _ => "n.d.".to_string(),
+        }
+    }
+
     /// How this row compares with the paper's.
     pub fn agreement(&self) -> Agreement {
         match (self.latency_s, self.paper_latency_s) {
@@ -263,11 +274,7 @@ pub fn pattern_checks(rows: &[Table2Row]) -> Vec<PatternCheck> {
     };
     let show = |c: Table2Case, m: Monitor| match get(c, m) {
         None => "missing".to_string(),
-        Some(r) => match r.latency_s {
-            Some(l) if r.detected => format!("{l:.2} s"),
-            _ if r.latched_before => "latched".to_string(),
-            _ => "n.d.".to_string(),
-        },
+        Some(r) => r.latency_text(),
     };
     let mut out = Vec::new();
 

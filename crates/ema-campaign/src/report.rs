@@ -95,16 +95,6 @@ fn find(rows: &[Table2Row], case: Table2Case, monitor: Monitor) -> Option<&Table
     rows.iter().find(|r| r.case == case && r.monitor == monitor)
 }
 
-/// Our cell for a row: the latency, "n.d.", or "latched" when the flag
-/// had already risen (at the first fault) and so cannot rise in this row.
-fn latency_text(r: &Table2Row) -> String {
-    match (r.detected, r.latency_s) {
-        (true, Some(l)) => format!("{l:.2} s"),
-        _ if r.latched_before => "latched".to_string(),
-        _ => "n.d.".to_string(),
-    }
-}
-
 /// The paper's cell for a row.
 fn paper_text(r: &Table2Row) -> String {
     r.paper_latency_s
@@ -142,7 +132,7 @@ pub fn table2_terminal(rows: &[Table2Row]) -> String {
                         "*"
                     };
                     any_latched |= r.latched_before;
-                    format!("{}{flag} ({})", latency_text(r), paper_text(r))
+                    format!("{}{flag} ({})", r.latency_text(), paper_text(r))
                 }
                 None => "-".to_string(),
             };
@@ -354,7 +344,7 @@ outside a factor of two of the paper's.</p>"
                     };
                     let ours = match (row.detected, row.latency_s, row.latency_from_injection_s) {
                         (true, Some(l), Some(li)) => format!("{l:.2} s ({li:.2} s)"),
-                        _ => latency_text(row),
+                        _ => row.latency_text(),
                     };
                     let _ = write!(
                         h,

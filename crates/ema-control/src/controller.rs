@@ -168,6 +168,7 @@ impl ControlParams {
     /// angle, PI regulators on d, q and zero sequence with back-EMF and
     /// cross-coupling feed-forward, voltage limit, inverse transforms on the
     /// advanced angle, duties.
+    #[inline(always)]
     fn current_loop(
         &self,
         s: &mut ControlState,
@@ -178,7 +179,7 @@ impl ControlParams {
         let pp = f64::from(self.pole_pairs);
         let theta_e = pp * m.theta_resolver_rad + self.resolver_offset_rad;
         let omega_e = pp * s.omega_m_meas_rad_s;
-        let (sin_e, cos_e) = theta_e.sin_cos();
+        let (sin_e, cos_e) = ema_num::sin_cos(theta_e);
         let i = park(clarke(m.i_abc_a), cos_e, sin_e);
         let e = [i_ref[0] - i[0], i_ref[1] - i[1], i_ref[2] - i[2]];
 
@@ -241,7 +242,7 @@ impl ControlParams {
             let cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0));
             (sin_e * cd + cos_e * sd, cos_e * cd - sin_e * sd)
         } else {
-            (theta_e + delta).sin_cos()
+            ema_num::sin_cos(theta_e + delta)
         };
         let v_abc = inverse_clarke(inverse_park(v_sat, cos_a, sin_a));
         let inv_v_bus = 1.0 / v_bus;

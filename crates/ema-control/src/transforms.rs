@@ -72,14 +72,14 @@ pub fn inverse_park(x_dq0: Dq0, cos_theta_e: f64, sin_theta_e: f64) -> AlphaBeta
 /// Phase quantities to the rotor frame at electrical angle `theta_e_rad`.
 #[inline]
 pub fn abc_to_dq0(x_abc: [f64; 3], theta_e_rad: f64) -> Dq0 {
-    let (s, c) = theta_e_rad.sin_cos();
+    let (s, c) = ema_num::sin_cos(theta_e_rad);
     park(clarke(x_abc), c, s)
 }
 
 /// Rotor-frame quantities to the phases at electrical angle `theta_e_rad`.
 #[inline]
 pub fn dq0_to_abc(x_dq0: Dq0, theta_e_rad: f64) -> [f64; 3] {
-    let (s, c) = theta_e_rad.sin_cos();
+    let (s, c) = ema_num::sin_cos(theta_e_rad);
     inverse_clarke(inverse_park(x_dq0, c, s))
 }
 

@@ -18,7 +18,6 @@ mod model;
 mod params;
 mod sensing;
 mod sensors;
-mod trig;
 
 pub use config::{ConfigError, PlantConfig};
 pub use energy::EnergyLedger;
@@ -35,4 +34,3 @@ pub use params::{
 };
 pub use sensing::line_currents_a;
 pub use sensors::{SensorConfig, SensorParams, SensorsConfig, SensorsParams};
-pub use trig::sin_cos;

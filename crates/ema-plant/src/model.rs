@@ -41,7 +41,7 @@
 
 use crate::energy::EnergyLedger;
 use crate::params::{PlantParams, Scheme, smooth_sign};
-use crate::trig::sin_cos;
+use ema_num::sin_cos;
 
 /// `sqrt(3) / 2 = sin(2 pi / 3)`.
 const SQRT3_2: f64 = 0.866_025_403_784_438_6;

@@ -44,7 +44,7 @@ impl SensorParams {
         let r = self.range;
         let limited = if self.wrap {
             let span = 2.0 * r;
-            raw - span * crate::trig::floor((raw + r) / span)
+            raw - span * ema_num::floor((raw + r) / span)
         } else {
             // Not clamp: never panics, whatever the fields hold; the same
             // result as `raw.max(-r).min(r)` (a NaN reads `-r`), with two
@@ -59,7 +59,7 @@ impl SensorParams {
             }
         };
         if self.quantum > 0.0 {
-            crate::trig::round(limited / self.quantum) * self.quantum
+            ema_num::round(limited / self.quantum) * self.quantum
         } else {
             limited
         }

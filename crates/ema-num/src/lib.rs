@@ -1,13 +1,22 @@
-//! `sin` and `cos` of one angle in one call, without the library's two
-//! separate calls: Cody-Waite reduction by pi/2 and the minimax kernels of
-//! the FreeBSD/musl libm (error below one ulp on [-pi/4, pi/4]). Pure Rust,
-//! so the result is the same on every platform (bitwise determinism does
-//! not hang on the system libm).
+//! Deterministic elementary functions for the simulation's hot loops,
+//! shared by the CON lane (`ema-control`) and the plant (`ema-plant`).
 //!
-//! Also `round` and `floor` with the library's exact results, inline: on
-//! the baseline x86-64 target (no SSE4.1 `roundsd`) the library versions
-//! are function calls, and the sensors and the angle reduction use them at
-//! every PWM period.
+//! - [`sin_cos`]: `sin` and `cos` of one angle in one call, without the
+//!   library's two separate calls: Cody-Waite reduction by pi/2 and the
+//!   minimax kernels of the FreeBSD/musl libm (error below one ulp on
+//!   [-pi/4, pi/4]).
+//! - [`round`] and [`floor`]: the library's exact results, inline (on the
+//!   baseline x86-64 target, without SSE4.1 `roundsd`, the library versions
+//!   are function calls, and the sensors use them at every PWM period).
+//!
+//! Why a crate of its own: the system libm is not one function. glibc picks
+//! its `sin`/`cos` at load time by the CPU's features (an FMA and a non-FMA
+//! build), and other platforms ship other code, so a controller calling
+//! `f64::sin_cos` could differ in the last bit from one machine to the next,
+//! and a closed loop amplifies a last bit into a different run. These are
+//! pure Rust and inline: the same bits on every platform, and no library
+//! call per PWM period on either side of the loop. The CON lane and the plant
+//! use the same kernels, but neither depends on the other.
 
 // The kernel coefficients are quoted as the reference libm prints them.
 #![allow(clippy::excessive_precision)]
@@ -40,8 +49,6 @@ const TOINT: f64 = 6_755_399_441_055_744.0;
 /// `(sin x, cos x)`. For |x| beyond 1.6e6 rad (where the two-part reduction
 /// loses accuracy) it falls back to the library.
 ///
-/// Public as `ema_plant::sin_cos` for the CON lane's transforms: the same
-/// kernel on both sides of the loop, and no library call per PWM period.
 #[inline]
 pub fn sin_cos(x: f64) -> (f64, f64) {
     if x.is_nan() || x.abs() >= 1.6e6 {
@@ -70,7 +77,7 @@ const TWO_51: f64 = 2_251_799_813_685_248.0;
 /// fraction of a quantised reading is random: a branch on it would be
 /// mispredicted half the time).
 #[inline]
-pub(crate) fn round(x: f64) -> f64 {
+pub fn round(x: f64) -> f64 {
     // One compare, false for NaN as well.
     let in_range = x.abs() < TWO_51;
     if !in_range {
@@ -90,7 +97,7 @@ pub(crate) fn round(x: f64) -> f64 {
 /// `x.floor()`, bit for bit, without a library call and without a
 /// data-dependent branch.
 #[inline]
-pub(crate) fn floor(x: f64) -> f64 {
+pub fn floor(x: f64) -> f64 {
     // One compare, false for NaN as well.
     let in_range = x.abs() < TWO_51;
     if !in_range {

@@ -3,10 +3,11 @@
 //!
 //! The order of the files is part of the contract: each case's data is
 //! written (atomically) as soon as the case finishes; only once every case
-//! has finished come `table1.csv`, the figures, `table2.csv` (last but one)
-//! and `report.html` (last). Stale `table2.csv` and `report.html` of an
-//! earlier run are removed before any simulation starts, so a run
-//! interrupted half way leaves no `table2.csv` that looks complete.
+//! has finished come `table1.csv`, the figures, `table2.md`, `table2.csv`
+//! (last but one) and `report.html` (last). Stale `table2.csv`, `table2.md`
+//! and `report.html` of an earlier run are removed before any simulation
+//! starts, so a run interrupted half way leaves no `table2.csv` that looks
+//! complete.
 
 use std::error::Error;
 use std::path::{Path, PathBuf};
@@ -83,7 +84,7 @@ pub struct OutLayout {
 impl OutLayout {
     /// Creates the output directory and its `data/<case>/` and `figures/`
     /// directories, checks that each is writable, and removes a stale
-    /// `table2.csv` and `report.html`. Call it before any simulation, so an
+    /// `table2.csv`, `table2.md` and `report.html`. Call it before any simulation, so an
     /// unwritable directory is reported first.
     pub fn prepare(root: &Path) -> Result<Self, CampaignError> {
         let layout = OutLayout {
@@ -94,7 +95,11 @@ impl OutLayout {
         for case in Case::ALL {
             ensure_writable_dir(&layout.case_dir(case))?;
         }
-        for stale in [layout.table2_path(), layout.report_path()] {
+        for stale in [
+            layout.table2_path(),
+            layout.table2_md_path(),
+            layout.report_path(),
+        ] {
             match std::fs::remove_file(&stale) {
                 Ok(()) => {}
                 Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
@@ -128,6 +133,11 @@ impl OutLayout {
     /// `table2.csv`.
     pub fn table2_path(&self) -> PathBuf {
         self.root.join("table2.csv")
+    }
+
+    /// `table2.md`: Table 2 as a Markdown table.
+    pub fn table2_md_path(&self) -> PathBuf {
+        self.root.join("table2.md")
     }
 
     /// `report.html`.
@@ -269,6 +279,7 @@ where
         .collect();
     let figures: Vec<ReportFigure> = figures.into_iter().collect::<Result<_, _>>()?;
 
+    write_text(&layout.table2_md_path(), &report::table2_markdown(&rows))?;
     write_text(&layout.table2_path(), &report::table2_csv(&rows))?;
     let wall_s = start.elapsed().as_secs_f64();
     let html = report::report_html(&Report {
@@ -393,8 +404,10 @@ mod tests {
         // A stale table2.csv from an earlier run must not survive.
         std::fs::create_dir_all(&root).unwrap();
         std::fs::write(root.join("table2.csv"), "stale").unwrap();
+        std::fs::write(root.join("table2.md"), "stale").unwrap();
         let layout = OutLayout::prepare(&root).unwrap();
         assert!(!root.join("table2.csv").exists());
+        assert!(!root.join("table2.md").exists());
         let seen = Mutex::new(Vec::new());
         let outcome = run_campaign(
             &info(),
@@ -427,12 +440,23 @@ mod tests {
             "{t2}"
         );
         assert!(t2.contains("fm3,olm,false,,,,0.075"));
+        let md = std::fs::read_to_string(layout.table2_md_path()).unwrap();
+        let md_lines: Vec<&str> = md.lines().collect();
+        assert_eq!(md_lines.len(), 4, "{md}");
+        assert_eq!(
+            md_lines[0],
+            "| monitor | FM1 1st | FM1 2nd | FM2 1st | FM2 2nd | FM3 | FM4 |"
+        );
+        assert!(md_lines[2].starts_with("| OLM | "), "{md}");
+        assert!(md_lines[3].starts_with("| ILM | "), "{md}");
+        assert!(md_lines[2].contains("| 1.00 s (1.04 s) |"), "{md}");
         assert!(root.join("table1.csv").is_file());
         assert_eq!(std::fs::read_dir(layout.figures_dir()).unwrap().count(), 9);
         let mtime = |p: PathBuf| std::fs::metadata(p).unwrap().modified().unwrap();
         let report = mtime(layout.report_path());
         let table2 = mtime(layout.table2_path());
         assert!(report >= table2);
+        assert!(mtime(layout.table2_md_path()) <= table2);
         for spec in FigureSpec::all() {
             assert!(mtime(layout.figures_dir().join(spec.file_name())) <= table2);
         }

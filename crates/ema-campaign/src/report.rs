@@ -1,6 +1,6 @@
-//! The campaign's tables and report: `table1.csv`, `table2.csv`, Table 2 in
-//! the paper's layout for the terminal, and the self-contained
-//! `report.html`.
+//! The campaign's tables and report: `table1.csv`, `table2.csv`,
+//! `table2.md`, Table 2 in the paper's layout for the terminal, and the
+//! self-contained `report.html`.
 
 use std::fmt::Write as _;
 
@@ -101,6 +101,44 @@ fn paper_text(r: &Table2Row) -> String {
         .map_or_else(|| "n.d.".to_string(), |l| format!("{l} s"))
 }
 
+/// Our cell of Table 2 next to the paper's, `ours (paper)`, with `*` after
+/// ours where it differs from the paper (detection pattern, or latency
+/// outside a factor of two); and whether it has that `*`.
+fn table2_cell(r: &Table2Row) -> (String, bool) {
+    let differs = r.agreement() != Agreement::Agrees;
+    let flag = if differs { "*" } else { "" };
+    (
+        format!("{}{flag} ({})", r.latency_text(), paper_text(r)),
+        differs,
+    )
+}
+
+/// Table 2 as a Markdown table (`table2.md`, and the README's results
+/// table): columns FM1 1st/2nd, FM2 1st/2nd, FM3, FM4; rows OLM and ILM;
+/// the cells as on the terminal ([`table2_terminal`]). Normal operation and
+/// the legend are not in it.
+pub fn table2_markdown(rows: &[Table2Row]) -> String {
+    let cases = &Table2Case::ALL[1..];
+    let mut s = String::from("| monitor |");
+    for c in cases {
+        let _ = write!(s, " {} |", c.label());
+    }
+    s.push_str("\n| --- |");
+    for _ in cases {
+        s.push_str(" --- |");
+    }
+    s.push('\n');
+    for m in Monitor::ALL {
+        let _ = write!(s, "| {} |", m.label());
+        for &c in cases {
+            let cell = find(rows, c, m).map_or_else(|| "-".to_string(), |r| table2_cell(r).0);
+            let _ = write!(s, " {cell} |");
+        }
+        s.push('\n');
+    }
+    s
+}
+
 /// Table 2 in the paper's layout, for the terminal: columns FM1 1st/2nd,
 /// FM2 1st/2nd, FM3, FM4; rows OLM and ILM; each cell "ours (paper)", with
 /// `*` where ours differs from the paper's (detection pattern, or latency
@@ -125,14 +163,10 @@ pub fn table2_terminal(rows: &[Table2Row]) -> String {
         for &c in cases {
             let cell = match find(rows, c, m) {
                 Some(r) => {
-                    let flag = if r.agreement() == Agreement::Agrees {
-                        ""
-                    } else {
-                        any_flag = true;
-                        "*"
-                    };
+                    let (cell, differs) = table2_cell(r);
+                    any_flag |= differs;
                     any_latched |= r.latched_before;
-                    format!("{}{flag} ({})", r.latency_text(), paper_text(r))
+                    cell
                 }
                 None => "-".to_string(),
             };

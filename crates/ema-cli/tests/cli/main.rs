@@ -2,6 +2,7 @@
 //! subcommand, with the shared helpers in `util`.
 
 mod monitor;
+mod readme;
 mod reproduce;
 mod simulate;
 mod util;

@@ -1,6 +1,6 @@
 //! `ema reproduce`: bad input is reported before any simulation starts.
-//! (The full campaign and its pattern are tested elsewhere: it takes
-//! seconds, not milliseconds.)
+//! (A full run, its files and the README's copy of its result are tested
+//! in `readme`; the pattern of Table 2 in `ema-campaign`'s tests.)
 
 use crate::util::Dir;
 

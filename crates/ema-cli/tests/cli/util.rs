@@ -99,22 +99,36 @@ impl Dir {
         I: IntoIterator<Item = S>,
         S: AsRef<OsStr>,
     {
-        let out = Command::new(env!("CARGO_BIN_EXE_ema"))
-            .args(args)
-            .current_dir(self.path())
-            .output()
-            .expect("run the ema binary");
-        Run {
-            status: out.status.code(),
-            stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
-            stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
-        }
+        ema_in(self.path(), args)
     }
+}
+
+/// Runs `ema` with `args` in the directory `dir`.
+pub fn ema_in<I, S>(dir: &Path, args: I) -> Run
+where
+    I: IntoIterator<Item = S>,
+    S: AsRef<OsStr>,
+{
+    let out = Command::new(env!("CARGO_BIN_EXE_ema"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run the ema binary");
+    Run {
+        status: out.status.code(),
+        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
+        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
+    }
+}
+
+/// A file of the project, by its path from the workspace root.
+pub fn project_file(path: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(path)
 }
 
 /// A file of the project's `examples/` directory.
 pub fn example(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../examples")
-        .join(name)
+    project_file("examples").join(name)
 }

@@ -157,6 +157,32 @@ mod tests {
         }
     }
 
+    /// The kernel's bits, pinned: the same on every platform by
+    /// construction (plain IEEE arithmetic, no fused multiply-add, no
+    /// library call), so a change here is a change of the kernel, and it
+    /// changes every simulated run. Two of these differ from a correctly
+    /// rounded result by one ulp (-1.2 and 2.9), and the sine of 2 pi is
+    /// 1e-22 off in absolute terms: within the kernel's stated error.
+    #[test]
+    fn bits_are_pinned() {
+        let golden: [(f64, u64, u64); 6] = [
+            (0.3, 0x3fd2_e9cd_95ba_ba33, 0x3fee_921d_d42f_09ba),
+            (-1.2, 0xbfed_d343_a21a_55c5, 0x3fd7_30de_943b_79d4),
+            (2.9, 0x3fce_9fb8_d648_30e2, 0xbfef_1216_dba3_40c9),
+            (100.0, 0xbfe0_3425_b78c_4db8, 0x3feb_981d_bf66_5fdf),
+            (-1234.5678, 0xbfb3_fa00_084e_e3dd, 0xbfef_e705_3dc3_1387),
+            (
+                core::f64::consts::TAU,
+                0xbcb1_a626_3310_0000,
+                0x3ff0_0000_0000_0000,
+            ),
+        ];
+        for (x, s, c) in golden {
+            let (sx, cx) = sin_cos(x);
+            assert_eq!((sx.to_bits(), cx.to_bits()), (s, c), "sin_cos({x})");
+        }
+    }
+
     #[test]
     fn matches_the_library() {
         let mut worst: f64 = 0.0;

@@ -539,6 +539,7 @@ mod tests {
             ilm_count: vec![0; n],
             ilm_flag: vec![false; n],
             time_s,
+            ..Timeseries::default()
         }
     }
 

@@ -117,6 +117,17 @@ pub fn columns(ts: &Timeseries) -> Vec<(&'static str, Column<'_>)> {
         ilm_u,
         ilm_count,
         ilm_flag,
+        cs_a1_a,
+        cs_b1_a,
+        cs_c1_a,
+        resolver_rad,
+        cs_a2_a,
+        cs_b2_a,
+        cs_c2_a,
+        vs_a_v,
+        vs_b_v,
+        vs_c_v,
+        ts_c,
     } = ts;
     use Column::{Bool, F64, U32};
     vec![
@@ -140,6 +151,17 @@ pub fn columns(ts: &Timeseries) -> Vec<(&'static str, Column<'_>)> {
         ("ilm_count", U32(ilm_count)),
         ("ilm_flag", Bool(ilm_flag)),
         ("theta_lever_rad", F64(theta_lever_rad)),
+        ("cs_a1_a", F64(cs_a1_a)),
+        ("cs_b1_a", F64(cs_b1_a)),
+        ("cs_c1_a", F64(cs_c1_a)),
+        ("resolver_rad", F64(resolver_rad)),
+        ("cs_a2_a", F64(cs_a2_a)),
+        ("cs_b2_a", F64(cs_b2_a)),
+        ("cs_c2_a", F64(cs_c2_a)),
+        ("vs_a_v", F64(vs_a_v)),
+        ("vs_b_v", F64(vs_b_v)),
+        ("vs_c_v", F64(vs_c_v)),
+        ("ts_c", F64(ts_c)),
     ]
 }
 
@@ -382,6 +404,17 @@ mod tests {
             ilm_u: f(1.4),
             ilm_count: (0..n as u32).map(|i| (i * 7) % 41).collect(),
             ilm_flag: (0..n).map(|i| i % 3 == 0).collect(),
+            cs_a1_a: f(1.5),
+            cs_b1_a: f(1.6),
+            cs_c1_a: f(1.7),
+            resolver_rad: f(1.8),
+            cs_a2_a: f(1.9),
+            cs_b2_a: f(2.0),
+            cs_c2_a: f(2.1),
+            vs_a_v: f(2.2),
+            vs_b_v: f(2.3),
+            vs_c_v: f(2.4),
+            ts_c: f(2.5),
         };
         // Values that must survive: a bad sample's residual, tiny and huge numbers.
         ts.olm_u[1] = f64::NAN;
@@ -394,7 +427,7 @@ mod tests {
 
     const EXPECTED_HEADER: &str = "time_s,theta_demand_rad,theta_surface_rad,theta_rvdt1_rad,theta_rvdt2_rad,\
 motor_speed_rad_s,i_a_a,i_b_a,i_c_a,supply_voltage_v,hinge_moment_nm,olm_theta_rad,olm_u,olm_count,olm_flag,\
-ilm_theta_rad,ilm_u,ilm_count,ilm_flag,theta_lever_rad";
+ilm_theta_rad,ilm_u,ilm_count,ilm_flag,theta_lever_rad,cs_a1_a,cs_b1_a,cs_c1_a,resolver_rad,cs_a2_a,cs_b2_a,cs_c2_a,vs_a_v,vs_b_v,vs_c_v,ts_c";
 
     /// Bitwise equality of float columns (NaN included).
     fn same_bits(a: &[f64], b: &[f64]) -> bool {

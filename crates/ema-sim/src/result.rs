@@ -36,6 +36,34 @@ pub struct Timeseries {
     pub ilm_u: Vec<f64>,
     pub ilm_count: Vec<u32>,
     pub ilm_flag: Vec<bool>,
+    // The other sensors, as read at the MON sample instant (each with its
+    // error model and its injected faults), so every sensor of the system
+    // and every sensor fault shows in the record: the CON lane's current
+    // sensors and resolver (the readings its current loop used in that
+    // period), and the MON lane's current, phase-voltage and PSU
+    // temperature sensors (sampled by the MON lane at `t_m`).
+    /// CON-lane current sensor CS_a1 (phase-line current), A.
+    pub cs_a1_a: Vec<f64>,
+    /// CON-lane current sensor CS_b1, A.
+    pub cs_b1_a: Vec<f64>,
+    /// CON-lane current sensor CS_c1, A.
+    pub cs_c1_a: Vec<f64>,
+    /// Resolver reading (motor shaft angle, wrapped to [-pi, pi)), rad.
+    pub resolver_rad: Vec<f64>,
+    /// MON-lane current sensor CS_a2 (phase-line current), A.
+    pub cs_a2_a: Vec<f64>,
+    /// MON-lane current sensor CS_b2, A.
+    pub cs_b2_a: Vec<f64>,
+    /// MON-lane current sensor CS_c2, A.
+    pub cs_c2_a: Vec<f64>,
+    /// Phase-voltage sensor VS_a (coil terminal voltage, period average), V.
+    pub vs_a_v: Vec<f64>,
+    /// Phase-voltage sensor VS_b, V.
+    pub vs_b_v: Vec<f64>,
+    /// Phase-voltage sensor VS_c, V.
+    pub vs_c_v: Vec<f64>,
+    /// PSU temperature sensor TS, degC.
+    pub ts_c: Vec<f64>,
 }
 
 impl Timeseries {

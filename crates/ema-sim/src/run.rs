@@ -356,6 +356,21 @@ impl Run {
 
             if mon_sample {
                 let rvdt2 = self.sensors.get(SensorId::Rvdt2).read(y.theta_lever_rad, t);
+                // The MON lane's other sensors (for the record: the PTMs use
+                // RVDT2 and the SVS only). Each has its own noise stream, so
+                // these readings shift no other sensor's draws.
+                let s = &mut self.sensors;
+                let cs2 = [
+                    s.get(SensorId::CsA2).read(i_line[0], t),
+                    s.get(SensorId::CsB2).read(i_line[1], t),
+                    s.get(SensorId::CsC2).read(i_line[2], t),
+                ];
+                let vs = [
+                    s.get(SensorId::VsA).read(y.v_coil_abc_v[0], t),
+                    s.get(SensorId::VsB).read(y.v_coil_abc_v[1], t),
+                    s.get(SensorId::VsC).read(y.v_coil_abc_v[2], t),
+                ];
+                let ts_reading = s.get(SensorId::Ts).read(y.psu_temp_c, t);
                 let o = setup
                     .olm
                     .step(&mut self.olm, theta_demand, rvdt2, m.supply_v);
@@ -389,6 +404,17 @@ impl Run {
                 ts.ilm_u.push(i.u);
                 ts.ilm_count.push(u32::from(i.count));
                 ts.ilm_flag.push(i.flag);
+                ts.cs_a1_a.push(m.i_abc_a[0]);
+                ts.cs_b1_a.push(m.i_abc_a[1]);
+                ts.cs_c1_a.push(m.i_abc_a[2]);
+                ts.resolver_rad.push(m.theta_resolver_rad);
+                ts.cs_a2_a.push(cs2[0]);
+                ts.cs_b2_a.push(cs2[1]);
+                ts.cs_c2_a.push(cs2[2]);
+                ts.vs_a_v.push(vs[0]);
+                ts.vs_b_v.push(vs[1]);
+                ts.vs_c_v.push(vs[2]);
+                ts.ts_c.push(ts_reading);
             }
 
             if k == n {
@@ -509,5 +535,16 @@ fn timeseries_with_capacity(n: usize) -> Timeseries {
         ilm_u: Vec::with_capacity(n),
         ilm_count: Vec::with_capacity(n),
         ilm_flag: Vec::with_capacity(n),
+        cs_a1_a: Vec::with_capacity(n),
+        cs_b1_a: Vec::with_capacity(n),
+        cs_c1_a: Vec::with_capacity(n),
+        resolver_rad: Vec::with_capacity(n),
+        cs_a2_a: Vec::with_capacity(n),
+        cs_b2_a: Vec::with_capacity(n),
+        cs_c2_a: Vec::with_capacity(n),
+        vs_a_v: Vec::with_capacity(n),
+        vs_b_v: Vec::with_capacity(n),
+        vs_c_v: Vec::with_capacity(n),
+        ts_c: Vec::with_capacity(n),
     }
 }

@@ -342,3 +342,61 @@ fn missing_files_and_arguments() {
     assert_eq!(run.status, Some(2));
     assert!(run.stderr.contains("--input"), "{}", run.stderr);
 }
+
+/// `ema monitor` on the log of a simulated run (its MON-lane RVDT column
+/// renamed to `theta_feedback_rad`) gives the PTM columns of that run, text
+/// for text: the offline monitors are the in-loop monitors, and the CSV
+/// round trip loses no bit.
+#[test]
+fn a_simulated_run_monitored_offline_gives_its_own_ptm_columns() {
+    let dir = Dir::new();
+    dir.ema([
+        "simulate",
+        "--case",
+        "fm3",
+        "--duration",
+        "12",
+        "--fidelity",
+        "averaged",
+        "--format",
+        "csv",
+        "--out",
+        "sim",
+    ])
+    .ok();
+    let sim = dir.read("sim/timeseries.csv");
+    let (header, body) = sim.split_once('\n').expect("a header");
+    let names: Vec<&str> = header.split(',').collect();
+    let renamed: Vec<&str> = names
+        .iter()
+        .map(|&n| {
+            if n == "theta_rvdt2_rad" {
+                "theta_feedback_rad"
+            } else {
+                n
+            }
+        })
+        .collect();
+    dir.write("log.csv", &format!("{}\n{body}", renamed.join(",")));
+    let run = dir
+        .ema(["monitor", "--input", "log.csv", "--output", "mon.csv"])
+        .ok();
+    assert!(run.stderr.contains("ILM: fault detected"), "{}", run.stderr);
+
+    let out = dir.read("mon.csv");
+    let mut out_lines = out.lines();
+    assert_eq!(out_lines.next(), Some(OUT_HEADER));
+    let pick: Vec<usize> = OUT_HEADER
+        .split(',')
+        .map(|c| names.iter().position(|&n| n == c).expect("a PTM column"))
+        .collect();
+    let mut rows = 0;
+    for (sim_line, out_line) in body.lines().zip(out_lines) {
+        let fields: Vec<&str> = sim_line.split(',').collect();
+        let expected: Vec<&str> = pick.iter().map(|&i| fields[i]).collect();
+        assert_eq!(out_line, expected.join(","), "row {rows}");
+        rows += 1;
+    }
+    assert_eq!(rows, body.lines().count());
+    assert!(rows > 2900, "{rows} rows");
+}

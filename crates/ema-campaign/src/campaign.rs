@@ -19,7 +19,7 @@ use rayon::prelude::*;
 use crate::faults::{Case, format_fault};
 use crate::figures::{self, CaseRun, FigureError, FigureSpec, Normalisation, Thresholds};
 use crate::fsio::{FileError, ensure_writable_dir, write_atomic};
-use crate::metrics::{Table2Row, table2_rows};
+use crate::metrics::{Margin, Table2Row, margins, table2_rows};
 use crate::output::{self, Format, OutputError, RunDescription, Summary};
 use crate::report::{self, KeyDatum, ParamRow, Report, ReportFigure, ReportRun};
 
@@ -235,6 +235,11 @@ where
         .iter()
         .flat_map(|f| table2_rows(f.case, &f.result.timeseries, &f.schedule, profile, lat))
         .collect();
+    let u_th = [info.thresholds.olm_u_th, info.thresholds.ilm_u_th];
+    let margins: Vec<Margin> = finished
+        .iter()
+        .flat_map(|f| margins(f.case, &f.result.timeseries, &f.schedule, u_th, lat))
+        .collect();
     let runs: Vec<ReportRun> = finished
         .iter()
         .map(|f| ReportRun {
@@ -289,6 +294,7 @@ where
         seed: info.seed,
         table1: &info.table1,
         table2: &rows,
+        margins: &margins,
         key_data: &info.key_data,
         normalisation: &info.normalisation,
         figures: &figures,

@@ -389,6 +389,98 @@ pub fn max_count_ratio(time_s: &[f64], count: &[u32], lat: u16, before_s: Option
     f64::from(max) / f64::from(lat.max(1))
 }
 
+/// How close a monitor came to its thresholds on one row of Table 2: the
+/// margins behind a "detected" or "n.d." (the report's margin table).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Margin {
+    /// Which case and fault.
+    pub case: Table2Case,
+    /// Which monitor.
+    pub monitor: Monitor,
+    /// Largest residual `u` divided by the monitor's `u_th` before the
+    /// case's first fault (over the whole run in normal operation).
+    pub residual_before_ratio: f64,
+    /// Largest residual divided by `u_th` in the row's window (from its
+    /// injection to the next one, or to the end of the run).
+    pub residual_window_ratio: f64,
+    /// Largest counter value divided by `lat` in the row's window.
+    pub count_window_ratio: f64,
+}
+
+/// The row's window `[from, to)`, s: the whole run for normal operation;
+/// from the first to the second injection for a `_1st` row; from the
+/// second injection on for a `_2nd` row; from the injection on otherwise.
+fn row_window_s(which: Table2Case, injections: &[f64]) -> (f64, f64) {
+    match which {
+        Table2Case::Normal => (0.0, f64::INFINITY),
+        Table2Case::Fm1First | Table2Case::Fm2First => (
+            injections.first().copied().unwrap_or(0.0),
+            injections.get(1).copied().unwrap_or(f64::INFINITY),
+        ),
+        Table2Case::Fm1Second | Table2Case::Fm2Second => (
+            injections.get(1).copied().unwrap_or(f64::INFINITY),
+            f64::INFINITY,
+        ),
+        Table2Case::Fm3 | Table2Case::Fm4 => {
+            (injections.first().copied().unwrap_or(0.0), f64::INFINITY)
+        }
+    }
+}
+
+/// The values of `column` at the samples of `time_s` in `[from, to)`.
+fn in_window<'a, T: Copy>(
+    time_s: &'a [f64],
+    column: &'a [T],
+    from_s: f64,
+    to_s: f64,
+) -> impl Iterator<Item = T> + 'a {
+    time_s
+        .iter()
+        .zip(column)
+        .filter(move |&(&t, _)| t >= from_s - SAME_INSTANT_S && t < to_s - SAME_INSTANT_S)
+        .map(|(_, &v)| v)
+}
+
+/// The margins of one case's run, both monitors, row by row in the order
+/// of [`table2_rows`]. `u_th` is `[OLM, ILM]`. A non-finite residual (a bad
+/// sample, which the monitors count as an exceedance) is left out of the
+/// residual peaks; it shows in the counter.
+pub fn margins(
+    case: Case,
+    ts: &Timeseries,
+    faults: &FaultSchedule,
+    u_th: [f64; 2],
+    lat: u16,
+) -> Vec<Margin> {
+    let injections = faults.injection_times_s();
+    let before_to = match case {
+        Case::Normal => f64::INFINITY,
+        _ => injections.first().copied().unwrap_or(f64::INFINITY),
+    };
+    let peak_u = |m: Monitor, from: f64, to: f64| {
+        in_window(&ts.time_s, m.residuals(ts), from, to)
+            .filter(|x| x.is_finite())
+            .fold(0.0, f64::max)
+    };
+    let mut out = Vec::new();
+    for &which in Table2Case::of_case(case) {
+        let (from_s, to_s) = row_window_s(which, &injections);
+        for (monitor, th) in Monitor::ALL.into_iter().zip(u_th) {
+            let peak_count = in_window(&ts.time_s, monitor.counts(ts), from_s, to_s)
+                .max()
+                .unwrap_or(0);
+            out.push(Margin {
+                case: which,
+                monitor,
+                residual_before_ratio: peak_u(monitor, 0.0, before_to) / th,
+                residual_window_ratio: peak_u(monitor, from_s, to_s) / th,
+                count_window_ratio: f64::from(peak_count) / f64::from(lat.max(1)),
+            });
+        }
+    }
+    out
+}
+
 /// The reference of the paper's latency: the start of the first manoeuvre
 /// at or after `injection_s` (the injection itself if no manoeuvre starts
 /// after it).
@@ -423,18 +515,7 @@ pub fn table2_rows(
     let mut rows = Vec::new();
     for &which in Table2Case::of_case(case) {
         // The row's window [from, to) of the flag's first rise.
-        let (from_s, to_s) = match which {
-            Table2Case::Normal => (0.0, f64::INFINITY),
-            Table2Case::Fm1First | Table2Case::Fm2First => (
-                injections.first().copied().unwrap_or(0.0),
-                injections.get(1).copied().unwrap_or(f64::INFINITY),
-            ),
-            Table2Case::Fm1Second | Table2Case::Fm2Second => (
-                injections.get(1).copied().unwrap_or(f64::INFINITY),
-                f64::INFINITY,
-            ),
-            Table2Case::Fm3 | Table2Case::Fm4 => (first_injection.unwrap_or(0.0), f64::INFINITY),
-        };
+        let (from_s, to_s) = row_window_s(which, &injections);
         let reference_s = latency_reference_s(profile, from_s);
         for monitor in Monitor::ALL {
             let first_flag = first_flag_at_or_after(&ts.time_s, monitor.flags(ts), 0.0);
@@ -504,6 +585,63 @@ mod tests {
             time_s,
             ..Timeseries::default()
         }
+    }
+
+    #[test]
+    fn margins_are_the_peaks_of_each_window() {
+        // FM2: injections at 10.4 and 20.8 s. OLM residual 0.003 before,
+        // 0.0052 (and a NaN) between, 0.02 after; its counter peaks at 12
+        // between; the ILM residual is 0.001 throughout.
+        let faults: FaultSchedule = ["short_coil:a@10.4", "short_coil:b@20.8"]
+            .iter()
+            .map(|s| parse_fault(s).unwrap())
+            .collect();
+        let n = 7801;
+        let time_s: Vec<f64> = (0..n).map(|k| k as f64 * T_M).collect();
+        let olm_u: Vec<f64> = time_s
+            .iter()
+            .map(|&t| {
+                if t < 10.4 {
+                    0.003
+                } else if (t - 15.0).abs() < 1e-9 {
+                    f64::NAN
+                } else if t < 20.8 - 1e-9 {
+                    0.0052
+                } else {
+                    0.02
+                }
+            })
+            .collect();
+        let olm_count: Vec<u32> = time_s
+            .iter()
+            .map(|&t| if (12.0..12.1).contains(&t) { 12 } else { 0 })
+            .collect();
+        let ts = Timeseries {
+            ilm_u: vec![0.001; n],
+            ilm_count: vec![0; n],
+            olm_u,
+            olm_count,
+            time_s,
+            ..Timeseries::default()
+        };
+        let m = margins(Case::Fm2, &ts, &faults, [0.004, 0.002], 40);
+        assert_eq!(m.len(), 4);
+        let get = |c: Table2Case, mon: Monitor| {
+            *m.iter().find(|x| x.case == c && x.monitor == mon).unwrap()
+        };
+        let first = get(Table2Case::Fm2First, Monitor::Olm);
+        assert!((first.residual_before_ratio - 0.75).abs() < 1e-12);
+        assert!(
+            (first.residual_window_ratio - 1.3).abs() < 1e-12,
+            "NaN left out"
+        );
+        assert!((first.count_window_ratio - 0.3).abs() < 1e-12);
+        let second = get(Table2Case::Fm2Second, Monitor::Olm);
+        assert!((second.residual_window_ratio - 5.0).abs() < 1e-12);
+        assert_eq!(second.count_window_ratio, 0.0);
+        let ilm = get(Table2Case::Fm2First, Monitor::Ilm);
+        assert!((ilm.residual_before_ratio - 0.5).abs() < 1e-12);
+        assert!((ilm.residual_window_ratio - 0.5).abs() < 1e-12);
     }
 
     fn profile() -> CommandProfile {

@@ -5,7 +5,9 @@
 use std::fmt::Write as _;
 
 use crate::figures::Normalisation;
-use crate::metrics::{Agreement, Monitor, PatternCheck, Table2Case, Table2Row, pattern_checks};
+use crate::metrics::{
+    Agreement, Margin, Monitor, PatternCheck, Table2Case, Table2Row, pattern_checks,
+};
 
 /// One row of Table 1 (a monitor parameter as used).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -302,6 +304,8 @@ pub struct Report<'a> {
     pub table1: &'a [ParamRow],
     /// Table 2 rows.
     pub table2: &'a [Table2Row],
+    /// The margins of the Table 2 rows, in the same order.
+    pub margins: &'a [Margin],
     /// The actuator's key data.
     pub key_data: &'a [KeyDatum],
     /// The figures' normalisation.
@@ -394,12 +398,19 @@ outside a factor of two of the paper's.</p>"
     }
     h.push_str("</table>\n");
     pattern_html(&mut h, &pattern_checks(r.table2));
-    // Normal operation and counter margins.
+    // Normal operation and the margins behind each cell.
     let _ = writeln!(
         h,
-        "<p>Counter peak before the first fault (whole run in normal operation), as a fraction of \
-<code>lat</code>. The paper: in normal operation below 40 % (OLM) and 30 % (ILM), no false alarm.</p>\
-<table><tr><th class=\"l\">case</th><th class=\"l\">monitor</th><th>detected</th><th>max count / lat</th></tr>"
+        "<h2>Margins</h2><p>How close each monitor came to its thresholds. Before the first fault \
+(over the whole run in normal operation): the counter peak as a fraction of <code>lat</code> (the \
+paper: in normal operation below 40 % for the OLM and 30 % for the ILM, no false alarm) and the \
+residual peak as a fraction of <code>u_th</code>. In the row's window (from its injection to the \
+next one, or to the end): the residual and counter peaks. A residual above <code>u_th</code> \
+raises the counter by 2 and a sample below lowers it by 1, so a residual peak above 100 % with a \
+counter peak below 100 % is a near miss.</p>\
+<table><tr><th class=\"l\">case</th><th class=\"l\">monitor</th><th>detected</th>\
+<th>before: count / lat</th><th>before: u / u_th</th><th>window: u / u_th</th>\
+<th>window: count / lat</th></tr>"
     );
     for row in r.table2 {
         let bad = row.case == Table2Case::Normal
@@ -409,14 +420,24 @@ outside a factor of two of the paper's.</p>"
                         Monitor::Olm => 0.4,
                         Monitor::Ilm => 0.3,
                     });
+        let m = r
+            .margins
+            .iter()
+            .find(|m| m.case == row.case && m.monitor == row.monitor);
+        let pct =
+            |x: Option<f64>| x.map_or_else(|| "-".to_string(), |x| format!("{:.0} %", 100.0 * x));
         let _ = writeln!(
             h,
-            "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td><td class=\"{}\">{:.0} %</td></tr>",
+            "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td><td class=\"{}\">{:.0} %</td>\
+<td>{}</td><td>{}</td><td>{}</td></tr>",
             row.case.as_str(),
             row.monitor.as_str(),
             row.detected,
             if bad { "bad" } else { "ok" },
-            100.0 * row.max_count_ratio
+            100.0 * row.max_count_ratio,
+            pct(m.map(|m| m.residual_before_ratio)),
+            pct(m.map(|m| m.residual_window_ratio)),
+            pct(m.map(|m| m.count_window_ratio)),
         );
     }
     h.push_str("</table>\n");
@@ -643,6 +664,16 @@ mod tests {
             svg: "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<svg width=\"10\"></svg>".into(),
         }];
         let rows = rows();
+        let margins: Vec<Margin> = rows
+            .iter()
+            .map(|r| Margin {
+                case: r.case,
+                monitor: r.monitor,
+                residual_before_ratio: 0.25,
+                residual_window_ratio: if r.detected { 3.5 } else { 0.96 },
+                count_window_ratio: if r.detected { 1.0 } else { 0.05 },
+            })
+            .collect();
         let html = report_html(&Report {
             version: "0.1.0",
             command_line: "ema reproduce --out 'a b'",
@@ -650,6 +681,7 @@ mod tests {
             seed: 0,
             table1: &[],
             table2: &rows,
+            margins: &margins,
             key_data: &[KeyDatum {
                 quantity: "end stroke".into(),
                 value: "0.524".into(),
@@ -670,6 +702,11 @@ mod tests {
         assert!(html.contains("<td class=\"bad\">1.00 s (1.00 s)</td><td>0.41 s</td>"));
         assert!(html.contains("<td class=\"ok\">0.10 s (0.10 s)</td><td>0.1 s</td>"));
         assert!(html.contains("<h2>The paper's pattern</h2>"));
+        assert!(html.contains("<h2>Margins</h2>"));
+        assert!(
+            html.contains("<td>25 %</td><td>96 %</td><td>5 %</td></tr>"),
+            "a near miss's margins"
+        );
         assert!(html.contains("FM3: detected by the ILM only</td><td class=\"l\">OLM n.d., ILM 1.00 s</td><td class=\"ok\">yes"));
     }
 }

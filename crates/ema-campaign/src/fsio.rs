@@ -17,10 +17,58 @@ pub struct FileError {
     pub source: io::Error,
 }
 
+/// Where and how a write to a path goes.
+#[derive(Debug, Clone, PartialEq, Eq)]
+enum Plan {
+    /// A temporary file in `dir`, renamed over `target` (a regular file, or
+    /// nothing yet). `target` is the path with its symbolic links followed,
+    /// so a link stays a link and its target gets the new content.
+    Atomic { target: PathBuf, dir: PathBuf },
+    /// The path exists and is not a regular file (`/dev/null`, a pipe, a
+    /// terminal): written in place. Renaming over it would replace the
+    /// device with a file; and nothing written there can look whole when
+    /// it is not.
+    InPlace(PathBuf),
+}
+
+fn plan(path: &Path) -> io::Result<Plan> {
+    // Follow symbolic links to the file they name (a dangling link names a
+    // file to create, relative to the link's directory).
+    let mut target = path.to_path_buf();
+    for _ in 0..40 {
+        match std::fs::symlink_metadata(&target) {
+            Ok(m) if m.file_type().is_symlink() => {
+                let link = std::fs::read_link(&target)?;
+                target = match target.parent() {
+                    Some(parent) if link.is_relative() => parent.join(link),
+                    _ => link,
+                };
+            }
+            Ok(m) if m.is_dir() => {
+                return Err(io::Error::new(
+                    io::ErrorKind::IsADirectory,
+                    "is a directory, not a file",
+                ));
+            }
+            Ok(m) if !m.is_file() => return Ok(Plan::InPlace(target)),
+            Ok(_) => break,
+            Err(e) if e.kind() == io::ErrorKind::NotFound => break,
+            Err(e) => return Err(e),
+        }
+    }
+    let dir = match target.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    Ok(Plan::Atomic { target, dir })
+}
+
 /// Writes `path` atomically: `write` fills a buffered temporary file in the
 /// same directory, which is flushed, synced and renamed over `path` only if
 /// `write` succeeds. On error the temporary file is removed and `path` is
-/// untouched.
+/// untouched. A symbolic link is followed (the link stays, its target is
+/// replaced). A path that exists and is not a regular file (`/dev/null`, a
+/// pipe) is written in place: there is no file to replace.
 pub fn write_atomic<F>(path: &Path, write: F) -> Result<(), FileError>
 where
     F: FnOnce(&mut dyn Write) -> io::Result<()>,
@@ -29,9 +77,18 @@ where
         path: path.to_path_buf(),
         source,
     };
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
+    let (target, dir) = match plan(path).map_err(err)? {
+        Plan::InPlace(target) => {
+            let file = std::fs::OpenOptions::new()
+                .write(true)
+                .open(&target)
+                .map_err(err)?;
+            let mut w = BufWriter::new(file);
+            write(&mut w).map_err(err)?;
+            w.flush().map_err(err)?;
+            return Ok(());
+        }
+        Plan::Atomic { target, dir } => (target, dir),
     };
     let mut builder = tempfile::Builder::new();
     builder.prefix(".ema-").suffix(".tmp");
@@ -42,12 +99,12 @@ where
         use std::os::unix::fs::PermissionsExt;
         builder.permissions(std::fs::Permissions::from_mode(0o644));
     }
-    let tmp = builder.tempfile_in(dir).map_err(err)?;
+    let tmp = builder.tempfile_in(&dir).map_err(err)?;
     let mut w = BufWriter::new(tmp);
     write(&mut w).map_err(err)?;
     let tmp = w.into_inner().map_err(|e| err(e.into_error()))?;
     tmp.as_file().sync_all().map_err(err)?;
-    tmp.persist(path).map_err(|e| err(e.error))?;
+    tmp.persist(&target).map_err(|e| err(e.error))?;
     Ok(())
 }
 
@@ -92,6 +149,57 @@ mod tests {
         write_atomic(&path, |w| w.write_all(b"x")).unwrap();
         let mode = std::fs::metadata(&path).unwrap().permissions().mode();
         assert_eq!(mode & 0o777, 0o644);
+    }
+
+    /// The device is only looked at, never written: a regression here must
+    /// not be able to replace the machine's `/dev/null` with a file.
+    #[cfg(unix)]
+    #[test]
+    fn a_device_is_written_in_place_not_replaced() {
+        let null = Path::new("/dev/null");
+        if std::fs::metadata(null).is_ok_and(|m| !m.is_file()) {
+            assert_eq!(plan(null).unwrap(), Plan::InPlace(null.to_path_buf()));
+        }
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_symbolic_link_keeps_pointing_at_the_new_content() {
+        let dir = tempfile::tempdir().unwrap();
+        let real = dir.path().join("data").join("out.csv");
+        std::fs::create_dir_all(real.parent().unwrap()).unwrap();
+        std::fs::write(&real, b"old").unwrap();
+        let link = dir.path().join("link.csv");
+        std::os::unix::fs::symlink("data/out.csv", &link).unwrap();
+        write_atomic(&link, |w| w.write_all(b"new")).unwrap();
+        assert!(
+            std::fs::symlink_metadata(&link)
+                .unwrap()
+                .file_type()
+                .is_symlink()
+        );
+        assert_eq!(std::fs::read(&real).unwrap(), b"new");
+        // No temporary file left beside either.
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
+        assert_eq!(
+            std::fs::read_dir(real.parent().unwrap()).unwrap().count(),
+            1
+        );
+        // A dangling link names the file to create.
+        let dangling = dir.path().join("new.csv");
+        std::os::unix::fs::symlink("data/created.csv", &dangling).unwrap();
+        write_atomic(&dangling, |w| w.write_all(b"x")).unwrap();
+        assert_eq!(
+            std::fs::read(dir.path().join("data/created.csv")).unwrap(),
+            b"x"
+        );
+    }
+
+    #[test]
+    fn a_directory_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let e = write_atomic(dir.path(), |w| w.write_all(b"x")).unwrap_err();
+        assert_eq!(e.source.kind(), io::ErrorKind::IsADirectory);
     }
 
     #[test]

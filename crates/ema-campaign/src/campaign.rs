@@ -64,7 +64,7 @@ pub enum CampaignError {
     #[error(transparent)]
     Figure(#[from] FigureError),
     /// A case's simulation failed.
-    #[error("case {case}: {source}")]
+    #[error("case {case}")]
     Run {
         /// The case.
         case: &'static str,
@@ -506,7 +506,11 @@ mod tests {
             &|_, _| {},
         )
         .unwrap_err();
-        assert_eq!(err.to_string(), "case fm3: diverged");
+        // The case in the message, the cause as its source (printed once,
+        // after it, by an error chain).
+        assert_eq!(err.to_string(), "case fm3");
+        let source = std::error::Error::source(&err).expect("the cause");
+        assert_eq!(source.to_string(), "diverged");
         assert!(!layout.table2_path().exists());
         assert!(!layout.report_path().exists());
     }

@@ -39,7 +39,7 @@ pub enum OutputError {
     #[error("parquet encoding: {0}")]
     Parquet(String),
     /// The summary could not be encoded.
-    #[error("summary encoding: {0}")]
+    #[error("summary encoding")]
     Json(#[from] serde_json::Error),
 }
 

@@ -210,7 +210,7 @@ pub fn trainer() -> CommandProfile {
 #[non_exhaustive]
 pub enum ProfileError {
     /// The file could not be read.
-    #[error("{path}: {source}")]
+    #[error("{path}")]
     Io {
         /// The file.
         path: PathBuf,
@@ -611,9 +611,11 @@ manoeuvre peak {smax:.4} rad/s, peak accel {amax:.3} rad/s^2, theta in [{lo:.4},
         assert!(
             msg("time_s,theta_demand_rad,manoeuvre_start\n0,0,0\n1,0,0\n").contains("no row has")
         );
-        let e = load_csv(Path::new("does/not/exist.csv"))
-            .unwrap_err()
-            .to_string();
-        assert!(e.starts_with("does/not/exist.csv: "), "{e}");
+        let e = load_csv(Path::new("does/not/exist.csv")).unwrap_err();
+        // The file in the message, the I/O error as its source (printed
+        // once, after it, by an error chain).
+        assert_eq!(e.to_string(), "does/not/exist.csv");
+        let source = std::error::Error::source(&e).expect("the I/O error");
+        assert!(!source.to_string().is_empty());
     }
 }

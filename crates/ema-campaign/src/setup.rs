@@ -20,7 +20,7 @@ use crate::report::{KeyDatum, ParamRow};
 #[non_exhaustive]
 pub enum SetupError {
     /// The file cannot be read.
-    #[error("{}: {source}", path.display())]
+    #[error("{}", path.display())]
     Read {
         /// The file.
         path: PathBuf,
@@ -386,10 +386,9 @@ mod tests {
         assert!(m.contains("motr"), "{m}");
         let m = e("[monitor\n");
         assert!(m.starts_with("c.toml: "), "{m}");
-        let m = load_config(Path::new("no/such.toml"), Fidelity::Averaged, 0)
-            .unwrap_err()
-            .to_string();
-        assert!(m.starts_with("no/such.toml: "), "{m}");
+        let err = load_config(Path::new("no/such.toml"), Fidelity::Averaged, 0).unwrap_err();
+        assert_eq!(err.to_string(), "no/such.toml");
+        assert!(std::error::Error::source(&err).is_some(), "the I/O error");
     }
 
     #[test]

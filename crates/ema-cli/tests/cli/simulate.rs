@@ -178,7 +178,9 @@ fn bad_profile_names_file_line_and_column() {
         "{e}"
     );
     let e = simulate(&dir, &["--profile", "missing.csv"]).error();
-    assert!(e.contains("--profile: missing.csv"), "{e}");
+    assert!(e.contains("--profile: missing.csv: "), "{e}");
+    // The operating system's reason, once.
+    assert_eq!(e.matches("(os error").count(), 1, "{e}");
 }
 
 #[test]
@@ -192,6 +194,7 @@ fn bad_config_names_the_key() {
     assert!(e.contains("--config") && e.contains("monitr"), "{e}");
     let e = simulate(&dir, &["--config", "none.toml", "--out", "o"]).error();
     assert!(e.contains("none.toml"), "{e}");
+    assert_eq!(e.matches("(os error").count(), 1, "{e}");
     assert!(!dir.join("o").exists());
 }
 

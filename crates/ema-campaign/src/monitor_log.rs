@@ -63,12 +63,14 @@ pub enum LogError {
         cause: csv::Error,
     },
     /// The header lacks a column the monitors need.
-    #[error("{}, line 1: missing column `{column}`", path.display())]
+    #[error("{}, line 1: missing column `{column}`{hint}", path.display())]
     MissingColumn {
         /// The input file.
         path: PathBuf,
         /// The column.
         column: &'static str,
+        /// A hint at the likely cause (empty when there is none).
+        hint: &'static str,
     },
     /// The header names a needed column twice.
     #[error("{}, line 1: column `{column}` appears twice", path.display())]
@@ -348,11 +350,20 @@ fn locate_columns(header: &csv::ByteRecord, path: &Path) -> Result<[usize; 4], L
             found[c] = Some(index);
         }
     }
+    // One header field holding the names and a separator other than the
+    // comma: a CSV exported with semicolons or tabs.
+    let hint = match header.iter().next() {
+        Some(only) if header.len() == 1 && only.iter().any(|b| matches!(b, b';' | b'\t')) => {
+            " (the header is one field: the columns must be separated by commas)"
+        }
+        _ => "",
+    };
     let mut columns = [0; 4];
     for (c, f) in found.iter().enumerate() {
         columns[c] = f.ok_or_else(|| LogError::MissingColumn {
             path: path.to_path_buf(),
             column: INPUT_COLUMNS[c],
+            hint,
         })?;
     }
     Ok(columns)
@@ -723,6 +734,12 @@ mod tests {
                 "log.csv, line 1: missing column `theta_feedback_rad`",
             ),
             ("".to_string(), "log.csv, line 1: missing column `time_s`"),
+            (
+                "time_s;theta_demand_rad;theta_feedback_rad;supply_voltage_v\n0;0;0;28\n"
+                    .to_string(),
+                "log.csv, line 1: missing column `time_s` (the header is one field: \
+                 the columns must be separated by commas)",
+            ),
             (
                 format!("{h}0,0,0,28\n0.004,0,abc,28\n"),
                 "log.csv, line 3, column 3 (`theta_feedback_rad`): `abc` is not a number",

@@ -1,6 +1,10 @@
 //! `ema`: the command-line tool. It parses arguments, calls the libraries and
 //! maps errors to exit codes; nothing else lives here.
 
+// The doc comments of the argument structs are the command-line help
+// (clap), where `[plant]` and `KIND[:ARG]` are literal text, not links.
+#![allow(rustdoc::broken_intra_doc_links)]
+
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};

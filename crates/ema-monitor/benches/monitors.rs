@@ -2,7 +2,7 @@
 //! OLM and the ILM, in f64 and f32, on a smooth log and (f64) on an erratic
 //! one, and both PTMs over a one-hour log at 250 Hz (900,000 samples).
 //!
-//! `cargo bench -p ema-monitor -- --warm-up-time 1 --measurement-time 3`
+//! `cargo bench -p ema-monitor --bench monitors -- --warm-up-time 1 --measurement-time 3`
 
 use std::hint::black_box;
 

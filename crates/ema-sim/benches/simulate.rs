@@ -1,7 +1,7 @@
 //! One second of simulated time in each fidelity (the real-time factor is
 //! one second over the measured time per iteration).
 //!
-//! `cargo bench -p ema-sim -- --warm-up-time 1 --measurement-time 5`
+//! `cargo bench -p ema-sim --bench simulate -- --warm-up-time 1 --measurement-time 5`
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use ema_sim::{CommandProfile, FaultSchedule, Fidelity, SimConfig, simulate};

@@ -13,8 +13,10 @@
 //!    period applies the duties computed one period earlier (zero in the
 //!    first period);
 //! 4. every `t_m` (from `t = 0`), the MON lane samples RVDT2 (and reads the
-//!    SVS conversion of this instant), receives the position demand over the
-//!    cross-lane link, runs both PTMs, and the recorder writes one row;
+//!    SVS conversion of this instant) and its other sensors (CS_a2/b2/c2,
+//!    VS_a/b/c, TS: recorded, not used by the PTMs), receives the position
+//!    demand over the cross-lane link, runs both PTMs, and the recorder
+//!    writes one row (with the CON-lane readings of this period);
 //! 5. the plant is integrated over the period (booking the energy flows;
 //!    the stored-energy change and the residual are closed once, at the
 //!    end of the run, from the stored energy at both ends): `Averaged`, one plant step

@@ -11,3 +11,4 @@ pub mod output;
 pub mod profile;
 pub mod report;
 pub mod setup;
+pub mod thresholds;

@@ -1,0 +1,71 @@
+//! Thresholds replayed offline agree with the monitors in the loop, and
+//! the paper's tuning rule on the default actuator gives thresholds below
+//! Table 1's, at which the first open coil of FM1 is already flagged
+//! (`docs/campaign.md`, "What was tried"; the whole table comes from
+//! `cargo run --release -p ema-campaign --example threshold_rule`).
+
+use ema_campaign::faults::Case;
+use ema_campaign::metrics::Monitor;
+use ema_campaign::profile::trainer;
+use ema_campaign::thresholds::{first_flag, replay, smallest_quiet_threshold};
+use ema_sim::{Fidelity, SimConfig, Timeseries, simulate};
+
+fn run(cfg: &SimConfig, case: Case) -> Timeseries {
+    let profile = trainer();
+    simulate(
+        cfg,
+        &profile,
+        &case.schedule(),
+        profile.duration_s(),
+        &mut |_| {},
+    )
+    .expect("the reference campaign runs")
+    .timeseries
+}
+
+#[test]
+fn the_rule_on_the_default_actuator() {
+    let cfg = SimConfig::reference(Fidelity::Averaged, 0);
+    let lat = cfg.monitor.lat;
+    let table1 = [cfg.monitor.olm_u_th, cfg.monitor.ilm_u_th];
+    let normal = run(&cfg, Case::Normal);
+    let fm1 = run(&cfg, Case::Fm1);
+
+    // Replayed at Table 1's thresholds, the logic gives the recorded
+    // counters and flags, sample for sample.
+    for ts in [&normal, &fm1] {
+        for (m, (counts, flags)) in [
+            (Monitor::Olm, (&ts.olm_count, &ts.olm_flag)),
+            (Monitor::Ilm, (&ts.ilm_count, &ts.ilm_flag)),
+        ] {
+            let k = usize::from(m == Monitor::Ilm);
+            let (c, f) = replay(m.residuals(ts), table1[k], lat).expect("Table 1 is valid");
+            assert_eq!(&c, counts, "{} counter", m.label());
+            assert_eq!(&f, flags, "{} flag", m.label());
+        }
+    }
+
+    // The rule's thresholds: quiet on the normal run, below Table 1's.
+    let injection = 10.4;
+    let k_inj = fm1
+        .time_s
+        .iter()
+        .position(|&t| t >= injection)
+        .expect("the first fault is in the run");
+    for (k, m) in Monitor::ALL.into_iter().enumerate() {
+        let rule = smallest_quiet_threshold(m.residuals(&normal), lat).expect("a quiet threshold");
+        println!("{}: {rule:.7} (Table 1: {})", m.label(), table1[k]);
+        assert!(rule < table1[k]);
+        assert_eq!(first_flag(m.residuals(&normal), rule, lat), None);
+        // At the rule's threshold the first open coil is flagged before
+        // the second is injected (at 20.8 s), by both monitors.
+        let flag = first_flag(m.residuals(&fm1), rule, lat).expect("flagged");
+        assert!(flag >= k_inj, "{}: a flag before the fault", m.label());
+        assert!(
+            fm1.time_s[flag] < 20.8,
+            "{}: flag at {}",
+            m.label(),
+            fm1.time_s[flag]
+        );
+    }
+}

@@ -1,17 +1,19 @@
 //! The paper's threshold rule on the default actuator: the smallest `u_th`
-//! of each monitor without a false alarm in the normal run, and Table 2
-//! replayed at those thresholds next to Table 2 at Table 1's. Offline: the
-//! five cases are simulated once, and the fault detection logic is rerun
-//! on their residuals (which do not depend on `u_th`).
+//! of each monitor without a false alarm in the normal run; the latency of
+//! a jam 0.1 s into each move of the first manoeuvre (the rule's other
+//! half: every jam caught within 100 ms); and Table 2 replayed at those
+//! thresholds next to Table 2 at Table 1's. Offline: each run is simulated
+//! once, and the fault detection logic is rerun on its residuals (which do
+//! not depend on `u_th`).
 //!
 //! `cargo run --release -p ema-campaign --example threshold_rule -- [averaged|switching] [SEED]`
 
 use ema_campaign::faults::Case;
 use ema_campaign::metrics::{Monitor, Table2Row, table2_rows};
-use ema_campaign::profile::trainer;
+use ema_campaign::profile::{TRAINER, trainer};
 use ema_campaign::report::table2_terminal;
-use ema_campaign::thresholds::{replay, smallest_quiet_threshold};
-use ema_sim::{Fidelity, SimConfig, SimResult, simulate};
+use ema_campaign::thresholds::{first_flag, replay, smallest_quiet_threshold};
+use ema_sim::{Fault, FaultKind, FaultSchedule, Fidelity, SimConfig, SimResult, simulate};
 use rayon::prelude::*;
 
 fn main() {
@@ -62,6 +64,43 @@ fn main() {
             table1[k] / rule[k]
         );
     }
+
+    // Jams 0.1 s into each move of the first manoeuvre, each run to 1 s
+    // after its jam.
+    let jams: Vec<(f64, SimResult)> = TRAINER
+        .moves
+        .par_iter()
+        .map(|mv| {
+            let t_jam = mv.at_s + 0.1;
+            let faults: FaultSchedule = [Fault {
+                time_s: t_jam,
+                kind: FaultKind::Jam,
+            }]
+            .into_iter()
+            .collect();
+            let r = simulate(&cfg, &profile, &faults, t_jam + 1.0, &mut |_| {}).expect("a jam run");
+            (t_jam, r)
+        })
+        .collect();
+    println!("\nJams 0.1 s into each move: latency from the jam (the rule asks for <= 100 ms)");
+    for (name, u_th) in [("Table 1's", table1), ("the rule's", rule)] {
+        print!("  at {name:10}");
+        for (k, m) in Monitor::ALL.iter().enumerate() {
+            let lat_ms: Vec<String> = jams
+                .iter()
+                .map(|(t_jam, r)| {
+                    let ts = &r.timeseries;
+                    match first_flag(m.residuals(ts), u_th[k], lat) {
+                        Some(i) => format!("{:.0}", 1000.0 * (ts.time_s[i] - t_jam)),
+                        None => "n.d.".to_string(),
+                    }
+                })
+                .collect();
+            print!(" {}: {} ms;", m.label(), lat_ms.join(", "));
+        }
+        println!();
+    }
+
     for (name, u_th) in [
         ("Table 1's thresholds", table1),
         ("the rule's thresholds", rule),

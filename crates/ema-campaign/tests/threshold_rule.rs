@@ -1,14 +1,15 @@
-//! Thresholds replayed offline agree with the monitors in the loop, and
-//! the paper's tuning rule on the default actuator gives thresholds below
-//! Table 1's, at which the first open coil of FM1 is already flagged
-//! (`docs/campaign.md`, "What was tried"; the whole table comes from
-//! `cargo run --release -p ema-campaign --example threshold_rule`).
+//! Thresholds replayed offline agree with the monitors in the loop; the
+//! paper's tuning rule on the default actuator gives thresholds below
+//! Table 1's, at which the first open coil of FM1 is already flagged; and
+//! Table 1's thresholds meet the rule's other half, a jam caught within
+//! 100 ms (`docs/campaign.md`, "What was tried"; the whole table comes
+//! from `cargo run --release -p ema-campaign --example threshold_rule`).
 
 use ema_campaign::faults::Case;
 use ema_campaign::metrics::Monitor;
-use ema_campaign::profile::trainer;
+use ema_campaign::profile::{TRAINER, trainer};
 use ema_campaign::thresholds::{first_flag, replay, smallest_quiet_threshold};
-use ema_sim::{Fidelity, SimConfig, Timeseries, simulate};
+use ema_sim::{Fault, FaultKind, FaultSchedule, Fidelity, SimConfig, Timeseries, simulate};
 
 fn run(cfg: &SimConfig, case: Case) -> Timeseries {
     let profile = trainer();
@@ -67,5 +68,40 @@ fn the_rule_on_the_default_actuator() {
             m.label(),
             fm1.time_s[flag]
         );
+    }
+}
+
+/// The jam 0.1 s into the slowest move (the 0.5 s return to trim at 7 s)
+/// is caught by the OLM at exactly 100 ms: the criterion holds with no
+/// sample to spare there, and a change that costs one sample fails here.
+#[test]
+fn table_1_catches_a_jam_within_100_ms_in_every_move() {
+    let cfg = SimConfig::reference(Fidelity::Averaged, 0);
+    let profile = trainer();
+    for mv in TRAINER.moves {
+        let t_jam = mv.at_s + 0.1;
+        let faults: FaultSchedule = [Fault {
+            time_s: t_jam,
+            kind: FaultKind::Jam,
+        }]
+        .into_iter()
+        .collect();
+        let ts = simulate(&cfg, &profile, &faults, t_jam + 0.5, &mut |_| {})
+            .expect("a jam run")
+            .timeseries;
+        for (m, flags) in [(Monitor::Olm, &ts.olm_flag), (Monitor::Ilm, &ts.ilm_flag)] {
+            let k = flags.iter().position(|&f| f).expect("the jam is flagged");
+            let latency = ts.time_s[k] - t_jam;
+            println!(
+                "jam at {t_jam:.1} s: {} in {:.0} ms",
+                m.label(),
+                1000.0 * latency
+            );
+            assert!(
+                latency > 0.0 && latency <= 0.100 + 1e-9,
+                "{} {latency}",
+                m.label()
+            );
+        }
     }
 }

@@ -32,6 +32,11 @@ pub const INPUT_COLUMNS: [&str; 4] = [
     "supply_voltage_v",
 ];
 
+/// The MON-lane RVDT's column in a log written by `ema simulate`: read as
+/// `theta_feedback_rad` when the log has no column of that name, so a
+/// simulated run's CSV is a monitor log as it is.
+pub const SIMULATED_FEEDBACK_COLUMN: &str = "theta_rvdt2_rad";
+
 /// The header of the output CSV.
 pub const OUTPUT_HEADER: &str =
     "time_s,olm_theta_rad,olm_u,olm_count,olm_flag,ilm_theta_rad,ilm_u,ilm_count,ilm_flag";
@@ -338,8 +343,12 @@ pub fn process<R: Read, W: Write + ?Sized>(
 /// The index of each of [`INPUT_COLUMNS`] in the header.
 fn locate_columns(header: &csv::ByteRecord, path: &Path) -> Result<[usize; 4], LogError> {
     let mut found = [None; 4];
+    let mut simulated_feedback = None;
     for (index, name) in header.iter().enumerate() {
         let name = name.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(name);
+        if name == SIMULATED_FEEDBACK_COLUMN.as_bytes() {
+            simulated_feedback = Some(index);
+        }
         if let Some(c) = INPUT_COLUMNS.iter().position(|c| c.as_bytes() == name) {
             if found[c].is_some() {
                 return Err(LogError::DuplicateColumn {
@@ -358,6 +367,9 @@ fn locate_columns(header: &csv::ByteRecord, path: &Path) -> Result<[usize; 4], L
         }
         _ => "",
     };
+    if found[2].is_none() {
+        found[2] = simulated_feedback;
+    }
     let mut columns = [0; 4];
     for (c, f) in found.iter().enumerate() {
         columns[c] = f.ok_or_else(|| LogError::MissingColumn {

@@ -12,7 +12,9 @@ use ema_campaign::monitor_log::{self, LogError};
 pub struct Args {
     /// Monitor log (CSV): a header with the columns time_s,
     /// theta_demand_rad, theta_feedback_rad, supply_voltage_v in any order
-    /// (others ignored), then one row per monitor sample, spaced by t_m.
+    /// (others ignored; without theta_feedback_rad, theta_rvdt2_rad as
+    /// `ema simulate` writes it), then one row per monitor sample, spaced
+    /// by t_m.
     #[arg(long, value_name = "LOG.csv")]
     pub input: PathBuf,
     /// Output CSV, written atomically; standard output when absent.

@@ -343,10 +343,11 @@ fn missing_files_and_arguments() {
     assert!(run.stderr.contains("--input"), "{}", run.stderr);
 }
 
-/// `ema monitor` on the log of a simulated run (its MON-lane RVDT column
-/// renamed to `theta_feedback_rad`) gives the PTM columns of that run, text
-/// for text: the offline monitors are the in-loop monitors, and the CSV
-/// round trip loses no bit.
+/// `ema monitor` on the CSV log of a simulated run, as `ema simulate`
+/// wrote it (its MON-lane RVDT column `theta_rvdt2_rad` read as the
+/// feedback), gives the PTM columns of that run, text for text: the
+/// offline monitors are the in-loop monitors, and the CSV round trip loses
+/// no bit.
 #[test]
 fn a_simulated_run_monitored_offline_gives_its_own_ptm_columns() {
     let dir = Dir::new();
@@ -364,25 +365,20 @@ fn a_simulated_run_monitored_offline_gives_its_own_ptm_columns() {
         "sim",
     ])
     .ok();
-    let sim = dir.read("sim/timeseries.csv");
-    let (header, body) = sim.split_once('\n').expect("a header");
-    let names: Vec<&str> = header.split(',').collect();
-    let renamed: Vec<&str> = names
-        .iter()
-        .map(|&n| {
-            if n == "theta_rvdt2_rad" {
-                "theta_feedback_rad"
-            } else {
-                n
-            }
-        })
-        .collect();
-    dir.write("log.csv", &format!("{}\n{body}", renamed.join(",")));
     let run = dir
-        .ema(["monitor", "--input", "log.csv", "--output", "mon.csv"])
+        .ema([
+            "monitor",
+            "--input",
+            "sim/timeseries.csv",
+            "--output",
+            "mon.csv",
+        ])
         .ok();
     assert!(run.stderr.contains("ILM: fault detected"), "{}", run.stderr);
 
+    let sim = dir.read("sim/timeseries.csv");
+    let (header, body) = sim.split_once('\n').expect("a header");
+    let names: Vec<&str> = header.split(',').collect();
     let out = dir.read("mon.csv");
     let mut out_lines = out.lines();
     assert_eq!(out_lines.next(), Some(OUT_HEADER));
@@ -399,4 +395,24 @@ fn a_simulated_run_monitored_offline_gives_its_own_ptm_columns() {
     }
     assert_eq!(rows, body.lines().count());
     assert!(rows > 2900, "{rows} rows");
+}
+
+/// With both columns, `theta_feedback_rad` is the feedback.
+#[test]
+fn an_explicit_feedback_column_wins_over_the_simulated_one() {
+    let dir = Dir::new();
+    let mut log = String::from(
+        "time_s,theta_demand_rad,theta_rvdt2_rad,theta_feedback_rad,supply_voltage_v\n",
+    );
+    for k in 0..100 {
+        // The RVDT2 column would raise a flag; the feedback column tracks.
+        log.push_str(&format!("{:.3},0,0.3,0,28\n", k as f64 * 0.004));
+    }
+    dir.write("log.csv", &log);
+    let run = dir.ema(["monitor", "--input", "log.csv"]).ok();
+    assert!(
+        run.stderr.contains("OLM: no fault detected"),
+        "{}",
+        run.stderr
+    );
 }

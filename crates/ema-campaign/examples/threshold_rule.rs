@@ -10,10 +10,12 @@
 
 use ema_campaign::faults::Case;
 use ema_campaign::metrics::{Monitor, Table2Row, table2_rows};
-use ema_campaign::profile::{TRAINER, trainer};
+use ema_campaign::profile::trainer;
 use ema_campaign::report::table2_terminal;
-use ema_campaign::thresholds::{first_flag, replay, smallest_quiet_threshold};
-use ema_sim::{Fault, FaultKind, FaultSchedule, Fidelity, SimConfig, SimResult, simulate};
+use ema_campaign::thresholds::{
+    first_flag, jam_instants_s, jam_run, replay, smallest_quiet_threshold,
+};
+use ema_sim::{Fidelity, SimConfig, SimResult, simulate};
 use rayon::prelude::*;
 
 fn main() {
@@ -67,18 +69,10 @@ fn main() {
 
     // Jams 0.1 s into each move of the first manoeuvre, each run to 1 s
     // after its jam.
-    let jams: Vec<(f64, SimResult)> = TRAINER
-        .moves
-        .par_iter()
-        .map(|mv| {
-            let t_jam = mv.at_s + 0.1;
-            let faults: FaultSchedule = [Fault {
-                time_s: t_jam,
-                kind: FaultKind::Jam,
-            }]
-            .into_iter()
-            .collect();
-            let r = simulate(&cfg, &profile, &faults, t_jam + 1.0, &mut |_| {}).expect("a jam run");
+    let jams: Vec<(f64, SimResult)> = jam_instants_s()
+        .into_par_iter()
+        .map(|t_jam| {
+            let r = jam_run(&cfg, &profile, t_jam, 1.0).expect("a jam run");
             (t_jam, r)
         })
         .collect();

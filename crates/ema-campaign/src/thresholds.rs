@@ -5,6 +5,35 @@
 //! `u_th` without a false alarm", applied exactly.
 
 use ema_monitor::{Fdl, FdlState};
+use ema_sim::{
+    CommandProfile, Fault, FaultKind, FaultSchedule, SimConfig, SimError, SimResult, simulate,
+};
+
+use crate::profile::TRAINER;
+
+/// The jams of the rule's other half ("every jam caught within 100 ms"):
+/// 0.1 s into each move of the trainer's first manoeuvre, where the demand
+/// is moving (a jam at rest shows only when the demand next moves), s.
+pub fn jam_instants_s() -> Vec<f64> {
+    TRAINER.moves.iter().map(|mv| mv.at_s + 0.1).collect()
+}
+
+/// One jam run: `profile` from its start to `after_s` past a jam of the
+/// output at `t_jam_s`.
+pub fn jam_run(
+    cfg: &SimConfig,
+    profile: &CommandProfile,
+    t_jam_s: f64,
+    after_s: f64,
+) -> Result<SimResult, SimError> {
+    let faults: FaultSchedule = [Fault {
+        time_s: t_jam_s,
+        kind: FaultKind::Jam,
+    }]
+    .into_iter()
+    .collect();
+    simulate(cfg, profile, &faults, t_jam_s + after_s, &mut |_| {})
+}
 
 /// The index of the sample at which the fault detection logic with
 /// threshold `u_th` and counter limit `lat` raises its flag on the residual

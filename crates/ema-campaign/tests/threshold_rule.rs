@@ -7,9 +7,11 @@
 
 use ema_campaign::faults::Case;
 use ema_campaign::metrics::Monitor;
-use ema_campaign::profile::{TRAINER, trainer};
-use ema_campaign::thresholds::{first_flag, replay, smallest_quiet_threshold};
-use ema_sim::{Fault, FaultKind, FaultSchedule, Fidelity, SimConfig, Timeseries, simulate};
+use ema_campaign::profile::trainer;
+use ema_campaign::thresholds::{
+    first_flag, jam_instants_s, jam_run, replay, smallest_quiet_threshold,
+};
+use ema_sim::{Fidelity, SimConfig, Timeseries, simulate};
 
 fn run(cfg: &SimConfig, case: Case) -> Timeseries {
     let profile = trainer();
@@ -78,15 +80,10 @@ fn the_rule_on_the_default_actuator() {
 fn table_1_catches_a_jam_within_100_ms_in_every_move() {
     let cfg = SimConfig::reference(Fidelity::Averaged, 0);
     let profile = trainer();
-    for mv in TRAINER.moves {
-        let t_jam = mv.at_s + 0.1;
-        let faults: FaultSchedule = [Fault {
-            time_s: t_jam,
-            kind: FaultKind::Jam,
-        }]
-        .into_iter()
-        .collect();
-        let ts = simulate(&cfg, &profile, &faults, t_jam + 0.5, &mut |_| {})
+    let jams = jam_instants_s();
+    assert_eq!(jams.len(), 6, "one jam per move");
+    for t_jam in jams {
+        let ts = jam_run(&cfg, &profile, t_jam, 0.5)
             .expect("a jam run")
             .timeseries;
         for (m, flags) in [(Monitor::Olm, &ts.olm_flag), (Monitor::Ilm, &ts.ilm_flag)] {

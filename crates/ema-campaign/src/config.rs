@@ -2,7 +2,8 @@
 //!
 //! One file configures everything; each section is optional and every key
 //! in it defaults. Unknown keys are errors, so a misspelt key is never
-//! silently ignored. Today the file has the `[monitor]` section:
+//! silently ignored. The sections are `[plant]` (`ema_plant::PlantConfig`),
+//! `[control]` (`ema_control::ControlConfig`) and `[monitor]`:
 //!
 //! ```toml
 //! [monitor]
@@ -23,8 +24,11 @@
 //!
 //! Reading is in two steps, in the manner of a command line: [`EmaConfig`]
 //! is the file as written (all keys optional), and [`EmaConfig::resolve`]
-//! fills the defaults and validates through the monitor builders, so an
-//! error names the key at fault (`monitor.p_a`).
+//! fills the defaults and validates every section (the monitors through
+//! their builders), so an error names the key at fault (`monitor.p_a`).
+//! `ema monitor` uses the `[monitor]` section of the same file that
+//! `ema simulate` and `ema reproduce` read whole: a file valid for one
+//! command is valid for all.
 
 use std::path::{Path, PathBuf};
 
@@ -35,6 +39,12 @@ use serde::Deserialize;
 #[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EmaConfig {
+    /// `[plant]`: the actuator's physics (default: the reference actuator).
+    #[serde(default)]
+    pub plant: ema_plant::PlantConfig,
+    /// `[control]`: the CON lane (default: designed from the plant).
+    #[serde(default)]
+    pub control: ema_control::ControlConfig,
     /// `[monitor]`: the two position-tracking monitors.
     #[serde(default)]
     pub monitor: MonitorConfig,
@@ -135,6 +145,12 @@ pub enum ConfigError {
         /// The value given.
         value: i64,
     },
+    /// A `[plant]` value is refused (the message names the key).
+    #[error("{0}")]
+    Plant(ema_plant::ConfigError),
+    /// A `[control]` value is refused (the message names the key).
+    #[error("{0}")]
+    Control(ema_control::ConfigError),
 }
 
 impl EmaConfig {
@@ -155,8 +171,13 @@ impl EmaConfig {
         Self::parse(&text, path)
     }
 
-    /// Fills the defaults and validates every section.
+    /// Fills the defaults and validates every section; returns the
+    /// monitors (what `ema monitor` uses). The plant and the CON lane as
+    /// the file sets them come from `setup::parse_config`, which reads the
+    /// same sections.
     pub fn resolve(&self) -> Result<ResolvedConfig, ConfigError> {
+        let plant = self.plant.resolve().map_err(ConfigError::Plant)?;
+        ema_sim::design::resolve_control(&self.control, &plant).map_err(ConfigError::Control)?;
         Ok(ResolvedConfig {
             monitor: self.monitor.resolve()?,
         })
@@ -235,6 +256,20 @@ mod tests {
 
     fn resolve_err(text: &str) -> String {
         parse(text).unwrap().resolve().unwrap_err().to_string()
+    }
+
+    #[test]
+    fn one_file_for_every_command() {
+        // The sections `ema simulate` reads are valid here too, and their
+        // values are checked; only the monitors are returned.
+        let text = "[plant.motor]\nr_phase_ohm = 12.0\n[control]\nk_w_i = 0.2\n\
+                    [monitor]\nlat = 30\n";
+        let r = parse(text).unwrap().resolve().unwrap();
+        assert_eq!(r.monitor.olm.fdl.lat(), 30);
+        let e = resolve_err("[plant.motor]\nr_phase_ohm = -1.0\n");
+        assert!(e.contains("plant.motor.r_phase_ohm"), "{e}");
+        let e = parse("[plant.motr]\nx = 1\n").unwrap_err().to_string();
+        assert!(e.contains("motr"), "{e}");
     }
 
     #[test]

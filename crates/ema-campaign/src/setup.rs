@@ -7,10 +7,9 @@
 use std::path::{Path, PathBuf};
 
 use ema_sim::{Fidelity, MonitorSetup, SimConfig};
-use serde::Deserialize;
 
 use crate::campaign::CampaignInfo;
-use crate::config::MonitorConfig;
+use crate::config::EmaConfig;
 use crate::figures::{Normalisation, Thresholds};
 use crate::report::{KeyDatum, ParamRow};
 
@@ -47,20 +46,6 @@ pub enum SetupError {
     },
 }
 
-/// The configuration file: `[plant]`, `[control]` and `[monitor]`, each
-/// optional, every key optional (missing keys keep the reference
-/// actuator's values), unknown keys refused.
-#[derive(Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct FileConfig {
-    #[serde(default)]
-    plant: ema_plant::PlantConfig,
-    #[serde(default)]
-    control: ema_control::ControlConfig,
-    #[serde(default)]
-    monitor: MonitorConfig,
-}
-
 /// The reference actuator with the Table 1 monitors.
 pub fn reference(fidelity: Fidelity, seed: u64) -> SimConfig {
     SimConfig::reference(fidelity, seed)
@@ -85,7 +70,7 @@ pub fn parse_config(
     fidelity: Fidelity,
     seed: u64,
 ) -> Result<SimConfig, SetupError> {
-    let file: FileConfig = toml::from_str(text).map_err(|e| SetupError::Parse {
+    let file: EmaConfig = toml::from_str(text).map_err(|e| SetupError::Parse {
         path: path.to_path_buf(),
         message: e.to_string().trim_end().to_string(),
     })?;

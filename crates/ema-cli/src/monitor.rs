@@ -21,7 +21,8 @@ pub struct Args {
     #[arg(long, value_name = "OUT.csv")]
     pub output: Option<PathBuf>,
     /// Configuration (TOML) whose [monitor] section sets the monitors'
-    /// parameters; missing keys take the defaults of Table 1.
+    /// parameters; missing keys take the defaults of Table 1. The same file
+    /// as for `ema simulate`: its [plant] and [control] sections are checked.
     #[arg(long, value_name = "FILE.toml")]
     pub config: Option<PathBuf>,
 }

@@ -416,3 +416,30 @@ fn an_explicit_feedback_column_wins_over_the_simulated_one() {
         run.stderr
     );
 }
+
+/// The configuration file of `ema simulate` (here the shipped
+/// speed-loop-integral variant, with a `[control]` section) is a valid
+/// `--config` for `ema monitor`, which uses its `[monitor]` section; a bad
+/// value in another section is still refused, with its key.
+#[test]
+fn a_simulation_config_is_a_monitor_config() {
+    let dir = Dir::new();
+    dir.write("log.csv", &log(50));
+    let config = example("speed-loop-integral.toml");
+    let run = dir.ema([
+        "monitor".as_ref(),
+        "--input".as_ref(),
+        "log.csv".as_ref(),
+        "--config".as_ref(),
+        config.as_os_str(),
+    ]);
+    assert_eq!(run.status, Some(0), "{}", run.stderr);
+    dir.write(
+        "c.toml",
+        "[plant.motor]\nr_phase_ohm = -1.0\n[monitor]\nlat = 30\n",
+    );
+    let e = dir
+        .ema(["monitor", "--input", "log.csv", "--config", "c.toml"])
+        .error();
+    assert!(e.contains("plant.motor.r_phase_ohm"), "{e}");
+}

@@ -204,6 +204,17 @@ pub fn trainer() -> CommandProfile {
     TRAINER.build().profile
 }
 
+/// The largest demanded deflection of `profile` when it lies beyond the
+/// end stroke `theta_sat_rad` (the actuator will sit on an end stop there),
+/// rad; `None` when the whole demand is within the stroke.
+pub fn beyond_end_stroke(profile: &CommandProfile, theta_sat_rad: f64) -> Option<f64> {
+    let peak = profile
+        .theta_demand_rad
+        .iter()
+        .fold(0.0f64, |m, &x| m.max(x.abs()));
+    (peak > theta_sat_rad).then_some(peak)
+}
+
 /// Why a profile CSV was refused. Line and column numbers are 1-based; the
 /// header is line 1.
 #[derive(Debug, thiserror::Error)]
@@ -399,6 +410,18 @@ pub fn parse_csv<R: std::io::Read>(path: &Path, reader: R) -> Result<CommandProf
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_demand_beyond_the_end_stroke_is_told() {
+        let p = CommandProfile {
+            time_s: vec![0.0, 1.0, 2.0],
+            theta_demand_rad: vec![0.0, -0.6, 0.2],
+            manoeuvre_starts_s: vec![0.0],
+        };
+        assert_eq!(beyond_end_stroke(&p, 0.524), Some(0.6));
+        assert_eq!(beyond_end_stroke(&p, 0.6), None);
+        assert_eq!(beyond_end_stroke(&trainer(), 0.524), None);
+    }
 
     /// Nominal maximum output speed, rad/s (Table 1, omega_sat).
     const OMEGA_SAT: f64 = 1.047;

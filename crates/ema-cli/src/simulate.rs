@@ -180,6 +180,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             path.display().to_string(),
         )
     };
+    let theta_sat = cfg.plant.structure.theta_sat_rad;
+    if let Some(peak) = profile::beyond_end_stroke(&profile, theta_sat) {
+        eprintln!(
+            "ema: warning: --profile demands up to {peak:.3} rad, beyond the end stroke \
+             ±{theta_sat:.3} rad: the actuator will sit on its end stop there"
+        );
+    }
     let case = Case::from(args.case);
     let mut schedule: FaultSchedule = case.schedule();
     for f in &extra {

@@ -124,6 +124,23 @@ fn csv_profile_is_played() {
 }
 
 #[test]
+fn a_demand_beyond_the_end_stroke_is_run_with_a_warning() {
+    let dir = Dir::new();
+    dir.write("p.csv", "time_s,theta_demand_rad\n0,0\n0.1,0.7\n0.2,0.7\n");
+    let run = simulate(&dir, &["--profile", "p.csv", "--out", "o"]).ok();
+    assert!(
+        run.stderr
+            .contains("ema: warning: --profile demands up to 0.700 rad, beyond the end stroke"),
+        "{}",
+        run.stderr
+    );
+    // Within the stroke, no warning.
+    dir.write("q.csv", "time_s,theta_demand_rad\n0,0\n0.1,0.5\n");
+    let run = simulate(&dir, &["--profile", "q.csv", "--out", "o3"]).ok();
+    assert!(!run.stderr.contains("warning"), "{}", run.stderr);
+}
+
+#[test]
 fn bad_fault_spec_says_what_was_expected() {
     let dir = Dir::new();
     let e = simulate(&dir, &["--fault", "open_coil:d@10", "--out", "o"]).error();

@@ -362,6 +362,9 @@ fn locate_columns(header: &csv::ByteRecord, path: &Path) -> Result<[usize; 4], L
     // One header field holding the names and a separator other than the
     // comma: a CSV exported with semicolons or tabs.
     let hint = match header.iter().next() {
+        Some(first) if first.starts_with(b"PAR1") => {
+            " (this is a Parquet file: the monitor log is CSV, as `ema simulate --format csv` writes it)"
+        }
         Some(only) if header.len() == 1 && only.iter().any(|b| matches!(b, b';' | b'\t')) => {
             " (the header is one field: the columns must be separated by commas)"
         }
@@ -746,6 +749,11 @@ mod tests {
                 "log.csv, line 1: missing column `theta_feedback_rad`",
             ),
             ("".to_string(), "log.csv, line 1: missing column `time_s`"),
+            (
+                "PAR1\u{15}\u{4}rest of a Parquet file\n".to_string(),
+                "log.csv, line 1: missing column `time_s` (this is a Parquet file: \
+                 the monitor log is CSV, as `ema simulate --format csv` writes it)",
+            ),
             (
                 "time_s;theta_demand_rad;theta_feedback_rad;supply_voltage_v\n0;0;0;28\n"
                     .to_string(),

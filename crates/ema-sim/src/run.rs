@@ -484,17 +484,7 @@ impl Run {
         let stored_end = ema_plant::stored_energy_j(&cfg.plant, &self.plant, &self.faults);
         let l = &mut self.ledger;
         l.stored_change_j = stored_end - self.stored_start_j;
-        l.residual_j = l.supply_j
-            - (l.source_resistance_j
-                + l.copper_j
-                + l.conduction_j
-                + l.switching_j
-                + l.diode_j
-                + l.friction_j
-                + l.gearbox_j
-                + l.structural_damping_j
-                + l.load_work_j
-                + l.stored_change_j);
+        l.close();
         let simulated_s = setup.n_periods as f64 * setup.t_pwm_s;
         SimResult {
             timeseries: self.ts,

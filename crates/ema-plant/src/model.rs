@@ -747,6 +747,13 @@ fn heun<F: Fn(&Xv, &[f64; 3]) -> (Xv, Pv)>(
     let (k1, p1) = f(x, &phase_sines(s0, c0));
     let x2 = axpy(x, h, &k1);
     let (k2, p2) = f(&x2, &stage_sines(k, &x2, th0, s0, c0));
+    heun_update(x, h, (&k1, &p1), (&k2, &p2))
+}
+
+/// Heun's update from the two stages' derivatives and powers: the new state
+/// `x + h/2 (k1 + k2)` and each ledger term's energy `h/2 (p1 + p2)`, J.
+#[inline(always)]
+fn heun_update(x: &Xv, h: f64, (k1, p1): (&Xv, &Pv), (k2, p2): (&Xv, &Pv)) -> (Xv, Pv) {
     let h2 = 0.5 * h;
     let mut y = *x;
     for n in 0..NX {
@@ -782,16 +789,7 @@ fn rk_step_driven(k: &K, d: &Driven, x: &Xv, s0: f64, c0: f64, h: f64) -> (Xv, P
             let (k1, p1) = rhs_driven(k, d, x, &phase_sines(s0, c0));
             let x2 = axpy(x, h, &k1);
             let (k2, p2) = rhs_driven(k, d, &x2, &stage_sines(k, &x2, th0, s0, c0));
-            let h2 = 0.5 * h;
-            let mut y = *x;
-            for n in 0..NX {
-                y[n] += h2 * (k1[n] + k2[n]);
-            }
-            let mut e = [0.0; NP];
-            for n in 0..NP {
-                e[n] = h2 * (p1[n] + p2[n]);
-            }
-            (y, e)
+            heun_update(x, h, (&k1, &p1), (&k2, &p2))
         }
         Scheme::Rk4 => rk4(
             k,
@@ -809,6 +807,14 @@ fn add(acc: &mut Pv, e: &Pv) {
     for n in 0..NP {
         acc[n] += e[n];
     }
+}
+
+/// One sub-step of length `h` from `x` with every coil conducting through
+/// its bridge: the new state and the step's energies.
+#[inline(always)]
+fn driven_substep(k: &K, d: &Driven, x: &Xv, h: f64) -> (Xv, Pv) {
+    let (s0, c0) = sin_cos(k.p * x[TH_M]);
+    rk_step_driven(k, d, x, s0, c0, h)
 }
 
 /// One sub-step of length `h`, with the body-diode zero-crossing event.
@@ -1111,14 +1117,12 @@ impl PreparedPlant {
             // Every coil conducts: no mode to decide, no diode event.
             if n == 1 {
                 // The usual case (one sub-step per PWM period), straight-line.
-                let (s0, c0) = sin_cos(k.p * x[TH_M]);
-                let (x1, e1) = rk_step_driven(k, &d, &x, s0, c0, h);
+                let (x1, e1) = driven_substep(k, &d, &x, h);
                 x = x1;
                 add(&mut acc, &e1);
             } else {
                 for _ in 0..n {
-                    let (s0, c0) = sin_cos(k.p * x[TH_M]);
-                    let (x1, e1) = rk_step_driven(k, &d, &x, s0, c0, h);
+                    let (x1, e1) = driven_substep(k, &d, &x, h);
                     x = x1;
                     add(&mut acc, &e1);
                 }

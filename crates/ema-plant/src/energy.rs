@@ -49,6 +49,27 @@ impl EnergyLedger {
             + self.stored_change_j
     }
 
+    /// Every term, J, in the order of the fields: `supply_j`, the nine
+    /// losses and the load work (the energy *flows*, the first ten), then
+    /// `stored_change_j` and `residual_j`. For comparisons and digests that
+    /// must see every term.
+    pub fn terms_j(&self) -> [f64; 12] {
+        [
+            self.supply_j,
+            self.source_resistance_j,
+            self.copper_j,
+            self.conduction_j,
+            self.switching_j,
+            self.diode_j,
+            self.friction_j,
+            self.gearbox_j,
+            self.structural_damping_j,
+            self.load_work_j,
+            self.stored_change_j,
+            self.residual_j,
+        ]
+    }
+
     /// Brings `residual_j = supply_j - sinks_j()` up to date.
     pub fn close(&mut self) {
         self.residual_j = self.supply_j - self.sinks_j();

@@ -1361,21 +1361,8 @@ mod tests {
         }
         assert!(full.omega_m_rad_s.abs() > 1.0, "the motor turned");
         for mut l in [l_flows, l_avg] {
-            let bits = |l: &EnergyLedger| {
-                [
-                    l.supply_j,
-                    l.source_resistance_j,
-                    l.copper_j,
-                    l.conduction_j,
-                    l.switching_j,
-                    l.diode_j,
-                    l.friction_j,
-                    l.gearbox_j,
-                    l.structural_damping_j,
-                    l.load_work_j,
-                ]
-                .map(f64::to_bits)
-            };
+            // The flow terms: every term but `stored_change_j` and `residual_j`.
+            let bits = |l: &EnergyLedger| l.terms_j().map(f64::to_bits)[..10].to_vec();
             assert_eq!(bits(&l_full), bits(&l));
             assert_eq!(l.stored_change_j, 0.0);
             l.stored_change_j = stored_energy_j(&p, &flows, &faults) - start;

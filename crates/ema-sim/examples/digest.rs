@@ -93,20 +93,7 @@ fn main() {
             }
             let e = &r.energy;
             let mut he = DefaultHasher::new();
-            for x in [
-                e.supply_j,
-                e.source_resistance_j,
-                e.copper_j,
-                e.conduction_j,
-                e.switching_j,
-                e.diode_j,
-                e.friction_j,
-                e.gearbox_j,
-                e.structural_damping_j,
-                e.load_work_j,
-                e.stored_change_j,
-                e.residual_j,
-            ] {
+            for x in e.terms_j() {
                 he.write_u64(x.to_bits());
             }
             println!(

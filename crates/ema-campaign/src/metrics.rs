@@ -39,6 +39,16 @@ impl Monitor {
         }
     }
 
+    /// The paper's bound on the counter peak in normal operation, as a
+    /// fraction of `lat` (section "Results": below 40 % for the OLM and 30 %
+    /// for the ILM).
+    pub fn paper_normal_count_bound(self) -> f64 {
+        match self {
+            Monitor::Olm => 0.4,
+            Monitor::Ilm => 0.3,
+        }
+    }
+
     /// The monitor's flag column.
     pub fn flags(self, ts: &Timeseries) -> &[bool] {
         match self {
@@ -285,7 +295,8 @@ pub fn pattern_checks(rows: &[Table2Row]) -> Vec<PatternCheck> {
     out.push(PatternCheck {
         criterion: "normal operation: no false alarm; counter peaks below 40 % (OLM) and 30 % (ILM) of lat",
         passed: matches!((o, i), (Some(o), Some(i))
-            if !o.detected && !i.detected && o.max_count_ratio < 0.4 && i.max_count_ratio < 0.3),
+            if [o, i].iter().all(|r| !r.detected
+                && r.max_count_ratio < r.monitor.paper_normal_count_bound())),
         detail: match (o, i) {
             (Some(o), Some(i)) => format!(
                 "OLM {}, peak {:.0} %; ILM {}, peak {:.0} %",

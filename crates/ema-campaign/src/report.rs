@@ -183,13 +183,10 @@ pub fn table2_terminal(rows: &[Table2Row]) -> String {
     if !normal.is_empty() {
         let _ = write!(s, "normal operation:");
         for r in normal {
-            let limit = match r.monitor {
-                Monitor::Olm => 40,
-                Monitor::Ilm => 30,
-            };
+            let limit = 100.0 * r.monitor.paper_normal_count_bound();
             let _ = write!(
                 s,
-                " {} {}, counter peak {:.0} % of lat (paper < {limit} %);",
+                " {} {}, counter peak {:.0} % of lat (paper < {limit:.0} %);",
                 r.monitor.label(),
                 if r.detected {
                     any_flag = true;
@@ -414,12 +411,7 @@ counter peak below 100 % is a near miss.</p>\
     );
     for row in r.table2 {
         let bad = row.case == Table2Case::Normal
-            && (row.detected
-                || row.max_count_ratio
-                    >= match row.monitor {
-                        Monitor::Olm => 0.4,
-                        Monitor::Ilm => 0.3,
-                    });
+            && (row.detected || row.max_count_ratio >= row.monitor.paper_normal_count_bound());
         let m = r
             .margins
             .iter()

@@ -35,18 +35,24 @@ pub fn jam_run(
     simulate(cfg, profile, &faults, t_jam_s + after_s, &mut |_| {})
 }
 
-/// The index of the sample at which the fault detection logic with
-/// threshold `u_th` and counter limit `lat` raises its flag on the residual
-/// series `u` (`None`: it never does). A non-finite residual counts as an
-/// exceedance, as in the monitors. `None` as well for a threshold the
-/// monitors refuse (not finite and positive, or `lat = 0`).
-pub fn first_flag(u: &[f64], u_th: f64, lat: u16) -> Option<usize> {
+/// The fault detection logic's state after each sample of the residual
+/// series `u`, with threshold `u_th` and counter limit `lat`; `None` for a
+/// threshold the monitors refuse (not finite and positive, or `lat = 0`).
+/// A non-finite residual counts as an exceedance, as in the monitors.
+fn fdl_states(u: &[f64], u_th: f64, lat: u16) -> Option<impl Iterator<Item = FdlState> + '_> {
     let fdl = Fdl::new(u_th, lat).ok()?;
     let mut state = FdlState::default();
-    u.iter().position(|&x| {
+    Some(u.iter().map(move |&x| {
         fdl.update(&mut state, x);
-        state.flag()
-    })
+        state
+    }))
+}
+
+/// The index of the sample at which the fault detection logic with
+/// threshold `u_th` and counter limit `lat` raises its flag on the residual
+/// series `u` (`None`: it never does, or the threshold is refused).
+pub fn first_flag(u: &[f64], u_th: f64, lat: u16) -> Option<usize> {
+    fdl_states(u, u_th, lat)?.position(|s| s.flag())
 }
 
 /// The counter and flag series of the fault detection logic with threshold
@@ -54,16 +60,11 @@ pub fn first_flag(u: &[f64], u_th: f64, lat: u16) -> Option<usize> {
 /// monitors would have recorded at that threshold. `None` for a threshold
 /// the monitors refuse.
 pub fn replay(u: &[f64], u_th: f64, lat: u16) -> Option<(Vec<u32>, Vec<bool>)> {
-    let fdl = Fdl::new(u_th, lat).ok()?;
-    let mut state = FdlState::default();
-    let mut counts = Vec::with_capacity(u.len());
-    let mut flags = Vec::with_capacity(u.len());
-    for &x in u {
-        fdl.update(&mut state, x);
-        flags.push(state.flag());
-        counts.push(u32::from(state.count()));
-    }
-    Some((counts, flags))
+    Some(
+        fdl_states(u, u_th, lat)?
+            .map(|s| (u32::from(s.count()), s.flag()))
+            .unzip(),
+    )
 }
 
 /// The smallest threshold at which the fault detection logic stays quiet

@@ -102,8 +102,12 @@ impl<F: Float> Monitors<F> {
 }
 
 /// The configuration with defaults filled in and every value validated.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct ResolvedConfig {
+    /// The plant.
+    pub plant: ema_plant::PlantParams,
+    /// The CON lane (its gains designed from the plant where not set).
+    pub control: ema_control::ControlParams,
     /// The monitors, in double precision.
     pub monitor: Monitors<f64>,
 }
@@ -171,14 +175,16 @@ impl EmaConfig {
         Self::parse(&text, path)
     }
 
-    /// Fills the defaults and validates every section; returns the
-    /// monitors (what `ema monitor` uses). The plant and the CON lane as
-    /// the file sets them come from `setup::parse_config`, which reads the
-    /// same sections.
+    /// Fills the defaults and validates every section, in file order
+    /// (plant, control, monitors): `ema simulate` and `ema reproduce` use
+    /// all three (`setup::parse_config`), `ema monitor` the monitors.
     pub fn resolve(&self) -> Result<ResolvedConfig, ConfigError> {
         let plant = self.plant.resolve().map_err(ConfigError::Plant)?;
-        ema_sim::design::resolve_control(&self.control, &plant).map_err(ConfigError::Control)?;
+        let control = ema_sim::design::resolve_control(&self.control, &plant)
+            .map_err(ConfigError::Control)?;
         Ok(ResolvedConfig {
+            plant,
+            control,
             monitor: self.monitor.resolve()?,
         })
     }

@@ -74,17 +74,11 @@ pub fn parse_config(
         path: path.to_path_buf(),
         message: e.to_string().trim_end().to_string(),
     })?;
-    let invalid = |message: String| SetupError::Invalid {
+    let resolved = file.resolve().map_err(|e| SetupError::Invalid {
         path: path.to_path_buf(),
-        message,
-    };
-    let plant = file.plant.resolve().map_err(|e| invalid(e.to_string()))?;
-    let control = ema_sim::design::resolve_control(&file.control, &plant)
-        .map_err(|e| invalid(e.to_string()))?;
-    let monitors = file
-        .monitor
-        .resolve::<f64>()
-        .map_err(|e| invalid(e.to_string()))?;
+        message: e.to_string(),
+    })?;
+    let monitors = &resolved.monitor;
     let monitor = MonitorSetup {
         predictor: *monitors.olm.predictor.params(),
         olm_u_th: monitors.olm.fdl.u_th(),
@@ -92,8 +86,8 @@ pub fn parse_config(
         lat: monitors.olm.fdl.lat(),
     };
     Ok(SimConfig {
-        plant,
-        control,
+        plant: resolved.plant,
+        control: resolved.control,
         monitor,
         fidelity,
         seed,

@@ -9,7 +9,7 @@
 //! documentation must follow.
 
 use ema_campaign::faults::Case;
-use ema_campaign::metrics::{Monitor, Table2Case, Table2Row, pattern_checks, table2_rows};
+use ema_campaign::metrics::{Monitor, Table2Case, Table2Row, margins, pattern_checks, table2_rows};
 use ema_campaign::profile::trainer;
 use ema_sim::{Fidelity, SimConfig, simulate};
 
@@ -140,4 +140,62 @@ fn the_speed_loop_integral_variant_trades_fm3_for_fm2_and_fm4() {
     assert!(met("normal operation") && met("FM1") && met("FM2") && met("FM4"));
     assert!(!met("FM3") && !met("much faster"));
     assert!(!row(&rows, Table2Case::Fm3, Monitor::Ilm).detected);
+}
+
+/// The variant shipped as `examples/high-reactance-winding.toml` (16 pole
+/// pairs at the same `p lambda`), in switching fidelity, as
+/// `docs/campaign.md` reports it: the reactive drop under load takes the
+/// degraded actuator's speed below eq. 11's prediction, so both monitors see
+/// FM4, the ILM no later than the OLM; the first open coil stays unseen, but
+/// with the ILM's counter at about two thirds of `lat` (the same drop
+/// narrows the margin of the actuator that lost a coil); the first short is
+/// still caught by the ILM.
+#[test]
+fn the_high_reactance_variant_adds_fm4_and_narrows_fm1() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../examples/high-reactance-winding.toml");
+    let cfg = ema_campaign::setup::load_config(&path, Fidelity::Switching, 0)
+        .expect("the shipped example configuration loads");
+    assert_eq!(cfg.plant.motor.pole_pairs, 16);
+
+    let fm4 = rows_with(&cfg, Case::Fm4);
+    let olm = row(&fm4, Table2Case::Fm4, Monitor::Olm).latency_s;
+    let ilm = row(&fm4, Table2Case::Fm4, Monitor::Ilm).latency_s;
+    println!("FM4: OLM {olm:?} s, ILM {ilm:?} s");
+    let (olm, ilm) = (olm.expect("OLM sees FM4"), ilm.expect("ILM sees FM4"));
+    assert!(ilm <= olm);
+    assert!((0.145..=0.58).contains(&olm) && (0.1..=0.4).contains(&ilm));
+
+    // FM1, with the counter peaks of the first open coil's window.
+    let profile = trainer();
+    let faults = Case::Fm1.schedule();
+    let r = simulate(&cfg, &profile, &faults, profile.duration_s(), &mut |_| {})
+        .expect("the variant's FM1 runs");
+    let fm1 = table2_rows(Case::Fm1, &r.timeseries, &faults, &profile, cfg.monitor.lat);
+    let u_th = [cfg.monitor.olm_u_th, cfg.monitor.ilm_u_th];
+    let margins = margins(Case::Fm1, &r.timeseries, &faults, u_th, cfg.monitor.lat);
+    for m in Monitor::ALL {
+        assert!(
+            !row(&fm1, Table2Case::Fm1First, m).detected,
+            "{m:?} sees the first open coil"
+        );
+        assert!(row(&fm1, Table2Case::Fm1Second, m).detected);
+    }
+    let peak = |m: Monitor| {
+        margins
+            .iter()
+            .find(|g| g.case == Table2Case::Fm1First && g.monitor == m)
+            .expect("a margin per row")
+            .count_window_ratio
+    };
+    println!(
+        "FM1 1st counter peaks: OLM {:.2}, ILM {:.2} of lat",
+        peak(Monitor::Olm),
+        peak(Monitor::Ilm)
+    );
+    // Unseen, but by a margin far narrower than the default's (0 and 0).
+    assert!(peak(Monitor::Ilm) > 0.4);
+
+    let fm2 = rows_with(&cfg, Case::Fm2);
+    assert!(row(&fm2, Table2Case::Fm2First, Monitor::Ilm).detected);
 }

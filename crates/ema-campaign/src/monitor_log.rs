@@ -60,7 +60,7 @@ pub enum LogError {
     },
     /// The CSV itself is malformed (for instance a row with a different
     /// number of fields); the message gives the line.
-    #[error("{}: {cause}", path.display())]
+    #[error("{}", csv_message(path, cause))]
     Csv {
         /// The input file.
         path: PathBuf,
@@ -151,12 +151,38 @@ pub enum LogError {
         /// The monitor sample time, s.
         t_m_s: f64,
     },
+    /// The output path names the input log itself.
+    #[error(
+        "{}: the output would replace the input log; give --output another path",
+        path.display()
+    )]
+    OutputIsInput {
+        /// The path.
+        path: PathBuf,
+    },
     /// The output cannot be written.
     #[error("cannot write the output: {0}")]
     Write(io::Error),
     /// The output file cannot be written.
     #[error("cannot write the output")]
     WriteFile(#[source] FileError),
+}
+
+/// `path, line N: what` for a malformed CSV, in the words of the profile
+/// reader (a short row says how many fields it has and the header has).
+fn csv_message(path: &Path, e: &csv::Error) -> String {
+    let at = match e.position() {
+        Some(p) => format!("{}, line {}", path.display(), p.line()),
+        None => path.display().to_string(),
+    };
+    match e.kind() {
+        csv::ErrorKind::UnequalLengths {
+            expected_len, len, ..
+        } => format!("{at}: {len} fields where the header has {expected_len}"),
+        csv::ErrorKind::Utf8 { .. } => format!("{at}: not valid UTF-8"),
+        csv::ErrorKind::Io(io) => format!("{at}: {io}"),
+        _ => format!("{at}: {e}"),
+    }
 }
 
 /// The first sample at which a monitor's flag rose.
@@ -203,7 +229,8 @@ impl std::fmt::Display for MonitorSummary {
 pub struct LogSummary {
     /// Samples (data rows) read.
     pub samples: u64,
-    /// Samples with a non-finite demand, feedback or supply.
+    /// Bad samples: a non-finite demand, feedback or supply, or a supply at
+    /// or below zero (each counts as an exceedance).
     pub bad_samples: u64,
     /// The OLM.
     pub olm: MonitorSummary,
@@ -233,6 +260,13 @@ pub fn run_to_file(
     monitors: &Monitors<f64>,
 ) -> Result<LogSummary, LogError> {
     let file = open(input)?;
+    // The same file under another name (a link, `./log.csv`) too; a path
+    // that does not exist yet is not the input.
+    if same_file::is_same_file(input, output).unwrap_or(false) {
+        return Err(LogError::OutputIsInput {
+            path: output.to_path_buf(),
+        });
+    }
     let mut outcome = None;
     let written = write_atomic(output, |w| match process(file, input, monitors, w) {
         Ok(summary) => {
@@ -256,10 +290,15 @@ pub fn run_to_file(
 }
 
 fn open(input: &Path) -> Result<File, LogError> {
-    File::open(input).map_err(|cause| LogError::Read {
+    let err = |cause| LogError::Read {
         path: input.to_path_buf(),
         cause,
-    })
+    };
+    // A directory opens on some systems and fails only at the first read.
+    if input.is_dir() {
+        return Err(err(io::Error::other("is a directory, expected a CSV log")));
+    }
+    File::open(input).map_err(err)
 }
 
 /// Flush threshold of the output buffer, bytes.
@@ -318,8 +357,9 @@ pub fn process<R: Read, W: Write + ?Sized>(
         let i = ilm.step(&mut ilm_state, demand, feedback, supply);
         let sample = summary.samples;
         summary.samples += 1;
-        summary.bad_samples +=
-            u64::from(!(demand.is_finite() && feedback.is_finite() && supply.is_finite()));
+        summary.bad_samples += u64::from(
+            !(demand.is_finite() && feedback.is_finite() && supply.is_finite() && supply > 0.0),
+        );
         for (s, out) in [(&mut summary.olm, &o), (&mut summary.ilm, &i)] {
             s.peak_count = s.peak_count.max(out.count);
             if out.flag && s.first_flag.is_none() {
@@ -702,17 +742,21 @@ mod tests {
     #[test]
     fn non_finite_samples_are_accepted() {
         let text = "time_s,theta_demand_rad,theta_feedback_rad,supply_voltage_v\n\
-                    0,0,0,28\n0.004,NaN,0,28\n0.008,0,inf,28\n0.012,0,0,-inf\n0.016, 0 ,0,28\n";
+                    0,0,0,28\n0.004,NaN,0,28\n0.008,0,inf,28\n0.012,0,0,-inf\n0.016, 0 ,0,28\n\
+                    0.02,0,0,0\n0.024,0,0,-28\n";
         let (s, out) = run(text).unwrap();
-        assert_eq!((s.samples, s.bad_samples), (5, 3));
+        // A supply at or below zero is a bad sample too.
+        assert_eq!((s.samples, s.bad_samples), (7, 5));
         let lines: Vec<&str> = out.lines().collect();
         assert_eq!(lines[2], "0.004,0,NaN,2,0,0,NaN,2,0");
         assert_eq!(lines[4], "0.012,0,NaN,6,0,0,NaN,6,0");
         assert_eq!(lines[5], "0.016,0,0,5,0,0,0,5,0");
-        assert_eq!(s.olm.peak_count, 6);
+        assert_eq!(lines[6], "0.02,0,NaN,7,0,0,NaN,7,0");
+        assert_eq!(lines[7], "0.024,0,NaN,9,0,0,NaN,9,0");
+        assert_eq!(s.olm.peak_count, 9);
         assert_eq!(
             s.olm.to_string(),
-            "no fault detected (counter peak 6 of lat = 40)"
+            "no fault detected (counter peak 9 of lat = 40)"
         );
     }
 
@@ -790,7 +834,7 @@ mod tests {
             ),
             (
                 format!("{h}0,0,0,28\n0.004,0,0\n"),
-                "log.csv: CSV error: record 2 (line: 3",
+                "log.csv, line 3: 3 fields where the header has 4",
             ),
             (
                 "time_s,time_s,theta_demand_rad,theta_feedback_rad,supply_voltage_v\n".to_string(),

@@ -280,6 +280,13 @@ const COL_START: &str = "manoeuvre_start";
 /// and optionally `manoeuvre_start` (0 or 1: the rows where a manoeuvre
 /// starts). Without that column the profile is one manoeuvre starting at 0.
 pub fn load_csv(path: &Path) -> Result<CommandProfile, ProfileError> {
+    // A directory opens on some systems and fails only at the first read.
+    if path.is_dir() {
+        return Err(ProfileError::Profile {
+            path: path.to_path_buf(),
+            message: "is a directory, expected a CSV file".to_string(),
+        });
+    }
     let file = std::fs::File::open(path).map_err(|source| ProfileError::Io {
         path: path.to_path_buf(),
         source,

@@ -32,9 +32,10 @@ pub struct Args {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let monitors = match &args.config {
         Some(path) => {
-            EmaConfig::load(path)?
+            EmaConfig::load(path)
+                .context("--config")?
                 .resolve()
-                .with_context(|| path.display().to_string())?
+                .with_context(|| format!("--config: {}", path.display()))?
                 .monitor
         }
         None => EmaConfig::default().resolve()?.monitor,
@@ -47,6 +48,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             other => other?,
         },
     };
+    if summary.samples == 0 {
+        eprintln!(
+            "warning: {}: the log has a header and no samples",
+            args.input.display()
+        );
+    } else if summary.bad_samples > 0 {
+        eprintln!(
+            "warning: {}: {} of {} samples are bad (a value that is not finite, or a supply at or \
+             below 0 V); each counts as an exceedance",
+            args.input.display(),
+            summary.bad_samples,
+            summary.samples
+        );
+    }
     eprintln!("OLM: {}", summary.olm);
     eprintln!("ILM: {}", summary.ilm);
     Ok(())

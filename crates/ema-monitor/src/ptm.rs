@@ -118,6 +118,12 @@ impl<F: Float, P: Predictor<F>> Ptm<F, P> {
     /// - Note 9: a sample with a non-finite input (NaN, ±inf) counts as an
     ///   exceedance (`+2`), reports a NaN residual, and leaves the predictor
     ///   state unchanged, so a NaN can never hide a fault.
+    /// - So does a supply reading at or below zero. Eq. (11) would turn it
+    ///   into a zero speed limit: a predictor that stands still, which a
+    ///   jammed actuator matches exactly, so a dead or sign-flipped supply
+    ///   channel would silence the monitor. A powered DC bus cannot read
+    ///   that; the reading is a failed sensor or a lost supply, and neither
+    ///   may hide a fault.
     #[inline]
     pub fn step(
         &self,
@@ -126,7 +132,10 @@ impl<F: Float, P: Predictor<F>> Ptm<F, P> {
         theta_feedback: F,
         supply_v: F,
     ) -> PtmOutput<F> {
-        let valid = theta_demand.is_finite() & theta_feedback.is_finite() & supply_v.is_finite();
+        let valid = theta_demand.is_finite()
+            & theta_feedback.is_finite()
+            & supply_v.is_finite()
+            & (supply_v > F::ZERO);
         let (theta, u) = if valid {
             if !state.initialised {
                 state.predictor = self.predictor.initial_state(theta_feedback);
@@ -248,6 +257,39 @@ mod tests {
         let out2 = ptm.step(&mut s, 0.1, 0.05, f64::NEG_INFINITY);
         assert_eq!(*s.predictor(), before);
         assert_eq!(out2.count, out.count + 2);
+    }
+
+    /// A jammed actuator under a moving demand: flagged with a good supply
+    /// reading, and also with a dead or sign-flipped one (which eq. 11
+    /// would turn into a predictor standing still, matching the jam).
+    #[test]
+    fn a_non_positive_supply_cannot_hide_a_jam() {
+        let flag_after = |supply_v: f64| {
+            let olm = OlmPtm::<f64>::table1();
+            let ilm = IlmPtm::<f64>::table1();
+            let (mut so, mut si) = (PtmState::default(), PtmState::default());
+            let (mut fo, mut fi) = (None, None);
+            for k in 0..100 {
+                let demand = if k == 0 { 0.0 } else { 0.1 };
+                if olm.step(&mut so, demand, 0.0, supply_v).flag && fo.is_none() {
+                    fo = Some(k);
+                }
+                if ilm.step(&mut si, demand, 0.0, supply_v).flag && fi.is_none() {
+                    fi = Some(k);
+                }
+            }
+            (fo, fi)
+        };
+        let (o, i) = flag_after(28.0);
+        assert!(o.is_some() && i.is_some());
+        for v in [0.0, -0.0, -28.0] {
+            // Every sample is bad: the shortest latency, lat / 2 samples.
+            assert_eq!(flag_after(v), (Some(19), Some(19)), "supply {v}");
+        }
+        let ptm = OlmPtm::<f64>::table1();
+        let mut s = PtmState::default();
+        let out = ptm.step(&mut s, 0.1, 0.0, 0.0);
+        assert!(out.u.is_nan() && out.count == 2 && !s.is_initialised());
     }
 
     #[test]

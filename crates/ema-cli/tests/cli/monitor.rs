@@ -30,8 +30,13 @@ fn example_log_shows_the_jam() {
     assert_eq!(run.stdout, "");
     assert_eq!(
         run.stderr,
-        "OLM: fault detected at time_s = 6.18 (line 1547, sample 1545)\n\
-         ILM: fault detected at time_s = 6.18 (line 1547, sample 1545)\n"
+        format!(
+            "warning: {}: 1 of 2500 samples are bad (a value that is not finite, or a supply at \
+             or below 0 V); each counts as an exceedance\n\
+             OLM: fault detected at time_s = 6.18 (line 1547, sample 1545)\n\
+         ILM: fault detected at time_s = 6.18 (line 1547, sample 1545)\n",
+            input.display()
+        )
     );
     let out = dir.read("out.csv");
     let input_rows = std::fs::read_to_string(&input).unwrap().lines().count() - 1;
@@ -61,6 +66,49 @@ fn example_log_shows_the_jam() {
     let first = rows.iter().position(|r| r[4] == "1").unwrap();
     assert_eq!(rows[first][0], "6.18");
     assert!(rows[first..].iter().all(|r| r[4] == "1" && r[8] == "1"));
+}
+
+#[test]
+fn the_output_never_replaces_the_input() {
+    let dir = Dir::new();
+    dir.write("log.csv", &log(50));
+    let before = dir.read("log.csv");
+    for output in ["log.csv", "./log.csv"] {
+        let run = dir.ema(["monitor", "--input", "log.csv", "--output", output]);
+        let e = run.error();
+        assert!(e.contains("the output would replace the input log"), "{e}");
+    }
+    assert_eq!(dir.read("log.csv"), before);
+}
+
+/// A jammed actuator (the feedback stays at 0 while the demand steps) is
+/// flagged with a dead or sign-flipped supply channel too.
+#[test]
+fn a_dead_supply_channel_cannot_hide_a_jam() {
+    let dir = Dir::new();
+    for supply in ["28", "0", "-28"] {
+        let mut s = String::from(HEADER);
+        for k in 0..100 {
+            let demand = if k == 0 { 0.0 } else { 0.1 };
+            s.push_str(&format!("{:.3},{demand},0,{supply}\n", k as f64 * 0.004));
+        }
+        dir.write("log.csv", &s);
+        let run = dir.ema(["monitor", "--input", "log.csv"]).ok();
+        assert!(
+            run.stderr.contains("OLM: fault detected"),
+            "{supply}: {}",
+            run.stderr
+        );
+        assert!(
+            run.stderr.contains("ILM: fault detected"),
+            "{supply}: {}",
+            run.stderr
+        );
+        assert_eq!(
+            run.stderr.contains("100 of 100 samples are bad"),
+            supply != "28"
+        );
+    }
 }
 
 #[test]
@@ -215,7 +263,7 @@ fn bad_logs_are_refused_with_file_line_and_column() {
         (
             "short row",
             format!("{h}0,0,0,28\n0.004,0,0\n"),
-            "bad.csv: CSV error: record 2 (line: 3",
+            "bad.csv, line 3: 3 fields where the header has 4",
         ),
     ];
     for (what, text, expected) in cases {
@@ -327,7 +375,7 @@ fn missing_files_and_arguments() {
     let err = dir
         .ema(["monitor", "--input", "log.csv", "--config", "none.toml"])
         .error();
-    assert!(err.starts_with("ema: error: none.toml: "), "{err}");
+    assert!(err.starts_with("ema: error: --config: none.toml: "), "{err}");
     let err = dir
         .ema([
             "monitor",

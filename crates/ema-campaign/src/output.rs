@@ -266,6 +266,9 @@ pub struct FaultEntry {
     /// The fault.
     #[serde(flatten)]
     pub fault: Fault,
+    /// Whether it fell within the run (a fault scheduled at or after the
+    /// end of the run is listed, and not injected).
+    pub injected: bool,
 }
 
 /// First flag time of each monitor, s (`null` when it did not rise).
@@ -351,6 +354,7 @@ impl Summary {
                 .map(|f| FaultEntry {
                     spec: format_fault(f),
                     fault: *f,
+                    injected: f.time_s < run.duration_s,
                 })
                 .collect(),
             first_flag: FirstFlags {
@@ -573,6 +577,7 @@ ilm_theta_rad,ilm_u,ilm_count,ilm_flag,theta_lever_rad,cs_a1_a,cs_b1_a,cs_c1_a,r
             faults: vec![FaultEntry {
                 spec: "open_coil:a@10.4".into(),
                 fault,
+                injected: true,
             }],
             first_flag: FirstFlags {
                 olm_s: None,
@@ -594,6 +599,7 @@ ilm_theta_rad,ilm_u,ilm_count,ilm_flag,theta_lever_rad,cs_a1_a,cs_b1_a,cs_c1_a,r
         assert_eq!(v["fidelity"], "averaged");
         assert_eq!(v["faults"][0]["spec"], "open_coil:a@10.4");
         assert_eq!(v["faults"][0]["kind"], "open_coil");
+        assert_eq!(v["faults"][0]["injected"], true);
         assert_eq!(v["faults"][0]["phase"], "a");
         assert_eq!(v["faults"][0]["time_s"], 10.4);
         assert!(v["first_flag"]["olm_s"].is_null());

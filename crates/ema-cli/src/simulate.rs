@@ -5,7 +5,7 @@ use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 
 use anyhow::Context;
-use ema_campaign::faults::{Case, parse_fault};
+use ema_campaign::faults::{Case, format_fault, parse_fault};
 use ema_campaign::fsio::ensure_writable_dir;
 use ema_campaign::output::{self, Format, RunDescription, Summary};
 use ema_campaign::{profile, setup};
@@ -193,6 +193,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         schedule.push(*f);
     }
     let duration_s = duration.unwrap_or_else(|| profile.duration_s());
+    let late: Vec<&Fault> = schedule
+        .faults()
+        .iter()
+        .filter(|f| f.time_s >= duration_s)
+        .collect();
+    for f in &late {
+        eprintln!(
+            "ema: warning: the fault {} is at or after the end of the run ({duration_s} s): \
+             it is not injected",
+            format_fault(f)
+        );
+    }
     ensure_writable_dir(&args.out).context("--out")?;
     let format = Format::from(args.format);
 
@@ -224,9 +236,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
     let flag =
         |t: Option<f64>| t.map_or_else(|| "no flag".to_string(), |t| format!("flag at {t:.3} s"));
-    let n = schedule.faults().len();
+    let n = schedule.faults().len() - late.len();
     let text = format!(
-        "simulated {duration_s} s ({}, seed {}, {n} fault{}): OLM {}, ILM {}\n\
+        "simulated {duration_s} s ({}, seed {}, {n} fault{} injected): OLM {}, ILM {}\n\
 wall time {:.2} s ({:.1} x real time); energy from the supply {:.3} J, balance residual {:.3e} J\n\
 wrote {} ({} rows) and {}\n",
         fidelity.as_str(),

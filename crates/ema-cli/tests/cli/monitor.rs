@@ -375,7 +375,10 @@ fn missing_files_and_arguments() {
     let err = dir
         .ema(["monitor", "--input", "log.csv", "--config", "none.toml"])
         .error();
-    assert!(err.starts_with("ema: error: --config: none.toml: "), "{err}");
+    assert!(
+        err.starts_with("ema: error: --config: none.toml: "),
+        "{err}"
+    );
     let err = dir
         .ema([
             "monitor",

@@ -141,6 +141,37 @@ fn a_demand_beyond_the_end_stroke_is_run_with_a_warning() {
 }
 
 #[test]
+fn a_fault_after_the_end_of_the_run_is_listed_not_injected_and_warned_of() {
+    let dir = Dir::new();
+    let run = dir
+        .ema([
+            "simulate",
+            "--fidelity",
+            "averaged",
+            "--case",
+            "fm1",
+            "--duration",
+            "12",
+            "--fault",
+            "jam@100",
+            "--out",
+            "o",
+        ])
+        .ok();
+    for spec in ["open_coil:b@20.8", "jam@100"] {
+        let warning = format!(
+            "ema: warning: the fault {spec} is at or after the end of the run (12 s): it is not injected"
+        );
+        assert!(run.stderr.contains(&warning), "{}", run.stderr);
+    }
+    assert!(!run.stderr.contains("open_coil:a@10.4"), "{}", run.stderr);
+    assert!(run.stdout.contains("1 fault injected"), "{}", run.stdout);
+    let summary = dir.read("o/summary.json");
+    assert_eq!(summary.matches("\"injected\": true").count(), 1);
+    assert_eq!(summary.matches("\"injected\": false").count(), 2);
+}
+
+#[test]
 fn bad_fault_spec_says_what_was_expected() {
     let dir = Dir::new();
     let e = simulate(&dir, &["--fault", "open_coil:d@10", "--out", "o"]).error();

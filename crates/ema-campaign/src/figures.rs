@@ -390,17 +390,113 @@ pub fn case_label(case: Case) -> &'static str {
     }
 }
 
+/// One legend entry: its label and how its sample line is drawn.
+struct LegendEntry<'a> {
+    label: &'a str,
+    color: RGBColor,
+    width: u32,
+    dashed: bool,
+}
+
+/// Margin around each panel, pixels.
+const PANEL_MARGIN: i32 = 8;
+/// Width of the y-axis label area, pixels.
+const Y_LABEL_AREA: i32 = 70;
+/// Height of the panel title, pixels.
+const TITLE_H: i32 = 26;
+/// Height of one legend row, pixels.
+const LEGEND_ROW_H: i32 = 18;
+/// Length of a legend entry's sample line, and the gaps after it and
+/// after its label, pixels.
+const LEGEND_SAMPLE: i32 = 18;
+const LEGEND_GAP: i32 = 6;
+const LEGEND_SPACING: i32 = 18;
+
+/// Draws one panel: its title, then its legend in rows above the plot (so
+/// no legend box covers the data, which spans the whole time axis), then
+/// the plot.
 fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     panel: &Panel,
     t_end: f64,
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let (y0, y1) = panel.y_range;
-    let mut chart = ChartBuilder::on(area)
-        .caption(&panel.title, ("sans-serif", 20))
-        .margin(8)
+    let mut entries = Vec::new();
+    if !panel.markers_s.is_empty() {
+        entries.push(LegendEntry {
+            label: "fault injection",
+            color: C_MARKER,
+            width: 2,
+            dashed: true,
+        });
+    }
+    for s in &panel.series {
+        entries.push(LegendEntry {
+            label: s.label.as_str(),
+            color: s.color,
+            width: 2,
+            dashed: s.dashed,
+        });
+    }
+
+    // Lay the legend out in rows from the plot's left edge to the panel's
+    // right edge, each entry a sample line and its label.
+    let legend_font: TextStyle<'_> = ("sans-serif", 14).into_font().into();
+    let (w, _) = area.dim_in_pixel();
+    let (x_first, x_last) = (PANEL_MARGIN + Y_LABEL_AREA, w as i32 - PANEL_MARGIN);
+    let mut rows: Vec<Vec<(i32, &LegendEntry<'_>)>> = vec![Vec::new()];
+    let mut x = x_first;
+    for e in &entries {
+        let (tw, _) = area.estimate_text_size(e.label, &legend_font)?;
+        let ew = LEGEND_SAMPLE + LEGEND_GAP + tw as i32;
+        let row = rows.last_mut().expect("one row at least");
+        if x + ew > x_last && !row.is_empty() {
+            rows.push(Vec::new());
+            x = x_first;
+        }
+        rows.last_mut().expect("one row at least").push((x, e));
+        x += ew + LEGEND_SPACING;
+    }
+    let legend_h = rows.len() as i32 * LEGEND_ROW_H + 4;
+    let (head, plot) = area.split_vertically(PANEL_MARGIN + TITLE_H + legend_h);
+
+    let title_font: TextStyle<'_> = ("sans-serif", 20).into_font().into();
+    let (tw, _) = head.estimate_text_size(&panel.title, &title_font)?;
+    head.draw(&Text::new(
+        panel.title.as_str(),
+        ((w as i32 - tw as i32) / 2, PANEL_MARGIN),
+        title_font,
+    ))?;
+    for (r, row) in rows.iter().enumerate() {
+        let y = PANEL_MARGIN + TITLE_H + r as i32 * LEGEND_ROW_H + LEGEND_ROW_H / 2;
+        for &(x, e) in row {
+            let style = e.color.stroke_width(e.width);
+            if e.dashed {
+                // A dashed line shows as two dashes.
+                head.draw(&PathElement::new(vec![(x, y), (x + 7, y)], style))?;
+                head.draw(&PathElement::new(
+                    vec![(x + 11, y), (x + LEGEND_SAMPLE, y)],
+                    style,
+                ))?;
+            } else {
+                head.draw(&PathElement::new(
+                    vec![(x, y), (x + LEGEND_SAMPLE, y)],
+                    style,
+                ))?;
+            }
+            head.draw(&Text::new(
+                e.label,
+                (x + LEGEND_SAMPLE + LEGEND_GAP, y - 8),
+                legend_font.clone(),
+            ))?;
+        }
+    }
+
+    let mut chart = ChartBuilder::on(&plot)
+        .margin(PANEL_MARGIN as u32)
+        .margin_top(0)
         .x_label_area_size(44)
-        .y_label_area_size(70)
+        .y_label_area_size(Y_LABEL_AREA as u32)
         .build_cartesian_2d(0.0..t_end.max(1e-3), y0..y1)?;
     chart
         .configure_mesh()
@@ -414,45 +510,22 @@ fn draw_panel<DB: DrawingBackend>(
         .axis_desc_style(("sans-serif", 16))
         .light_line_style(RGBColor(244, 244, 244))
         .draw()?;
-    for (k, &t) in panel.markers_s.iter().enumerate() {
-        let s = chart.draw_series(DashedLineSeries::new(
+    for &t in &panel.markers_s {
+        chart.draw_series(DashedLineSeries::new(
             vec![(t, y0), (t, y1)],
             6,
             4,
             C_MARKER.stroke_width(2),
         ))?;
-        if k == 0 {
-            s.label("fault injection").legend(|(x, y)| {
-                EmptyElement::at((x, y))
-                    + PathElement::new(vec![(0, 0), (7, 0)], C_MARKER.stroke_width(2))
-                    + PathElement::new(vec![(11, 0), (18, 0)], C_MARKER.stroke_width(2))
-            });
-        }
     }
     for s in &panel.series {
         let style = s.color.stroke_width(if s.dashed { 2 } else { 1 });
-        let color = s.color;
-        let anno = if s.dashed {
-            chart.draw_series(DashedLineSeries::new(s.points.iter().copied(), 8, 5, style))?
+        if s.dashed {
+            chart.draw_series(DashedLineSeries::new(s.points.iter().copied(), 8, 5, style))?;
         } else {
-            chart.draw_series(LineSeries::new(s.points.iter().copied(), style))?
-        };
-        let dashed = s.dashed;
-        anno.label(s.label.as_str()).legend(move |(x, y)| {
-            // A dashed series shows as two dashes in the legend.
-            let (a, b) = if dashed { (7, 11) } else { (18, 18) };
-            EmptyElement::at((x, y))
-                + PathElement::new(vec![(0, 0), (a, 0)], color.stroke_width(2))
-                + PathElement::new(vec![(b, 0), (18, 0)], color.stroke_width(2))
-        });
+            chart.draw_series(LineSeries::new(s.points.iter().copied(), style))?;
+        }
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(160, 160, 160))
-        .label_font(("sans-serif", 14))
-        .draw()?;
     Ok(())
 }
 

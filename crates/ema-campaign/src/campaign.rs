@@ -18,7 +18,7 @@ use rayon::prelude::*;
 
 use crate::faults::{Case, format_fault};
 use crate::figures::{self, CaseRun, FigureError, FigureSpec, Normalisation, Thresholds};
-use crate::fsio::{FileError, ensure_writable_dir, write_atomic};
+use crate::fsio::{FileError, check_dir_path, ensure_writable_dir, remove_stale, write_atomic};
 use crate::metrics::{Margin, Table2Row, margins, table2_rows};
 use crate::output::{self, Format, OutputError, RunDescription, Summary};
 use crate::report::{self, KeyDatum, ParamRow, Report, ReportFigure, ReportRun};
@@ -83,35 +83,48 @@ pub struct OutLayout {
 
 impl OutLayout {
     /// Creates the output directory and its `data/<case>/` and `figures/`
-    /// directories, checks that each is writable, and removes a stale
-    /// `table2.csv`, `table2.md` and `report.html`. Call it before any simulation, so an
-    /// unwritable directory is reported first.
+    /// directories, checks that each is writable, and removes every output
+    /// file of an earlier run (`table2.csv`, `table2.md`, `report.html`,
+    /// `table1.csv`, the figures, each case's time series and summary), so
+    /// an interrupted run leaves no old result beside new ones. Call it
+    /// before any simulation, so an unwritable directory, or a directory
+    /// where a file is to be written, is reported first.
     pub fn prepare(root: &Path) -> Result<Self, CampaignError> {
         let layout = OutLayout {
             root: root.to_path_buf(),
         };
-        ensure_writable_dir(root)?;
-        ensure_writable_dir(&layout.figures_dir())?;
-        for case in Case::ALL {
-            ensure_writable_dir(&layout.case_dir(case))?;
+        let dirs: Vec<PathBuf> = [root.to_path_buf(), layout.figures_dir()]
+            .into_iter()
+            .chain(Case::ALL.map(|c| layout.case_dir(c)))
+            .collect();
+        // Every directory checked before the first is created.
+        for d in &dirs {
+            check_dir_path(d)?;
         }
-        for stale in [
+        for d in &dirs {
+            ensure_writable_dir(d)?;
+        }
+        let mut stale = vec![
             layout.table2_path(),
             layout.table2_md_path(),
             layout.report_path(),
-        ] {
-            match std::fs::remove_file(&stale) {
-                Ok(()) => {}
-                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
-                Err(source) => {
-                    return Err(FileError {
-                        path: stale,
-                        source,
-                    }
-                    .into());
-                }
-            }
+            layout.table1_path(),
+        ];
+        stale.extend(
+            FigureSpec::all()
+                .into_iter()
+                .map(|f| layout.figures_dir().join(f.file_name())),
+        );
+        for case in Case::ALL {
+            let d = layout.case_dir(case);
+            stale.extend(
+                [Format::Parquet, Format::Csv]
+                    .map(|f| d.join(f.file_name()))
+                    .into_iter()
+                    .chain([d.join("summary.json")]),
+            );
         }
+        remove_stale(&stale)?;
         Ok(layout)
     }
 

@@ -115,6 +115,7 @@ pub fn ensure_writable_dir(dir: &Path) -> Result<(), FileError> {
         path: dir.to_path_buf(),
         source,
     };
+    check_dir_path(dir)?;
     std::fs::create_dir_all(dir).map_err(err)?;
     let probe = tempfile::Builder::new()
         .prefix(".ema-probe-")
@@ -123,9 +124,72 @@ pub fn ensure_writable_dir(dir: &Path) -> Result<(), FileError> {
     probe.close().map_err(err)
 }
 
+/// Fails unless `dir` is a directory or does not exist yet (anything else
+/// in its place: "exists and is not a directory", not the bare "File
+/// exists" of the system). Creates nothing, so a caller can check every
+/// directory of a layout before it creates the first.
+pub fn check_dir_path(dir: &Path) -> Result<(), FileError> {
+    match std::fs::metadata(dir) {
+        Ok(m) if !m.is_dir() => Err(FileError {
+            path: dir.to_path_buf(),
+            source: io::Error::other("exists and is not a directory"),
+        }),
+        _ => Ok(()),
+    }
+}
+
+/// Removes the output files of an earlier run that a new run is about to
+/// write, before it starts, so an interrupted run never leaves old results
+/// beside new ones. A file that is not there is fine; a directory (or
+/// anything but a file) where a file is to be written is an error, found
+/// before any work starts.
+pub fn remove_stale(paths: &[PathBuf]) -> Result<(), FileError> {
+    for path in paths {
+        let err = |source| FileError {
+            path: path.clone(),
+            source,
+        };
+        match std::fs::symlink_metadata(path) {
+            Err(e) if e.kind() == io::ErrorKind::NotFound => continue,
+            Err(e) => return Err(err(e)),
+            Ok(m) if m.is_dir() => {
+                return Err(err(io::Error::other(
+                    "is a directory where an output file is to be written",
+                )));
+            }
+            Ok(m) if m.is_file() || m.file_type().is_symlink() => {
+                std::fs::remove_file(path).map_err(err)?;
+            }
+            // A device or a pipe: written in place, nothing to remove.
+            Ok(_) => {}
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn stale_outputs_are_removed_and_a_directory_in_their_place_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let (a, b) = (dir.path().join("a.csv"), dir.path().join("b.csv"));
+        std::fs::write(&a, "old").unwrap();
+        remove_stale(&[a.clone(), b.clone()]).unwrap();
+        assert!(!a.exists());
+        std::fs::create_dir(&b).unwrap();
+        let e = remove_stale(std::slice::from_ref(&b))
+            .unwrap_err()
+            .source
+            .to_string();
+        assert!(e.contains("is a directory where an output file"), "{e}");
+        assert!(b.is_dir());
+        std::fs::write(&a, "a file").unwrap();
+        let e = ensure_writable_dir(&a).unwrap_err().source.to_string();
+        assert!(e.contains("exists and is not a directory"), "{e}");
+        check_dir_path(&dir.path().join("not/yet")).unwrap();
+    }
 
     #[test]
     fn failed_write_leaves_nothing() {

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use ema_campaign::faults::{Case, format_fault, parse_fault};
-use ema_campaign::fsio::ensure_writable_dir;
+use ema_campaign::fsio::{ensure_writable_dir, remove_stale};
 use ema_campaign::output::{self, Format, RunDescription, Summary};
 use ema_campaign::{profile, setup};
 use ema_sim::{Fault, FaultSchedule, Fidelity};
@@ -207,6 +207,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     ensure_writable_dir(&args.out).context("--out")?;
     let format = Format::from(args.format);
+    // The outputs of an earlier run in the same directory go first (the
+    // other format's time series too), so an old file never stands beside
+    // this run's as if it were one of them.
+    let stale: Vec<PathBuf> = [Format::Parquet, Format::Csv]
+        .map(|f| args.out.join(f.file_name()))
+        .into_iter()
+        .chain([args.out.join("summary.json")])
+        .collect();
+    remove_stale(&stale).context("--out")?;
 
     let bar = progress_bar("simulating");
     let result = ema_sim::simulate(&cfg, &profile, &schedule, duration_s, &mut |f| {

@@ -27,6 +27,30 @@ fn unwritable_out_fails_before_simulating() {
     assert_eq!(dir.files(), vec!["f".to_string()]);
 }
 
+/// A file where a directory goes, or a directory where a file goes, is
+/// found before the first simulation, in words that say which; nothing is
+/// simulated and no case directory is created beside a refused one.
+#[test]
+fn a_layout_clash_fails_before_simulating() {
+    let dir = Dir::new();
+    std::fs::create_dir_all(dir.join("r/data")).unwrap();
+    dir.write("r/data/fm3", "a file");
+    let e = dir.ema(["reproduce", "--out", "r"]).error();
+    assert!(
+        e.contains("--out") && e.contains("exists and is not a directory"),
+        "{e}"
+    );
+    assert!(!dir.join("r/data/fm1").exists() && !dir.join("r/figures").exists());
+
+    std::fs::create_dir_all(dir.join("s/figures/fm1_fm2_ptm.svg")).unwrap();
+    let e = dir.ema(["reproduce", "--out", "s"]).error();
+    assert!(
+        e.contains("--out") && e.contains("is a directory where an output file"),
+        "{e}"
+    );
+    assert!(!dir.join("s/data/fm1/timeseries.parquet").exists());
+}
+
 #[test]
 fn bad_flags_exit_2() {
     let dir = Dir::new();

@@ -171,6 +171,21 @@ fn a_fault_after_the_end_of_the_run_is_listed_not_injected_and_warned_of() {
     assert_eq!(summary.matches("\"injected\": false").count(), 2);
 }
 
+/// A run into a directory that holds an earlier run's files replaces them
+/// all: the other format's time series does not stay behind.
+#[test]
+fn an_earlier_runs_files_do_not_stay_behind() {
+    let dir = Dir::new();
+    simulate(&dir, &["--out", "o"]).ok();
+    simulate(&dir, &["--out", "o", "--format", "csv"]).ok();
+    let mut left: Vec<String> = std::fs::read_dir(dir.join("o"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    left.sort();
+    assert_eq!(left, ["summary.json", "timeseries.csv"]);
+}
+
 #[test]
 fn bad_fault_spec_says_what_was_expected() {
     let dir = Dir::new();

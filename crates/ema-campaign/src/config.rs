@@ -240,7 +240,21 @@ impl MonitorConfig {
 
 /// The key of a refused predictor parameter.
 fn predictor_key(cause: ParamError) -> ConfigError {
-    let key = match cause.field() {
+    // A product with the sample time is named with both of its keys: the
+    // user may have changed either.
+    let key = match (cause, cause.field()) {
+        (ParamError::Unstable(_) | ParamError::UnstableIlmPositionLoop, "p_a") => {
+            "monitor.p_a` and `monitor.t_m"
+        }
+        (ParamError::Unstable(_), "p_v") => "monitor.p_v` and `monitor.t_m",
+        (_, field) => plain_key(field),
+    };
+    ConfigError::Param { key, cause }
+}
+
+/// `monitor.<field>` for a predictor parameter.
+fn plain_key(field: &str) -> &'static str {
+    match field {
         "theta_sat" => "monitor.theta_sat",
         "omega_sat_per_volt" => "monitor.omega_sat_per_volt",
         "alpha_sat" => "monitor.alpha_sat",
@@ -248,8 +262,7 @@ fn predictor_key(cause: ParamError) -> ConfigError {
         "p_v" => "monitor.p_v",
         "t_m" => "monitor.t_m",
         _ => "monitor",
-    };
-    ConfigError::Param { key, cause }
+    }
 }
 
 #[cfg(test)]
@@ -340,15 +353,15 @@ mod tests {
         );
         assert!(
             resolve_err("[monitor]\np_a = 600.0\n")
-                .starts_with("key `monitor.p_a`: p_a * t_m must be below 2")
+                .starts_with("key `monitor.p_a` and `monitor.t_m`: p_a * t_m must be below 2")
         );
         assert!(
             resolve_err("[monitor]\np_a = 300.0\n")
-                .starts_with("key `monitor.p_a`: p_a * t_m must be below 1")
+                .starts_with("key `monitor.p_a` and `monitor.t_m`: p_a * t_m must be below 1")
         );
         assert!(
             resolve_err("[monitor]\np_v = 600.0\n")
-                .starts_with("key `monitor.p_v`: p_v * t_m must be below 2")
+                .starts_with("key `monitor.p_v` and `monitor.t_m`: p_v * t_m must be below 2")
         );
         assert_eq!(
             resolve_err("[monitor]\nt_m = nan\n"),

@@ -43,6 +43,11 @@ pub fn parse_fault(spec: &str) -> Result<Fault, FaultSpecError> {
             "missing `@TIME_S`; expected {FAULT_SPEC_GRAMMAR}"
         )));
     };
+    if what.contains('@') {
+        return Err(fail(format!(
+            "one `@TIME_S` per fault (give each time its own --fault); expected {FAULT_SPEC_GRAMMAR}"
+        )));
+    }
     let time_s = match time.trim().parse::<f64>() {
         Ok(t) if t.is_finite() && t >= 0.0 => t,
         _ => {

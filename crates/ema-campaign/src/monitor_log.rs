@@ -131,9 +131,10 @@ pub enum LogError {
     /// The sample spacing is not `t_m` within 1 %: a gap in the log, or a
     /// log recorded at another rate.
     #[error(
-        "{}, line {line}, column {index} (`time_s`): sample spacing {spacing_s} s ({previous_s} s to {time_s} s) \
+        "{}, line {line}, column {index} (`time_s`): sample spacing {} s ({previous_s} s to {time_s} s) \
          is not the monitor sample time t_m = {t_m_s} s within 1 %",
-        path.display()
+        path.display(),
+        significant(*spacing_s)
     )]
     Spacing {
         /// The input file.
@@ -166,6 +167,15 @@ pub enum LogError {
     /// The output file cannot be written.
     #[error("cannot write the output")]
     WriteFile(#[source] FileError),
+}
+
+/// `x` to six significant digits, in its shortest form: a difference of
+/// two time stamps without its rounding noise (0.0001, not
+/// 0.00010000000000000026).
+fn significant(x: f64) -> String {
+    format!("{x:.5e}")
+        .parse::<f64>()
+        .map_or_else(|_| x.to_string(), |r| r.to_string())
 }
 
 /// `path, line N: what` for a malformed CSV, in the words of the profile

@@ -193,6 +193,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         schedule.push(*f);
     }
     let duration_s = duration.unwrap_or_else(|| profile.duration_s());
+    // The run length comes from --duration or from the profile: a length
+    // the loop would refuse is that flag's error, found now.
+    ema_sim::run_periods(&cfg, duration_s).with_context(|| match duration {
+        Some(_) => "--duration".to_string(),
+        None => format!("--profile {profile_name} (its length is the run length)"),
+    })?;
     let late: Vec<&Fault> = schedule
         .faults()
         .iter()

@@ -412,7 +412,9 @@ impl PlantParams {
             let u_d = p * omega * l * i_q;
             let u_q = (v_bus * v_bus - u_d * u_d).max(0.0).sqrt();
             v_bus = supply_voltage_v - self.supply.source_resistance_ohm * 1.5 * u_q * i_q / v_bus;
-            omega = (u_q - r * i_q) / ke;
+            // Within [0, V/ke]: a winding that cannot overcome the friction
+            // has no no-load speed, and the iteration must not run away.
+            omega = ((u_q - r * i_q) / ke).clamp(0.0, supply_voltage_v.abs() / ke);
         }
         omega
     }
@@ -697,6 +699,24 @@ impl PlantParams {
         )?;
         positive("plant.thermal.capacitance_j_per_k", t.capacitance_j_per_k)?;
         positive("plant.thermal.resistance_k_per_w", t.resistance_k_per_w)?;
+
+        // A winding that cannot start the motor against its own friction
+        // makes an actuator that never moves (and a stiffness bound of no
+        // meaning): say so, naming the winding, before the solver check.
+        let v_nom = self.supply.nominal_voltage_v;
+        let stall = self.stall_torque_nm(v_nom);
+        let t_c = self.motor.coulomb_friction_nm;
+        if stall.is_nan() || stall <= t_c {
+            return Err(ConfigError::new(
+                "plant.motor.r_phase_ohm",
+                format!(
+                    "a winding that can start the motor: its stall torque at the nominal {v_nom} V, \
+                     {stall:.3e} N m, must exceed the Coulomb friction, {t_c:.3e} N m \
+                     (lower the resistance or raise plant.motor.flux_linkage_wb)"
+                ),
+                format!("{:e}", m.r_phase_ohm),
+            ));
+        }
 
         let h = self.solver.max_substep_s;
         in_range(

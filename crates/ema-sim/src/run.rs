@@ -76,6 +76,27 @@ struct Setup {
     rows: usize,
 }
 
+/// The number of PWM periods of a run of `duration_s` seconds on `cfg`'s
+/// drive; an error unless it is finite, positive, and between one period
+/// and 1e12 periods. [`simulate`] checks it; a caller can check it first,
+/// to name the flag or file that set the length.
+pub fn run_periods(cfg: &SimConfig, duration_s: f64) -> Result<u64, SimError> {
+    let f_pwm = cfg.plant.drive.pwm_frequency_hz;
+    if !(duration_s.is_finite() && duration_s > 0.0) {
+        return Err(SimError::Input(format!(
+            "the run length must be a finite number of seconds > 0, found {duration_s}"
+        )));
+    }
+    let n = (duration_s / (1.0 / f_pwm)).round();
+    if !(1.0..=1e12).contains(&n) {
+        return Err(SimError::Input(format!(
+            "the run length {duration_s} s is not between one PWM period ({:e} s) and 1e12 periods",
+            1.0 / f_pwm
+        )));
+    }
+    Ok(n as u64)
+}
+
 impl Setup {
     fn new(
         cfg: &SimConfig,
@@ -94,18 +115,7 @@ impl Setup {
             )));
         }
         let t_pwm_s = 1.0 / f_pwm;
-        if !(duration_s.is_finite() && duration_s > 0.0) {
-            return Err(SimError::Input(format!(
-                "the run length must be a finite number of seconds > 0, found {duration_s}"
-            )));
-        }
-        let n = (duration_s / t_pwm_s).round();
-        if !(1.0..=1e12).contains(&n) {
-            return Err(SimError::Input(format!(
-                "the run length {duration_s} s is not between one PWM period and 1e12 periods"
-            )));
-        }
-        let n_periods = n as u64;
+        let n_periods = run_periods(cfg, duration_s)?;
         check_profile(profile)?;
 
         let m = &cfg.monitor;
@@ -307,6 +317,7 @@ impl Run {
     ) {
         let p = &cfg.plant;
         let t_pwm = setup.t_pwm_s;
+        let f_pwm = p.drive.pwm_frequency_hz;
         let t_dead = p.drive.dead_time_s.max(0.0);
         let pos_div = u64::from(cfg.control.position_loop_divider);
         let n = setup.n_periods;
@@ -379,14 +390,19 @@ impl Run {
                 let i = setup
                     .ilm
                     .step(&mut self.ilm, theta_demand, rvdt2, m.supply_v);
+                // The recorded time is `k / f_pwm`, the double nearest the
+                // exact instant (`k * T_pwm` is off by an ulp: 0.172 would
+                // print as 0.17200000000000001); the loop's own `t` is
+                // unchanged, so the simulation is too.
+                let t_rec = k as f64 / f_pwm;
                 if o.flag && self.olm_first_flag_s.is_none() {
-                    self.olm_first_flag_s = Some(t);
+                    self.olm_first_flag_s = Some(t_rec);
                 }
                 if i.flag && self.ilm_first_flag_s.is_none() {
-                    self.ilm_first_flag_s = Some(t);
+                    self.ilm_first_flag_s = Some(t_rec);
                 }
                 let ts = &mut self.ts;
-                ts.time_s.push(t);
+                ts.time_s.push(t_rec);
                 ts.theta_demand_rad.push(theta_demand);
                 ts.theta_surface_rad.push(y.theta_surface_rad);
                 ts.theta_lever_rad.push(y.theta_lever_rad);
@@ -485,7 +501,7 @@ impl Run {
         let l = &mut self.ledger;
         l.stored_change_j = stored_end - self.stored_start_j;
         l.close();
-        let simulated_s = setup.n_periods as f64 * setup.t_pwm_s;
+        let simulated_s = setup.n_periods as f64 / cfg.plant.drive.pwm_frequency_hz;
         SimResult {
             timeseries: self.ts,
             energy: self.ledger,

@@ -323,12 +323,12 @@ fn bad_configs_are_refused_with_the_key() {
         (
             "unstable p_a",
             "[monitor]\np_a = 500.0\n",
-            &["cfg.toml: key `monitor.p_a`: p_a * t_m must be below 2"],
+            &["cfg.toml: key `monitor.p_a` and `monitor.t_m`: p_a * t_m must be below 2"],
         ),
         (
             "unstable p_v",
             "[monitor]\nt_m = 0.01\n",
-            &["cfg.toml: key `monitor.p_v`: p_v * t_m must be below 2"],
+            &["cfg.toml: key `monitor.p_v` and `monitor.t_m`: p_v * t_m must be below 2"],
         ),
         (
             "lat zero",

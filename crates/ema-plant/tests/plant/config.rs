@@ -103,6 +103,22 @@ fn an_unstable_substep_is_rejected() {
     assert_eq!(e.key, "plant.solver.max_substep_s");
 }
 
+/// A winding too resistive to start the motor against its friction is
+/// named as such (not as a solver step it makes meaningless).
+#[test]
+fn a_winding_that_cannot_start_the_motor_is_named() {
+    for r in ["1e4", "1e5", "1e300"] {
+        let e = resolve(&format!("[motor]\nr_phase_ohm = {r}\n")).unwrap_err();
+        assert_eq!(e.key, "plant.motor.r_phase_ohm", "{e}");
+        assert!(
+            e.expected.contains("must exceed the Coulomb friction"),
+            "{e}"
+        );
+    }
+    // 1 kOhm still starts it (stall torque 0.0136 N m against 0.005 N m).
+    assert!(resolve("[motor]\nr_phase_ohm = 1e3\n").is_ok());
+}
+
 #[test]
 fn wrong_types_are_rejected() {
     let e = parse("[motor]\npole_pairs = 4.5\n").unwrap_err();

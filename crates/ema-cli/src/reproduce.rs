@@ -16,7 +16,7 @@ use crate::simulate::{FidelityArg, print_stdout};
 /// Arguments of `ema reproduce`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Output directory: table1.csv, table2.csv, figures/, data/, report.html.
+    /// Output directory: table1.csv, table2.csv, table2.md, figures/, data/, report.html.
     #[arg(long, value_name = "DIR", default_value = "ema-report")]
     pub out: PathBuf,
     /// Drive fidelity of every case.

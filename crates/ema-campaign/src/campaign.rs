@@ -18,7 +18,9 @@ use rayon::prelude::*;
 
 use crate::faults::{Case, format_fault};
 use crate::figures::{self, CaseRun, FigureError, FigureSpec, Normalisation, Thresholds};
-use crate::fsio::{FileError, check_dir_path, ensure_writable_dir, remove_stale, write_atomic};
+use crate::fsio::{
+    FileError, check_dir_path, check_file_path, ensure_writable_dir, remove_stale, write_atomic,
+};
 use crate::metrics::{Margin, Table2Row, margins, table2_rows};
 use crate::output::{self, Format, OutputError, RunDescription, Summary};
 use crate::report::{self, KeyDatum, ParamRow, Report, ReportFigure, ReportRun};
@@ -97,13 +99,6 @@ impl OutLayout {
             .into_iter()
             .chain(Case::ALL.map(|c| layout.case_dir(c)))
             .collect();
-        // Every directory checked before the first is created.
-        for d in &dirs {
-            check_dir_path(d)?;
-        }
-        for d in &dirs {
-            ensure_writable_dir(d)?;
-        }
         let mut stale = vec![
             layout.table2_path(),
             layout.table2_md_path(),
@@ -123,6 +118,17 @@ impl OutLayout {
                     .into_iter()
                     .chain([d.join("summary.json")]),
             );
+        }
+        // Every path checked before the first directory is created or the
+        // first stale file removed.
+        for d in &dirs {
+            check_dir_path(d)?;
+        }
+        for f in &stale {
+            check_file_path(f)?;
+        }
+        for d in &dirs {
+            ensure_writable_dir(d)?;
         }
         remove_stale(&stale)?;
         Ok(layout)

@@ -138,6 +138,18 @@ pub fn check_dir_path(dir: &Path) -> Result<(), FileError> {
     }
 }
 
+/// Fails if a directory stands where the output file `path` is to be
+/// written (see [`remove_stale`]); creates and removes nothing.
+pub fn check_file_path(path: &Path) -> Result<(), FileError> {
+    match std::fs::symlink_metadata(path) {
+        Ok(m) if m.is_dir() => Err(FileError {
+            path: path.to_path_buf(),
+            source: io::Error::other("is a directory where an output file is to be written"),
+        }),
+        _ => Ok(()),
+    }
+}
+
 /// Removes the output files of an earlier run that a new run is about to
 /// write, before it starts, so an interrupted run never leaves old results
 /// beside new ones. A file that is not there is fine; a directory (or
@@ -149,14 +161,10 @@ pub fn remove_stale(paths: &[PathBuf]) -> Result<(), FileError> {
             path: path.clone(),
             source,
         };
+        check_file_path(path)?;
         match std::fs::symlink_metadata(path) {
             Err(e) if e.kind() == io::ErrorKind::NotFound => continue,
             Err(e) => return Err(err(e)),
-            Ok(m) if m.is_dir() => {
-                return Err(err(io::Error::other(
-                    "is a directory where an output file is to be written",
-                )));
-            }
             Ok(m) if m.is_file() || m.file_type().is_symlink() => {
                 std::fs::remove_file(path).map_err(err)?;
             }

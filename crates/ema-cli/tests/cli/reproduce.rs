@@ -48,7 +48,7 @@ fn a_layout_clash_fails_before_simulating() {
         e.contains("--out") && e.contains("is a directory where an output file"),
         "{e}"
     );
-    assert!(!dir.join("s/data/fm1/timeseries.parquet").exists());
+    assert!(!dir.join("s/data").exists());
 }
 
 #[test]

@@ -13,6 +13,7 @@
 //! p_a = 41.469                 # rad/s
 //! p_v = 207.345                # rad/s
 //! t_m = 0.004                  # s
+//! supply_min_v = 7.0           # V, supply readings at or below it are bad samples
 //! lat = 40
 //!
 //! [monitor.olm]
@@ -67,6 +68,10 @@ pub struct MonitorConfig {
     pub p_v: Option<f64>,
     /// Monitor sample time `T_M`, s.
     pub t_m: Option<f64>,
+    /// Supply readings at or below this are bad samples, V (default 7 V;
+    /// not in the paper: the input check that keeps a dead supply channel
+    /// from freezing the predictors).
+    pub supply_min_v: Option<f64>,
     /// Counter threshold `lat_PTM` of both FDLs, 1 to 65535.
     pub lat: Option<i64>,
     /// `[monitor.olm]`.
@@ -203,6 +208,7 @@ impl MonitorConfig {
             p_a: get(self.p_a, d.p_a),
             p_v: get(self.p_v, d.p_v),
             t_m: get(self.t_m, d.t_m),
+            supply_min_v: get(self.supply_min_v, d.supply_min_v),
         }
     }
 
@@ -261,6 +267,7 @@ fn plain_key(field: &str) -> &'static str {
         "p_a" => "monitor.p_a",
         "p_v" => "monitor.p_v",
         "t_m" => "monitor.t_m",
+        "supply_min_v" => "monitor.supply_min_v",
         _ => "monitor",
     }
 }
@@ -309,7 +316,7 @@ mod tests {
     fn every_key_is_read() {
         let c = parse(
             "[monitor]\ntheta_sat = 0.5\nomega_sat_per_volt = 0.04\nalpha_sat = 100\n\
-             p_a = 40.0\np_v = 200.0\nt_m = 0.002\nlat = 30\n\
+             p_a = 40.0\np_v = 200.0\nt_m = 0.002\nsupply_min_v = 5\nlat = 30\n\
              [monitor.olm]\nu_th = 0.005\n[monitor.ilm]\nu_th = 0.003\n",
         )
         .unwrap();
@@ -323,7 +330,8 @@ mod tests {
                 alpha_sat: 100.0,
                 p_a: 40.0,
                 p_v: 200.0,
-                t_m: 0.002
+                t_m: 0.002,
+                supply_min_v: 5.0,
             }
         );
         assert_eq!(m.olm.predictor.params(), p);

@@ -105,6 +105,7 @@ fn monitor_json(m: &MonitorSetup) -> serde_json::Value {
         "p_a": p.p_a,
         "p_v": p.p_v,
         "t_m": p.t_m,
+        "supply_min_v": p.supply_min_v,
         "lat": m.lat,
         "olm": { "u_th": m.olm_u_th },
         "ilm": { "u_th": m.ilm_u_th },
@@ -216,6 +217,12 @@ pub fn table1(cfg: &SimConfig) -> Vec<ParamRow> {
             ilm: Some(format!("{}", m.ilm_u_th)),
             derivation: "Tuning".into(),
         },
+        both(
+            "V_s,min (supply_min_v)",
+            "V",
+            format!("{}", p.supply_min_v),
+            "Input check, not in the paper: a supply reading at or below it is a bad sample",
+        ),
     ]
 }
 
@@ -375,7 +382,8 @@ mod tests {
         let cfg = reference(Fidelity::Switching, 0);
         let info = campaign_info(&cfg, "v".into(), "ema reproduce".into());
         assert_eq!(info.thresholds.lat, 40);
-        assert_eq!(info.table1.len(), 9);
+        assert_eq!(info.table1.len(), 10);
+        assert_eq!(info.table1[9].olm.as_deref(), Some("7"));
         assert_eq!(info.table1[8].olm.as_deref(), Some("0.004"));
         assert_eq!(info.table1[8].ilm.as_deref(), Some("0.002"));
         assert_eq!(info.table1[3].olm, None);

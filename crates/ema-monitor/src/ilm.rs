@@ -57,6 +57,11 @@ impl<F: Float> Predictor<F> for Ilm<F> {
         self.params.theta_sat
     }
 
+    #[inline(always)]
+    fn supply_min_v(&self) -> F {
+        self.params.supply_min_v
+    }
+
     /// Note 6: at the first sample the predicted position is the measured
     /// one; all predicted speeds and accelerations are zero.
     #[inline(always)]
@@ -128,6 +133,7 @@ mod tests {
             p_a: 10.0,
             p_v: 100.0,
             t_m: 0.005,
+            supply_min_v: 0.0,
         })
         .unwrap()
     }

@@ -53,6 +53,11 @@ impl<F: Float> Predictor<F> for Olm<F> {
         self.params.theta_sat
     }
 
+    #[inline(always)]
+    fn supply_min_v(&self) -> F {
+        self.params.supply_min_v
+    }
+
     /// Note 6: at the first sample the predicted position is the measured
     /// one and the predicted speed is zero.
     #[inline(always)]
@@ -111,6 +116,7 @@ mod tests {
             p_a: 100.0,
             p_v: 1.0,
             t_m: 0.005,
+            supply_min_v: 0.0,
         })
         .unwrap()
     }

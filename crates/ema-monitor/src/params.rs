@@ -36,8 +36,19 @@ pub mod table1 {
     pub const U_TH_ILM: f64 = 0.002;
 }
 
+/// The lowest supply reading the monitors take as valid by default, V (a
+/// project choice, not in the paper): 25 % of the 28 V nominal supply,
+/// far below the lower limits of the aircraft 28 V DC power-quality
+/// standards (about 16 V in MIL-STD-704's emergency operation). A reading
+/// at or below it is a failed channel (an ADC offset, a stuck-low input)
+/// or a lost supply. Eq. (11) would turn it into a speed limit near zero,
+/// a predictor standing still that a jammed actuator matches exactly, so
+/// such a sample is bad ([`crate::Ptm::step`]). A 30 % supply decrease
+/// (FM4, 19.6 V) is well above it.
+pub const DEFAULT_SUPPLY_MIN_V: f64 = 7.0;
+
 /// Predictor parameters of Table 1, shared by the OLM and the ILM (the OLM
-/// ignores `alpha_sat` and `p_v`).
+/// ignores `alpha_sat` and `p_v`), and the supply floor of the input check.
 ///
 /// Plain data: it is validated when a predictor is built from it
 /// ([`crate::Olm::new`], [`crate::Ilm::new`]), never in the step.
@@ -60,6 +71,10 @@ pub struct PredictorParams<F> {
     pub p_v: F,
     /// Monitor sample time `T_M`, s.
     pub t_m: F,
+    /// Supply readings at or below this are bad samples, V (default
+    /// [`DEFAULT_SUPPLY_MIN_V`], 7 V; finite and `>= 0`; 0 keeps only the
+    /// screening of zero and negative readings).
+    pub supply_min_v: F,
 }
 
 impl<F: Float> PredictorParams<F> {
@@ -72,6 +87,7 @@ impl<F: Float> PredictorParams<F> {
             p_a: F::from_f64(table1::P_A_RAD_S),
             p_v: F::from_f64(table1::P_V_RAD_S),
             t_m: F::from_f64(table1::T_M_S),
+            supply_min_v: F::from_f64(DEFAULT_SUPPLY_MIN_V),
         }
     }
 
@@ -83,7 +99,24 @@ impl<F: Float> PredictorParams<F> {
         positive("omega_sat_per_volt", self.omega_sat_per_volt)?;
         positive("p_a", self.p_a)?;
         positive("t_m", self.t_m)?;
+        self.validate_common()?;
         below_two("p_a", self.p_a * self.t_m)
+    }
+
+    /// Checks shared by both predictors: the end stroke is a deflection (at
+    /// most pi rad: 30 would be degrees), and the supply floor is finite,
+    /// not negative.
+    fn validate_common(&self) -> Result<(), ParamError> {
+        if self.theta_sat > F::from_f64(core::f64::consts::PI) {
+            return Err(ParamError::TooLarge("theta_sat"));
+        }
+        if !self.supply_min_v.is_finite() {
+            Err(ParamError::NonFinite("supply_min_v"))
+        } else if self.supply_min_v < F::ZERO {
+            Err(ParamError::Negative("supply_min_v"))
+        } else {
+            Ok(())
+        }
     }
 
     /// Checks what the ILM uses: all six parameters finite and positive,
@@ -103,6 +136,7 @@ impl<F: Float> PredictorParams<F> {
         positive("p_a", self.p_a)?;
         positive("p_v", self.p_v)?;
         positive("t_m", self.t_m)?;
+        self.validate_common()?;
         below_two("p_a", self.p_a * self.t_m)?;
         below_two("p_v", self.p_v * self.t_m)?;
         if self.p_a * self.t_m < F::from_f64(1.0) {
@@ -143,6 +177,11 @@ pub enum ParamError {
     NonFinite(&'static str),
     /// The named parameter is zero or negative.
     NonPositive(&'static str),
+    /// The named parameter is negative.
+    Negative(&'static str),
+    /// The named parameter is beyond its physical range (`theta_sat`
+    /// above pi rad: a deflection given in degrees).
+    TooLarge(&'static str),
     /// `name * t_m >= 2` for the named pole (`p_a` or `p_v`): the
     /// forward-Euler loop at the sample time `t_m` is unstable.
     Unstable(&'static str),
@@ -158,7 +197,11 @@ impl ParamError {
     /// [`PredictorParams`] and [`crate::Fdl::new`] spell it.
     pub fn field(&self) -> &'static str {
         match *self {
-            ParamError::NonFinite(f) | ParamError::NonPositive(f) | ParamError::Unstable(f) => f,
+            ParamError::NonFinite(f)
+            | ParamError::NonPositive(f)
+            | ParamError::Negative(f)
+            | ParamError::TooLarge(f)
+            | ParamError::Unstable(f) => f,
             ParamError::UnstableIlmPositionLoop => "p_a",
             ParamError::ZeroLatency => "lat",
         }
@@ -170,6 +213,12 @@ impl fmt::Display for ParamError {
         match *self {
             ParamError::NonFinite(name) => write!(f, "parameter `{name}` must be finite"),
             ParamError::NonPositive(name) => write!(f, "parameter `{name}` must be positive"),
+            ParamError::Negative(name) => write!(f, "parameter `{name}` must not be negative"),
+            ParamError::TooLarge(name) => write!(
+                f,
+                "parameter `{name}` is beyond its physical range (an end stroke above pi rad: \
+                 degrees given for radians?)"
+            ),
             ParamError::Unstable(name) => write!(
                 f,
                 "{name} * t_m must be below 2 (the discrete loop is unstable otherwise)"

@@ -19,6 +19,10 @@ pub trait Predictor<F: Float> {
     /// eq. (1).
     fn theta_sat(&self) -> F;
 
+    /// Supply readings at or below this are bad samples, V
+    /// ([`crate::PredictorParams::supply_min_v`]).
+    fn supply_min_v(&self) -> F;
+
     /// The state before the first sample (note 6): the prediction starts at
     /// the measured position, with zero predicted speeds and accelerations.
     fn initial_state(&self, theta_feedback: F) -> Self::State;
@@ -118,12 +122,22 @@ impl<F: Float, P: Predictor<F>> Ptm<F, P> {
     /// - Note 9: a sample with a non-finite input (NaN, ±inf) counts as an
     ///   exceedance (`+2`), reports a NaN residual, and leaves the predictor
     ///   state unchanged, so a NaN can never hide a fault.
-    /// - So does a supply reading at or below zero. Eq. (11) would turn it
-    ///   into a zero speed limit: a predictor that stands still, which a
-    ///   jammed actuator matches exactly, so a dead or sign-flipped supply
-    ///   channel would silence the monitor. A powered DC bus cannot read
+    /// - So does a supply reading at or below the floor
+    ///   [`crate::PredictorParams::supply_min_v`] (7 V by default), zero and
+    ///   negative readings included. Eq. (11) would turn it into a speed
+    ///   limit near zero: a predictor that stands still, which a jammed
+    ///   actuator matches exactly, so a dead, stuck-low or sign-flipped
+    ///   supply channel would silence the monitor. A powered bus cannot read
     ///   that; the reading is a failed sensor or a lost supply, and neither
     ///   may hide a fault.
+    ///
+    /// The prediction starts at rest (note 6). Initialise or [`Ptm::reset`]
+    /// a monitor with the actuator at rest, as at power-up: started while
+    /// the actuator moves fast, the ILM's prediction (zero speed, then at
+    /// most `alpha_sat`) trails the response and can flag a healthy
+    /// actuator (measured on a log at 1.06 rad/s: latched 80 ms after the
+    /// reset; the OLM, whose speed follows its position error at once,
+    /// did not).
     #[inline]
     pub fn step(
         &self,
@@ -135,7 +149,7 @@ impl<F: Float, P: Predictor<F>> Ptm<F, P> {
         let valid = theta_demand.is_finite()
             & theta_feedback.is_finite()
             & supply_v.is_finite()
-            & (supply_v > F::ZERO);
+            & (supply_v > self.predictor.supply_min_v());
         let (theta, u) = if valid {
             if !state.initialised {
                 state.predictor = self.predictor.initial_state(theta_feedback);

@@ -15,8 +15,8 @@ fn value(range: core::ops::Range<f64>) -> impl Strategy<Value = f64> {
 }
 
 /// (demand rad, feedback rad, supply V); demands beyond the end strokes,
-/// and supplies from a negative (faulty) reading, a bad sample, to well
-/// above nominal.
+/// and supplies from a negative (faulty) reading, a bad sample like any
+/// below the 7 V floor, to well above nominal.
 fn samples() -> impl Strategy<Value = Vec<(f64, f64, f64)>> {
     prop::collection::vec(
         (value(-1.5..1.5), value(-1.5..1.5), value(-5.0..40.0)),
@@ -80,8 +80,8 @@ fn olm_invariants<F: Float>(s: Setup, xs: &[(f64, f64, f64)]) -> Result<(), Test
         );
         prop_assert_eq!(out.theta_rad, state.predictor().theta_rad);
         prop_assert_eq!((out.count, out.flag), (state.count(), state.flag()));
-        // A bad sample: a non-finite input, or a supply at or below zero.
-        let valid = d.is_finite() && fb.is_finite() && v.is_finite() && v > F::ZERO;
+        // A bad sample: a non-finite input, or a supply at or below the floor.
+        let valid = d.is_finite() && fb.is_finite() && v.is_finite() && v > params.supply_min_v;
         prop_assert_eq!(out.u.is_finite(), valid);
         if valid {
             let omega_max = params.omega_sat_per_volt * v;
@@ -116,8 +116,8 @@ fn ilm_invariants<F: Float>(s: Setup, xs: &[(f64, f64, f64)]) -> Result<(), Test
         prop_assert_eq!((out.count, out.flag), (state.count(), state.flag()));
         prop_assert!(p.alpha_rad_s2.abs() <= params.alpha_sat);
         prop_assert!(p.omega0_rad_s.is_finite());
-        // A bad sample: a non-finite input, or a supply at or below zero.
-        let valid = d.is_finite() && fb.is_finite() && v.is_finite() && v > F::ZERO;
+        // A bad sample: a non-finite input, or a supply at or below the floor.
+        let valid = d.is_finite() && fb.is_finite() && v.is_finite() && v > params.supply_min_v;
         prop_assert_eq!(out.u.is_finite(), valid);
         if valid {
             let omega_max = params.omega_sat_per_volt * v;

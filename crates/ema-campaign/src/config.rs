@@ -104,6 +104,12 @@ impl<F: Float> Monitors<F> {
     pub fn t_m(&self) -> F {
         self.olm.predictor.params().t_m
     }
+
+    /// The supply floor both monitors share: readings at or below it are
+    /// bad samples, V.
+    pub fn supply_min_v(&self) -> F {
+        self.olm.predictor.params().supply_min_v
+    }
 }
 
 /// The configuration with defaults filled in and every value validated.

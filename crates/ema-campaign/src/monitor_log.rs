@@ -240,7 +240,8 @@ pub struct LogSummary {
     /// Samples (data rows) read.
     pub samples: u64,
     /// Bad samples: a non-finite demand, feedback or supply, or a supply at
-    /// or below zero (each counts as an exceedance).
+    /// or below the monitors' floor `supply_min_v` (each counts as an
+    /// exceedance).
     pub bad_samples: u64,
     /// The OLM.
     pub olm: MonitorSummary,
@@ -333,6 +334,7 @@ pub fn process<R: Read, W: Write + ?Sized>(
         .from_reader(reader);
     let columns = locate_columns(rdr.byte_headers().map_err(csv_err)?, path)?;
     let t_m = monitors.t_m();
+    let supply_min_v = monitors.supply_min_v();
     let (olm, ilm) = (&monitors.olm, &monitors.ilm);
     let (mut olm_state, mut ilm_state) = (PtmState::default(), PtmState::default());
     let mut summary = LogSummary {
@@ -368,7 +370,10 @@ pub fn process<R: Read, W: Write + ?Sized>(
         let sample = summary.samples;
         summary.samples += 1;
         summary.bad_samples += u64::from(
-            !(demand.is_finite() && feedback.is_finite() && supply.is_finite() && supply > 0.0),
+            !(demand.is_finite()
+                && feedback.is_finite()
+                && supply.is_finite()
+                && supply > supply_min_v),
         );
         for (s, out) in [(&mut summary.olm, &o), (&mut summary.ilm, &i)] {
             s.peak_count = s.peak_count.max(out.count);

@@ -56,10 +56,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     } else if summary.bad_samples > 0 {
         eprintln!(
             "warning: {}: {} of {} samples are bad (a value that is not finite, or a supply at or \
-             below 0 V); each counts as an exceedance",
+             below supply_min_v = {} V); each counts as an exceedance",
             args.input.display(),
             summary.bad_samples,
-            summary.samples
+            summary.samples,
+            monitors.supply_min_v()
         );
     }
     eprintln!("OLM: {}", summary.olm);

@@ -274,8 +274,8 @@ mod tests {
     }
 
     /// A jammed actuator under a moving demand: flagged with a good supply
-    /// reading, and also with a dead or sign-flipped one (which eq. 11
-    /// would turn into a predictor standing still, matching the jam).
+    /// reading, and also with a dead, stuck-low or sign-flipped one (which
+    /// eq. 11 would turn into a predictor standing still, matching the jam).
     #[test]
     fn a_non_positive_supply_cannot_hide_a_jam() {
         let flag_after = |supply_v: f64| {
@@ -296,7 +296,8 @@ mod tests {
         };
         let (o, i) = flag_after(28.0);
         assert!(o.is_some() && i.is_some());
-        for v in [0.0, -0.0, -28.0] {
+        // Zero, negative, stuck-low (a few mV, a subnormal) and the floor.
+        for v in [0.0, -0.0, -28.0, 0.01, 1e-310, 7.0] {
             // Every sample is bad: the shortest latency, lat / 2 samples.
             assert_eq!(flag_after(v), (Some(19), Some(19)), "supply {v}");
         }

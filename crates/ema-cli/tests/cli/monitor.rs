@@ -32,7 +32,7 @@ fn example_log_shows_the_jam() {
         run.stderr,
         format!(
             "warning: {}: 1 of 2500 samples are bad (a value that is not finite, or a supply at \
-             or below 0 V); each counts as an exceedance\n\
+             or below supply_min_v = 7 V); each counts as an exceedance\n\
              OLM: fault detected at time_s = 6.18 (line 1547, sample 1545)\n\
          ILM: fault detected at time_s = 6.18 (line 1547, sample 1545)\n",
             input.display()
@@ -86,7 +86,7 @@ fn the_output_never_replaces_the_input() {
 #[test]
 fn a_dead_supply_channel_cannot_hide_a_jam() {
     let dir = Dir::new();
-    for supply in ["28", "0", "-28"] {
+    for supply in ["28", "0", "-28", "0.01"] {
         let mut s = String::from(HEADER);
         for k in 0..100 {
             let demand = if k == 0 { 0.0 } else { 0.1 };

@@ -165,8 +165,8 @@ pub enum Bridge {
     /// Averaged fidelity: mean bridge output over the interval as a fraction
     /// of the bus voltage, in [-1, 1] (clipped; non-finite reads as 0). The
     /// bridge conducts in both directions (synchronous rectification), and
-    /// books the period-average switching loss of two commutations per PWM
-    /// period (none at |duty| = 1).
+    /// books the period-average switching loss of the four leg commutations
+    /// per PWM period of the unipolar modulation (none at |duty| = 1).
     Averaged(f64),
     /// Switching fidelity: +V_bus across the coil (two diagonal switches on).
     Positive,
@@ -260,8 +260,9 @@ struct K {
     vd2: f64,
     v_src: f64,
     r_src: f64,
-    /// `f_pwm * t_sw`: period-average switching loss per unit of `V_bus |i|`
-    /// (two edges per period of `0.5 V_bus |i| t_sw`).
+    /// `2 f_pwm t_sw`: period-average switching loss per unit of `V_bus |i|`
+    /// (four leg commutations per bridge per period of the unipolar PWM,
+    /// each `0.5 V_bus |i| t_sw`: the edges the switching fidelity books).
     f_tsw: f64,
     inv_tau: f64,
     c_drive: f64,
@@ -318,7 +319,7 @@ impl K {
             vd2: 2.0 * p.drive.diode_drop_v,
             v_src: p.supply.nominal_voltage_v * sf,
             r_src: p.supply.source_resistance_ohm,
-            f_tsw: p.drive.pwm_frequency_hz * p.drive.switching_time_s,
+            f_tsw: 2.0 * p.drive.pwm_frequency_hz * p.drive.switching_time_s,
             inv_tau: 1.0 / g.ratio,
             c_drive: 1.0 / g.efficiency_driving - 1.0,
             c_back: 1.0 - g.efficiency_backdriven,
@@ -352,7 +353,7 @@ enum Mode {
     Short,
     /// Bridge conducting through two MOSFETs: `u = a V_bus - 2 R_on i`.
     /// `sw_ledger`, `sw_heat`: period-average switching loss coefficients
-    /// (times `f_pwm t_sw V_bus |i|`) booked in the ledger and heating the PSU.
+    /// (times `2 f_pwm t_sw V_bus |i|`) booked in the ledger and heating the PSU.
     Drive {
         a: f64,
         sw_ledger: f64,

@@ -490,7 +490,11 @@ impl Run {
                 self.plant_steps += 1;
                 t0 = e.t;
             }
-            if let Some(phase) = e.edge_phase {
+            // An isolated bridge (its coil shorted) has no edges: the current
+            // circulating in the shorted coil does not pass its switches.
+            if let Some(phase) = e.edge_phase
+                && !ema_plant::bridge_isolated(&self.faults, phase)
+            {
                 ema_plant::switching_edge(p, &self.plant, phase, v_bus_v, &mut self.ledger);
             }
         }

@@ -245,7 +245,11 @@ fn same_inputs_give_bitwise_identical_states() {
 fn psu_heats_with_the_drive_losses() {
     let p = PlantParams::default();
     let (s, ledger, _) = switching_manoeuvre(&p, 0.5e-6, 4_000);
-    let heat = ledger.conduction_j + ledger.diode_j + ledger.switching_j;
+    // The thermal model takes the period-average switching loss of the
+    // drive's unipolar modulation, four leg commutations per bridge per
+    // period; this test's stand-in PWM changes each bridge's state twice per
+    // period, and the ledger books those edges: so the heat counts them twice.
+    let heat = ledger.conduction_j + ledger.diode_j + 2.0 * ledger.switching_j;
     let rise = s.psu_temp_c - p.thermal.ambient_temp_c;
     // Over 0.2 s (<< the 300 s thermal time constant) almost all heat is
     // stored. The thermal model takes the period-average switching loss, the

@@ -13,5 +13,5 @@ pub use fdl::{Fdl, FdlState};
 pub use float::Float;
 pub use ilm::{Ilm, IlmState};
 pub use olm::{Olm, OlmState};
-pub use params::{ParamError, PredictorParams, table1};
+pub use params::{DEFAULT_SUPPLY_MIN_V, ParamError, PredictorParams, table1};
 pub use ptm::{IlmPtm, OlmPtm, Predictor, Ptm, PtmOutput, PtmState};

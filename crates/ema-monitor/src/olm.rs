@@ -228,6 +228,43 @@ mod tests {
             }),
             ParamError::Unstable("p_a")
         );
+        // An end stroke in degrees, a negative or non-finite supply floor.
+        assert_eq!(
+            bad(PredictorParams {
+                theta_sat: 30.0,
+                ..p
+            }),
+            ParamError::TooLarge("theta_sat")
+        );
+        assert_eq!(
+            bad(PredictorParams {
+                supply_min_v: -1.0,
+                ..p
+            }),
+            ParamError::Negative("supply_min_v")
+        );
+        assert_eq!(
+            bad(PredictorParams {
+                supply_min_v: f64::NAN,
+                ..p
+            }),
+            ParamError::NonFinite("supply_min_v")
+        );
+        assert!(
+            Olm::new(PredictorParams {
+                supply_min_v: 0.0,
+                theta_sat: core::f64::consts::PI,
+                ..p
+            })
+            .is_ok()
+        );
+        assert!(
+            crate::Ilm::new(PredictorParams {
+                theta_sat: 4.0,
+                ..p
+            })
+            .is_err()
+        );
         // Just below the limit is accepted; the OLM ignores alpha_sat and p_v.
         assert!(
             Olm::new(PredictorParams {

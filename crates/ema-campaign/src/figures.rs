@@ -390,11 +390,11 @@ pub fn case_label(case: Case) -> &'static str {
     }
 }
 
-/// One legend entry: its label and how its sample line is drawn.
+/// One legend entry: its label and how its sample line is drawn (2 px
+/// wide, so a thin series still shows its colour).
 struct LegendEntry<'a> {
     label: &'a str,
     color: RGBColor,
-    width: u32,
     dashed: bool,
 }
 
@@ -426,7 +426,6 @@ fn draw_panel<DB: DrawingBackend>(
         entries.push(LegendEntry {
             label: "fault injection",
             color: C_MARKER,
-            width: 2,
             dashed: true,
         });
     }
@@ -434,7 +433,6 @@ fn draw_panel<DB: DrawingBackend>(
         entries.push(LegendEntry {
             label: s.label.as_str(),
             color: s.color,
-            width: 2,
             dashed: s.dashed,
         });
     }
@@ -444,19 +442,20 @@ fn draw_panel<DB: DrawingBackend>(
     let legend_font: TextStyle<'_> = ("sans-serif", 14).into_font().into();
     let (w, _) = area.dim_in_pixel();
     let (x_first, x_last) = (PANEL_MARGIN + Y_LABEL_AREA, w as i32 - PANEL_MARGIN);
-    let mut rows: Vec<Vec<(i32, &LegendEntry<'_>)>> = vec![Vec::new()];
+    let mut rows: Vec<Vec<(i32, &LegendEntry<'_>)>> = Vec::new();
+    let mut row = Vec::new();
     let mut x = x_first;
     for e in &entries {
         let (tw, _) = area.estimate_text_size(e.label, &legend_font)?;
         let ew = LEGEND_SAMPLE + LEGEND_GAP + tw as i32;
-        let row = rows.last_mut().expect("one row at least");
         if x + ew > x_last && !row.is_empty() {
-            rows.push(Vec::new());
+            rows.push(std::mem::take(&mut row));
             x = x_first;
         }
-        rows.last_mut().expect("one row at least").push((x, e));
+        row.push((x, e));
         x += ew + LEGEND_SPACING;
     }
+    rows.push(row);
     let legend_h = rows.len() as i32 * LEGEND_ROW_H + 4;
     let (head, plot) = area.split_vertically(PANEL_MARGIN + TITLE_H + legend_h);
 
@@ -470,7 +469,7 @@ fn draw_panel<DB: DrawingBackend>(
     for (r, row) in rows.iter().enumerate() {
         let y = PANEL_MARGIN + TITLE_H + r as i32 * LEGEND_ROW_H + LEGEND_ROW_H / 2;
         for &(x, e) in row {
-            let style = e.color.stroke_width(e.width);
+            let style = e.color.stroke_width(2);
             if e.dashed {
                 // A dashed line shows as two dashes.
                 head.draw(&PathElement::new(vec![(x, y), (x + 7, y)], style))?;

@@ -72,6 +72,22 @@ impl MonLane {
         self.olm.reset(&mut self.olm_state);
         self.ilm.reset(&mut self.ilm_state);
     }
+
+    /// Clears both monitors and starts them on the moving actuator (a warm
+    /// restart in flight): position `theta_feedback`, rad, and the speed
+    /// from the last two feedback samples, rad/s. `false` if an input is
+    /// not finite (the next valid sample then starts them at rest).
+    #[inline(never)]
+    pub fn restart_moving(&mut self, theta_feedback: f32, omega_rad_s: f32) -> bool {
+        self.reset();
+        let o = self
+            .olm
+            .start_moving(&mut self.olm_state, theta_feedback, omega_rad_s);
+        let i = self
+            .ilm
+            .start_moving(&mut self.ilm_state, theta_feedback, omega_rad_s);
+        o && i
+    }
 }
 
 #[cfg(test)]

@@ -72,6 +72,18 @@ impl<F: Float> Predictor<F> for Ilm<F> {
         }
     }
 
+    /// A prediction started on a moving actuator: the saturated and the
+    /// unsaturated speed at `omega_rad_s`, no acceleration.
+    #[inline(always)]
+    fn moving_state(&self, theta_feedback: F, omega_rad_s: F) -> IlmState<F> {
+        IlmState {
+            theta_rad: theta_feedback,
+            omega_rad_s,
+            omega0_rad_s: omega_rad_s,
+            alpha_rad_s2: F::ZERO,
+        }
+    }
+
     #[inline(always)]
     fn position(&self, state: &IlmState<F>) -> F {
         state.theta_rad

@@ -68,6 +68,16 @@ impl<F: Float> Predictor<F> for Olm<F> {
         }
     }
 
+    /// A prediction started on a moving actuator: the speed at
+    /// `omega_rad_s`.
+    #[inline(always)]
+    fn moving_state(&self, theta_feedback: F, omega_rad_s: F) -> OlmState<F> {
+        OlmState {
+            theta_rad: theta_feedback,
+            omega_rad_s,
+        }
+    }
+
     #[inline(always)]
     fn position(&self, state: &OlmState<F>) -> F {
         state.theta_rad

@@ -27,6 +27,13 @@ pub trait Predictor<F: Float> {
     /// the measured position, with zero predicted speeds and accelerations.
     fn initial_state(&self, theta_feedback: F) -> Self::State;
 
+    /// The state of a prediction started on a moving actuator: at the
+    /// measured position, with the predicted speeds at `omega_rad_s` (an
+    /// estimate from the feedback) and zero acceleration. Not the paper's
+    /// start (note 6 starts at rest): for a warm restart in flight,
+    /// [`Ptm::start_moving`].
+    fn moving_state(&self, theta_feedback: F, omega_rad_s: F) -> Self::State;
+
     /// The predicted position held in `state`, rad.
     fn position(&self, state: &Self::State) -> F;
 
@@ -135,9 +142,10 @@ impl<F: Float, P: Predictor<F>> Ptm<F, P> {
     /// a monitor with the actuator at rest, as at power-up: started while
     /// the actuator moves fast, the ILM's prediction (zero speed, then at
     /// most `alpha_sat`) trails the response and can flag a healthy
-    /// actuator (measured on a log at 1.06 rad/s: latched 80 ms after the
-    /// reset; the OLM, whose speed follows its position error at once,
-    /// did not).
+    /// actuator (on the example log's fast moves, 20 of 57 restarts do;
+    /// the OLM, whose speed follows its position error at once, does not).
+    /// For a restart in flight, start it on the moving actuator with
+    /// [`Ptm::start_moving`] (0 of 57).
     #[inline]
     pub fn step(
         &self,
@@ -178,10 +186,36 @@ impl<F: Float, P: Predictor<F>> Ptm<F, P> {
     }
 
     /// Clears the counter and the flag and forgets the prediction: the next
-    /// valid sample initialises it again (note 6). This is the only way the
-    /// flag falls.
+    /// valid sample initialises it again (note 6), at rest. This is the only
+    /// way the flag falls.
     pub fn reset(&self, state: &mut PtmState<F, P::State>) {
         *state = PtmState::default();
+    }
+
+    /// Starts the prediction on a moving actuator, for a warm restart of
+    /// the MON lane in flight (after [`Ptm::reset`], or instead of the
+    /// first sample): at the measured position `theta_feedback`, rad, and
+    /// the speed `omega_rad_s`, rad/s, an estimate from the feedback (the
+    /// difference of two RVDT samples over `t_m`). The counter and the flag
+    /// are kept.
+    ///
+    /// Not the paper's start (note 6 starts at rest, which the step keeps
+    /// doing by default). Started at rest while the actuator moves fast,
+    /// the ILM trails the response and can flag a healthy actuator; started
+    /// here, it follows it. Returns `false`, and changes nothing, when an
+    /// input is not finite (the next valid sample then starts at rest).
+    pub fn start_moving(
+        &self,
+        state: &mut PtmState<F, P::State>,
+        theta_feedback: F,
+        omega_rad_s: F,
+    ) -> bool {
+        if !(theta_feedback.is_finite() && omega_rad_s.is_finite()) {
+            return false;
+        }
+        state.predictor = self.predictor.moving_state(theta_feedback, omega_rad_s);
+        state.initialised = true;
+        true
     }
 }
 

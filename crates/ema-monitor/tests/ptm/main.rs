@@ -8,6 +8,7 @@ mod synth;
 mod example_log;
 mod faults;
 mod properties;
+mod warm_start;
 
 use ema_monitor::{Float, Predictor, Ptm, PtmState};
 

@@ -31,11 +31,13 @@ pub struct FdlState {
 
 impl FdlState {
     /// The fault-state counter `count_PTM`, in `[0, lat]`.
+    #[must_use]
     pub fn count(&self) -> u16 {
         self.count
     }
 
     /// The latched fault flag `flag_PTM`.
+    #[must_use]
     pub fn flag(&self) -> bool {
         self.flag
     }
@@ -58,11 +60,13 @@ impl<F: Float> Fdl<F> {
     }
 
     /// The normalised-error threshold `u_th`.
+    #[must_use]
     pub fn u_th(&self) -> F {
         self.u_th
     }
 
     /// The counter threshold `lat_PTM` at which the flag rises.
+    #[must_use]
     pub fn lat(&self) -> u16 {
         self.lat
     }

@@ -37,6 +37,7 @@ impl<F: Float> Ilm<F> {
     }
 
     /// The ILM with the parameters of Table 1.
+    #[must_use]
     pub fn table1() -> Self {
         Self {
             params: PredictorParams::table1(),
@@ -44,6 +45,7 @@ impl<F: Float> Ilm<F> {
     }
 
     /// The validated parameters.
+    #[must_use]
     pub fn params(&self) -> &PredictorParams<F> {
         &self.params
     }

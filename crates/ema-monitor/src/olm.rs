@@ -33,6 +33,7 @@ impl<F: Float> Olm<F> {
     }
 
     /// The OLM with the parameters of Table 1.
+    #[must_use]
     pub fn table1() -> Self {
         Self {
             params: PredictorParams::table1(),
@@ -40,6 +41,7 @@ impl<F: Float> Olm<F> {
     }
 
     /// The validated parameters.
+    #[must_use]
     pub fn params(&self) -> &PredictorParams<F> {
         &self.params
     }

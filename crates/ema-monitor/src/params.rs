@@ -79,6 +79,7 @@ pub struct PredictorParams<F> {
 
 impl<F: Float> PredictorParams<F> {
     /// The defaults: Table 1, with `omega_sat_per_volt = 1.047 / 28`.
+    #[must_use]
     pub fn table1() -> Self {
         Self {
             theta_sat: F::from_f64(table1::THETA_SAT_RAD),
@@ -195,6 +196,7 @@ pub enum ParamError {
 impl ParamError {
     /// The name of the parameter at fault, as the fields of
     /// [`PredictorParams`] and [`crate::Fdl::new`] spell it.
+    #[must_use]
     pub fn field(&self) -> &'static str {
         match *self {
             ParamError::NonFinite(f)

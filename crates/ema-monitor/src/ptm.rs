@@ -74,22 +74,26 @@ pub struct PtmState<F, S> {
 
 impl<F, S> PtmState<F, S> {
     /// The predictor's state.
+    #[must_use]
     pub fn predictor(&self) -> &S {
         &self.predictor
     }
 
     /// The fault-state counter, in `[0, lat]`.
+    #[must_use]
     pub fn count(&self) -> u16 {
         self.fdl.count()
     }
 
     /// The latched fault flag.
+    #[must_use]
     pub fn flag(&self) -> bool {
         self.fdl.flag()
     }
 
     /// Whether a valid sample has initialised the prediction since
     /// construction or the last reset.
+    #[must_use]
     pub fn is_initialised(&self) -> bool {
         self.initialised
     }
@@ -112,6 +116,7 @@ pub struct PtmOutput<F> {
 
 impl<F: Float, P: Predictor<F>> Ptm<F, P> {
     /// Couples a predictor with the FDL.
+    #[must_use]
     pub fn new(predictor: P, fdl: Fdl<F>) -> Self {
         Self { predictor, fdl }
     }
@@ -226,6 +231,7 @@ pub type IlmPtm<F> = Ptm<F, Ilm<F>>;
 
 impl<F: Float> OlmPtm<F> {
     /// The OLM PTM of Table 1: `u_th = 0.004`, `lat = 40`.
+    #[must_use]
     pub fn table1() -> Self {
         Ptm::new(
             Olm::table1(),
@@ -236,6 +242,7 @@ impl<F: Float> OlmPtm<F> {
 
 impl<F: Float> IlmPtm<F> {
     /// The ILM PTM of Table 1: `u_th = 0.002`, `lat = 40`.
+    #[must_use]
     pub fn table1() -> Self {
         Ptm::new(
             Ilm::table1(),

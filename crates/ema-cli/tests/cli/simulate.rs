@@ -97,6 +97,16 @@ fn same_seed_same_bytes() {
     simulate(&dir, &["--format", "csv", "--out", "a"]).ok();
     simulate(&dir, &["--format", "csv", "--out", "b"]).ok();
     assert_eq!(dir.read("a/timeseries.csv"), dir.read("b/timeseries.csv"));
+    // The summary too, but for the wall-clock figures.
+    let timeless = |text: String| -> Vec<String> {
+        text.lines()
+            .filter(|l| !l.contains("\"wall_s\"") && !l.contains("\"real_time_factor\""))
+            .map(String::from)
+            .collect()
+    };
+    let (a, b) = (dir.read("a/summary.json"), dir.read("b/summary.json"));
+    assert!(a.contains("\"wall_s\""));
+    assert_eq!(timeless(a), timeless(b));
 }
 
 #[test]

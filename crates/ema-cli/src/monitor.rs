@@ -14,10 +14,12 @@ pub struct Args {
     /// theta_demand_rad, theta_feedback_rad, supply_voltage_v in any order
     /// (others ignored; without theta_feedback_rad, theta_rvdt2_rad as
     /// `ema simulate` writes it), then one row per monitor sample, spaced
-    /// by t_m.
+    /// by t_m. A non-finite value, or a supply at or below supply_min_v
+    /// (7 V), is a bad sample: it counts as an exceedance.
     #[arg(long, value_name = "LOG.csv")]
     pub input: PathBuf,
-    /// Output CSV, written atomically; standard output when absent.
+    /// Output CSV, written atomically; standard output when absent. Never the
+    /// input file.
     #[arg(long, value_name = "OUT.csv")]
     pub output: Option<PathBuf>,
     /// Configuration (TOML) whose [monitor] section sets the monitors'

@@ -69,6 +69,7 @@ pub struct PtmState<F, S> {
     predictor: S,
     fdl: FdlState,
     initialised: bool,
+    bad_samples: u32,
     _scalar: core::marker::PhantomData<F>,
 }
 
@@ -96,6 +97,15 @@ impl<F, S> PtmState<F, S> {
     #[must_use]
     pub fn is_initialised(&self) -> bool {
         self.initialised
+    }
+
+    /// Bad samples since construction or the last reset (saturating): a
+    /// raised flag with as many bad samples as its counter needed (`lat / 2`)
+    /// may have been raised by invalid inputs rather than by a tracking
+    /// error, which a maintenance record wants to tell apart.
+    #[must_use]
+    pub fn bad_samples(&self) -> u32 {
+        self.bad_samples
     }
 }
 
@@ -179,6 +189,7 @@ impl<F: Float, P: Predictor<F>> Ptm<F, P> {
                 (theta - theta_feedback).abs() / self.predictor.theta_sat(),
             )
         } else {
+            state.bad_samples = state.bad_samples.saturating_add(1);
             (self.predictor.position(&state.predictor), F::NAN)
         };
         self.fdl.update(&mut state.fdl, u);
@@ -346,6 +357,12 @@ mod tests {
         let mut s = PtmState::default();
         let out = ptm.step(&mut s, 0.1, 0.0, 0.0);
         assert!(out.u.is_nan() && out.count == 2 && !s.is_initialised());
+        assert_eq!(s.bad_samples(), 1);
+        let _ = ptm.step(&mut s, 0.1, 0.0, 28.0);
+        let _ = ptm.step(&mut s, 0.1, f64::NAN, 28.0);
+        assert_eq!(s.bad_samples(), 2);
+        ptm.reset(&mut s);
+        assert_eq!(s.bad_samples(), 0);
     }
 
     #[test]

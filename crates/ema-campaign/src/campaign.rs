@@ -50,6 +50,9 @@ pub struct CampaignInfo {
     /// The plant, control and monitor parameters as used (for each case's
     /// `summary.json`).
     pub configuration: serde_json::Value,
+    /// The text of the `--config` file, as read (`None` without one), for
+    /// each case's `summary.json`.
+    pub config_toml: Option<String>,
 }
 
 /// Why the campaign stopped.
@@ -232,6 +235,7 @@ where
                     fidelity: info.fidelity,
                     seed: info.seed,
                     configuration: &info.configuration,
+                    config_toml: info.config_toml.as_deref(),
                     faults: &schedule,
                 },
                 &result,
@@ -422,6 +426,7 @@ mod tests {
             table1: vec![],
             key_data: vec![],
             configuration: serde_json::json!({}),
+            config_toml: None,
         }
     }
 

@@ -300,6 +300,10 @@ pub struct Summary {
     pub seed: u64,
     /// The plant, control and monitor parameters as they were used.
     pub configuration: serde_json::Value,
+    /// The text of the `--config` file as it was read (`null` without one):
+    /// with the case, faults, profile, duration, fidelity and seed above,
+    /// everything needed to run it again.
+    pub config_toml: Option<String>,
     /// The fault schedule, in order of injection.
     pub faults: Vec<FaultEntry>,
     /// First flag time of each monitor.
@@ -331,6 +335,8 @@ pub struct RunDescription<'a> {
     pub seed: u64,
     /// The parameters as used.
     pub configuration: &'a serde_json::Value,
+    /// The `--config` file's text, if one was given.
+    pub config_toml: Option<&'a str>,
     /// The fault schedule.
     pub faults: &'a FaultSchedule,
 }
@@ -347,6 +353,7 @@ impl Summary {
             fidelity: run.fidelity,
             seed: run.seed,
             configuration: run.configuration.clone(),
+            config_toml: run.config_toml.map(str::to_string),
             faults: run
                 .faults
                 .faults()
@@ -574,6 +581,7 @@ ilm_theta_rad,ilm_u,ilm_count,ilm_flag,theta_lever_rad,cs_a1_a,cs_b1_a,cs_c1_a,r
             fidelity: Fidelity::Averaged,
             seed: 7,
             configuration: serde_json::json!({"monitor": {"lat": 40}}),
+            config_toml: Some("[monitor]\nlat = 40\n".into()),
             faults: vec![FaultEntry {
                 spec: "open_coil:a@10.4".into(),
                 fault,
@@ -600,6 +608,7 @@ ilm_theta_rad,ilm_u,ilm_count,ilm_flag,theta_lever_rad,cs_a1_a,cs_b1_a,cs_c1_a,r
         assert_eq!(v["faults"][0]["spec"], "open_coil:a@10.4");
         assert_eq!(v["faults"][0]["kind"], "open_coil");
         assert_eq!(v["faults"][0]["injected"], true);
+        assert_eq!(v["config_toml"], "[monitor]\nlat = 40\n");
         assert_eq!(v["faults"][0]["phase"], "a");
         assert_eq!(v["faults"][0]["time_s"], 10.4);
         assert!(v["first_flag"]["olm_s"].is_null());

@@ -56,11 +56,22 @@ pub fn reference(fidelity: Fidelity, seed: u64) -> SimConfig {
 /// changed plant unless `[control]` overrides it. Every value is validated;
 /// an error names the file and the key.
 pub fn load_config(path: &Path, fidelity: Fidelity, seed: u64) -> Result<SimConfig, SetupError> {
+    read_config(path, fidelity, seed).map(|(cfg, _)| cfg)
+}
+
+/// [`load_config`], and the file's text as read (for `summary.json`, so a
+/// run records exactly the configuration it was given).
+pub fn read_config(
+    path: &Path,
+    fidelity: Fidelity,
+    seed: u64,
+) -> Result<(SimConfig, String), SetupError> {
     let text = std::fs::read_to_string(path).map_err(|source| SetupError::Read {
         path: path.to_path_buf(),
         source,
     })?;
-    parse_config(&text, path, fidelity, seed)
+    let cfg = parse_config(&text, path, fidelity, seed)?;
+    Ok((cfg, text))
 }
 
 /// [`load_config`] on the text of the file; `path` names it in errors.
@@ -328,6 +339,7 @@ pub fn campaign_info(cfg: &SimConfig, version: String, command_line: String) -> 
         table1: table1(cfg),
         key_data: key_data(cfg),
         configuration: configuration_json(cfg),
+        config_toml: None,
     }
 }
 

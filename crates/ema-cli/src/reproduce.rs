@@ -68,12 +68,17 @@ fn command_line() -> String {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let fidelity = Fidelity::from(args.fidelity);
     // A bad --config or an unwritable --out is reported before any simulation.
-    let cfg = match &args.config {
-        Some(path) => setup::load_config(path, fidelity, args.seed).context("--config")?,
-        None => setup::reference(fidelity, args.seed),
+    let (cfg, config_toml) = match &args.config {
+        Some(path) => {
+            let (cfg, text) = setup::read_config(path, fidelity, args.seed).context("--config")?;
+            (cfg, Some(text))
+        }
+        None => (setup::reference(fidelity, args.seed), None),
     };
     let layout = OutLayout::prepare(&args.out).context("--out")?;
-    let info = setup::campaign_info(&cfg, env!("CARGO_PKG_VERSION").to_string(), command_line());
+    let mut info =
+        setup::campaign_info(&cfg, env!("CARGO_PKG_VERSION").to_string(), command_line());
+    info.config_toml = config_toml;
     let profile = profile::trainer();
     let duration_s = profile.duration_s();
 

@@ -167,9 +167,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .map(duration_arg)
         .transpose()
         .context("--duration")?;
-    let cfg = match &args.config {
-        Some(path) => setup::load_config(path, fidelity, args.seed).context("--config")?,
-        None => setup::reference(fidelity, args.seed),
+    let (cfg, config_toml) = match &args.config {
+        Some(path) => {
+            let (cfg, text) = setup::read_config(path, fidelity, args.seed).context("--config")?;
+            (cfg, Some(text))
+        }
+        None => (setup::reference(fidelity, args.seed), None),
     };
     let (profile, profile_name) = if args.profile == "trainer" {
         (profile::trainer(), "trainer".to_string())
@@ -240,6 +243,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             fidelity,
             seed: args.seed,
             configuration: &configuration,
+            config_toml: config_toml.as_deref(),
             faults: &schedule,
         },
         &result,

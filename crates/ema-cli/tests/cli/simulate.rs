@@ -196,6 +196,22 @@ fn an_earlier_runs_files_do_not_stay_behind() {
     assert_eq!(left, ["summary.json", "timeseries.csv"]);
 }
 
+/// The summary records the `--config` file's text as read, so the run can
+/// be repeated exactly; without one, `null`.
+#[test]
+fn the_summary_records_the_configuration_text() {
+    let dir = Dir::new();
+    dir.write("c.toml", "# a comment\n[monitor.ilm]\nu_th = 0.0025\n");
+    simulate(&dir, &["--config", "c.toml", "--out", "o"]).ok();
+    let summary = dir.read("o/summary.json");
+    assert!(
+        summary.contains("\"config_toml\": \"# a comment\\n[monitor.ilm]\\nu_th = 0.0025\\n\""),
+        "{summary}"
+    );
+    simulate(&dir, &["--out", "p"]).ok();
+    assert!(dir.read("p/summary.json").contains("\"config_toml\": null"));
+}
+
 #[test]
 fn bad_fault_spec_says_what_was_expected() {
     let dir = Dir::new();

@@ -139,7 +139,8 @@ impl ControlParams {
     /// accumulated (at 20 kHz a motor turning below `pi / T_s`, 63 000 rad/s,
     /// cannot alias); on each speed-loop sample the speed is the change of
     /// the unwrapped angle since the previous speed-loop sample over that
-    /// interval: the mean speed over the last speed period.
+    /// interval: the mean speed over the last speed period, low-passed when
+    /// `speed_filter_hz > 0` (off by default).
     /// `speed_sample`: this sample is a speed-loop sample.
     fn measure_speed(&self, s: &mut ControlState, m: &ConMeasurements, speed_sample: bool) {
         let th = m.theta_resolver_rad;
@@ -159,7 +160,16 @@ impl ControlParams {
         if s.sample > 0 && speed_sample {
             // Over the speed period `divider * T_s`: `f_s / divider`, one division.
             let f_w = self.sample_rate_hz / f64::from(self.speed_loop_divider);
-            s.omega_m_meas_rad_s = (s.theta_m_unwrapped_rad - s.theta_m_at_speed_sample_rad) * f_w;
+            let raw = (s.theta_m_unwrapped_rad - s.theta_m_at_speed_sample_rad) * f_w;
+            s.omega_m_meas_rad_s = if self.speed_filter_hz > 0.0 {
+                // First-order low-pass, backward Euler over the speed
+                // period: gain T_w / (T_w + tau), tau = 1 / (2 pi f_c).
+                let tau = 1.0 / (core::f64::consts::TAU * self.speed_filter_hz);
+                let g = 1.0 / (1.0 + tau * f_w);
+                s.omega_m_meas_rad_s + g * (raw - s.omega_m_meas_rad_s)
+            } else {
+                raw
+            };
             s.theta_m_at_speed_sample_rad = s.theta_m_unwrapped_rad;
         }
     }

@@ -147,6 +147,10 @@ pub struct ControlParams {
     pub delay_compensation_samples: f64,
     /// Floor of the measured bus voltage used to compute duties, V.
     pub v_bus_min_v: f64,
+    /// Corner frequency of a first-order low-pass on the measured speed,
+    /// Hz; 0 (the default) for none: the speed is the plain difference of
+    /// the resolver angle over the speed period.
+    pub speed_filter_hz: f64,
 }
 
 impl ControlParams {
@@ -199,6 +203,7 @@ impl ControlParams {
             q_axis_priority: false,
             delay_compensation_samples: 1.5,
             v_bus_min_v: 1.0,
+            speed_filter_hz: 0.0,
         };
         p.validate()?;
         Ok(p)
@@ -260,6 +265,7 @@ impl ControlParams {
             ));
         }
         check_pos("v_bus_min_v", self.v_bus_min_v)?;
+        check_nonneg("speed_filter_hz", self.speed_filter_hz)?;
         // Discrete stability of the current loop with one sample of delay:
         // i[k+1] = i[k] + (T_s / L) v[k-1] closes as z^2 - z + k_p T_s / L,
         // stable for k_p T_s / L < 1 (real poles below 0.25).
@@ -381,6 +387,8 @@ pub struct ControlConfig {
     pub resolver_offset_rad: Option<f64>,
     /// Floor of the bus voltage used for duties, V (default 1).
     pub v_bus_min_v: Option<f64>,
+    /// First-order low-pass on the measured speed, Hz (default 0: none).
+    pub speed_filter_hz: Option<f64>,
 }
 
 impl ControlConfig {
@@ -425,6 +433,7 @@ impl ControlConfig {
         );
         set(&mut p.resolver_offset_rad, self.resolver_offset_rad);
         set(&mut p.v_bus_min_v, self.v_bus_min_v);
+        set(&mut p.speed_filter_hz, self.speed_filter_hz);
         if let Some(b) = self.decoupling {
             p.decoupling = b;
         }

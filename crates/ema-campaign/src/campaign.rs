@@ -4,10 +4,9 @@
 //! The order of the files is part of the contract: each case's data is
 //! written (atomically) as soon as the case finishes; only once every case
 //! has finished come `table1.csv`, the figures, `table2.md`, `table2.csv`
-//! (last but one) and `report.html` (last). Stale `table2.csv`, `table2.md`
-//! and `report.html` of an earlier run are removed before any simulation
-//! starts, so a run interrupted half way leaves no `table2.csv` that looks
-//! complete.
+//! (last but one) and `report.html` (last). Every output file of an earlier
+//! run is removed before any simulation starts ([`OutLayout::prepare`]), so
+//! a run interrupted half way leaves no `table2.csv` that looks complete.
 
 use std::error::Error;
 use std::path::{Path, PathBuf};
@@ -114,13 +113,7 @@ impl OutLayout {
                 .map(|f| layout.figures_dir().join(f.file_name())),
         );
         for case in Case::ALL {
-            let d = layout.case_dir(case);
-            stale.extend(
-                [Format::Parquet, Format::Csv]
-                    .map(|f| d.join(f.file_name()))
-                    .into_iter()
-                    .chain([d.join("summary.json")]),
-            );
+            stale.extend(output::run_files(&layout.case_dir(case)));
         }
         // Every path checked before the first directory is created or the
         // first stale file removed.
@@ -240,7 +233,7 @@ where
                 },
                 &result,
             );
-            output::write_summary(&dir.join("summary.json"), &summary)?;
+            output::write_summary(&dir.join(output::SUMMARY_FILE), &summary)?;
             progress(case, 1.0);
             Ok(Finished {
                 case,

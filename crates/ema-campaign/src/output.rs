@@ -2,7 +2,7 @@
 //! `summary.json`. Every file is written atomically ([`crate::fsio`]).
 
 use std::io::{self, Write};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use arrow_array::{ArrayRef, BooleanArray, Float64Array, RecordBatch, UInt32Array};
@@ -61,6 +61,20 @@ impl Format {
             Format::Csv => "timeseries.csv",
         }
     }
+}
+
+/// The summary's file name in an output directory.
+pub const SUMMARY_FILE: &str = "summary.json";
+
+/// Every file one run writes into `dir`, whatever its format: both
+/// time-series files and the summary (what a new run into the same
+/// directory removes first, so no file of an earlier run stands beside it).
+pub fn run_files(dir: &Path) -> [PathBuf; 3] {
+    [
+        dir.join(Format::Parquet.file_name()),
+        dir.join(Format::Csv.file_name()),
+        dir.join(SUMMARY_FILE),
+    ]
 }
 
 /// One column of a time series, borrowed.

@@ -74,6 +74,19 @@ pub fn read_config(
     Ok((cfg, text))
 }
 
+/// The configuration of a run: the `--config` file's (with its text, for
+/// `summary.json`) when one is given, the reference actuator otherwise.
+pub fn config_or_reference(
+    path: Option<&Path>,
+    fidelity: Fidelity,
+    seed: u64,
+) -> Result<(SimConfig, Option<String>), SetupError> {
+    match path {
+        Some(path) => read_config(path, fidelity, seed).map(|(cfg, text)| (cfg, Some(text))),
+        None => Ok((reference(fidelity, seed), None)),
+    }
+}
+
 /// [`load_config`] on the text of the file; `path` names it in errors.
 pub fn parse_config(
     text: &str,

@@ -68,13 +68,9 @@ fn command_line() -> String {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let fidelity = Fidelity::from(args.fidelity);
     // A bad --config or an unwritable --out is reported before any simulation.
-    let (cfg, config_toml) = match &args.config {
-        Some(path) => {
-            let (cfg, text) = setup::read_config(path, fidelity, args.seed).context("--config")?;
-            (cfg, Some(text))
-        }
-        None => (setup::reference(fidelity, args.seed), None),
-    };
+    let (cfg, config_toml) =
+        setup::config_or_reference(args.config.as_deref(), fidelity, args.seed)
+            .context("--config")?;
     let layout = OutLayout::prepare(&args.out).context("--out")?;
     let mut info =
         setup::campaign_info(&cfg, env!("CARGO_PKG_VERSION").to_string(), command_line());

@@ -167,13 +167,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .map(duration_arg)
         .transpose()
         .context("--duration")?;
-    let (cfg, config_toml) = match &args.config {
-        Some(path) => {
-            let (cfg, text) = setup::read_config(path, fidelity, args.seed).context("--config")?;
-            (cfg, Some(text))
-        }
-        None => (setup::reference(fidelity, args.seed), None),
-    };
+    let (cfg, config_toml) =
+        setup::config_or_reference(args.config.as_deref(), fidelity, args.seed)
+            .context("--config")?;
     let (profile, profile_name) = if args.profile == "trainer" {
         (profile::trainer(), "trainer".to_string())
     } else {
@@ -219,12 +215,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // The outputs of an earlier run in the same directory go first (the
     // other format's time series too), so an old file never stands beside
     // this run's as if it were one of them.
-    let stale: Vec<PathBuf> = [Format::Parquet, Format::Csv]
-        .map(|f| args.out.join(f.file_name()))
-        .into_iter()
-        .chain([args.out.join("summary.json")])
-        .collect();
-    remove_stale(&stale).context("--out")?;
+    remove_stale(&output::run_files(&args.out)).context("--out")?;
 
     let bar = progress_bar("simulating");
     let result = ema_sim::simulate(&cfg, &profile, &schedule, duration_s, &mut |f| {
@@ -250,7 +241,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     );
     let ts_path = args.out.join(format.file_name());
     output::write_timeseries(&ts_path, &result.timeseries, format)?;
-    let summary_path = args.out.join("summary.json");
+    let summary_path = args.out.join(output::SUMMARY_FILE);
     output::write_summary(&summary_path, &summary)?;
 
     let flag =

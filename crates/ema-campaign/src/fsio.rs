@@ -124,6 +124,30 @@ pub fn ensure_writable_dir(dir: &Path) -> Result<(), FileError> {
     probe.close().map_err(err)
 }
 
+/// Opens the input file `path` for reading. A directory is refused at once
+/// ("is a directory, expected `what`"): on some systems it opens, and fails
+/// only at the first read with a less helpful message.
+pub fn open_input(path: &Path, what: &str) -> io::Result<std::fs::File> {
+    if path.is_dir() {
+        return Err(io::Error::other(format!("is a directory, expected {what}")));
+    }
+    std::fs::File::open(path)
+}
+
+/// What is wrong with a malformed CSV, in the words both of the project's
+/// CSV readers use (the caller adds the file and the line): a short row
+/// says how many fields it has and the header has.
+pub fn csv_error_message(e: &csv::Error) -> String {
+    match e.kind() {
+        csv::ErrorKind::UnequalLengths {
+            expected_len, len, ..
+        } => format!("{len} fields where the header has {expected_len}"),
+        csv::ErrorKind::Utf8 { .. } => "not valid UTF-8".to_string(),
+        csv::ErrorKind::Io(io) => io.to_string(),
+        _ => e.to_string(),
+    }
+}
+
 /// Fails unless `dir` is a directory or does not exist yet (anything else
 /// in its place: "exists and is not a directory", not the bare "File
 /// exists" of the system). Creates nothing, so a caller can check every
@@ -142,11 +166,15 @@ pub fn check_dir_path(dir: &Path) -> Result<(), FileError> {
 /// written (see [`remove_stale`]); creates and removes nothing.
 pub fn check_file_path(path: &Path) -> Result<(), FileError> {
     match std::fs::symlink_metadata(path) {
-        Ok(m) if m.is_dir() => Err(FileError {
-            path: path.to_path_buf(),
-            source: io::Error::other("is a directory where an output file is to be written"),
-        }),
+        Ok(m) if m.is_dir() => Err(directory_in_place(path)),
         _ => Ok(()),
+    }
+}
+
+fn directory_in_place(path: &Path) -> FileError {
+    FileError {
+        path: path.to_path_buf(),
+        source: io::Error::other("is a directory where an output file is to be written"),
     }
 }
 
@@ -161,10 +189,10 @@ pub fn remove_stale(paths: &[PathBuf]) -> Result<(), FileError> {
             path: path.clone(),
             source,
         };
-        check_file_path(path)?;
         match std::fs::symlink_metadata(path) {
             Err(e) if e.kind() == io::ErrorKind::NotFound => continue,
             Err(e) => return Err(err(e)),
+            Ok(m) if m.is_dir() => return Err(directory_in_place(path)),
             Ok(m) if m.is_file() || m.file_type().is_symlink() => {
                 std::fs::remove_file(path).map_err(err)?;
             }

@@ -22,7 +22,7 @@ use std::path::{Path, PathBuf};
 use ema_monitor::{PtmOutput, PtmState};
 
 use crate::config::Monitors;
-use crate::fsio::{FileError, write_atomic};
+use crate::fsio::{FileError, csv_error_message, open_input, write_atomic};
 
 /// The input columns the monitors need, by name.
 pub const INPUT_COLUMNS: [&str; 4] = [
@@ -185,14 +185,7 @@ fn csv_message(path: &Path, e: &csv::Error) -> String {
         Some(p) => format!("{}, line {}", path.display(), p.line()),
         None => path.display().to_string(),
     };
-    match e.kind() {
-        csv::ErrorKind::UnequalLengths {
-            expected_len, len, ..
-        } => format!("{at}: {len} fields where the header has {expected_len}"),
-        csv::ErrorKind::Utf8 { .. } => format!("{at}: not valid UTF-8"),
-        csv::ErrorKind::Io(io) => format!("{at}: {io}"),
-        _ => format!("{at}: {e}"),
-    }
+    format!("{at}: {}", csv_error_message(e))
 }
 
 /// The first sample at which a monitor's flag rose.
@@ -301,15 +294,10 @@ pub fn run_to_file(
 }
 
 fn open(input: &Path) -> Result<File, LogError> {
-    let err = |cause| LogError::Read {
+    open_input(input, "a CSV log").map_err(|cause| LogError::Read {
         path: input.to_path_buf(),
         cause,
-    };
-    // A directory opens on some systems and fails only at the first read.
-    if input.is_dir() {
-        return Err(err(io::Error::other("is a directory, expected a CSV log")));
-    }
-    File::open(input).map_err(err)
+    })
 }
 
 /// Flush threshold of the output buffer, bytes.
@@ -334,7 +322,6 @@ pub fn process<R: Read, W: Write + ?Sized>(
         .from_reader(reader);
     let columns = locate_columns(rdr.byte_headers().map_err(csv_err)?, path)?;
     let t_m = monitors.t_m();
-    let supply_min_v = monitors.supply_min_v();
     let (olm, ilm) = (&monitors.olm, &monitors.ilm);
     let (mut olm_state, mut ilm_state) = (PtmState::default(), PtmState::default());
     let mut summary = LogSummary {
@@ -369,12 +356,7 @@ pub fn process<R: Read, W: Write + ?Sized>(
         let i = ilm.step(&mut ilm_state, demand, feedback, supply);
         let sample = summary.samples;
         summary.samples += 1;
-        summary.bad_samples += u64::from(
-            !(demand.is_finite()
-                && feedback.is_finite()
-                && supply.is_finite()
-                && supply > supply_min_v),
-        );
+        summary.bad_samples += u64::from(!olm.sample_is_valid(demand, feedback, supply));
         for (s, out) in [(&mut summary.olm, &o), (&mut summary.ilm, &i)] {
             s.peak_count = s.peak_count.max(out.count);
             if out.flag && s.first_flag.is_none() {

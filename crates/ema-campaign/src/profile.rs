@@ -280,14 +280,7 @@ const COL_START: &str = "manoeuvre_start";
 /// and optionally `manoeuvre_start` (0 or 1: the rows where a manoeuvre
 /// starts). Without that column the profile is one manoeuvre starting at 0.
 pub fn load_csv(path: &Path) -> Result<CommandProfile, ProfileError> {
-    // A directory opens on some systems and fails only at the first read.
-    if path.is_dir() {
-        return Err(ProfileError::Profile {
-            path: path.to_path_buf(),
-            message: "is a directory, expected a CSV file".to_string(),
-        });
-    }
-    let file = std::fs::File::open(path).map_err(|source| ProfileError::Io {
+    let file = crate::fsio::open_input(path, "a CSV file").map_err(|source| ProfileError::Io {
         path: path.to_path_buf(),
         source,
     })?;
@@ -300,13 +293,7 @@ pub fn parse_csv<R: std::io::Read>(path: &Path, reader: R) -> Result<CommandProf
     let csv_err = |e: csv::Error| ProfileError::Csv {
         path: p(),
         line: e.position().map_or(0, |pos| pos.line()),
-        message: match e.kind() {
-            csv::ErrorKind::UnequalLengths {
-                expected_len, len, ..
-            } => format!("{len} fields where the header has {expected_len}"),
-            csv::ErrorKind::Utf8 { .. } => "not valid UTF-8".to_string(),
-            _ => e.to_string(),
-        },
+        message: crate::fsio::csv_error_message(&e),
     };
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(true)

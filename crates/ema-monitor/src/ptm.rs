@@ -169,10 +169,7 @@ impl<F: Float, P: Predictor<F>> Ptm<F, P> {
         theta_feedback: F,
         supply_v: F,
     ) -> PtmOutput<F> {
-        let valid = theta_demand.is_finite()
-            & theta_feedback.is_finite()
-            & supply_v.is_finite()
-            & (supply_v > self.predictor.supply_min_v());
+        let valid = self.sample_is_valid(theta_demand, theta_feedback, supply_v);
         let (theta, u) = if valid {
             if !state.initialised {
                 state.predictor = self.predictor.initial_state(theta_feedback);
@@ -199,6 +196,18 @@ impl<F: Float, P: Predictor<F>> Ptm<F, P> {
             count: state.fdl.count(),
             flag: state.fdl.flag(),
         }
+    }
+
+    /// Whether [`Ptm::step`] takes a sample as valid: every input finite and
+    /// the supply above [`crate::PredictorParams::supply_min_v`]. A sample
+    /// that is not counts as an exceedance (notes to [`Ptm::step`]).
+    #[inline]
+    #[must_use]
+    pub fn sample_is_valid(&self, theta_demand: F, theta_feedback: F, supply_v: F) -> bool {
+        theta_demand.is_finite()
+            & theta_feedback.is_finite()
+            & supply_v.is_finite()
+            & (supply_v > self.predictor.supply_min_v())
     }
 
     /// Clears the counter and the flag and forgets the prediction: the next

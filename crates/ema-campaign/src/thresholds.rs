@@ -72,14 +72,15 @@ pub fn replay(u: &[f64], u_th: f64, lat: u16) -> Option<(Vec<u32>, Vec<bool>)> {
 /// run. The flag can only change where `u_th` crosses a value of `u` (an
 /// exceedance is `u > u_th`), so the answer is one of the series' values,
 /// found by bisection (a higher threshold never flags earlier). `None` when
-/// no threshold is quiet: the non-finite samples alone raise the flag. An
-/// all-zero series gives `None` as well: `u_th` must be positive, and any
-/// positive value is quiet.
+/// no valid threshold (below 1, [`Fdl::new`]) is quiet: the non-finite
+/// samples alone raise the flag, or the residual stays at a whole stroke.
+/// An all-zero series gives `None` as well: `u_th` must be positive, and
+/// any positive value is quiet.
 pub fn smallest_quiet_threshold(u: &[f64], lat: u16) -> Option<f64> {
     let mut candidates: Vec<f64> = u
         .iter()
         .copied()
-        .filter(|x| x.is_finite() && *x > 0.0)
+        .filter(|x| x.is_finite() && *x > 0.0 && *x < 1.0)
         .collect();
     candidates.sort_by(f64::total_cmp);
     candidates.dedup();

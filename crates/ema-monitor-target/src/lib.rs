@@ -74,18 +74,20 @@ impl MonLane {
     }
 
     /// Clears both monitors and starts them on the moving actuator (a warm
-    /// restart in flight): position `theta_feedback`, rad, and the speed
-    /// from the last two feedback samples, rad/s. `false` if an input is
-    /// not finite (the next valid sample then starts them at rest).
+    /// restart in flight): position `theta_feedback`, rad, and supply
+    /// `supply_v`, V, of the last sample taken, and the speed from the last
+    /// two feedback samples, rad/s; [`MonLane::step`] then takes the
+    /// samples after it ([`ema_monitor::Ptm::start_moving`]). `false` if an
+    /// input is bad (the next valid sample then starts them at rest).
     #[inline(never)]
-    pub fn restart_moving(&mut self, theta_feedback: f32, omega_rad_s: f32) -> bool {
+    pub fn restart_moving(&mut self, theta_feedback: f32, omega_rad_s: f32, supply_v: f32) -> bool {
         self.reset();
         let o = self
             .olm
-            .start_moving(&mut self.olm_state, theta_feedback, omega_rad_s);
+            .start_moving(&mut self.olm_state, theta_feedback, omega_rad_s, supply_v);
         let i = self
             .ilm
-            .start_moving(&mut self.ilm_state, theta_feedback, omega_rad_s);
+            .start_moving(&mut self.ilm_state, theta_feedback, omega_rad_s, supply_v);
         o && i
     }
 }

@@ -44,10 +44,19 @@ impl FdlState {
 }
 
 impl<F: Float> Fdl<F> {
-    /// Builds the FDL, refusing a non-finite or non-positive `u_th` and
-    /// `lat == 0`.
+    /// Builds the FDL, refusing a non-finite or non-positive `u_th`, a
+    /// `u_th` of 1 or more, and `lat == 0`.
+    ///
+    /// `u = 1` is an error of a whole end stroke `theta_sat`, half the
+    /// travel: with the prediction held within `±theta_sat`, a threshold
+    /// there is exceeded only by a feedback beyond the stroke, so a jam
+    /// would never be flagged (a threshold in per cent or mrad given as a
+    /// fraction, most likely).
     pub fn new(u_th: F, lat: u16) -> Result<Self, ParamError> {
         positive("u_th", u_th)?;
+        if u_th >= F::from_f64(1.0) {
+            return Err(ParamError::TooLarge("u_th"));
+        }
         if lat == 0 {
             return Err(ParamError::ZeroLatency);
         }
@@ -170,6 +179,12 @@ mod tests {
             Fdl::new(-1.0, 40).unwrap_err(),
             ParamError::NonPositive("u_th")
         );
+        assert_eq!(Fdl::new(1.0, 40).unwrap_err(), ParamError::TooLarge("u_th"));
+        assert_eq!(
+            Fdl::new(4.0_f32, 40).unwrap_err(),
+            ParamError::TooLarge("u_th")
+        );
+        assert!(Fdl::new(0.999, 40).is_ok());
         assert_eq!(Fdl::new(0.004, 0).unwrap_err(), ParamError::ZeroLatency);
         let fdl = Fdl::new(0.004_f64, 40).unwrap();
         assert_eq!((fdl.u_th(), fdl.lat()), (0.004, 40));

@@ -75,13 +75,16 @@ impl<F: Float> Predictor<F> for Ilm<F> {
     }
 
     /// A prediction started on a moving actuator: the saturated and the
-    /// unsaturated speed at `omega_rad_s`, no acceleration.
+    /// unsaturated speed at `omega_rad_s` within eq. (11)'s `±k V_s`, no
+    /// acceleration.
     #[inline(always)]
-    fn moving_state(&self, theta_feedback: F, omega_rad_s: F) -> IlmState<F> {
+    fn moving_state(&self, theta_feedback: F, omega_rad_s: F, supply_v: F) -> IlmState<F> {
+        let omega_sat = (self.params.omega_sat_per_volt * supply_v).max_zero();
+        let omega = omega_rad_s.clamp_sym(omega_sat);
         IlmState {
             theta_rad: theta_feedback,
-            omega_rad_s,
-            omega0_rad_s: omega_rad_s,
+            omega_rad_s: omega,
+            omega0_rad_s: omega,
             alpha_rad_s2: F::ZERO,
         }
     }

@@ -71,12 +71,13 @@ impl<F: Float> Predictor<F> for Olm<F> {
     }
 
     /// A prediction started on a moving actuator: the speed at
-    /// `omega_rad_s`.
+    /// `omega_rad_s`, within eq. (11)'s `±k V_s`.
     #[inline(always)]
-    fn moving_state(&self, theta_feedback: F, omega_rad_s: F) -> OlmState<F> {
+    fn moving_state(&self, theta_feedback: F, omega_rad_s: F, supply_v: F) -> OlmState<F> {
+        let omega_sat = (self.params.omega_sat_per_volt * supply_v).max_zero();
         OlmState {
             theta_rad: theta_feedback,
-            omega_rad_s,
+            omega_rad_s: omega_rad_s.clamp_sym(omega_sat),
         }
     }
 

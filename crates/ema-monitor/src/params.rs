@@ -72,8 +72,10 @@ pub struct PredictorParams<F> {
     /// Monitor sample time `T_M`, s.
     pub t_m: F,
     /// Supply readings at or below this are bad samples, V (default
-    /// [`DEFAULT_SUPPLY_MIN_V`], 7 V; finite and `>= 0`; 0 keeps only the
-    /// screening of zero and negative readings).
+    /// [`DEFAULT_SUPPLY_MIN_V`], 7 V; finite and `>= 0`). At 0 only zero
+    /// and negative readings are screened, and a floor near zero gives up
+    /// the protection: a stuck-low channel reading a few mV then makes a
+    /// predictor that stands still, as a jammed actuator does.
     pub supply_min_v: F,
 }
 
@@ -180,8 +182,9 @@ pub enum ParamError {
     NonPositive(&'static str),
     /// The named parameter is negative.
     Negative(&'static str),
-    /// The named parameter is beyond its physical range (`theta_sat`
-    /// above pi rad: a deflection given in degrees).
+    /// The named parameter is beyond its physical range: `theta_sat`
+    /// above pi rad (a deflection given in degrees), or `u_th` of 1 or
+    /// more (an error of a whole end stroke, which a jam never reaches).
     TooLarge(&'static str),
     /// `name * t_m >= 2` for the named pole (`p_a` or `p_v`): the
     /// forward-Euler loop at the sample time `t_m` is unstable.
@@ -216,6 +219,11 @@ impl fmt::Display for ParamError {
             ParamError::NonFinite(name) => write!(f, "parameter `{name}` must be finite"),
             ParamError::NonPositive(name) => write!(f, "parameter `{name}` must be positive"),
             ParamError::Negative(name) => write!(f, "parameter `{name}` must not be negative"),
+            ParamError::TooLarge(name) if name == "u_th" => write!(
+                f,
+                "parameter `{name}` must be below 1 (a residual of 1 is an error of a whole end \
+                 stroke, which a jammed actuator never reaches: a threshold in per cent or mrad?)"
+            ),
             ParamError::TooLarge(name) => write!(
                 f,
                 "parameter `{name}` is beyond its physical range (an end stroke above pi rad: \

@@ -29,10 +29,10 @@ pub trait Predictor<F: Float> {
 
     /// The state of a prediction started on a moving actuator: at the
     /// measured position, with the predicted speeds at `omega_rad_s` (an
-    /// estimate from the feedback) and zero acceleration. Not the paper's
-    /// start (note 6 starts at rest): for a warm restart in flight,
-    /// [`Ptm::start_moving`].
-    fn moving_state(&self, theta_feedback: F, omega_rad_s: F) -> Self::State;
+    /// estimate from the feedback) limited to eq. (11)'s speed saturation
+    /// at `supply_v`, and zero acceleration. Not the paper's start (note 6
+    /// starts at rest): for a warm restart in flight, [`Ptm::start_moving`].
+    fn moving_state(&self, theta_feedback: F, omega_rad_s: F, supply_v: F) -> Self::State;
 
     /// The predicted position held in `state`, rad.
     fn position(&self, state: &Self::State) -> F;
@@ -70,7 +70,11 @@ pub struct PtmState<F, S> {
     fdl: FdlState,
     initialised: bool,
     bad_samples: u32,
-    _scalar: core::marker::PhantomData<F>,
+    /// The last valid demand, rad: what the prediction runs on through a
+    /// sample whose demand is bad.
+    held_demand: F,
+    /// The last valid supply reading, V, likewise.
+    held_supply: F,
 }
 
 impl<F, S> PtmState<F, S> {
@@ -100,9 +104,9 @@ impl<F, S> PtmState<F, S> {
     }
 
     /// Bad samples since construction or the last reset (saturating): a
-    /// raised flag with as many bad samples as its counter needed (`lat / 2`)
-    /// may have been raised by invalid inputs rather than by a tracking
-    /// error, which a maintenance record wants to tell apart.
+    /// raised flag with as many bad samples as its counter needed
+    /// (`ceil(lat / 2)`) may have been raised by invalid inputs rather than
+    /// by a tracking error, which a maintenance record wants to tell apart.
     #[must_use]
     pub fn bad_samples(&self) -> u32 {
         self.bad_samples
@@ -113,10 +117,11 @@ impl<F, S> PtmState<F, S> {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PtmOutput<F> {
     /// Predicted position `theta_aPTM` (eqs. (12), (23)), rad; within
-    /// `±theta_sat`. For a bad sample, the held prediction (zero before the
-    /// first valid sample).
+    /// `±theta_sat`. Before the first valid sample, zero.
     pub theta_rad: F,
-    /// Normalised residual `u_PTM` of eq. (1); NaN when the sample was bad.
+    /// Normalised residual `u_PTM` of eq. (1): NaN when the sample was bad,
+    /// and `+inf` if a finite feedback so large that the difference
+    /// overflows (`f32` beyond 3.4e38) comes in; both count as exceedances.
     pub u: F,
     /// Fault-state counter, in `[0, lat]`.
     pub count: u16,
@@ -142,9 +147,18 @@ impl<F: Float, P: Predictor<F>> Ptm<F, P> {
     ///   the predictor's step (note 7).
     /// - Eq. (1): `u = |theta_PTM - theta_ML| / theta_SAT`, then the FDL.
     /// - Note 9: a sample with a non-finite input (NaN, ±inf) counts as an
-    ///   exceedance (`+2`), reports a NaN residual, and leaves the predictor
-    ///   state unchanged, so a NaN can never hide a fault.
-    /// - So does a supply reading at or below the floor
+    ///   exceedance (`+2`) and reports a NaN residual, so a NaN can never
+    ///   hide a fault.
+    /// - Through such a sample the prediction runs on, on the last valid
+    ///   demand and supply (the feedback is not an input of the
+    ///   predictors): one deliberate departure from note 9, which holds the
+    ///   predictor state. Held, the prediction falls `t_m omega` behind the
+    ///   actuator at each bad sample and, while the speed is saturated,
+    ///   never catches up: one dropped RVDT sample in a fast move left a
+    ///   4.2 mrad lag that latched both monitors on a healthy actuator. Run
+    ///   on, it loses nothing. Before the first valid sample there is
+    ///   nothing to run on, and the sample is only counted.
+    /// - A supply reading at or below the floor
     ///   [`crate::PredictorParams::supply_min_v`] (7 V by default), zero and
     ///   negative readings included. Eq. (11) would turn it into a speed
     ///   limit near zero: a predictor that stands still, which a jammed
@@ -169,26 +183,47 @@ impl<F: Float, P: Predictor<F>> Ptm<F, P> {
         theta_feedback: F,
         supply_v: F,
     ) -> PtmOutput<F> {
-        let valid = self.sample_is_valid(theta_demand, theta_feedback, supply_v);
-        let (theta, u) = if valid {
-            if !state.initialised {
-                state.predictor = self.predictor.initial_state(theta_feedback);
-                state.initialised = true;
-            }
+        let demand_ok = theta_demand.is_finite();
+        let feedback_ok = theta_feedback.is_finite();
+        let supply_ok = self.supply_is_valid(supply_v);
+        let valid = demand_ok & feedback_ok & supply_ok;
+        if valid && !state.initialised {
+            state.predictor = self.predictor.initial_state(theta_feedback);
+            state.initialised = true;
+        }
+        if demand_ok {
+            state.held_demand = theta_demand;
+        }
+        if supply_ok {
+            state.held_supply = supply_v;
+        }
+        let (theta, u) = if state.initialised {
+            // Every input of `predict` finite: the held demand and supply
+            // were valid readings, and a bad feedback (not used by the
+            // predictors) is replaced by the prediction.
+            let feedback = if feedback_ok {
+                theta_feedback
+            } else {
+                self.predictor.position(&state.predictor)
+            };
             let theta = self.predictor.predict(
                 &mut state.predictor,
-                theta_demand,
-                theta_feedback,
-                supply_v,
+                state.held_demand,
+                feedback,
+                state.held_supply,
             );
-            (
-                theta,
-                (theta - theta_feedback).abs() / self.predictor.theta_sat(),
-            )
+            let u = if valid {
+                (theta - theta_feedback).abs() / self.predictor.theta_sat()
+            } else {
+                F::NAN
+            };
+            (theta, u)
         } else {
-            state.bad_samples = state.bad_samples.saturating_add(1);
-            (self.predictor.position(&state.predictor), F::NAN)
+            (F::ZERO, F::NAN)
         };
+        if !valid {
+            state.bad_samples = state.bad_samples.saturating_add(1);
+        }
         self.fdl.update(&mut state.fdl, u);
         PtmOutput {
             theta_rad: theta,
@@ -204,10 +239,13 @@ impl<F: Float, P: Predictor<F>> Ptm<F, P> {
     #[inline]
     #[must_use]
     pub fn sample_is_valid(&self, theta_demand: F, theta_feedback: F, supply_v: F) -> bool {
-        theta_demand.is_finite()
-            & theta_feedback.is_finite()
-            & supply_v.is_finite()
-            & (supply_v > self.predictor.supply_min_v())
+        theta_demand.is_finite() & theta_feedback.is_finite() & self.supply_is_valid(supply_v)
+    }
+
+    /// A supply reading finite and above the floor.
+    #[inline(always)]
+    fn supply_is_valid(&self, supply_v: F) -> bool {
+        supply_v.is_finite() & (supply_v > self.predictor.supply_min_v())
     }
 
     /// Clears the counter and the flag and forgets the prediction: the next
@@ -221,25 +259,41 @@ impl<F: Float, P: Predictor<F>> Ptm<F, P> {
     /// the MON lane in flight (after [`Ptm::reset`], or instead of the
     /// first sample): at the measured position `theta_feedback`, rad, and
     /// the speed `omega_rad_s`, rad/s, an estimate from the feedback (the
-    /// difference of two RVDT samples over `t_m`). The counter and the flag
-    /// are kept.
+    /// difference of the last two RVDT samples over `t_m`), limited to
+    /// eq. (11)'s speed saturation at the supply reading `supply_v`, V (so
+    /// a glitch in the estimate cannot start a prediction faster than the
+    /// actuator can move). The counter and the flag are kept.
+    ///
+    /// Give it the feedback and supply of the last sample taken, and pass
+    /// [`Ptm::step`] the samples after it: the first step predicts one
+    /// `t_m` on from `theta_feedback`. Until a demand is read, the
+    /// prediction's demand is `theta_feedback`.
     ///
     /// Not the paper's start (note 6 starts at rest, which the step keeps
     /// doing by default). Started at rest while the actuator moves fast,
     /// the ILM trails the response and can flag a healthy actuator; started
     /// here, it follows it. Returns `false`, and changes nothing, when an
-    /// input is not finite (the next valid sample then starts at rest).
+    /// input is not finite or the supply is at or below the floor (the next
+    /// valid sample then starts at rest).
     pub fn start_moving(
         &self,
         state: &mut PtmState<F, P::State>,
         theta_feedback: F,
         omega_rad_s: F,
+        supply_v: F,
     ) -> bool {
-        if !(theta_feedback.is_finite() && omega_rad_s.is_finite()) {
+        if !(theta_feedback.is_finite()
+            && omega_rad_s.is_finite()
+            && self.supply_is_valid(supply_v))
+        {
             return false;
         }
-        state.predictor = self.predictor.moving_state(theta_feedback, omega_rad_s);
+        state.predictor = self
+            .predictor
+            .moving_state(theta_feedback, omega_rad_s, supply_v);
         state.initialised = true;
+        state.held_demand = theta_feedback;
+        state.held_supply = supply_v;
         true
     }
 }
@@ -314,24 +368,79 @@ mod tests {
     }
 
     #[test]
-    fn bad_sample_holds_the_state() {
+    fn a_bad_sample_is_counted_and_the_prediction_runs_on_held_inputs() {
         let ptm = IlmPtm::<f64>::table1();
         let mut s = PtmState::default();
-        // A bad first sample: counted, not initialised.
+        // A bad first sample: counted, not initialised, nothing to run on.
         let out = ptm.step(&mut s, 0.0, f64::NAN, 28.0);
         assert!(out.u.is_nan());
         assert_eq!((out.theta_rad, out.count), (0.0, 2));
         assert!(!s.is_initialised());
         ptm.step(&mut s, 0.1, 0.05, 28.0);
         ptm.step(&mut s, 0.1, 0.05, 28.0);
-        let before = *s.predictor();
-        let out = ptm.step(&mut s, f64::INFINITY, 0.05, 28.0);
-        assert_eq!(*s.predictor(), before);
-        assert_eq!(out.theta_rad, before.theta_rad);
-        assert!(out.u.is_nan());
-        let out2 = ptm.step(&mut s, 0.1, 0.05, f64::NEG_INFINITY);
-        assert_eq!(*s.predictor(), before);
-        assert_eq!(out2.count, out.count + 2);
+        // Each kind of bad sample advances the prediction exactly as the
+        // last valid demand and supply would.
+        for (demand, feedback, supply) in [
+            (f64::INFINITY, 0.05, 28.0),
+            (0.1, f64::NAN, 28.0),
+            (0.1, 0.05, f64::NEG_INFINITY),
+            (0.1, 0.05, 3.0),
+            (f64::NAN, f64::NAN, 0.0),
+        ] {
+            let mut reference = s;
+            let expected = ptm.step(&mut reference, 0.1, 0.05, 28.0);
+            let count = s.count();
+            let out = ptm.step(&mut s, demand, feedback, supply);
+            assert_eq!(s.predictor(), reference.predictor());
+            assert_eq!(out.theta_rad, expected.theta_rad);
+            assert!(out.u.is_nan());
+            assert_eq!(out.count, count + 2);
+        }
+        assert_eq!(s.bad_samples(), 6);
+    }
+
+    /// A perfect actuator (its feedback is the monitor's own prediction) in
+    /// a move at the speed saturation, with one bad sample of each kind:
+    /// the counter takes the bad sample's 2 and decays, never near `lat`.
+    /// (Holding the predictor state through the sample, as note 9 reads,
+    /// left it `t_m omega_sat` = 4.2 mrad behind for the rest of the move,
+    /// `u` = 0.008, and latched both monitors.)
+    #[test]
+    fn one_bad_sample_in_a_saturated_move_raises_no_false_alarm() {
+        fn peak<P: Predictor<f64>>(ptm: &Ptm<f64, P>, bad: (f64, f64, f64)) -> u16 {
+            // The perfect actuator: a copy of the monitor, always fed valid
+            // inputs; its position at a sample depends only on the samples
+            // before (forward Euler), so it is this sample's feedback.
+            let mut actuator = PtmState::default();
+            let mut s = PtmState::default();
+            let mut feedback = 0.0;
+            let mut peak = 0;
+            for k in 0..250 {
+                let demand = if k == 0 { 0.0 } else { 0.45 };
+                feedback = ptm.step(&mut actuator, demand, feedback, 28.0).theta_rad;
+                let out = if k == 60 {
+                    ptm.step(&mut s, bad.0, bad.1, bad.2)
+                } else {
+                    ptm.step(&mut s, demand, feedback, 28.0)
+                };
+                peak = peak.max(out.count);
+            }
+            assert!(
+                (feedback - 0.45).abs() < 1e-3,
+                "the move ends at {feedback}"
+            );
+            peak
+        }
+        let olm = OlmPtm::<f64>::table1();
+        let ilm = IlmPtm::<f64>::table1();
+        for bad in [
+            (0.45, f64::NAN, 28.0),
+            (f64::NAN, 0.1, 28.0),
+            (0.45, 0.1, 0.0),
+        ] {
+            assert!(peak(&olm, bad) <= 2, "OLM, {bad:?}");
+            assert!(peak(&ilm, bad) <= 2, "ILM, {bad:?}");
+        }
     }
 
     /// A jammed actuator under a moving demand: flagged with a good supply

@@ -36,7 +36,12 @@ fn flags_after_restart<F: Float, P: Predictor<F>>(
     let f = F::from_f64;
     if moving {
         let omega = (log[k].theta_feedback_rad - log[k - 1].theta_feedback_rad) / T_M_S;
-        assert!(ptm.start_moving(&mut state, f(log[k].theta_feedback_rad), f(omega)));
+        assert!(ptm.start_moving(
+            &mut state,
+            f(log[k].theta_feedback_rad),
+            f(omega),
+            f(log[k].supply_voltage_v)
+        ));
     }
     log[k + 1..].iter().any(|s| {
         ptm.step(
@@ -81,8 +86,42 @@ fn a_restart_on_the_moving_actuator_raises_no_false_alarm() {
             "OLM, restart at {k}"
         );
     }
-    // A non-finite estimate is refused and changes nothing.
+    // A non-finite estimate, or a supply at the floor, is refused and
+    // changes nothing.
     let mut state = PtmState::default();
-    assert!(!ilm.start_moving(&mut state, 0.1, f32::NAN));
+    assert!(!ilm.start_moving(&mut state, 0.1, f32::NAN, 28.0));
+    assert!(!ilm.start_moving(&mut state, 0.1, 0.5, 7.0));
     assert_eq!(state, PtmState::default());
+}
+
+/// A glitch in the speed estimate (one RVDT sample 20 mrad off makes
+/// 5 rad/s, five times what the actuator can do) cannot start a prediction
+/// faster than eq. (11) allows: on an actuator at rest, the restarted
+/// monitors decelerate from the speed limit and stay below `lat`. Unlimited,
+/// 5 rad/s flagged the ILM and 25 rad/s both.
+#[test]
+fn a_restart_speed_is_limited_to_the_speed_saturation() {
+    let ilm = IlmPtm::<f32>::table1();
+    let olm = OlmPtm::<f32>::table1();
+    for omega in [5.0f32, 25.0, 1e7, -1e7] {
+        for (name, flagged) in [
+            ("ILM", rest_after_restart(&ilm, omega)),
+            ("OLM", rest_after_restart(&olm, omega)),
+        ] {
+            assert!(!flagged, "{name}, restart at {omega} rad/s");
+        }
+    }
+    let mut state = PtmState::default();
+    assert!(ilm.start_moving(&mut state, 0.0, 1e7, 28.0));
+    let limit = 1.047f32 * 1.0001;
+    assert!(state.predictor().omega0_rad_s.abs() <= limit);
+    assert!(state.predictor().omega_rad_s.abs() <= limit);
+}
+
+/// A restart with speed `omega` on an actuator at rest at 0.1 rad under a
+/// constant demand: whether the monitor flags in the next 10 s.
+fn rest_after_restart<P: Predictor<f32>>(ptm: &Ptm<f32, P>, omega: f32) -> bool {
+    let mut state = PtmState::default();
+    assert!(ptm.start_moving(&mut state, 0.1, omega, 28.0));
+    (0..2500).any(|_| ptm.step(&mut state, 0.1, 0.1, 28.0).flag)
 }

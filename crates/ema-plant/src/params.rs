@@ -525,24 +525,35 @@ impl PlantParams {
 
     /// Design bound of the largest output torque on the lever, N m: the larger
     /// of the locked-rotor torque at nominal supply through the gearbox and
-    /// the end-stop force of an impact at the no-load speed.
+    /// the end-stop force of an impact at [`IMPACT_SPEED_FACTOR`] times the
+    /// no-load speed (the closed loop overshoots its cruise on large steps).
     pub fn design_lever_torque_bound_nm(&self) -> f64 {
         let stall = self.stall_torque_nm(self.supply.nominal_voltage_v) * self.gearbox.ratio;
         let j_lever = self.j_motor_side_kg_m2() * self.gearbox.ratio * self.gearbox.ratio;
-        let v = self
-            .no_load_speed_estimate_rad_s(self.supply.nominal_voltage_v)
-            .abs();
+        let v = IMPACT_SPEED_FACTOR
+            * self
+                .no_load_speed_estimate_rad_s(self.supply.nominal_voltage_v)
+                .abs();
         let impact = v * (self.structure.stop_stiffness_nm_per_rad * j_lever).sqrt();
         stall.max(impact)
     }
 
     /// The largest eigenvalue magnitude of the linearised plant, 1/s, over
     /// its stiff elements (each bounded separately, `c/m + sqrt(k/m)` for a
-    /// spring-damper): end stops on the lever, the first mode, the smoothed
-    /// Coulomb friction, the smoothed gearbox loss at the design lever torque,
-    /// and the coil (`R/L + omega_e` at twice the no-load speed). The RK4
-    /// sub-step times this must stay below the scheme's stability limit.
+    /// spring-damper): end stops on the lever, the first mode with the
+    /// aerodynamic hinge-moment gradient in parallel (a restoring or an
+    /// unstable spring on the surface alike), the smoothed Coulomb friction,
+    /// the smoothed gearbox loss at the design lever torque, the coil
+    /// (`R/L + omega_e` at twice the no-load speed) and the PSU thermal time
+    /// constant. The sub-step times this must stay below the scheme's
+    /// stability limit.
     pub fn stiffness_bound_per_s(&self) -> f64 {
+        self.stiffest_element().1
+    }
+
+    /// The element of [`PlantParams::stiffness_bound_per_s`] with the
+    /// largest bound (named with the keys that set it), and the bound, 1/s.
+    pub fn stiffest_element(&self) -> (&'static str, f64) {
         let t = self.gearbox.ratio;
         let jm = self.j_motor_side_kg_m2();
         let j_lever = jm * t * t;
@@ -551,8 +562,9 @@ impl PlantParams {
             s.stop_damping_nm_s_per_rad / j_lever + (s.stop_stiffness_nm_per_rad / j_lever).sqrt();
         // The first mode between the lever (heavy) and the surface: reduced inertia.
         let j_red = (j_lever * s.j_surface_kg_m2) / (j_lever + s.j_surface_kg_m2);
+        let k_aero = self.hinge_moment_gradient_nm_per_rad().abs();
         let mode = s.first_mode_damping_nm_s_per_rad / j_red
-            + (s.first_mode_stiffness_nm_per_rad / j_red).sqrt();
+            + ((s.first_mode_stiffness_nm_per_rad + k_aero) / j_red).sqrt();
         let coulomb = SMOOTH_SIGN_SLOPE * self.motor.coulomb_friction_nm
             / (self.motor.coulomb_smoothing_speed_rad_s * jm)
             + self.motor.viscous_friction_nm_s_per_rad / jm;
@@ -563,7 +575,53 @@ impl PlantParams {
         let p = f64::from(self.motor.pole_pairs);
         let w_nl = self.supply.nominal_voltage_v / self.back_emf_constant_v_s_per_rad();
         let coil = self.r_path_ohm() / self.motor.l_phase_h + 2.0 * p * w_nl;
-        stop.max(mode).max(coulomb).max(gear).max(coil)
+        let thermal = 1.0 / (self.thermal.resistance_k_per_w * self.thermal.capacitance_j_per_k);
+        let elements = [
+            ("the end stops (plant.structure.stop_*)", stop),
+            (
+                "the first mode with the aerodynamic load (plant.structure, plant.aero)",
+                mode,
+            ),
+            (
+                "the smoothed Coulomb friction (plant.motor.coulomb_*)",
+                coulomb,
+            ),
+            (
+                "the smoothed gearbox loss at the design lever torque (plant.gearbox, \
+                 plant.structure.stop_stiffness_nm_per_rad)",
+                gear,
+            ),
+            ("the coil (plant.motor)", coil),
+            ("the PSU thermal time constant (plant.thermal)", thermal),
+        ];
+        // The largest; a NaN bound (a parameter so large that it overflowed)
+        // is the one named.
+        let mut stiffest = elements[0];
+        for e in &elements[1..] {
+            if stiffest.1.is_nan() {
+                break;
+            }
+            if e.1.is_nan() || e.1 > stiffest.1 {
+                stiffest = *e;
+            }
+        }
+        stiffest
+    }
+
+    /// The first mode with the aerodynamic hinge-moment gradient in
+    /// parallel, as an oscillator on the reduced inertia of lever and
+    /// surface: its natural frequency `sqrt((k + |k_a|) / J_red)`, rad/s,
+    /// and its damping rate `c / (2 J_red)`, 1/s.
+    pub fn loaded_first_mode(&self) -> (f64, f64) {
+        let t = self.gearbox.ratio;
+        let j_lever = self.j_motor_side_kg_m2() * t * t;
+        let s = &self.structure;
+        let j_red = (j_lever * s.j_surface_kg_m2) / (j_lever + s.j_surface_kg_m2);
+        let k = s.first_mode_stiffness_nm_per_rad + self.hinge_moment_gradient_nm_per_rad().abs();
+        (
+            (k / j_red).sqrt(),
+            s.first_mode_damping_nm_s_per_rad / (2.0 * j_red),
+        )
     }
 
     /// `limit / (max_substep * stiffness bound)`, with `limit` the scheme's
@@ -619,9 +677,15 @@ impl PlantParams {
             "a value in [0, 5 % of the PWM period]",
         )?;
 
-        positive(
+        // Upper bounds far beyond any actuator, so that a slip of the
+        // exponent is named at its key rather than as an overflow of a
+        // derived bound.
+        in_range(
             "plant.supply.nominal_voltage_v",
             self.supply.nominal_voltage_v,
+            f64::MIN_POSITIVE,
+            1e4,
+            "a value in (0, 10 kV]",
         )?;
         non_negative(
             "plant.supply.source_resistance_ohm",
@@ -629,7 +693,13 @@ impl PlantParams {
         )?;
 
         let g = &self.gearbox;
-        positive("plant.gearbox.ratio", g.ratio)?;
+        in_range(
+            "plant.gearbox.ratio",
+            g.ratio,
+            f64::MIN_POSITIVE,
+            1e5,
+            "a value in (0, 1e5]",
+        )?;
         in_range(
             "plant.gearbox.efficiency_driving",
             g.efficiency_driving,
@@ -726,24 +796,53 @@ impl PlantParams {
             1e-3,
             "a value in (0, 1 ms]",
         )?;
-        let bound = self.stiffness_bound_per_s();
+        let (element, bound) = self.stiffest_element();
         let max = MAX_STABILITY_FRACTION * self.solver.scheme.real_stability_limit();
         let product = h * bound;
         if product.is_nan() || product > max {
             return Err(ConfigError::new(
                 "plant.solver.max_substep_s",
                 format!(
-                    "at most {:.3e} s: the stiffest element of this plant has |lambda| = {bound:.3e} 1/s \
-                     and the {:?} scheme needs h * |lambda| <= {max:.3}",
+                    "at most {:.3e} s: the stiffest element of this plant, {element}, has \
+                     |lambda| = {bound:.3e} 1/s and the {:?} scheme needs h * |lambda| <= {max:.3}",
                     max / bound,
                     self.solver.scheme
                 ),
                 format!("{h:e}"),
             ));
         }
+        // Heun has no stability on the imaginary axis: it amplifies an
+        // undamped oscillation of frequency omega by about (omega h)^4 / 8 a
+        // step. The first mode rings all run long, so its damping must
+        // outweigh that (by two): (omega h)^4 / 8 <= sigma h / 2. (RK4 damps
+        // oscillations slightly; the real-axis bound above covers it.)
+        if self.solver.scheme == Scheme::Heun {
+            let (omega, sigma) = self.loaded_first_mode();
+            let growth = (omega * h).powi(4) / 8.0;
+            if growth.is_nan() || growth > 0.5 * sigma * h {
+                return Err(ConfigError::new(
+                    "plant.solver.max_substep_s",
+                    format!(
+                        "at most {:.3e} s: the first mode with the aerodynamic load rings at \
+                         {omega:.3e} rad/s with a damping rate of {sigma:.3e} 1/s, and Heun's \
+                         scheme amplifies an oscillation by (omega h)^4 / 8 a step, which must \
+                         stay below half of sigma h (or use plant.solver.scheme = \"rk4\")",
+                        (4.0 * sigma / omega.powi(4)).cbrt()
+                    ),
+                    format!("{h:e}"),
+                ));
+            }
+        }
         Ok(())
     }
 }
+
+/// The end-stop impact speed of the stiffness bound, as a multiple of the
+/// no-load speed: the closed loop overshoots its cruise on large moves (on
+/// the reference actuator without load, up to 1.174 times the
+/// full-modulation no-load speed, on a full-stroke reversal 52 ms into a
+/// move; `docs/actuator.md`), so the bound takes a quarter more.
+pub const IMPACT_SPEED_FACTOR: f64 = 1.25;
 
 /// Smooth, odd, saturating sign: the cubic `x (3 - x^2) / 2` on [-1, 1]
 /// and +-1 beyond (continuous with its slope at +-1; slope 1.5 at 0). It
@@ -763,7 +862,11 @@ pub(crate) fn finite(key: &str, v: f64) -> Result<(), ConfigError> {
     if v.is_finite() {
         Ok(())
     } else {
-        Err(ConfigError::new(key, "a finite value", v.to_string()))
+        Err(ConfigError::new(
+            key,
+            "a finite value",
+            ema_num::Num(v).to_string(),
+        ))
     }
 }
 
@@ -771,7 +874,11 @@ pub(crate) fn positive(key: &str, v: f64) -> Result<(), ConfigError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(ConfigError::new(key, "a finite value > 0", v.to_string()))
+        Err(ConfigError::new(
+            key,
+            "a finite value > 0",
+            ema_num::Num(v).to_string(),
+        ))
     }
 }
 
@@ -779,7 +886,11 @@ pub(crate) fn non_negative(key: &str, v: f64) -> Result<(), ConfigError> {
     if v.is_finite() && v >= 0.0 {
         Ok(())
     } else {
-        Err(ConfigError::new(key, "a finite value >= 0", v.to_string()))
+        Err(ConfigError::new(
+            key,
+            "a finite value >= 0",
+            ema_num::Num(v).to_string(),
+        ))
     }
 }
 
@@ -793,6 +904,6 @@ pub(crate) fn in_range(
     if v.is_finite() && v >= lo && v <= hi {
         Ok(())
     } else {
-        Err(ConfigError::new(key, expected, v.to_string()))
+        Err(ConfigError::new(key, expected, ema_num::Num(v).to_string()))
     }
 }

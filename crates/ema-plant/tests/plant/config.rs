@@ -95,12 +95,22 @@ fn an_unstable_substep_is_rejected() {
     assert!(e.expected.contains("scheme"), "{e}");
     let e = resolve("[solver]\nscheme = \"rk4\"\nmax_substep_s = 200e-6\n").unwrap_err();
     assert!(e.expected.contains("Rk4"), "{e}");
-    // RK4's larger stability region accepts 100 us, Heun's does not.
-    assert!(resolve("[solver]\nscheme = \"rk4\"\nmax_substep_s = 100e-6\n").is_ok());
-    assert!(resolve("[solver]\nscheme = \"heun\"\nmax_substep_s = 100e-6\n").is_err());
+    // RK4's larger stability region accepts 80 us, Heun's does not.
+    assert!(resolve("[solver]\nscheme = \"rk4\"\nmax_substep_s = 80e-6\n").is_ok());
+    assert!(resolve("[solver]\nscheme = \"heun\"\nmax_substep_s = 80e-6\n").is_err());
     // A stiffer end stop at the default sub-step, too.
     let e = resolve("[structure]\nstop_stiffness_nm_per_rad = 1e12\n").unwrap_err();
     assert_eq!(e.key, "plant.solver.max_substep_s");
+    // An aerodynamic spring that rings the first mode faster than Heun's
+    // scheme can follow (at 5e9 Pa the run diverged), and a thermal time
+    // constant of 1 ms: each named, with the element.
+    let e = resolve("[aero]\ndynamic_pressure_pa = 5e9\n").unwrap_err();
+    assert_eq!(e.key, "plant.solver.max_substep_s");
+    assert!(e.expected.contains("first mode"), "{e}");
+    assert!(resolve("[aero]\ndynamic_pressure_pa = 1e9\n").is_ok());
+    let e = resolve("[thermal]\ncapacitance_j_per_k = 1e-3\nresistance_k_per_w = 1e-3\n")
+        .unwrap_err();
+    assert!(e.expected.contains("plant.thermal"), "{e}");
 }
 
 /// A winding too resistive to start the motor against its friction is

@@ -18,7 +18,8 @@ use rayon::prelude::*;
 use crate::faults::{Case, format_fault};
 use crate::figures::{self, CaseRun, FigureError, FigureSpec, Normalisation, Thresholds};
 use crate::fsio::{
-    FileError, check_dir_path, check_file_path, ensure_writable_dir, remove_stale, write_atomic,
+    FileError, check_dir_path, check_file_path, check_not_inputs, ensure_writable_dir,
+    remove_stale, write_atomic,
 };
 use crate::metrics::{Margin, Table2Row, margins, table2_rows};
 use crate::output::{self, Format, OutputError, RunDescription, Summary};
@@ -93,7 +94,10 @@ impl OutLayout {
     /// an interrupted run leaves no old result beside new ones. Call it
     /// before any simulation, so an unwritable directory, or a directory
     /// where a file is to be written, is reported first.
-    pub fn prepare(root: &Path) -> Result<Self, CampaignError> {
+    ///
+    /// `inputs` are the run's input files (flag and path, e.g. the
+    /// `--config`): an output path that is one of them is refused.
+    pub fn prepare(root: &Path, inputs: &[(&str, &Path)]) -> Result<Self, CampaignError> {
         let layout = OutLayout {
             root: root.to_path_buf(),
         };
@@ -123,6 +127,7 @@ impl OutLayout {
         for f in &stale {
             check_file_path(f)?;
         }
+        check_not_inputs(&stale, inputs)?;
         for d in &dirs {
             ensure_writable_dir(d)?;
         }
@@ -439,7 +444,7 @@ mod tests {
         std::fs::create_dir_all(&root).unwrap();
         std::fs::write(root.join("table2.csv"), "stale").unwrap();
         std::fs::write(root.join("table2.md"), "stale").unwrap();
-        let layout = OutLayout::prepare(&root).unwrap();
+        let layout = OutLayout::prepare(&root, &[]).unwrap();
         assert!(!root.join("table2.csv").exists());
         assert!(!root.join("table2.md").exists());
         let seen = Mutex::new(Vec::new());
@@ -508,7 +513,7 @@ mod tests {
     #[test]
     fn a_failed_case_writes_no_table2() {
         let dir = tempfile::tempdir().unwrap();
-        let layout = OutLayout::prepare(dir.path()).unwrap();
+        let layout = OutLayout::prepare(dir.path(), &[]).unwrap();
         let err = run_campaign(
             &info(),
             &profile(),
@@ -537,7 +542,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let file = dir.path().join("a-file");
         std::fs::write(&file, "x").unwrap();
-        let err = OutLayout::prepare(&file.join("sub"))
+        let err = OutLayout::prepare(&file.join("sub"), &[])
             .unwrap_err()
             .to_string();
         assert!(err.contains("a-file"), "{err}");

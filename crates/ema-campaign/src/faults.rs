@@ -1,6 +1,7 @@
 //! Fault specifications (`KIND[:ARG[:ARG]]@TIME_S`) and the paper's test
 //! cases (normal operation and failure modes FM1-FM4).
 
+use ema_num::Num;
 use ema_sim::{Fault, FaultKind, FaultSchedule, Phase, SensorId};
 
 /// A fault specification that could not be parsed: the spec and what was
@@ -166,14 +167,52 @@ pub fn format_fault(f: &Fault) -> String {
     let what = match f.kind {
         FaultKind::OpenCoil { phase: p } => format!("open_coil:{}", phase(p)),
         FaultKind::ShortCoil { phase: p } => format!("short_coil:{}", phase(p)),
-        FaultKind::Magnet { remaining } => format!("magnet:{remaining}"),
-        FaultKind::Supply { remaining } => format!("supply:{remaining}"),
+        FaultKind::Magnet { remaining } => format!("magnet:{}", Num(remaining)),
+        FaultKind::Supply { remaining } => format!("supply:{}", Num(remaining)),
         FaultKind::Jam => "jam".to_string(),
-        FaultKind::SensorBias { sensor, bias } => format!("sensor_bias:{}:{bias}", sensor.as_str()),
+        FaultKind::SensorBias { sensor, bias } => {
+            format!("sensor_bias:{}:{}", sensor.as_str(), Num(bias))
+        }
         FaultKind::SensorStuck { sensor } => format!("sensor_stuck:{}", sensor.as_str()),
         FaultKind::SensorOpen { sensor } => format!("sensor_open:{}", sensor.as_str()),
     };
-    format!("{what}@{}", f.time_s)
+    format!("{what}@{}", Num(f.time_s))
+}
+
+/// What a user should know of a schedule whose faults overlap, one line
+/// each: a fault given twice (a second `sensor_bias` adds its bias again;
+/// the others change nothing), and an open and a short on the same coil
+/// (the open coil wins: it carries no current, shorted or not).
+pub fn overlaps(schedule: &FaultSchedule) -> Vec<String> {
+    let faults = schedule.faults();
+    let mut lines = Vec::new();
+    for (i, f) in faults.iter().enumerate() {
+        if faults[..i].contains(f) {
+            let effect = if matches!(f.kind, FaultKind::SensorBias { .. }) {
+                "the biases add up"
+            } else {
+                "the repeat changes nothing"
+            };
+            lines.push(format!(
+                "the fault {} is given more than once: {effect}",
+                format_fault(f)
+            ));
+        }
+    }
+    for f in faults {
+        if let FaultKind::ShortCoil { phase } = f.kind
+            && faults
+                .iter()
+                .any(|g| g.kind == FaultKind::OpenCoil { phase })
+        {
+            lines.push(format!(
+                "{} and an open coil on the same phase: from the open coil's injection the \
+                 coil is open (it carries no current, shorted or not)",
+                format_fault(f)
+            ));
+        }
+    }
+    lines
 }
 
 /// The paper's five test cases.
@@ -247,6 +286,41 @@ impl Case {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn overlapping_faults_are_named() {
+        let schedule = |specs: &[&str]| {
+            let mut s = FaultSchedule::new();
+            for spec in specs {
+                s.push(parse_fault(spec).unwrap());
+            }
+            s
+        };
+        assert!(overlaps(&case_schedule()).is_empty());
+        let w = overlaps(&schedule(&["jam@0.5", "jam@0.5", "jam@0.6"]));
+        assert_eq!(
+            w,
+            ["the fault jam@0.5 is given more than once: the repeat changes nothing"]
+        );
+        let w = overlaps(&schedule(&[
+            "sensor_bias:rvdt2:0.01@1",
+            "sensor_bias:rvdt2:0.01@1",
+        ]));
+        assert!(w.len() == 1 && w[0].ends_with("the biases add up"), "{w:?}");
+        let w = overlaps(&schedule(&[
+            "open_coil:a@0.3",
+            "short_coil:a@0.3",
+            "short_coil:b@1",
+        ]));
+        assert!(
+            w.len() == 1 && w[0].starts_with("short_coil:a@0.3 and an open coil"),
+            "{w:?}"
+        );
+    }
+
+    fn case_schedule() -> FaultSchedule {
+        Case::Fm2.schedule()
+    }
 
     #[test]
     fn good_specs() {

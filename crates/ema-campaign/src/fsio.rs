@@ -100,12 +100,54 @@ where
         builder.permissions(std::fs::Permissions::from_mode(0o644));
     }
     let tmp = builder.tempfile_in(&dir).map_err(err)?;
+    // Known to `remove_temporary_files` until it is renamed or removed.
+    let _registered = Registered::new(tmp.path().to_path_buf());
     let mut w = BufWriter::new(tmp);
     write(&mut w).map_err(err)?;
     let tmp = w.into_inner().map_err(|e| err(e.into_error()))?;
     tmp.as_file().sync_all().map_err(err)?;
     tmp.persist(&target).map_err(|e| err(e.error))?;
     Ok(())
+}
+
+/// The temporary files of the writes in progress, in every thread.
+static IN_PROGRESS: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+/// A temporary file's entry in [`IN_PROGRESS`], for as long as it lives.
+struct Registered(PathBuf);
+
+impl Registered {
+    fn new(path: PathBuf) -> Self {
+        IN_PROGRESS
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .push(path.clone());
+        Self(path)
+    }
+}
+
+impl Drop for Registered {
+    fn drop(&mut self) {
+        let mut list = IN_PROGRESS.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(i) = list.iter().position(|p| *p == self.0) {
+            list.swap_remove(i);
+        }
+    }
+}
+
+/// Removes the temporary files of the atomic writes in progress: for a
+/// program stopped by a signal (Ctrl-C, `kill`), which runs no destructor,
+/// so an interrupted write leaves no `.ema-*.tmp` behind. A write that has
+/// just renamed its file has nothing left to remove; the result it renamed
+/// is whole. Afterwards no write of this process may finish: call it only
+/// on the way out.
+pub fn remove_temporary_files() {
+    let list = IN_PROGRESS.lock().unwrap_or_else(|e| e.into_inner());
+    for path in list.iter() {
+        let _ = std::fs::remove_file(path);
+    }
+    // The lock is held to the exit, so no write registers or renames after.
+    std::mem::forget(list);
 }
 
 /// Creates `dir` (and its parents) and checks that a file can be written in
@@ -132,6 +174,84 @@ pub fn open_input(path: &Path, what: &str) -> io::Result<std::fs::File> {
         return Err(io::Error::other(format!("is a directory, expected {what}")));
     }
     std::fs::File::open(path)
+}
+
+/// A reader that notes where each line with content starts, so that a CSV
+/// record's line is told exactly ([`LineIndexed::line_at`]).
+///
+/// The csv crate's own line count is one short for every record after a
+/// CRLF line end (it counts a line at the `\n` it has not consumed yet) and
+/// for the first record after blank lines (it gives the blank line's):
+/// open upstream issues (rust-csv #395, #208). A record's byte offset is
+/// right, but it can point at the `\n` of the line before or at a blank
+/// line, so the record's line is the first line with content at or after
+/// it. The reader keeps only the line starts the csv reader has buffered
+/// and not yet reached.
+#[derive(Debug)]
+pub struct LineIndexed<R> {
+    inner: R,
+    offset: u64,
+    /// Lines begun so far (1-based number of the current line).
+    line: u64,
+    at_line_start: bool,
+    /// `(byte offset, line)` of each line with content read but not yet
+    /// asked for.
+    starts: std::cell::RefCell<std::collections::VecDeque<(u64, u64)>>,
+}
+
+impl<R> LineIndexed<R> {
+    /// Wraps `inner`.
+    pub fn new(inner: R) -> Self {
+        Self {
+            inner,
+            offset: 0,
+            line: 1,
+            at_line_start: true,
+            starts: Default::default(),
+        }
+    }
+
+    /// The line (1-based) of the record that the csv reader places at byte
+    /// offset `byte`: the first line with content that starts at or after
+    /// it. Offsets must be asked in increasing order (as records come).
+    pub fn line_at(&self, byte: u64) -> u64 {
+        let mut starts = self.starts.borrow_mut();
+        while starts.front().is_some_and(|&(at, _)| at < byte) {
+            starts.pop_front();
+        }
+        starts.front().map_or(self.line, |&(_, line)| line)
+    }
+}
+
+impl<R: io::Read> io::Read for LineIndexed<R> {
+    fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        let starts = self.starts.get_mut();
+        for (i, &b) in buf[..n].iter().enumerate() {
+            match b {
+                b'\n' => {
+                    self.line += 1;
+                    self.at_line_start = true;
+                }
+                // A CR ends a line for the csv reader too; what follows it
+                // on the same line is not a new line start.
+                b'\r' => {}
+                _ if self.at_line_start => {
+                    starts.push_back((self.offset + i as u64, self.line));
+                    self.at_line_start = false;
+                }
+                _ => {}
+            }
+        }
+        self.offset += n as u64;
+        Ok(n)
+    }
+}
+
+/// The line of the error `e` of a CSV reader over a [`LineIndexed`] input:
+/// the line of the record it concerns.
+pub fn csv_error_line<R>(e: &csv::Error, input: &LineIndexed<R>) -> Option<u64> {
+    e.position().map(|p| input.line_at(p.byte()))
 }
 
 /// What is wrong with a malformed CSV, in the words both of the project's
@@ -176,6 +296,27 @@ fn directory_in_place(path: &Path) -> FileError {
         path: path.to_path_buf(),
         source: io::Error::other("is a directory where an output file is to be written"),
     }
+}
+
+/// Fails if one of the output files `outputs` is one of the run's input
+/// files (`inputs`: the flag that named it, and its path), under any name
+/// (a link, `./`): the run would replace what it reads. An output that
+/// does not exist yet is no input. Call it before [`remove_stale`].
+pub fn check_not_inputs(outputs: &[PathBuf], inputs: &[(&str, &Path)]) -> Result<(), FileError> {
+    for out in outputs {
+        for (flag, input) in inputs {
+            if same_file::is_same_file(out, input).unwrap_or(false) {
+                return Err(FileError {
+                    path: out.clone(),
+                    source: io::Error::other(format!(
+                        "is the {flag} input file ({}): the run would replace it",
+                        input.display()
+                    )),
+                });
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Removes the output files of an earlier run that a new run is about to
@@ -225,6 +366,44 @@ mod tests {
         let e = ensure_writable_dir(&a).unwrap_err().source.to_string();
         assert!(e.contains("exists and is not a directory"), "{e}");
         check_dir_path(&dir.path().join("not/yet")).unwrap();
+    }
+
+    #[test]
+    fn an_output_that_is_an_input_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let input = dir.path().join("profile.csv");
+        std::fs::write(&input, "time_s,theta_demand_rad\n").unwrap();
+        let same = dir.path().join(".").join("profile.csv");
+        let other = dir.path().join("timeseries.csv");
+        check_not_inputs(std::slice::from_ref(&other), &[("--profile", &input)]).unwrap();
+        let e = check_not_inputs(&[other, same], &[("--profile", &input)]).unwrap_err();
+        assert!(
+            e.source.to_string().contains("is the --profile input file"),
+            "{e}"
+        );
+        assert!(input.exists());
+    }
+
+    /// The line of each record, with LF and CRLF line ends, blank lines,
+    /// a byte-order mark, and a buffer far smaller than the file.
+    #[test]
+    fn records_are_placed_on_their_own_lines() {
+        let lf = "h1,h2\n1,2\n\n\n4,5\n6,7\n";
+        let crlf = lf.replace('\n', "\r\n");
+        let bom = format!("\u{feff}{crlf}");
+        for text in [lf.to_string(), crlf, bom] {
+            let mut rdr = csv::ReaderBuilder::new()
+                .buffer_capacity(4)
+                .from_reader(LineIndexed::new(text.as_bytes()));
+            let mut lines = Vec::new();
+            let mut record = csv::StringRecord::new();
+            while rdr.read_record(&mut record).unwrap() {
+                let byte = record.position().unwrap().byte();
+                lines.push((record[0].to_string(), rdr.get_ref().line_at(byte)));
+            }
+            let expected = [("1", 2), ("4", 5), ("6", 6)].map(|(f, l)| (f.to_string(), l));
+            assert_eq!(lines, expected, "{text:?}");
+        }
     }
 
     #[test]

@@ -15,6 +15,7 @@
 //! The log streams through: memory use does not grow with its length, and
 //! the row loop does not allocate.
 
+use crate::fsio::{LineIndexed, csv_error_line};
 use std::fs::File;
 use std::io::{self, Read, Write};
 use std::path::{Path, PathBuf};
@@ -60,10 +61,12 @@ pub enum LogError {
     },
     /// The CSV itself is malformed (for instance a row with a different
     /// number of fields); the message gives the line.
-    #[error("{}", csv_message(path, cause))]
+    #[error("{}", csv_message(path, *line, cause))]
     Csv {
         /// The input file.
         path: PathBuf,
+        /// The line of the record concerned, if any.
+        line: Option<u64>,
         /// Where and why.
         cause: csv::Error,
     },
@@ -180,9 +183,9 @@ fn significant(x: f64) -> String {
 
 /// `path, line N: what` for a malformed CSV, in the words of the profile
 /// reader (a short row says how many fields it has and the header has).
-fn csv_message(path: &Path, e: &csv::Error) -> String {
-    let at = match e.position() {
-        Some(p) => format!("{}, line {}", path.display(), p.line()),
+fn csv_message(path: &Path, line: Option<u64>, e: &csv::Error) -> String {
+    let at = match line {
+        Some(line) => format!("{}, line {line}", path.display()),
         None => path.display().to_string(),
     };
     format!("{at}: {}", csv_error_message(e))
@@ -311,16 +314,20 @@ pub fn process<R: Read, W: Write + ?Sized>(
     monitors: &Monitors<f64>,
     out: &mut W,
 ) -> Result<LogSummary, LogError> {
-    let csv_err = |cause| LogError::Csv {
+    let csv_err = |cause: csv::Error, input: &LineIndexed<R>| LogError::Csv {
         path: path.to_path_buf(),
+        line: csv_error_line(&cause, input),
         cause,
     };
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(true)
         .trim(csv::Trim::Headers)
         .buffer_capacity(OUT_CHUNK)
-        .from_reader(reader);
-    let columns = locate_columns(rdr.byte_headers().map_err(csv_err)?, path)?;
+        .from_reader(LineIndexed::new(reader));
+    let columns = match rdr.byte_headers() {
+        Ok(h) => locate_columns(h, path)?,
+        Err(e) => return Err(csv_err(e, rdr.get_ref())),
+    };
     let t_m = monitors.t_m();
     let (olm, ilm) = (&monitors.olm, &monitors.ilm);
     let (mut olm_state, mut ilm_state) = (PtmState::default(), PtmState::default());
@@ -345,8 +352,15 @@ pub fn process<R: Read, W: Write + ?Sized>(
     buf.push(b'\n');
     let mut record = csv::ByteRecord::new();
     let mut previous_s: Option<f64> = None;
-    while rdr.read_byte_record(&mut record).map_err(csv_err)? {
-        let line = record.position().map_or(0, |p| p.line());
+    loop {
+        match rdr.read_byte_record(&mut record) {
+            Ok(true) => {}
+            Ok(false) => break,
+            Err(e) => return Err(csv_err(e, rdr.get_ref())),
+        }
+        let line = rdr
+            .get_ref()
+            .line_at(record.position().map_or(0, |p| p.byte()));
         let field = |i: usize| parse_field(&record, columns[i], INPUT_COLUMNS[i], line, path);
         let time_s = field(0)?;
         check_time(time_s, previous_s, t_m, line, columns[0] + 1, path)?;

@@ -9,6 +9,7 @@
 //! at the CON-lane position-loop rate. Every number that defines it is in
 //! [`TRAINER`], so it can be tuned in one place.
 
+use crate::fsio::{LineIndexed, csv_error_line};
 use std::path::{Path, PathBuf};
 
 use ema_sim::CommandProfile;
@@ -290,16 +291,19 @@ pub fn load_csv(path: &Path) -> Result<CommandProfile, ProfileError> {
 /// [`load_csv`] on any reader; `path` names the source in errors.
 pub fn parse_csv<R: std::io::Read>(path: &Path, reader: R) -> Result<CommandProfile, ProfileError> {
     let p = || path.to_path_buf();
-    let csv_err = |e: csv::Error| ProfileError::Csv {
+    let csv_err = |e: csv::Error, input: &LineIndexed<R>| ProfileError::Csv {
         path: p(),
-        line: e.position().map_or(0, |pos| pos.line()),
+        line: csv_error_line(&e, input).unwrap_or(0),
         message: crate::fsio::csv_error_message(&e),
     };
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(true)
         .trim(csv::Trim::All)
-        .from_reader(reader);
-    let headers = rdr.headers().map_err(csv_err)?.clone();
+        .from_reader(LineIndexed::new(reader));
+    let headers = match rdr.headers() {
+        Ok(h) => h.clone(),
+        Err(e) => return Err(csv_err(e, rdr.get_ref())),
+    };
     let (mut i_time, mut i_theta, mut i_start) = (None, None, None);
     for (i, h) in headers.iter().enumerate() {
         let slot = match h {
@@ -334,8 +338,15 @@ pub fn parse_csv<R: std::io::Read>(path: &Path, reader: R) -> Result<CommandProf
     let mut theta_demand_rad = Vec::new();
     let mut manoeuvre_starts_s = Vec::new();
     let mut record = csv::StringRecord::new();
-    while rdr.read_record(&mut record).map_err(csv_err)? {
-        let line = record.position().map_or(0, |pos| pos.line());
+    loop {
+        match rdr.read_record(&mut record) {
+            Ok(true) => {}
+            Ok(false) => break,
+            Err(e) => return Err(csv_err(e, rdr.get_ref())),
+        }
+        let line = rdr
+            .get_ref()
+            .line_at(record.position().map_or(0, |pos| pos.byte()));
         let value_err = |i: usize, name: &'static str, message: String| ProfileError::Value {
             path: p(),
             line,

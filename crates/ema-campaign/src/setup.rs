@@ -109,13 +109,21 @@ pub fn parse_config(
         ilm_u_th: monitors.ilm.fdl.u_th(),
         lat: monitors.olm.fdl.lat(),
     };
-    Ok(SimConfig {
+    let cfg = SimConfig {
         plant: resolved.plant,
         control: resolved.control,
         monitor,
         fidelity,
         seed,
-    })
+    };
+    // What only the whole configuration can tell (the monitor sample time
+    // against the PWM period, the CON-lane rate), before anything is run
+    // or written.
+    cfg.validate().map_err(|e| SetupError::Invalid {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    Ok(cfg)
 }
 
 /// The monitor parameters as a JSON object (the monitor library has no
@@ -397,6 +405,19 @@ mod tests {
         assert!(m.contains("motr"), "{m}");
         let m = e("[monitor\n");
         assert!(m.starts_with("c.toml: "), "{m}");
+        // Refused when the file is read, not when a run starts: a sample
+        // time that is not a whole number of PWM periods, a threshold of a
+        // whole stroke.
+        let m = e("[monitor]\nt_m = 0.00402\n");
+        assert!(
+            m.starts_with("c.toml: ") && m.contains("monitor.t_m"),
+            "{m}"
+        );
+        let m = e("[monitor.olm]\nu_th = 4\n");
+        assert!(
+            m.contains("monitor.olm.u_th") && m.contains("below 1"),
+            "{m}"
+        );
         let err = load_config(Path::new("no/such.toml"), Fidelity::Averaged, 0).unwrap_err();
         assert_eq!(err.to_string(), "no/such.toml");
         assert!(std::error::Error::source(&err).is_some(), "the I/O error");

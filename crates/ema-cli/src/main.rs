@@ -44,6 +44,13 @@ fn main() -> ExitCode {
             };
         }
     };
+    // Ctrl-C or a `kill` during a run: the atomic writes in progress leave
+    // no temporary file behind (no result is complete before its rename),
+    // and the status says the run was interrupted.
+    let _ = ctrlc::set_handler(|| {
+        ema_campaign::fsio::remove_temporary_files();
+        std::process::exit(130);
+    });
     let outcome = match cli.command {
         Command::Monitor(args) => monitor::run(args),
         Command::Simulate(args) => simulate::run(args),

@@ -71,7 +71,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let (cfg, config_toml) =
         setup::config_or_reference(args.config.as_deref(), fidelity, args.seed)
             .context("--config")?;
-    let layout = OutLayout::prepare(&args.out).context("--out")?;
+    let inputs: Vec<(&str, &std::path::Path)> = args
+        .config
+        .iter()
+        .map(|c| ("--config", c.as_path()))
+        .collect();
+    let layout = OutLayout::prepare(&args.out, &inputs).context("--out")?;
     let mut info =
         setup::campaign_info(&cfg, env!("CARGO_PKG_VERSION").to_string(), command_line());
     info.config_toml = config_toml;

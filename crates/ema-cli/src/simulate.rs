@@ -5,8 +5,8 @@ use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 
 use anyhow::Context;
-use ema_campaign::faults::{Case, format_fault, parse_fault};
-use ema_campaign::fsio::{ensure_writable_dir, remove_stale};
+use ema_campaign::faults::{self, Case, format_fault, parse_fault};
+use ema_campaign::fsio::{check_not_inputs, ensure_writable_dir, remove_stale};
 use ema_campaign::output::{self, Format, RunDescription, Summary};
 use ema_campaign::{profile, setup};
 use ema_sim::{Fault, FaultSchedule, Fidelity};
@@ -182,14 +182,22 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let theta_sat = cfg.plant.structure.theta_sat_rad;
     if let Some(peak) = profile::beyond_end_stroke(&profile, theta_sat) {
         eprintln!(
-            "ema: warning: --profile demands up to {peak:.3} rad, beyond the end stroke \
-             ±{theta_sat:.3} rad: the actuator will sit on its end stop there"
+            "ema: warning: --profile demands up to {} rad, beyond the end stroke \
+             ±{theta_sat:.3} rad: the actuator will sit on its end stop there",
+            if peak.abs() < 1e6 {
+                format!("{peak:.3}")
+            } else {
+                ema_num::Num(peak).to_string()
+            }
         );
     }
     let case = Case::from(args.case);
     let mut schedule: FaultSchedule = case.schedule();
     for f in &extra {
         schedule.push(*f);
+    }
+    for w in faults::overlaps(&schedule) {
+        eprintln!("ema: warning: {w}");
     }
     let duration_s = duration.unwrap_or_else(|| profile.duration_s());
     // The run length comes from --duration or from the profile: a length
@@ -205,9 +213,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .collect();
     for f in &late {
         eprintln!(
-            "ema: warning: the fault {} is at or after the end of the run ({duration_s} s): \
+            "ema: warning: the fault {} is at or after the end of the run ({} s): \
              it is not injected",
-            format_fault(f)
+            format_fault(f),
+            ema_num::Num(duration_s)
         );
     }
     ensure_writable_dir(&args.out).context("--out")?;
@@ -215,7 +224,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // The outputs of an earlier run in the same directory go first (the
     // other format's time series too), so an old file never stands beside
     // this run's as if it were one of them.
-    remove_stale(&output::run_files(&args.out)).context("--out")?;
+    // Nor may an output replace an input the run read.
+    let outputs = output::run_files(&args.out);
+    let profile_path = (args.profile != "trainer").then(|| PathBuf::from(&args.profile));
+    let inputs: Vec<(&str, &std::path::Path)> = args
+        .config
+        .iter()
+        .map(|c| ("--config", c.as_path()))
+        .chain(profile_path.iter().map(|p| ("--profile", p.as_path())))
+        .collect();
+    check_not_inputs(&outputs, &inputs).context("--out")?;
+    remove_stale(&outputs).context("--out")?;
 
     let bar = progress_bar("simulating");
     let result = ema_sim::simulate(&cfg, &profile, &schedule, duration_s, &mut |f| {

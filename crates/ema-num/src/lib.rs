@@ -17,9 +17,29 @@
 //! pure Rust and inline: the same bits on every platform, and no library
 //! call per PWM period on either side of the loop. The CON lane and the plant
 //! use the same kernels, but neither depends on the other.
+//!
+//! Beside them, [`Num`]: how every crate of the project prints a number in
+//! a message.
 
 // The kernel coefficients are quoted as the reference libm prints them.
 #![allow(clippy::excessive_precision)]
+
+/// A number for a message: as Rust prints it (the shortest digits that
+/// read back to the same value), but in exponent form where that would
+/// run to dozens of zeros (`1e-300`, not 300 digits; `2.5e20`, not 21).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Num(pub f64);
+
+impl std::fmt::Display for Num {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let a = self.0.abs();
+        if a == 0.0 || !a.is_finite() || (1e-5..1e16).contains(&a) {
+            write!(f, "{}", self.0)
+        } else {
+            write!(f, "{:e}", self.0)
+        }
+    }
+}
 
 /// `2 / pi`.
 const INV_PIO2: f64 = std::f64::consts::FRAC_2_PI;
@@ -110,7 +130,24 @@ pub fn floor(x: f64) -> f64 {
 
 #[cfg(test)]
 mod tests {
-    use super::{floor, round, sin_cos};
+    use super::{Num, floor, round, sin_cos};
+
+    #[test]
+    fn numbers_in_messages_stay_short() {
+        let n = |x: f64| Num(x).to_string();
+        assert_eq!(n(0.004), "0.004");
+        assert_eq!(n(31.2), "31.2");
+        assert_eq!(n(-28.0), "-28");
+        assert_eq!(n(0.0), "0");
+        assert_eq!(n(f64::NAN), "NaN");
+        assert_eq!(n(1e-300), "1e-300");
+        assert_eq!(n(-2.5e20), "-2.5e20");
+        assert_eq!(n(1.5e7), "15000000");
+        // What is printed reads back to the same value.
+        for x in [1e-300, 0.1 + 0.2, 1.0 / 3.0, 6.02e23] {
+            assert_eq!(n(x).parse::<f64>().unwrap(), x);
+        }
+    }
 
     #[test]
     fn round_and_floor_match_the_library_bit_for_bit() {

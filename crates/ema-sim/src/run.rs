@@ -38,7 +38,7 @@ use crate::{
     CommandProfile, FaultKind, FaultSchedule, Fidelity, RunStats, SensorId, SimResult, Timeseries,
 };
 use ema_control::{ConMeasurements, ControlState};
-use ema_monitor::{Fdl, Ilm, IlmPtm, Olm, OlmPtm, PtmState};
+use ema_monitor::{Ilm, IlmPtm, Olm, OlmPtm, PtmState};
 use ema_plant::{Bridge, EnergyLedger, PlantFaults, PlantState, PreparedPlant};
 
 /// Runs one simulation of `duration_s` seconds of the profile with the fault schedule.
@@ -53,7 +53,9 @@ pub fn simulate(
     let wall_start = std::time::Instant::now();
     let setup = Setup::new(cfg, profile, faults, duration_s)?;
     let mut run = Run::new(cfg, profile, &setup);
-    run.go(cfg, profile, &setup, progress);
+    if let Some(time_s) = run.go(cfg, profile, &setup, progress) {
+        return Err(SimError::Diverged { time_s });
+    }
     let wall_s = wall_start.elapsed().as_secs_f64();
     Ok(run.finish(cfg, &setup, wall_s))
 }
@@ -76,10 +78,16 @@ struct Setup {
     rows: usize,
 }
 
+/// The most monitor samples a run records: 24 h at the 4 ms of Table 1,
+/// about 4.9 GB of time series (226 bytes a row), which is held in memory
+/// until it is written.
+pub const MAX_RECORDED_ROWS: u64 = 21_600_000;
+
 /// The number of PWM periods of a run of `duration_s` seconds on `cfg`'s
-/// drive; an error unless it is finite, positive, and between one period
-/// and 1e12 periods. [`simulate`] checks it; a caller can check it first,
-/// to name the flag or file that set the length.
+/// drive; an error unless it is finite, positive, at least one period, and
+/// records at most [`MAX_RECORDED_ROWS`] monitor samples. [`simulate`]
+/// checks it; a caller can check it first, to name the flag or file that
+/// set the length.
 pub fn run_periods(cfg: &SimConfig, duration_s: f64) -> Result<u64, SimError> {
     let f_pwm = cfg.plant.drive.pwm_frequency_hz;
     if !(duration_s.is_finite() && duration_s > 0.0) {
@@ -90,8 +98,18 @@ pub fn run_periods(cfg: &SimConfig, duration_s: f64) -> Result<u64, SimError> {
     let n = (duration_s / (1.0 / f_pwm)).round();
     if !(1.0..=1e12).contains(&n) {
         return Err(SimError::Input(format!(
-            "the run length {duration_s} s is not between one PWM period ({:e} s) and 1e12 periods",
+            "the run length {} s is not between one PWM period ({:e} s) and 1e12 periods",
+            ema_num::Num(duration_s),
             1.0 / f_pwm
+        )));
+    }
+    let per_sample = (cfg.monitor.predictor.t_m * f_pwm).round().max(1.0);
+    let rows = (n / per_sample).floor() + 1.0;
+    if rows > MAX_RECORDED_ROWS as f64 {
+        return Err(SimError::Input(format!(
+            "the run length {} s records {rows:.0} monitor samples, more than the {MAX_RECORDED_ROWS} \
+             (24 h at 4 ms, about 4.9 GB) a run holds in memory: split it into shorter runs",
+            ema_num::Num(duration_s)
         )));
     }
     Ok(n as u64)
@@ -104,39 +122,11 @@ impl Setup {
         faults: &FaultSchedule,
         duration_s: f64,
     ) -> Result<Self, SimError> {
-        cfg.plant.validate()?;
-        cfg.control.validate()?;
-        let f_pwm = cfg.plant.drive.pwm_frequency_hz;
-        if (cfg.control.sample_rate_hz - f_pwm).abs() > 1e-9 * f_pwm {
-            return Err(SimError::Input(format!(
-                "the CON-lane sample rate ({} Hz) must equal the drive's PWM frequency ({f_pwm} Hz): \
-                 the current loop samples once per PWM period",
-                cfg.control.sample_rate_hz
-            )));
-        }
-        let t_pwm_s = 1.0 / f_pwm;
+        let mon_divider = cfg.validate()?;
+        let t_pwm_s = 1.0 / cfg.plant.drive.pwm_frequency_hz;
         let n_periods = run_periods(cfg, duration_s)?;
         check_profile(profile)?;
-
-        let m = &cfg.monitor;
-        let t_m = m.predictor.t_m;
-        let ratio = t_m / t_pwm_s;
-        let mon = ratio.round();
-        if !(t_m.is_finite() && mon >= 1.0 && (ratio - mon).abs() < 1e-6) {
-            return Err(SimError::Monitor(format!(
-                "t_m = {t_m} s must be a whole number of PWM periods ({t_pwm_s} s)"
-            )));
-        }
-        let mon_divider = mon as u64;
-        let err = |e: ema_monitor::ParamError| SimError::Monitor(e.to_string());
-        let olm = OlmPtm::new(
-            Olm::new(m.predictor).map_err(err)?,
-            Fdl::new(m.olm_u_th, m.lat).map_err(err)?,
-        );
-        let ilm = IlmPtm::new(
-            Ilm::new(m.predictor).map_err(err)?,
-            Fdl::new(m.ilm_u_th, m.lat).map_err(err)?,
-        );
+        let (olm, ilm) = cfg.monitors()?;
 
         let mut due = Vec::with_capacity(faults.faults().len());
         for f in faults.faults() {
@@ -314,7 +304,7 @@ impl Run {
         profile: &CommandProfile,
         setup: &Setup,
         progress: &mut dyn FnMut(f64),
-    ) {
+    ) -> Option<f64> {
         let p = &cfg.plant;
         let t_pwm = setup.t_pwm_s;
         let f_pwm = p.drive.pwm_frequency_hz;
@@ -368,6 +358,17 @@ impl Run {
             };
 
             if mon_sample {
+                // The plant's state, checked where it is recorded: a
+                // configuration that makes the model unstable stops the run
+                // at the first non-finite sample rather than recording it.
+                let finite = y.theta_lever_rad.is_finite()
+                    & y.theta_surface_rad.is_finite()
+                    & y.omega_m_rad_s.is_finite()
+                    & y.i_abc_a.iter().all(|i| i.is_finite())
+                    & y.psu_temp_c.is_finite();
+                if !finite {
+                    return Some(k as f64 / f_pwm);
+                }
                 let rvdt2 = self.sensors.get(SensorId::Rvdt2).read(y.theta_lever_rad, t);
                 // The MON lane's other sensors (for the record: the PTMs use
                 // RVDT2 and the SVS only). Each has its own noise stream, so
@@ -463,6 +464,7 @@ impl Run {
             to_progress -= 1;
         }
         progress(1.0);
+        None
     }
 
     /// One PWM period in switching fidelity: integrate between consecutive

@@ -42,13 +42,15 @@ impl Channel {
     }
 
     /// The reading of the measurand `true_value` at time `t_s`: the plant's
-    /// error model (bias, drift, noise, range, quantisation), then the
-    /// injected faults (bias added, stuck at its first faulted reading, open
-    /// reads 0).
+    /// error model (bias, drift, noise, range, quantisation) with the
+    /// injected bias added to its own (so a biased reading still saturates
+    /// at full scale, wraps, and reads in whole counts, as the converter's
+    /// does), then the other injected faults (stuck at its first faulted
+    /// reading, open reads 0).
     #[inline(always)]
     pub fn read(&mut self, true_value: f64, t_s: f64) -> f64 {
         let n: f64 = StandardNormal.sample(&mut self.rng);
-        let y = self.params.measure(true_value, t_s, n) + self.fault_bias;
+        let y = self.params.measure(true_value + self.fault_bias, t_s, n);
         if self.open {
             return 0.0;
         }
@@ -180,6 +182,19 @@ mod tests {
         s.add_bias(SensorId::Svs, 2.0);
         let r = s.get(SensorId::Svs).read(28.0, 0.0);
         assert!((r - 30.0).abs() < 0.5);
+        // A biased reading stays within the converter's range, in whole
+        // counts: the resolver wraps into [-pi, pi), the RVDT clips.
+        s.add_bias(SensorId::Resolver, 10.0);
+        let r = s.get(SensorId::Resolver).read(3.0, 0.0);
+        assert!(
+            (-std::f64::consts::PI..std::f64::consts::PI).contains(&r),
+            "{r}"
+        );
+        let count = 2.0 * std::f64::consts::PI / 16384.0;
+        assert!(((r / count).round() * count - r).abs() < 1e-12, "{r}");
+        s.add_bias(SensorId::Rvdt1, 5.0);
+        let r = s.get(SensorId::Rvdt1).read(0.1, 0.0);
+        assert!((r - 0.6).abs() < 1e-9, "{r}");
         s.set_stuck(SensorId::Rvdt2);
         let first = s.get(SensorId::Rvdt2).read(0.1, 0.0);
         let later = s.get(SensorId::Rvdt2).read(0.3, 1.0);

@@ -95,8 +95,12 @@ fn a_fault_on_a_mon_lane_sensor_shows_in_the_record_and_nowhere_else() {
     let after: Vec<usize> = (0..f.len()).filter(|&k| f.time_s[k] >= t_f).collect();
     assert!(after.len() > 100);
 
+    // The bias goes in before the converter, so the reading moves by it to
+    // within one count (80 V / 4096).
+    let count = 80.0 / 4096.0;
     for &k in &after {
-        assert!((f.vs_a_v[k] - h.vs_a_v[k] - 1.0).abs() < 1e-12, "VS_a bias");
+        let shift = f.vs_a_v[k] - h.vs_a_v[k];
+        assert!((shift - 1.0).abs() <= count + 1e-12, "VS_a bias: {shift}");
         assert_eq!(f.cs_b2_a[k], 0.0, "CS_b2 open");
         assert_eq!(f.ts_c[k], f.ts_c[after[0]], "TS stuck");
     }

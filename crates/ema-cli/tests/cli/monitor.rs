@@ -162,7 +162,7 @@ fn config_sets_the_monitors() {
     assert!(run.stderr.contains("OLM: fault detected"), "{}", run.stderr);
     dir.write(
         "calm.toml",
-        "[monitor.olm]\nu_th = 10.0\n[monitor.ilm]\nu_th = 10.0\n",
+        "[monitor.olm]\nu_th = 0.9\n[monitor.ilm]\nu_th = 0.9\n",
     );
     let run = dir
         .ema([
@@ -265,10 +265,33 @@ fn bad_logs_are_refused_with_file_line_and_column() {
             format!("{h}0,0,0,28\n0.004,0,0\n"),
             "bad.csv, line 3: 3 fields where the header has 4",
         ),
+        (
+            "not a number after blank lines",
+            format!("{h}0,0,0,28\n\n\n0.004,0,0.1x,28\n"),
+            "bad.csv, line 5, column 3 (`theta_feedback_rad`): `0.1x` is not a number",
+        ),
+        (
+            "short row after a blank line",
+            format!("{h}\n0,0,0\n"),
+            "bad.csv, line 3: 3 fields where the header has 4",
+        ),
     ];
-    for (what, text, expected) in cases {
+    // Each with LF and with CRLF line ends (a log exported on Windows): the
+    // same line numbers.
+    let crlf: Vec<(String, String, &str)> = cases
+        .iter()
+        .map(|(what, text, expected)| {
+            (
+                format!("{what}, CRLF"),
+                text.replace('\n', "\r\n"),
+                *expected,
+            )
+        })
+        .collect();
+    let lf = cases.iter().map(|(w, t, e)| (w.to_string(), t.clone(), *e));
+    for (what, text, expected) in lf.chain(crlf) {
         let dir = Dir::new();
-        dir.write("bad.csv", text);
+        dir.write("bad.csv", &text);
         let err = dir
             .ema(["monitor", "--input", "bad.csv", "--output", "out.csv"])
             .error();
@@ -493,4 +516,48 @@ fn a_simulation_config_is_a_monitor_config() {
         .ema(["monitor", "--input", "log.csv", "--config", "c.toml"])
         .error();
     assert!(e.contains("plant.motor.r_phase_ohm"), "{e}");
+}
+
+/// Interrupted (Ctrl-C) while it writes its output, `ema monitor` leaves
+/// neither the output nor a temporary file, and exits with status 130. The
+/// log comes through a named pipe, so the run is caught mid-write.
+#[cfg(unix)]
+#[test]
+fn an_interrupted_run_leaves_no_temporary_file() {
+    use std::io::Write;
+    use std::process::{Command, Stdio};
+    let dir = Dir::new();
+    let fifo = dir.join("log.csv");
+    let made = Command::new("mkfifo").arg(&fifo).status();
+    if !made.is_ok_and(|s| s.success()) {
+        eprintln!("no mkfifo here: test skipped");
+        return;
+    }
+    let mut child = Command::new(env!("CARGO_BIN_EXE_ema"))
+        .args(["monitor", "--input", "log.csv", "--output", "out.csv"])
+        .current_dir(dir.path())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    // Opening the pipe waits for the reader; then half a log, and a pause.
+    let mut log = std::fs::OpenOptions::new().write(true).open(&fifo).unwrap();
+    log.write_all(HEADER.as_bytes()).unwrap();
+    for k in 0..1000 {
+        writeln!(log, "{:.3},0.1,0,28", k as f64 * 0.004).unwrap();
+    }
+    log.flush().unwrap();
+    let tmp_seen = (0..100).any(|_| {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        dir.files().iter().any(|f| f.ends_with(".tmp"))
+    });
+    assert!(tmp_seen, "the run never started writing: {:?}", dir.files());
+    let killed = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let status = child.wait().unwrap();
+    drop(log);
+    assert_eq!(status.code(), Some(130));
+    assert_eq!(dir.files(), ["log.csv"]);
 }

@@ -287,6 +287,47 @@ fn bad_config_names_the_key() {
     assert!(!dir.join("o").exists());
 }
 
+/// A sample time that is not a whole number of PWM periods can only be
+/// told from the whole configuration; it is refused when the file is
+/// read, naming it and the key, and an earlier run's results stay.
+#[test]
+fn a_config_refused_as_a_whole_leaves_the_last_results() {
+    let dir = Dir::new();
+    simulate(&dir, &["--out", "o"]).ok();
+    dir.write("c.toml", "[monitor]\nt_m = 0.00402\n");
+    let e = simulate(&dir, &["--config", "c.toml", "--out", "o"]).error();
+    assert!(e.contains("c.toml") && e.contains("monitor.t_m"), "{e}");
+    assert!(dir.join("o/summary.json").exists() && dir.join("o/timeseries.parquet").exists());
+}
+
+/// An output path that is the run's own `--profile` or `--config` is
+/// refused, and the input is left as it was.
+#[test]
+fn an_output_that_would_replace_an_input_is_refused() {
+    let dir = Dir::new();
+    let profile = "time_s,theta_demand_rad\n0,0\n1,0.1\n";
+    std::fs::create_dir(dir.join("o")).unwrap();
+    dir.write("o/timeseries.csv", profile);
+    let e = simulate(
+        &dir,
+        &[
+            "--profile",
+            "o/timeseries.csv",
+            "--out",
+            "o",
+            "--format",
+            "csv",
+        ],
+    )
+    .error();
+    assert!(e.contains("--profile input"), "{e}");
+    assert_eq!(dir.read("o/timeseries.csv"), profile);
+    dir.write("o/summary.json", "[monitor]\nlat = 30\n");
+    let e = simulate(&dir, &["--config", "./o/summary.json", "--out", "o"]).error();
+    assert!(e.contains("--config input"), "{e}");
+    assert_eq!(dir.read("o/summary.json"), "[monitor]\nlat = 30\n");
+}
+
 #[test]
 fn unwritable_out_is_refused() {
     let dir = Dir::new();

@@ -57,7 +57,8 @@ pub fn parse_fault(spec: &str) -> Result<Fault, FaultSpecError> {
             )));
         }
     };
-    let mut parts = what.split(':');
+    // Blanks around any part are ignored (`jam @ 1`, ` magnet: 0.6@10`).
+    let mut parts = what.split(':').map(str::trim);
     let kind_name = parts.next().unwrap_or("");
     let args: Vec<&str> = parts.collect();
     let n_args = |n: usize, usage: &str| -> Result<(), FaultSpecError> {
@@ -325,6 +326,8 @@ mod tests {
     #[test]
     fn good_specs() {
         let f = |s: &str| parse_fault(s).unwrap();
+        assert_eq!(f(" jam @ 1 "), f("jam@1"));
+        assert_eq!(f("magnet: 0.6@10.4"), f("magnet:0.6@10.4"));
         assert_eq!(
             f("open_coil:a@10.4"),
             Fault {

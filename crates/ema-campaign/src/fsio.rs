@@ -99,6 +99,12 @@ where
         use std::os::unix::fs::PermissionsExt;
         builder.permissions(std::fs::Permissions::from_mode(0o644));
     }
+    if !dir.is_dir() {
+        return Err(err(io::Error::new(
+            io::ErrorKind::NotFound,
+            format!("its directory {} does not exist", dir.display()),
+        )));
+    }
     let tmp = builder.tempfile_in(&dir).map_err(err)?;
     // Known to `remove_temporary_files` until it is renamed or removed.
     let _registered = Registered::new(tmp.path().to_path_buf());
@@ -273,12 +279,24 @@ pub fn csv_error_message(e: &csv::Error) -> String {
 /// exists" of the system). Creates nothing, so a caller can check every
 /// directory of a layout before it creates the first.
 pub fn check_dir_path(dir: &Path) -> Result<(), FileError> {
-    match std::fs::metadata(dir) {
-        Ok(m) if !m.is_dir() => Err(FileError {
+    let fail = |why: String| {
+        Err(FileError {
             path: dir.to_path_buf(),
-            source: io::Error::other("exists and is not a directory"),
-        }),
-        _ => Ok(()),
+            source: io::Error::other(why),
+        })
+    };
+    match std::fs::metadata(dir) {
+        Ok(m) if !m.is_dir() => fail("exists and is not a directory".into()),
+        Ok(_) => Ok(()),
+        // A link to nothing: no directory can be created there.
+        Err(_) if std::fs::symlink_metadata(dir).is_ok() => match std::fs::read_link(dir) {
+            Ok(to) => fail(format!(
+                "is a symbolic link to {}, which does not exist",
+                to.display()
+            )),
+            Err(_) => fail("cannot be read as a directory".into()),
+        },
+        Err(_) => Ok(()),
     }
 }
 
@@ -366,6 +384,16 @@ mod tests {
         let e = ensure_writable_dir(&a).unwrap_err().source.to_string();
         assert!(e.contains("exists and is not a directory"), "{e}");
         check_dir_path(&dir.path().join("not/yet")).unwrap();
+        #[cfg(unix)]
+        {
+            let link = dir.path().join("dangling");
+            std::os::unix::fs::symlink(dir.path().join("nowhere"), &link).unwrap();
+            let e = check_dir_path(&link).unwrap_err().source.to_string();
+            assert!(e.contains("symbolic link") && e.contains("nowhere"), "{e}");
+        }
+        let e = write_atomic(&dir.path().join("no/such/out.csv"), |_| Ok(())).unwrap_err();
+        assert!(e.source.to_string().contains("does not exist"), "{e}");
+        assert!(!e.source.to_string().contains(".ema-"), "{e}");
     }
 
     #[test]

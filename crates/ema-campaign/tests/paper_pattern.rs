@@ -199,3 +199,73 @@ fn the_high_reactance_variant_adds_fm4_and_narrows_fm1() {
     let fm2 = rows_with(&cfg, Case::Fm2);
     assert!(row(&fm2, Table2Case::Fm2First, Monitor::Ilm).detected);
 }
+
+/// Flight software runs the monitors in `f32` (`ema-monitor-target`); the
+/// campaign runs them in `f64`. Fed each case's recorded inputs (demand,
+/// RVDT2, supply), the `f32` monitors flag in the same cases, within a
+/// sample of the `f64` flags, and their counters stay within a few counts,
+/// so Table 2 holds for the flight build too. (Measured: the same flag
+/// samples and the same counters, sample for sample, in all five cases.)
+#[test]
+fn the_f32_monitors_flag_where_the_campaign_s_f64_monitors_do() {
+    use ema_monitor::{IlmPtm, OlmPtm, Predictor, Ptm, PtmState};
+    fn replay<P: Predictor<f32>>(
+        ptm: &Ptm<f32, P>,
+        ts: &ema_sim::Timeseries,
+        counts: &[u32],
+    ) -> (Option<usize>, u32) {
+        let mut s = PtmState::default();
+        let mut first = None;
+        let mut worst = 0;
+        for (k, &count) in counts.iter().enumerate() {
+            let o = ptm.step(
+                &mut s,
+                ts.theta_demand_rad[k] as f32,
+                ts.theta_rvdt2_rad[k] as f32,
+                ts.supply_voltage_v[k] as f32,
+            );
+            if o.flag && first.is_none() {
+                first = Some(k);
+            }
+            worst = worst.max(u32::from(o.count).abs_diff(count));
+        }
+        (first, worst)
+    }
+    let cfg = SimConfig::reference(Fidelity::Averaged, 0);
+    let profile = trainer();
+    for case in Case::ALL {
+        let r = simulate(
+            &cfg,
+            &profile,
+            &case.schedule(),
+            profile.duration_s(),
+            &mut |_| {},
+        )
+        .expect("the reference campaign runs");
+        let ts = &r.timeseries;
+        for (name, f64_flags, (first, worst)) in [
+            (
+                "OLM",
+                &ts.olm_flag,
+                replay(&OlmPtm::<f32>::table1(), ts, &ts.olm_count),
+            ),
+            (
+                "ILM",
+                &ts.ilm_flag,
+                replay(&IlmPtm::<f32>::table1(), ts, &ts.ilm_count),
+            ),
+        ] {
+            let expected = f64_flags.iter().position(|&f| f);
+            println!(
+                "{case:?} {name}: f64 flag at sample {expected:?}, f32 at {first:?}, \
+                 counters differ by up to {worst}"
+            );
+            match (expected, first) {
+                (None, None) => {}
+                (Some(a), Some(b)) => assert!(a.abs_diff(b) <= 1, "{case:?} {name}: {a} vs {b}"),
+                _ => panic!("{case:?} {name}: f64 {expected:?}, f32 {first:?}"),
+            }
+            assert!(worst <= 4, "{case:?} {name}: counters differ by {worst}");
+        }
+    }
+}

@@ -77,7 +77,7 @@ impl From<FormatArg> for Format {
 
 /// A run length: a finite number of seconds > 0.
 fn duration_arg(s: &str) -> anyhow::Result<f64> {
-    match s.parse::<f64>() {
+    match s.trim().parse::<f64>() {
         Ok(d) if d.is_finite() && d > 0.0 => Ok(d),
         _ => anyhow::bail!("`{s}` must be a finite number of seconds > 0"),
     }

@@ -108,8 +108,8 @@ fn an_unstable_substep_is_rejected() {
     assert_eq!(e.key, "plant.solver.max_substep_s");
     assert!(e.expected.contains("first mode"), "{e}");
     assert!(resolve("[aero]\ndynamic_pressure_pa = 1e9\n").is_ok());
-    let e = resolve("[thermal]\ncapacitance_j_per_k = 1e-3\nresistance_k_per_w = 1e-3\n")
-        .unwrap_err();
+    let e =
+        resolve("[thermal]\ncapacitance_j_per_k = 1e-3\nresistance_k_per_w = 1e-3\n").unwrap_err();
     assert!(e.expected.contains("plant.thermal"), "{e}");
 }
 

@@ -23,7 +23,7 @@ pub use ema_plant::EnergyLedger;
 pub use faults::{Fault, FaultKind, FaultSchedule, Phase, SensorId};
 pub use profile::CommandProfile;
 pub use result::{RunStats, SimResult, Timeseries};
-pub use run::{run_periods, simulate};
+pub use run::{MAX_RECORDED_ROWS, run_periods, simulate};
 
 /// How the drive's bridges are resolved in time.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]

@@ -167,6 +167,12 @@ impl<F: Float, P: Predictor<F>> Ptm<F, P> {
     ///   that; the reading is a failed sensor or a lost supply, and neither
     ///   may hide a fault.
     ///
+    /// The step is the sample time `t_m` of the predictor's parameters:
+    /// call it once per `t_m`. A sample the MON lane could not take (a
+    /// missed cycle, a feedback flagged invalid by its converter) is passed
+    /// as a bad sample, e.g. with a NaN feedback: the prediction keeps its
+    /// time base, and the sample counts as an exceedance.
+    ///
     /// The prediction starts at rest (note 6). Initialise or [`Ptm::reset`]
     /// a monitor with the actuator at rest, as at power-up: started while
     /// the actuator moves fast, the ILM's prediction (zero speed, then at

@@ -227,6 +227,12 @@ impl<R> LineIndexed<R> {
         }
         starts.front().map_or(self.line, |&(_, line)| line)
     }
+
+    /// [`LineIndexed::line_at`] the position of a record or an error (the
+    /// first line when it has none).
+    pub fn line_of(&self, position: Option<&csv::Position>) -> u64 {
+        self.line_at(position.map_or(0, csv::Position::byte))
+    }
 }
 
 impl<R: io::Read> io::Read for LineIndexed<R> {
@@ -257,7 +263,7 @@ impl<R: io::Read> io::Read for LineIndexed<R> {
 /// The line of the error `e` of a CSV reader over a [`LineIndexed`] input:
 /// the line of the record it concerns.
 pub fn csv_error_line<R>(e: &csv::Error, input: &LineIndexed<R>) -> Option<u64> {
-    e.position().map(|p| input.line_at(p.byte()))
+    e.position().map(|p| input.line_of(Some(p)))
 }
 
 /// What is wrong with a malformed CSV, in the words both of the project's

@@ -358,9 +358,7 @@ pub fn process<R: Read, W: Write + ?Sized>(
             Ok(false) => break,
             Err(e) => return Err(csv_err(e, rdr.get_ref())),
         }
-        let line = rdr
-            .get_ref()
-            .line_at(record.position().map_or(0, |p| p.byte()));
+        let line = rdr.get_ref().line_of(record.position());
         let field = |i: usize| parse_field(&record, columns[i], INPUT_COLUMNS[i], line, path);
         let time_s = field(0)?;
         check_time(time_s, previous_s, t_m, line, columns[0] + 1, path)?;

@@ -344,9 +344,7 @@ pub fn parse_csv<R: std::io::Read>(path: &Path, reader: R) -> Result<CommandProf
             Ok(false) => break,
             Err(e) => return Err(csv_err(e, rdr.get_ref())),
         }
-        let line = rdr
-            .get_ref()
-            .line_at(record.position().map_or(0, |pos| pos.byte()));
+        let line = rdr.get_ref().line_of(record.position());
         let value_err = |i: usize, name: &'static str, message: String| ProfileError::Value {
             path: p(),
             line,

@@ -18,11 +18,27 @@ fn rows_of(case: Case, fidelity: Fidelity) -> Vec<Table2Row> {
 }
 
 fn rows_with(cfg: &SimConfig, case: Case) -> Vec<Table2Row> {
+    let r = run(cfg, case);
+    table2_rows(
+        case,
+        &r.timeseries,
+        &case.schedule(),
+        &trainer(),
+        cfg.monitor.lat,
+    )
+}
+
+/// One case of the campaign on the trainer profile.
+fn run(cfg: &SimConfig, case: Case) -> ema_sim::SimResult {
     let profile = trainer();
-    let faults = case.schedule();
-    let r = simulate(cfg, &profile, &faults, profile.duration_s(), &mut |_| {})
-        .expect("the reference campaign runs");
-    table2_rows(case, &r.timeseries, &faults, &profile, cfg.monitor.lat)
+    simulate(
+        cfg,
+        &profile,
+        &case.schedule(),
+        profile.duration_s(),
+        &mut |_| {},
+    )
+    .expect("the reference campaign runs")
 }
 
 /// The five cases on `cfg`.
@@ -232,16 +248,8 @@ fn the_f32_monitors_flag_where_the_campaign_s_f64_monitors_do() {
         (first, worst)
     }
     let cfg = SimConfig::reference(Fidelity::Averaged, 0);
-    let profile = trainer();
     for case in Case::ALL {
-        let r = simulate(
-            &cfg,
-            &profile,
-            &case.schedule(),
-            profile.duration_s(),
-            &mut |_| {},
-        )
-        .expect("the reference campaign runs");
+        let r = run(&cfg, case);
         let ts = &r.timeseries;
         for (name, f64_flags, (first, worst)) in [
             (

@@ -65,6 +65,13 @@ impl MonLane {
         self.olm_state.flag() || self.ilm_state.flag()
     }
 
+    /// Raises and latches both flags: a detected fault restored from
+    /// non-volatile memory after a restart ([`ema_monitor::Ptm::latch`]).
+    pub fn latch(&mut self) {
+        self.olm.latch(&mut self.olm_state);
+        self.ilm.latch(&mut self.ilm_state);
+    }
+
     /// Clears both monitors (with the actuator at rest: see
     /// [`ema_monitor::Ptm::step`]).
     #[inline(never)]
@@ -107,5 +114,8 @@ mod tests {
         assert!(lane.fault());
         lane.reset();
         assert!(!lane.fault());
+        lane.latch();
+        lane.step(0.0, 0.0, 28.0);
+        assert!(lane.fault());
     }
 }

@@ -41,6 +41,14 @@ impl FdlState {
     pub fn flag(&self) -> bool {
         self.flag
     }
+
+    /// The state of a raised flag: the counter at `lat`, the flag latched.
+    pub(crate) fn latched(lat: u16) -> Self {
+        Self {
+            count: lat,
+            flag: true,
+        }
+    }
 }
 
 impl<F: Float> Fdl<F> {

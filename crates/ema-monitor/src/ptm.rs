@@ -254,6 +254,15 @@ impl<F: Float, P: Predictor<F>> Ptm<F, P> {
         supply_v.is_finite() & (supply_v > self.predictor.supply_min_v())
     }
 
+    /// Raises and latches the flag (the counter at `lat`), as if the monitor
+    /// had detected a fault: for a MON lane that keeps a detected fault in
+    /// non-volatile memory and restores it after a restart, so the
+    /// fail-safe decision survives the restart. The prediction is left as
+    /// it is; only [`Ptm::reset`] lowers the flag again.
+    pub fn latch(&self, state: &mut PtmState<F, P::State>) {
+        state.fdl = FdlState::latched(self.fdl.lat());
+    }
+
     /// Clears the counter and the flag and forgets the prediction: the next
     /// valid sample initialises it again (note 6), at rest. This is the only
     /// way the flag falls.
@@ -487,6 +496,22 @@ mod tests {
         assert_eq!(s.bad_samples(), 2);
         ptm.reset(&mut s);
         assert_eq!(s.bad_samples(), 0);
+    }
+
+    #[test]
+    fn a_restored_flag_stays_latched_until_a_reset() {
+        let ptm = OlmPtm::<f64>::table1();
+        let mut s = PtmState::default();
+        ptm.latch(&mut s);
+        assert!(s.flag() && s.count() == 40);
+        // Healthy samples decay the counter, never the flag.
+        for _ in 0..100 {
+            let out = ptm.step(&mut s, 0.0, 0.0, 28.0);
+            assert!(out.flag);
+        }
+        assert_eq!(s.count(), 0);
+        ptm.reset(&mut s);
+        assert!(!s.flag());
     }
 
     #[test]

@@ -352,13 +352,12 @@ enum Mode {
     /// Coil shorted at its terminals; bridge isolated.
     Short,
     /// Bridge conducting through two MOSFETs: `u = a V_bus - 2 R_on i`.
-    /// `sw_ledger`, `sw_heat`: period-average switching loss coefficients
-    /// (times `2 f_pwm t_sw V_bus |i|`) booked in the ledger and heating the PSU.
-    Drive {
-        a: f64,
-        sw_ledger: f64,
-        sw_heat: f64,
-    },
+    /// `sw`: the period-average switching loss coefficient (times
+    /// `2 f_pwm t_sw V_bus |i|`), booked in the ledger and heating the PSU:
+    /// 1 for an averaged bridge that switches (`|a| < 1`), 0 otherwise (a
+    /// switching-fidelity state books its commutations at the edges,
+    /// [`switching_edge`]).
+    Drive { a: f64, sw: f64 },
     /// Body diodes conducting, current direction `sigma` (+-1):
     /// `u = -sigma (V_bus + 2 V_d)`.
     Diode { sigma: f64 },
@@ -424,27 +423,11 @@ fn modes(k: &K, bridges: &[Bridge; 3], f: &PlantFaults, x: &Xv, sn: &[f64; 3]) -
                         0.0
                     };
                     let sw = if a.abs() < 1.0 { 1.0 } else { 0.0 };
-                    Mode::Drive {
-                        a,
-                        sw_ledger: sw,
-                        sw_heat: sw,
-                    }
+                    Mode::Drive { a, sw }
                 }
-                Bridge::Positive => Mode::Drive {
-                    a: 1.0,
-                    sw_ledger: 0.0,
-                    sw_heat: 1.0,
-                },
-                Bridge::Negative => Mode::Drive {
-                    a: -1.0,
-                    sw_ledger: 0.0,
-                    sw_heat: 1.0,
-                },
-                Bridge::Freewheel => Mode::Drive {
-                    a: 0.0,
-                    sw_ledger: 0.0,
-                    sw_heat: 1.0,
-                },
+                Bridge::Positive => Mode::Drive { a: 1.0, sw: 0.0 },
+                Bridge::Negative => Mode::Drive { a: -1.0, sw: 0.0 },
+                Bridge::Freewheel => Mode::Drive { a: 0.0, sw: 0.0 },
                 Bridge::Off => {
                     any_off = true;
                     let i = x[ph];
@@ -513,22 +496,16 @@ fn rhs(k: &K, m: &[Mode; 3], x: &Xv, sn: &[f64; 3]) -> (Xv, Pv) {
     let mut p_cond = 0.0;
     let mut p_diode = 0.0;
     let mut p_sw = 0.0;
-    let mut p_heat_sw = 0.0;
     let mut t_em = 0.0;
     for ph in 0..3 {
         let u = match m[ph] {
             Mode::Open | Mode::Blocked => continue,
             Mode::Short => 0.0,
-            Mode::Drive {
-                a,
-                sw_ledger,
-                sw_heat,
-            } => {
+            Mode::Drive { a, sw } => {
                 let ii = i[ph];
                 p_cond += k.r2on * ii * ii;
                 let ps = k.f_tsw * v_abs * ii.abs();
-                p_sw += sw_ledger * ps;
-                p_heat_sw += sw_heat * ps;
+                p_sw += sw * ps;
                 a * v_bus - k.r2on * ii
             }
             Mode::Diode { sigma } => {
@@ -549,19 +526,17 @@ fn rhs(k: &K, m: &[Mode; 3], x: &Xv, sn: &[f64; 3]) -> (Xv, Pv) {
         p_cond,
         p_diode,
         p_sw,
-        p_heat_sw,
     };
     mechanics(k, x, &el, &mut dx)
 }
 
 /// Three bridges conducting (the modes of a healthy drive, in either
-/// fidelity): duty `a`, switching-loss coefficients of the ledger and of
-/// the PSU heating, per phase.
+/// fidelity): duty `a` and switching-loss coefficient `sw` (as in
+/// `Mode::Drive`), per phase.
 #[derive(Debug, Clone, Copy)]
 struct Driven {
     a: [f64; 3],
-    sw_ledger: [f64; 3],
-    sw_heat: [f64; 3],
+    sw: [f64; 3],
 }
 
 /// [`rhs`] with every coil conducting through its bridge: the same
@@ -582,14 +557,12 @@ fn rhs_driven(k: &K, d: &Driven, x: &Xv, sn: &[f64; 3]) -> (Xv, Pv) {
     let mut p_cu = 0.0;
     let mut p_cond = 0.0;
     let mut p_sw = 0.0;
-    let mut p_heat_sw = 0.0;
     let mut t_em = 0.0;
     for ph in 0..3 {
         let ii = i[ph];
         p_cond += k.r2on * ii * ii;
         let ps = k.f_tsw * v_abs * ii.abs();
-        p_sw += d.sw_ledger[ph] * ps;
-        p_heat_sw += d.sw_heat[ph] * ps;
+        p_sw += d.sw[ph] * ps;
         let u = d.a[ph] * v_bus - k.r2on * ii;
         let e = -omega_e * k.lambda * sn[ph];
         dx[ph] = (u - k.r * ii - e) * k.inv_l;
@@ -603,7 +576,6 @@ fn rhs_driven(k: &K, d: &Driven, x: &Xv, sn: &[f64; 3]) -> (Xv, Pv) {
         p_cond,
         p_diode: 0.0,
         p_sw,
-        p_heat_sw,
     };
     mechanics(k, x, &el, &mut dx)
 }
@@ -615,8 +587,8 @@ struct Electrical {
     p_cu: f64,
     p_cond: f64,
     p_diode: f64,
+    /// Switching loss, W: booked in the ledger and heating the PSU.
     p_sw: f64,
-    p_heat_sw: f64,
 }
 
 /// The mechanical and thermal part of the right-hand side (lever, first
@@ -673,7 +645,7 @@ fn mechanics(k: &K, x: &Xv, el: &Electrical, dx: &mut Xv) -> (Xv, Pv) {
     dx[W_M] = dw_m;
     dx[TH_S] = x[W_S];
     dx[W_S] = (t_conn + h) * k.inv_j_s;
-    let p_heat = el.p_cond + el.p_diode + el.p_heat_sw;
+    let p_heat = el.p_cond + el.p_diode + el.p_sw;
     dx[TEMP] = (p_heat - (x[TEMP] - k.t_amb) * k.inv_r_th) * k.inv_c_th;
 
     let i_bus = el.i_bus;
@@ -937,31 +909,28 @@ fn apply_faults(k: &K, f: &PlantFaults, s: &mut PlantState, ledger: &mut EnergyL
 fn driven(bridges: &[Bridge; 3], f: &PlantFaults) -> Option<Driven> {
     let mut d = Driven {
         a: [0.0; 3],
-        sw_ledger: [0.0; 3],
-        sw_heat: [0.0; 3],
+        sw: [0.0; 3],
     };
     for (ph, bridge) in bridges.iter().enumerate() {
         if f.open[ph] || f.short[ph] {
             return None;
         }
-        let (a, sw_ledger, sw_heat) = match *bridge {
+        let (a, sw) = match *bridge {
             Bridge::Averaged(a) => {
                 let a = if a.is_finite() {
                     a.clamp(-1.0, 1.0)
                 } else {
                     0.0
                 };
-                let sw = if a.abs() < 1.0 { 1.0 } else { 0.0 };
-                (a, sw, sw)
+                (a, if a.abs() < 1.0 { 1.0 } else { 0.0 })
             }
-            Bridge::Positive => (1.0, 0.0, 1.0),
-            Bridge::Negative => (-1.0, 0.0, 1.0),
-            Bridge::Freewheel => (0.0, 0.0, 1.0),
+            Bridge::Positive => (1.0, 0.0),
+            Bridge::Negative => (-1.0, 0.0),
+            Bridge::Freewheel => (0.0, 0.0),
             Bridge::Off => return None,
         };
         d.a[ph] = a;
-        d.sw_ledger[ph] = sw_ledger;
-        d.sw_heat[ph] = sw_heat;
+        d.sw[ph] = sw;
     }
     Some(d)
 }
@@ -1176,13 +1145,14 @@ impl PreparedPlant {
 
 /// Books the switching loss of one commutation of the bridge of `phase`:
 /// `0.5 * V_bus * |i| * t_sw`, energy taken from the supply (added to both
-/// `supply_j` and `switching_j`). The loop calls it at every edge of the
-/// switching fidelity; it must not call it for an isolated bridge (a
-/// shorted coil: see [`bridge_isolated`]). An open coil carries no current
-/// and books nothing. A `phase` beyond 2 is ignored.
+/// `supply_j` and `switching_j`) and heat given to the PSU at once (its
+/// temperature rises by the energy over its heat capacity). The loop calls
+/// it at every edge of the switching fidelity; it must not call it for an
+/// isolated bridge (a shorted coil: see [`bridge_isolated`]). An open coil
+/// carries no current and books nothing. A `phase` beyond 2 is ignored.
 pub fn switching_edge(
     p: &PlantParams,
-    s: &PlantState,
+    s: &mut PlantState,
     phase: usize,
     v_bus: f64,
     ledger: &mut EnergyLedger,
@@ -1195,6 +1165,7 @@ pub fn switching_edge(
         ledger.switching_j += e;
         ledger.supply_j += e;
         ledger.close();
+        s.psu_temp_c += e / p.thermal.capacitance_j_per_k;
     }
 }
 
@@ -1395,14 +1366,9 @@ mod tests {
             let sw = a.map(|d: f64| if d.abs() < 1.0 { 1.0 } else { 0.0 });
             let m = [0, 1, 2].map(|ph| Mode::Drive {
                 a: a[ph],
-                sw_ledger: sw[ph],
-                sw_heat: sw[ph],
+                sw: sw[ph],
             });
-            let d = Driven {
-                a,
-                sw_ledger: sw,
-                sw_heat: sw,
-            };
+            let d = Driven { a, sw };
             for x in &states {
                 let (s, c) = sin_cos(k.p * x[TH_M]);
                 let sn = phase_sines(s, c);

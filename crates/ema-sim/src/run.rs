@@ -497,7 +497,7 @@ impl Run {
             if let Some(phase) = e.edge_phase
                 && !ema_plant::bridge_isolated(&self.faults, phase)
             {
-                ema_plant::switching_edge(p, &self.plant, phase, v_bus_v, &mut self.ledger);
+                ema_plant::switching_edge(p, &mut self.plant, phase, v_bus_v, &mut self.ledger);
             }
         }
     }

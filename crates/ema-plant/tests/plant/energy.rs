@@ -245,18 +245,49 @@ fn same_inputs_give_bitwise_identical_states() {
 fn psu_heats_with_the_drive_losses() {
     let p = PlantParams::default();
     let (s, ledger, _) = switching_manoeuvre(&p, 0.5e-6, 4_000);
-    // The thermal model takes the period-average switching loss of the
-    // drive's unipolar modulation, four leg commutations per bridge per
-    // period; this test's stand-in PWM changes each bridge's state twice per
-    // period, and the ledger books those edges: so the heat counts them twice.
-    let heat = ledger.conduction_j + ledger.diode_j + 2.0 * ledger.switching_j;
+    // In switching fidelity each commutation heats the PSU at its edge by
+    // the loss the ledger books for it, so the heat is the ledger's drive
+    // losses.
+    let heat = ledger.conduction_j + ledger.diode_j + ledger.switching_j;
     let rise = s.psu_temp_c - p.thermal.ambient_temp_c;
     // Over 0.2 s (<< the 300 s thermal time constant) almost all heat is
-    // stored. The thermal model takes the period-average switching loss, the
-    // ledger the loss at each edge: they agree to a few per cent.
+    // stored.
     let expected = heat / p.thermal.capacitance_j_per_k;
     assert!(
-        rise > 0.0 && (rise - expected).abs() < 0.05 * expected,
+        rise > 0.0 && (rise - expected).abs() < 0.01 * expected,
         "rise {rise} vs {expected}"
+    );
+}
+
+/// A bridge at full duty has no edge, so it books no switching loss and
+/// gives the PSU no switching heat, in either fidelity alike.
+#[test]
+fn a_bridge_at_full_duty_heats_the_psu_by_conduction_only() {
+    let p = PlantParams::default();
+    let f = PlantFaults::default();
+    let t_pwm = 1.0 / p.drive.pwm_frequency_hz;
+    let d = [1.0, -1.0, 1.0];
+    let mut sw = PlantState::at_rest(&p, 0.0);
+    let mut ls = EnergyLedger::default();
+    let mut av = sw;
+    let mut la = EnergyLedger::default();
+    for _ in 0..2_000 {
+        switching_period(&p, &mut sw, &f, &mut ls, d, 0.0);
+        step(&p, &mut av, &averaged(d), &f, t_pwm, &mut la);
+    }
+    assert_eq!(ls.switching_j, 0.0);
+    assert_eq!(la.switching_j, 0.0);
+    let (rs, ra) = (
+        sw.psu_temp_c - p.thermal.ambient_temp_c,
+        av.psu_temp_c - p.thermal.ambient_temp_c,
+    );
+    let conduction = ls.conduction_j / p.thermal.capacitance_j_per_k;
+    assert!(
+        rs > 0.0 && (rs - conduction).abs() < 0.01 * conduction,
+        "{rs} vs {conduction}"
+    );
+    assert!(
+        (rs - ra).abs() < 0.02 * ra,
+        "switching {rs} K, averaged {ra} K"
     );
 }

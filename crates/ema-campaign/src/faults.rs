@@ -1,7 +1,6 @@
 //! Fault specifications (`KIND[:ARG[:ARG]]@TIME_S`) and the paper's test
 //! cases (normal operation and failure modes FM1-FM4).
 
-use ema_num::Num;
 use ema_sim::{Fault, FaultKind, FaultSchedule, Phase, SensorId};
 
 /// A fault specification that could not be parsed: the spec and what was
@@ -168,16 +167,14 @@ pub fn format_fault(f: &Fault) -> String {
     let what = match f.kind {
         FaultKind::OpenCoil { phase: p } => format!("open_coil:{}", phase(p)),
         FaultKind::ShortCoil { phase: p } => format!("short_coil:{}", phase(p)),
-        FaultKind::Magnet { remaining } => format!("magnet:{}", Num(remaining)),
-        FaultKind::Supply { remaining } => format!("supply:{}", Num(remaining)),
+        FaultKind::Magnet { remaining } => format!("magnet:{remaining}"),
+        FaultKind::Supply { remaining } => format!("supply:{remaining}"),
         FaultKind::Jam => "jam".to_string(),
-        FaultKind::SensorBias { sensor, bias } => {
-            format!("sensor_bias:{}:{}", sensor.as_str(), Num(bias))
-        }
+        FaultKind::SensorBias { sensor, bias } => format!("sensor_bias:{}:{bias}", sensor.as_str()),
         FaultKind::SensorStuck { sensor } => format!("sensor_stuck:{}", sensor.as_str()),
         FaultKind::SensorOpen { sensor } => format!("sensor_open:{}", sensor.as_str()),
     };
-    format!("{what}@{}", Num(f.time_s))
+    format!("{what}@{}", f.time_s)
 }
 
 /// What a user should know of a schedule whose faults overlap, one line

@@ -105,9 +105,8 @@ where
             format!("its directory {} does not exist", dir.display()),
         )));
     }
-    let tmp = builder.tempfile_in(&dir).map_err(err)?;
     // Known to `remove_temporary_files` until it is renamed or removed.
-    let _registered = Registered::new(tmp.path().to_path_buf());
+    let (tmp, _registered) = registered_tempfile(&builder, &dir).map_err(err)?;
     let mut w = BufWriter::new(tmp);
     write(&mut w).map_err(err)?;
     let tmp = w.into_inner().map_err(|e| err(e.into_error()))?;
@@ -122,14 +121,19 @@ static IN_PROGRESS: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::
 /// A temporary file's entry in [`IN_PROGRESS`], for as long as it lives.
 struct Registered(PathBuf);
 
-impl Registered {
-    fn new(path: PathBuf) -> Self {
-        IN_PROGRESS
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .push(path.clone());
-        Self(path)
-    }
+/// A temporary file made by `builder` in `dir`, and its entry in
+/// [`IN_PROGRESS`]. The file is created with the registry locked, so a
+/// signal's [`remove_temporary_files`] either finds it or comes before it
+/// exists (the creating thread then waits on the lock until the exit).
+fn registered_tempfile(
+    builder: &tempfile::Builder<'_, '_>,
+    dir: &Path,
+) -> io::Result<(tempfile::NamedTempFile, Registered)> {
+    let mut list = IN_PROGRESS.lock().unwrap_or_else(|e| e.into_inner());
+    let tmp = builder.tempfile_in(dir)?;
+    list.push(tmp.path().to_path_buf());
+    let registered = Registered(tmp.path().to_path_buf());
+    Ok((tmp, registered))
 }
 
 impl Drop for Registered {
@@ -165,10 +169,9 @@ pub fn ensure_writable_dir(dir: &Path) -> Result<(), FileError> {
     };
     check_dir_path(dir)?;
     std::fs::create_dir_all(dir).map_err(err)?;
-    let probe = tempfile::Builder::new()
-        .prefix(".ema-probe-")
-        .tempfile_in(dir)
-        .map_err(err)?;
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(".ema-probe-");
+    let (probe, _registered) = registered_tempfile(&builder, dir).map_err(err)?;
     probe.close().map_err(err)
 }
 
@@ -200,6 +203,8 @@ pub struct LineIndexed<R> {
     /// Lines begun so far (1-based number of the current line).
     line: u64,
     at_line_start: bool,
+    /// The last byte was a CR: a LF next ends the same line.
+    after_cr: bool,
     /// `(byte offset, line)` of each line with content read but not yet
     /// asked for.
     starts: std::cell::RefCell<std::collections::VecDeque<(u64, u64)>>,
@@ -213,6 +218,7 @@ impl<R> LineIndexed<R> {
             offset: 0,
             line: 1,
             at_line_start: true,
+            after_cr: false,
             starts: Default::default(),
         }
     }
@@ -241,18 +247,20 @@ impl<R: io::Read> io::Read for LineIndexed<R> {
         let starts = self.starts.get_mut();
         for (i, &b) in buf[..n].iter().enumerate() {
             match b {
-                b'\n' => {
+                // LF, CR and CRLF each end a line, as for the csv reader.
+                b'\n' if self.after_cr => self.after_cr = false,
+                b'\n' | b'\r' => {
                     self.line += 1;
                     self.at_line_start = true;
+                    self.after_cr = b == b'\r';
                 }
-                // A CR ends a line for the csv reader too; what follows it
-                // on the same line is not a new line start.
-                b'\r' => {}
-                _ if self.at_line_start => {
-                    starts.push_back((self.offset + i as u64, self.line));
-                    self.at_line_start = false;
+                _ => {
+                    self.after_cr = false;
+                    if self.at_line_start {
+                        starts.push_back((self.offset + i as u64, self.line));
+                        self.at_line_start = false;
+                    }
                 }
-                _ => {}
             }
         }
         self.offset += n as u64;
@@ -295,12 +303,12 @@ pub fn check_dir_path(dir: &Path) -> Result<(), FileError> {
         Ok(m) if !m.is_dir() => fail("exists and is not a directory".into()),
         Ok(_) => Ok(()),
         // A link to nothing: no directory can be created there.
-        Err(_) if std::fs::symlink_metadata(dir).is_ok() => match std::fs::read_link(dir) {
-            Ok(to) => fail(format!(
+        Err(e) if std::fs::symlink_metadata(dir).is_ok() => match std::fs::read_link(dir) {
+            Ok(to) if e.kind() == io::ErrorKind::NotFound => fail(format!(
                 "is a symbolic link to {}, which does not exist",
                 to.display()
             )),
-            Err(_) => fail("cannot be read as a directory".into()),
+            _ => fail(format!("cannot be followed to a directory: {e}")),
         },
         Err(_) => Ok(()),
     }
@@ -424,8 +432,9 @@ mod tests {
     fn records_are_placed_on_their_own_lines() {
         let lf = "h1,h2\n1,2\n\n\n4,5\n6,7\n";
         let crlf = lf.replace('\n', "\r\n");
+        let cr = lf.replace('\n', "\r");
         let bom = format!("\u{feff}{crlf}");
-        for text in [lf.to_string(), crlf, bom] {
+        for text in [lf.to_string(), crlf, cr, bom] {
             let mut rdr = csv::ReaderBuilder::new()
                 .buffer_capacity(4)
                 .from_reader(LineIndexed::new(text.as_bytes()));

@@ -5,8 +5,8 @@
 //! any order (other columns are ignored), then one row per monitor sample.
 //! The spacing of `time_s` must be the monitor sample time `t_m` within 1 %
 //! and time must increase. The literal samples `NaN`, `inf` and `-inf` are
-//! accepted and handled as the monitor library handles them (an exceedance,
-//! the prediction held).
+//! accepted and handled as the monitor library handles them (an exceedance;
+//! the prediction runs on through it on the last valid demand and supply).
 //!
 //! Output: the columns of [`OUTPUT_HEADER`]: flags as 0/1, counters as
 //! integers, floats exactly as `{}` writes them (Rust's shortest round-trip

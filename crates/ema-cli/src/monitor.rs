@@ -43,7 +43,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         None => EmaConfig::default().resolve()?.monitor,
     };
     let summary = match &args.output {
-        Some(output) => monitor_log::run_to_file(&args.input, output, &monitors)?,
+        Some(output) => {
+            // Nor may the output replace the --config (the --input is
+            // checked where the log is opened).
+            let inputs: Vec<(&str, &std::path::Path)> = args
+                .config
+                .iter()
+                .map(|c| ("--config", c.as_path()))
+                .collect();
+            ema_campaign::fsio::check_not_inputs(std::slice::from_ref(output), &inputs)
+                .context("--output")?;
+            monitor_log::run_to_file(&args.input, output, &monitors)?
+        }
         None => match monitor_log::run_to_writer(&args.input, &monitors, io::stdout().lock()) {
             // The reader of standard output has gone (`| head`): stop quietly.
             Err(LogError::Write(e)) if e.kind() == io::ErrorKind::BrokenPipe => return Ok(()),

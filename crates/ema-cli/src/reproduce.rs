@@ -76,12 +76,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .iter()
         .map(|c| ("--config", c.as_path()))
         .collect();
+    let profile = profile::trainer();
+    let duration_s = profile.duration_s();
+    // What the configuration allows over the campaign's run length, before
+    // the output directory is touched.
+    ema_sim::run_periods(&cfg, duration_s).context("--config")?;
     let layout = OutLayout::prepare(&args.out, &inputs).context("--out")?;
     let mut info =
         setup::campaign_info(&cfg, env!("CARGO_PKG_VERSION").to_string(), command_line());
     info.config_toml = config_toml;
-    let profile = profile::trainer();
-    let duration_s = profile.duration_s();
 
     let multi = MultiProgress::with_draw_target(if std::io::stderr().is_terminal() {
         ProgressDrawTarget::stderr()

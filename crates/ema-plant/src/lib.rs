@@ -28,9 +28,9 @@ pub use model::{
 };
 pub use params::{
     AeroConfig, AeroParams, DriveConfig, DriveParams, GearboxConfig, GearboxParams,
-    IMPACT_SPEED_FACTOR, MAX_STABILITY_FRACTION, MotorConfig, MotorParams, PlantParams,
-    RK4_REAL_STABILITY_LIMIT, Scheme, SolverConfig, SolverParams, StructureConfig, StructureParams,
-    SupplyConfig, SupplyParams, ThermalConfig, ThermalParams,
+    IMPACT_SPEED_FACTOR, MAX_FIRST_MODE_GROWTH, MAX_STABILITY_FRACTION, MotorConfig, MotorParams,
+    PlantParams, RK4_REAL_STABILITY_LIMIT, Scheme, SolverConfig, SolverParams, StructureConfig,
+    StructureParams, SupplyConfig, SupplyParams, ThermalConfig, ThermalParams,
 };
 pub use sensing::line_currents_a;
 pub use sensors::{SensorConfig, SensorParams, SensorsConfig, SensorsParams};

@@ -624,6 +624,46 @@ impl PlantParams {
         )
     }
 
+    /// Checks that Heun's scheme does not grow the first mode over a run of
+    /// `duration_s`: it has no stability on the imaginary axis and
+    /// amplifies an oscillation of frequency `omega` by about
+    /// `(omega h)^4 / 8` a step, against the mode's damping rate `sigma`
+    /// ([`PlantParams::loaded_first_mode`]). Over the run the net growth
+    /// may be at most [`MAX_FIRST_MODE_GROWTH`]. The reference actuator's
+    /// mode (200 rad/s at 50 us) grows by 1.3e-9 a step, which its damping
+    /// outweighs by far; even undamped it would take 11 h to grow by `e`.
+    /// RK4 damps oscillations slightly, so only Heun is checked. The error
+    /// names `plant.solver.max_substep_s` and its largest value for the run.
+    pub fn check_first_mode_growth(&self, duration_s: f64) -> Result<(), ConfigError> {
+        if self.solver.scheme != Scheme::Heun {
+            return Ok(());
+        }
+        // The loop's sub-step: at most one PWM period.
+        let h = self
+            .solver
+            .max_substep_s
+            .min(1.0 / self.drive.pwm_frequency_hz);
+        let (omega, sigma) = self.loaded_first_mode();
+        let rate = (omega * h).powi(4) / (8.0 * h) - sigma;
+        let allowed = MAX_FIRST_MODE_GROWTH / duration_s;
+        if rate.is_nan() || rate > allowed {
+            let h_max = (8.0 * (sigma + allowed) / omega.powi(4)).cbrt();
+            return Err(ConfigError::new(
+                "plant.solver.max_substep_s",
+                format!(
+                    "at most {h_max:.3e} s for a run of {} s: the first mode with the aerodynamic \
+                     load rings at {omega:.3e} rad/s with a damping rate of {sigma:.3e} 1/s, and \
+                     Heun's scheme amplifies an oscillation by (omega h)^4 / 8 a step, which over \
+                     the run would grow it by more than {} % (or use plant.solver.scheme = \"rk4\")",
+                    ema_num::Num(duration_s),
+                    100.0 * MAX_FIRST_MODE_GROWTH
+                ),
+                format!("{:e}", self.solver.max_substep_s),
+            ));
+        }
+        Ok(())
+    }
+
     /// `limit / (max_substep * stiffness bound)`, with `limit` the scheme's
     /// real-axis stability limit: how far the chosen sub-step is from
     /// instability (> 1 is stable).
@@ -811,31 +851,13 @@ impl PlantParams {
                 format!("{h:e}"),
             ));
         }
-        // Heun has no stability on the imaginary axis: it amplifies an
-        // undamped oscillation of frequency omega by about (omega h)^4 / 8 a
-        // step. The first mode rings all run long, so its damping must
-        // outweigh that (by two): (omega h)^4 / 8 <= sigma h / 2. (RK4 damps
-        // oscillations slightly; the real-axis bound above covers it.)
-        if self.solver.scheme == Scheme::Heun {
-            let (omega, sigma) = self.loaded_first_mode();
-            let growth = (omega * h).powi(4) / 8.0;
-            if growth.is_nan() || growth > 0.5 * sigma * h {
-                return Err(ConfigError::new(
-                    "plant.solver.max_substep_s",
-                    format!(
-                        "at most {:.3e} s: the first mode with the aerodynamic load rings at \
-                         {omega:.3e} rad/s with a damping rate of {sigma:.3e} 1/s, and Heun's \
-                         scheme amplifies an oscillation by (omega h)^4 / 8 a step, which must \
-                         stay below half of sigma h (or use plant.solver.scheme = \"rk4\")",
-                        (4.0 * sigma / omega.powi(4)).cbrt()
-                    ),
-                    format!("{h:e}"),
-                ));
-            }
-        }
         Ok(())
     }
 }
+
+/// The most Heun's scheme may grow the first mode over a run, as a
+/// fraction of its amplitude ([`PlantParams::check_first_mode_growth`]).
+pub const MAX_FIRST_MODE_GROWTH: f64 = 0.01;
 
 /// The end-stop impact speed of the stiffness bound, as a multiple of the
 /// no-load speed: the closed loop overshoots its cruise on large moves (on

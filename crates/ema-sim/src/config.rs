@@ -53,9 +53,9 @@ impl SimConfig {
         let f_pwm = self.plant.drive.pwm_frequency_hz;
         if (self.control.sample_rate_hz - f_pwm).abs() > 1e-9 * f_pwm {
             return Err(SimError::Input(format!(
-                "the CON-lane sample rate `control.sample_rate_hz` ({} Hz) must equal the drive's \
-                 PWM frequency `plant.drive.pwm_frequency_hz` ({f_pwm} Hz): the current loop \
-                 samples once per PWM period",
+                "the CON-lane sample rate ({} Hz) must equal the drive's PWM frequency \
+                 `plant.drive.pwm_frequency_hz` ({f_pwm} Hz): the current loop samples once per \
+                 PWM period",
                 self.control.sample_rate_hz
             )));
         }

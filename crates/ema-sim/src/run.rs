@@ -78,14 +78,16 @@ struct Setup {
     rows: usize,
 }
 
-/// The most monitor samples a run records: 24 h at the 4 ms of Table 1,
-/// about 4.9 GB of time series (226 bytes a row), which is held in memory
-/// until it is written.
+/// The most monitor samples a run records after its first: 24 h at the
+/// 4 ms of Table 1, about 4.9 GB of time series (226 bytes a row), which is
+/// held in memory until it is written.
 pub const MAX_RECORDED_ROWS: u64 = 21_600_000;
 
 /// The number of PWM periods of a run of `duration_s` seconds on `cfg`'s
-/// drive; an error unless it is finite, positive, at least one period, and
-/// records at most [`MAX_RECORDED_ROWS`] monitor samples. [`simulate`]
+/// drive; an error unless it is finite, positive, at least one period,
+/// records at most [`MAX_RECORDED_ROWS`] monitor samples after the first,
+/// and is short enough for the solver not to grow the first mode
+/// ([`ema_plant::PlantParams::check_first_mode_growth`]). [`simulate`]
 /// checks it; a caller can check it first, to name the flag or file that
 /// set the length.
 pub fn run_periods(cfg: &SimConfig, duration_s: f64) -> Result<u64, SimError> {
@@ -105,13 +107,15 @@ pub fn run_periods(cfg: &SimConfig, duration_s: f64) -> Result<u64, SimError> {
     }
     let per_sample = (cfg.monitor.predictor.t_m * f_pwm).round().max(1.0);
     let rows = (n / per_sample).floor() + 1.0;
-    if rows > MAX_RECORDED_ROWS as f64 {
+    // Both ends count: a run of exactly 24 h at 4 ms is allowed.
+    if rows > MAX_RECORDED_ROWS as f64 + 1.0 {
         return Err(SimError::Input(format!(
             "the run length {} s records {rows:.0} monitor samples, more than the {MAX_RECORDED_ROWS} \
              (24 h at 4 ms, about 4.9 GB) a run holds in memory: split it into shorter runs",
             ema_num::Num(duration_s)
         )));
     }
+    cfg.plant.check_first_mode_growth(n / f_pwm)?;
     Ok(n as u64)
 }
 

@@ -79,6 +79,14 @@ fn the_output_never_replaces_the_input() {
         assert!(e.contains("the output would replace the input log"), "{e}");
     }
     assert_eq!(dir.read("log.csv"), before);
+    // Nor the --config.
+    dir.write("m.toml", "[monitor]\nlat = 30\n");
+    let args = [
+        "monitor", "--input", "log.csv", "--config", "m.toml", "--output", "m.toml",
+    ];
+    let e = dir.ema(args).error();
+    assert!(e.contains("--config input"), "{e}");
+    assert_eq!(dir.read("m.toml"), "[monitor]\nlat = 30\n");
 }
 
 /// A jammed actuator (the feedback stays at 0 while the demand steps) is

@@ -101,13 +101,7 @@ fn an_unstable_substep_is_rejected() {
     // A stiffer end stop at the default sub-step, too.
     let e = resolve("[structure]\nstop_stiffness_nm_per_rad = 1e12\n").unwrap_err();
     assert_eq!(e.key, "plant.solver.max_substep_s");
-    // An aerodynamic spring that rings the first mode faster than Heun's
-    // scheme can follow (at 5e9 Pa the run diverged), and a thermal time
-    // constant of 1 ms: each named, with the element.
-    let e = resolve("[aero]\ndynamic_pressure_pa = 5e9\n").unwrap_err();
-    assert_eq!(e.key, "plant.solver.max_substep_s");
-    assert!(e.expected.contains("first mode"), "{e}");
-    assert!(resolve("[aero]\ndynamic_pressure_pa = 1e9\n").is_ok());
+    // A thermal time constant of 1 ms: named, with the element.
     let e =
         resolve("[thermal]\ncapacitance_j_per_k = 1e-3\nresistance_k_per_w = 1e-3\n").unwrap_err();
     assert!(e.expected.contains("plant.thermal"), "{e}");
@@ -137,4 +131,26 @@ fn wrong_types_are_rejected() {
     assert!(e.contains("wrap") || e.contains("bool"), "{e}");
     let e = parse("[solver]\nscheme = \"euler\"\n").unwrap_err();
     assert!(e.contains("euler") || e.contains("heun"), "{e}");
+}
+
+/// Heun's scheme grows an oscillation a little each step: the first mode
+/// may not grow by more than 1 % over the run. An aerodynamic spring that
+/// rings it fast (at 5e9 Pa the run diverged) is refused for any run; an
+/// undamped mode at the reference frequency is fine for the campaign's
+/// 31.2 s and refused for a day; RK4 is not concerned.
+#[test]
+fn heun_may_not_grow_the_first_mode_over_the_run() {
+    let stiff = resolve("[aero]\ndynamic_pressure_pa = 5e9\n").unwrap();
+    let e = stiff.check_first_mode_growth(0.5).unwrap_err();
+    assert_eq!(e.key, "plant.solver.max_substep_s");
+    assert!(e.expected.contains("first mode"), "{e}");
+    let undamped = resolve("[structure]\nfirst_mode_damping_nm_s_per_rad = 0\n").unwrap();
+    undamped.check_first_mode_growth(31.2).unwrap();
+    let e = undamped.check_first_mode_growth(86_400.0).unwrap_err();
+    assert!(e.expected.contains("for a run of 86400 s"), "{e}");
+    PlantParams::default()
+        .check_first_mode_growth(86_400.0)
+        .unwrap();
+    let rk4 = resolve("[aero]\ndynamic_pressure_pa = 5e9\n[solver]\nscheme = \"rk4\"\n");
+    rk4.unwrap().check_first_mode_growth(86_400.0).unwrap();
 }

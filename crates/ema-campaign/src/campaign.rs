@@ -415,6 +415,7 @@ mod tests {
                 current_ref_a: 4.0,
                 hinge_moment_ref_nm: 30.0,
                 hinge_moment_ref_name: "stall torque".into(),
+                hinge_moment_ref_short: "H(theta_sat)",
             },
             thresholds: Thresholds {
                 olm_u_th: 0.004,

@@ -26,6 +26,8 @@ pub struct Normalisation {
     /// What the hinge-moment reference is (e.g. "the actuator's stall
     /// torque at the output").
     pub hinge_moment_ref_name: String,
+    /// The same in a few characters, for an axis label (`H(theta_sat)`).
+    pub hinge_moment_ref_short: &'static str,
 }
 
 /// The monitors' thresholds drawn on the PTM figures.
@@ -252,6 +254,14 @@ fn line(label: &str, color: RGBColor, dashed: bool, points: Vec<(f64, f64)>) -> 
     }
 }
 
+/// `x` to three significant digits, without trailing zeros (`85.8`,
+/// `1.12`, `0.524`, `0.012`).
+fn three_significant(x: f64) -> String {
+    format!("{x:.2e}")
+        .parse::<f64>()
+        .map_or_else(|_| x.to_string(), |r| r.to_string())
+}
+
 /// The panels of one case: two rows (one per quantity) of the figure.
 fn panels(
     kind: FigureKind,
@@ -280,11 +290,19 @@ fn panels(
             markers_s: run.injections_s.to_vec(),
         }
     };
+    // Each normalised axis names its reference, so a figure read alone
+    // gives its numbers back.
+    let of = |what: &str, which: &str, reference: f64, unit: &str| {
+        format!(
+            "{what} [% of {which} {} {unit}]",
+            three_significant(reference)
+        )
+    };
     match kind {
         FigureKind::PositionSpeed => [
             mk(
                 "position",
-                "position [% of theta_sat]",
+                &of("position", "theta_sat", norm.theta_sat_rad, "rad"),
                 vec![
                     line(
                         "demand",
@@ -304,7 +322,12 @@ fn panels(
             ),
             mk(
                 "motor speed",
-                "motor speed [% of no-load]",
+                &of(
+                    "motor speed",
+                    "no-load",
+                    norm.motor_speed_ref_rad_s,
+                    "rad/s",
+                ),
                 vec![line(
                     "motor speed",
                     C_BLUE,
@@ -318,7 +341,7 @@ fn panels(
         FigureKind::CurrentLoad => [
             mk(
                 "motor current",
-                "phase current [% of limit]",
+                &of("phase current", "limit", norm.current_ref_a, "A"),
                 vec![
                     line("i_a", C_RED, false, pct(&ts.i_a_a, norm.current_ref_a)),
                     line("i_b", C_GREEN, false, pct(&ts.i_b_a, norm.current_ref_a)),
@@ -329,7 +352,12 @@ fn panels(
             ),
             mk(
                 "aerodynamic load",
-                "hinge moment [% of ref.]",
+                &of(
+                    "hinge moment",
+                    norm.hinge_moment_ref_short,
+                    norm.hinge_moment_ref_nm,
+                    "N m",
+                ),
                 vec![line(
                     "hinge moment",
                     C_PURPLE,
@@ -353,7 +381,7 @@ fn panels(
             [
                 mk(
                     "PTM residuals",
-                    "residual u [-]",
+                    &format!("residual u [-], clipped at {}", three_significant(u_max)),
                     vec![
                         line("OLM u", C_BLUE, false, decimate(t, &ts.olm_u, 1.0, clip)),
                         line("ILM u", C_RED, false, decimate(t, &ts.ilm_u, 1.0, clip)),
@@ -622,6 +650,7 @@ mod tests {
             current_ref_a: 4.0,
             hinge_moment_ref_nm: 30.0,
             hinge_moment_ref_name: "stall torque".into(),
+            hinge_moment_ref_short: "H(theta_sat)",
         }
     }
 

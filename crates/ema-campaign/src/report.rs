@@ -352,7 +352,7 @@ campaign wall time {:.2} s.</p>",
     let _ = writeln!(
         h,
         "<h2>Table 2: fault detection latency</h2><p>Latency from the start of the manoeuvre next to the \
-fault injection, as the paper measures it (in brackets: from the injection itself). n.d.: not detected. \
+fault injection, as the paper measures it, then from the injection itself. n.d.: not detected. \
 latched: the flag rose at the first fault and stays raised (the fail-safe mode), so it cannot rise again. \
 Cells in red differ from the paper's: a detection where the paper has none or the reverse, or a latency \
 outside a factor of two of the paper's.</p>"
@@ -378,7 +378,9 @@ outside a factor of two of the paper's.</p>"
                         "bad"
                     };
                     let ours = match (row.detected, row.latency_s, row.latency_from_injection_s) {
-                        (true, Some(l), Some(li)) => format!("{l:.2} s ({li:.2} s)"),
+                        (true, Some(l), Some(li)) => {
+                            format!("{l:.2} s, from injection {li:.2} s")
+                        }
                         _ => row.latency_text(),
                     };
                     let _ = write!(
@@ -650,6 +652,7 @@ mod tests {
             current_ref_a: 4.0,
             hinge_moment_ref_nm: 30.0,
             hinge_moment_ref_name: "the stall torque <at the output>".into(),
+            hinge_moment_ref_short: "H(theta_sat)",
         };
         let figures = [ReportFigure {
             caption: "Figure 5".into(),
@@ -691,8 +694,10 @@ mod tests {
         assert!(!html.contains("<?xml"));
         assert!(html.contains("ema reproduce --out &#39;a b&#39;"));
         assert!(html.contains("the stall torque &lt;at the output&gt;"));
-        assert!(html.contains("<td class=\"bad\">1.00 s (1.00 s)</td><td>0.41 s</td>"));
-        assert!(html.contains("<td class=\"ok\">0.10 s (0.10 s)</td><td>0.1 s</td>"));
+        assert!(
+            html.contains("<td class=\"bad\">1.00 s, from injection 1.00 s</td><td>0.41 s</td>")
+        );
+        assert!(html.contains("<td class=\"ok\">0.10 s, from injection 0.10 s</td><td>0.1 s</td>"));
         assert!(html.contains("<h2>The paper's pattern</h2>"));
         assert!(html.contains("<h2>Margins</h2>"));
         assert!(

@@ -163,24 +163,28 @@ pub fn normalisation(cfg: &SimConfig) -> Normalisation {
     let p = &cfg.plant;
     let theta_sat = cfg.monitor.predictor.theta_sat;
     let h_max = p.hinge_moment_nm(p.structure.theta_sat_rad).abs();
-    let (hinge_moment_ref_nm, hinge_moment_ref_name) = if h_max > 0.0 && h_max.is_finite() {
-        (
-            h_max,
-            "the largest design hinge moment (the aerodynamic hinge moment at full stroke)"
-                .to_string(),
-        )
-    } else {
-        (
-            p.stall_torque_nm(p.supply.nominal_voltage_v) * p.gearbox.ratio,
-            "the actuator's stall torque at the output".to_string(),
-        )
-    };
+    let (hinge_moment_ref_nm, hinge_moment_ref_name, hinge_moment_ref_short) =
+        if h_max > 0.0 && h_max.is_finite() {
+            (
+                h_max,
+                "the largest design hinge moment (the aerodynamic hinge moment at full stroke)"
+                    .to_string(),
+                "H(theta_sat)",
+            )
+        } else {
+            (
+                p.stall_torque_nm(p.supply.nominal_voltage_v) * p.gearbox.ratio,
+                "the actuator's stall torque at the output".to_string(),
+                "stall torque",
+            )
+        };
     Normalisation {
         theta_sat_rad: theta_sat,
         motor_speed_ref_rad_s: p.no_load_motor_speed_rad_s(p.supply.nominal_voltage_v),
         current_ref_a: cfg.control.i_max_a,
         hinge_moment_ref_nm,
         hinge_moment_ref_name,
+        hinge_moment_ref_short,
     }
 }
 

@@ -294,7 +294,7 @@ mod tests {
             }
             s
         };
-        assert!(overlaps(&case_schedule()).is_empty());
+        assert!(overlaps(&Case::Fm2.schedule()).is_empty());
         let w = overlaps(&schedule(&["jam@0.5", "jam@0.5", "jam@0.6"]));
         assert_eq!(
             w,
@@ -314,10 +314,6 @@ mod tests {
             w.len() == 1 && w[0].starts_with("short_coil:a@0.3 and an open coil"),
             "{w:?}"
         );
-    }
-
-    fn case_schedule() -> FaultSchedule {
-        Case::Fm2.schedule()
     }
 
     #[test]

@@ -11,7 +11,7 @@
 use ema_campaign::faults::Case;
 use ema_campaign::metrics::{Monitor, Table2Case, Table2Row, margins, pattern_checks, table2_rows};
 use ema_campaign::profile::trainer;
-use ema_sim::{Fidelity, SimConfig, simulate};
+use ema_sim::{Fidelity, SimConfig};
 
 fn rows_of(case: Case, fidelity: Fidelity) -> Vec<Table2Row> {
     rows_with(&SimConfig::reference(fidelity, 0), case)
@@ -28,18 +28,8 @@ fn rows_with(cfg: &SimConfig, case: Case) -> Vec<Table2Row> {
     )
 }
 
-/// One case of the campaign on the trainer profile.
-fn run(cfg: &SimConfig, case: Case) -> ema_sim::SimResult {
-    let profile = trainer();
-    simulate(
-        cfg,
-        &profile,
-        &case.schedule(),
-        profile.duration_s(),
-        &mut |_| {},
-    )
-    .expect("the reference campaign runs")
-}
+mod common;
+use common::{example_config, run};
 
 /// The five cases on `cfg`.
 fn campaign_with(cfg: &SimConfig) -> Vec<Table2Row> {
@@ -146,10 +136,7 @@ fn fm3_in_switching_fidelity_is_seen_by_the_ilm_only() {
 /// sees the magnet fault.
 #[test]
 fn the_speed_loop_integral_variant_trades_fm3_for_fm2_and_fm4() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../examples/speed-loop-integral.toml");
-    let cfg = ema_campaign::setup::load_config(&path, Fidelity::Averaged, 0)
-        .expect("the shipped example configuration loads");
+    let cfg = example_config("speed-loop-integral.toml", Fidelity::Averaged);
     assert!(cfg.control.k_w_i > 0.0);
     let rows = campaign_with(&cfg);
     let met = pattern_of(&rows);
@@ -168,10 +155,7 @@ fn the_speed_loop_integral_variant_trades_fm3_for_fm2_and_fm4() {
 /// still caught by the ILM.
 #[test]
 fn the_high_reactance_variant_adds_fm4_and_narrows_fm1() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../examples/high-reactance-winding.toml");
-    let cfg = ema_campaign::setup::load_config(&path, Fidelity::Switching, 0)
-        .expect("the shipped example configuration loads");
+    let cfg = example_config("high-reactance-winding.toml", Fidelity::Switching);
     assert_eq!(cfg.plant.motor.pole_pairs, 16);
 
     let fm4 = rows_with(&cfg, Case::Fm4);
@@ -183,11 +167,15 @@ fn the_high_reactance_variant_adds_fm4_and_narrows_fm1() {
     assert!((0.145..=0.58).contains(&olm) && (0.1..=0.4).contains(&ilm));
 
     // FM1, with the counter peaks of the first open coil's window.
-    let profile = trainer();
     let faults = Case::Fm1.schedule();
-    let r = simulate(&cfg, &profile, &faults, profile.duration_s(), &mut |_| {})
-        .expect("the variant's FM1 runs");
-    let fm1 = table2_rows(Case::Fm1, &r.timeseries, &faults, &profile, cfg.monitor.lat);
+    let r = run(&cfg, Case::Fm1);
+    let fm1 = table2_rows(
+        Case::Fm1,
+        &r.timeseries,
+        &faults,
+        &trainer(),
+        cfg.monitor.lat,
+    );
     let u_th = [cfg.monitor.olm_u_th, cfg.monitor.ilm_u_th];
     let margins = margins(Case::Fm1, &r.timeseries, &faults, u_th, cfg.monitor.lat);
     for m in Monitor::ALL {

@@ -11,19 +11,13 @@ use ema_campaign::profile::trainer;
 use ema_campaign::thresholds::{
     first_flag, jam_instants_s, jam_run, replay, smallest_quiet_threshold,
 };
-use ema_sim::{Fidelity, SimConfig, Timeseries, simulate};
+use ema_sim::{Fidelity, SimConfig, Timeseries};
 
+mod common;
+
+/// One case's time series.
 fn run(cfg: &SimConfig, case: Case) -> Timeseries {
-    let profile = trainer();
-    simulate(
-        cfg,
-        &profile,
-        &case.schedule(),
-        profile.duration_s(),
-        &mut |_| {},
-    )
-    .expect("the reference campaign runs")
-    .timeseries
+    common::run(cfg, case).timeseries
 }
 
 #[test]

@@ -1,37 +1,21 @@
-//! The paper's test campaign end to end: the five cases in parallel, their
-//! data, Table 1 and Table 2, the figures and the report.
-//!
-//! The order of the files is part of the contract: each case's data is
-//! written (atomically) as soon as the case finishes; only once every case
-//! has finished come `table1.csv`, the figures, `table2.md`, `table2.csv`
-//! (last but one) and `report.html` (last). Every output file of an earlier
-//! run is removed before any simulation starts ([`OutLayout::prepare`]), so
-//! a run interrupted half way leaves no `table2.csv` that looks complete.
+//! The paper's test campaign, case by case: the five cases in parallel, each
+//! case's data written as soon as it finishes, then Table 2 and the margins.
+//! The figures, tables and report made of them are `ema-report`'s.
 
 use std::error::Error;
-use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::path::PathBuf;
 
+use ema_io::fsio::FileError;
+use ema_io::output::{self, Format, OutputError, RunDescription, Summary};
 use ema_sim::{CommandProfile, FaultSchedule, Fidelity, SimResult};
 use rayon::prelude::*;
 
-use crate::faults::{Case, format_fault};
-use crate::figures::{self, CaseRun, FigureError, FigureSpec, Normalisation, Thresholds};
-use crate::fsio::{
-    FileError, check_dir_path, check_file_path, check_not_inputs, ensure_writable_dir,
-    remove_stale, write_atomic,
-};
+use crate::cases::Case;
 use crate::metrics::{Margin, Table2Row, margins, table2_rows};
-use crate::output::{self, Format, OutputError, RunDescription, Summary};
-use crate::report::{self, KeyDatum, ParamRow, Report, ReportFigure, ReportRun};
 
-/// What the campaign needs to know besides the runs themselves.
+/// What every case's `summary.json` says of the campaign besides the run.
 #[derive(Debug, Clone, PartialEq)]
-pub struct CampaignInfo {
-    /// The `ema` version shown in the report.
-    pub version: String,
-    /// The exact command line shown in the report.
-    pub command_line: String,
+pub struct CaseContext {
     /// The profile's name in each case's `summary.json` (`trainer`).
     pub profile_name: String,
     /// The drive fidelity of the runs.
@@ -39,19 +23,9 @@ pub struct CampaignInfo {
     /// The seed of every run (the same for every case, so the cases differ
     /// by their faults only).
     pub seed: u64,
-    /// The figures' normalisation.
-    pub normalisation: Normalisation,
-    /// The monitors' thresholds.
-    pub thresholds: Thresholds,
-    /// Table 1 as used.
-    pub table1: Vec<ParamRow>,
-    /// The actuator's key data.
-    pub key_data: Vec<KeyDatum>,
-    /// The plant, control and monitor parameters as used (for each case's
-    /// `summary.json`).
+    /// The plant, control and monitor parameters as used.
     pub configuration: serde_json::Value,
-    /// The text of the `--config` file, as read (`None` without one), for
-    /// each case's `summary.json`.
+    /// The text of the `--config` file, as read (`None` without one).
     pub config_toml: Option<String>,
 }
 
@@ -65,9 +39,6 @@ pub enum CampaignError {
     /// A time series or summary could not be written.
     #[error(transparent)]
     Output(#[from] OutputError),
-    /// A figure could not be drawn.
-    #[error(transparent)]
-    Figure(#[from] FigureError),
     /// A case's simulation failed.
     #[error("case {case}")]
     Run {
@@ -79,136 +50,37 @@ pub enum CampaignError {
     },
 }
 
-/// The output directory of a campaign and its parts.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct OutLayout {
-    /// The output directory.
-    pub root: PathBuf,
-}
-
-impl OutLayout {
-    /// Creates the output directory and its `data/<case>/` and `figures/`
-    /// directories, checks that each is writable, and removes every output
-    /// file of an earlier run (`table2.csv`, `table2.md`, `report.html`,
-    /// `table1.csv`, the figures, each case's time series and summary), so
-    /// an interrupted run leaves no old result beside new ones. Call it
-    /// before any simulation, so an unwritable directory, or a directory
-    /// where a file is to be written, is reported first.
-    ///
-    /// `inputs` are the run's input files (flag and path, e.g. the
-    /// `--config`): an output path that is one of them is refused.
-    pub fn prepare(root: &Path, inputs: &[(&str, &Path)]) -> Result<Self, CampaignError> {
-        let layout = OutLayout {
-            root: root.to_path_buf(),
-        };
-        let dirs: Vec<PathBuf> = [root.to_path_buf(), layout.figures_dir()]
-            .into_iter()
-            .chain(Case::ALL.map(|c| layout.case_dir(c)))
-            .collect();
-        let mut stale = vec![
-            layout.table2_path(),
-            layout.table2_md_path(),
-            layout.report_path(),
-            layout.table1_path(),
-        ];
-        stale.extend(
-            FigureSpec::all()
-                .into_iter()
-                .map(|f| layout.figures_dir().join(f.file_name())),
-        );
-        for case in Case::ALL {
-            stale.extend(output::run_files(&layout.case_dir(case)));
-        }
-        // Every path checked before the first directory is created or the
-        // first stale file removed.
-        for d in &dirs {
-            check_dir_path(d)?;
-        }
-        for f in &stale {
-            check_file_path(f)?;
-        }
-        check_not_inputs(&stale, inputs)?;
-        for d in &dirs {
-            ensure_writable_dir(d)?;
-        }
-        remove_stale(&stale)?;
-        Ok(layout)
-    }
-
-    /// `data/<case>/`: what `ema simulate --case <case>` writes.
-    pub fn case_dir(&self, case: Case) -> PathBuf {
-        self.root.join("data").join(case.as_str())
-    }
-
-    /// `figures/`.
-    pub fn figures_dir(&self) -> PathBuf {
-        self.root.join("figures")
-    }
-
-    /// `table1.csv`.
-    pub fn table1_path(&self) -> PathBuf {
-        self.root.join("table1.csv")
-    }
-
-    /// `table2.csv`.
-    pub fn table2_path(&self) -> PathBuf {
-        self.root.join("table2.csv")
-    }
-
-    /// `table2.md`: Table 2 as a Markdown table.
-    pub fn table2_md_path(&self) -> PathBuf {
-        self.root.join("table2.md")
-    }
-
-    /// `report.html`.
-    pub fn report_path(&self) -> PathBuf {
-        self.root.join("report.html")
-    }
-}
-
-/// What a finished campaign gives.
-#[derive(Debug, Clone, PartialEq)]
-pub struct CampaignOutcome {
-    /// Table 2.
-    pub rows: Vec<Table2Row>,
-    /// Per-case run statistics.
-    pub runs: Vec<ReportRun>,
-    /// Wall time of the whole campaign (runs and files), s.
-    pub wall_s: f64,
-    /// Wall time until every case had finished (and written its data), s.
-    pub cases_wall_s: f64,
-    /// Path of `table2.csv`.
-    pub table2_path: PathBuf,
-    /// Path of `report.html`.
-    pub report_path: PathBuf,
-}
-
 /// One finished case.
-struct Finished {
-    case: Case,
-    schedule: FaultSchedule,
-    result: SimResult,
+#[derive(Debug, Clone)]
+pub struct CaseResult {
+    /// The case.
+    pub case: Case,
+    /// Its fault schedule.
+    pub schedule: FaultSchedule,
+    /// What the run gave.
+    pub result: SimResult,
 }
 
 /// Runs the five cases of the paper on `profile` (its whole length), one
-/// per core, and writes everything into `layout` (see the module doc for
-/// the order). `runner` runs one case: it is given the case, its fault
-/// schedule and a progress callback (fraction done, 0..=1). `progress` is
-/// told each case's progress.
-pub fn run_campaign<R, E>(
-    info: &CampaignInfo,
+/// per core. `runner` runs one case: it is given the case, its fault
+/// schedule and a progress callback (fraction done, 0..=1). As each case
+/// finishes, its time series (Parquet) and `summary.json` are written
+/// (atomically) into `case_dir(case)`, while the other cases still run.
+/// `progress` is told each case's progress. The results come in the order
+/// of [`Case::ALL`].
+pub fn run_cases<R, E>(
+    context: &CaseContext,
     profile: &CommandProfile,
-    layout: &OutLayout,
+    case_dir: &(dyn Fn(Case) -> PathBuf + Sync),
     runner: R,
     progress: &(dyn Fn(Case, f64) + Sync),
-) -> Result<CampaignOutcome, CampaignError>
+) -> Result<Vec<CaseResult>, CampaignError>
 where
     R: Fn(Case, &FaultSchedule, &mut dyn FnMut(f64)) -> Result<SimResult, E> + Sync,
     E: Into<Box<dyn Error + Send + Sync>>,
 {
-    let start = Instant::now();
     let duration_s = profile.duration_s();
-    let finished: Vec<Result<Finished, CampaignError>> = Case::ALL
+    let finished: Vec<Result<CaseResult, CampaignError>> = Case::ALL
         .par_iter()
         .map(|&case| {
             let schedule = case.schedule();
@@ -217,8 +89,7 @@ where
                 case: case.as_str(),
                 source: e.into(),
             })?;
-            // The case's data, while the other cases still run.
-            let dir = layout.case_dir(case);
+            let dir = case_dir(case);
             output::write_timeseries(
                 &dir.join(Format::Parquet.file_name()),
                 &result.timeseries,
@@ -226,326 +97,43 @@ where
             )?;
             let summary = Summary::new(
                 &RunDescription {
-                    case: Some(case),
-                    profile_name: &info.profile_name,
+                    case: Some(case.as_str()),
+                    profile_name: &context.profile_name,
                     profile,
                     duration_s,
-                    fidelity: info.fidelity,
-                    seed: info.seed,
-                    configuration: &info.configuration,
-                    config_toml: info.config_toml.as_deref(),
+                    fidelity: context.fidelity,
+                    seed: context.seed,
+                    configuration: &context.configuration,
+                    config_toml: context.config_toml.as_deref(),
                     faults: &schedule,
                 },
                 &result,
             );
             output::write_summary(&dir.join(output::SUMMARY_FILE), &summary)?;
             progress(case, 1.0);
-            Ok(Finished {
+            Ok(CaseResult {
                 case,
                 schedule,
                 result,
             })
         })
         .collect();
-    let finished: Vec<Finished> = finished.into_iter().collect::<Result<_, _>>()?;
-    let cases_wall_s = start.elapsed().as_secs_f64();
+    finished.into_iter().collect()
+}
 
-    // Every case has finished: now the campaign's own files.
-    let lat = info.thresholds.lat;
-    let rows: Vec<Table2Row> = finished
+/// Table 2 of the finished cases, in their order.
+pub fn table2(cases: &[CaseResult], profile: &CommandProfile, lat: u16) -> Vec<Table2Row> {
+    cases
         .iter()
         .flat_map(|f| table2_rows(f.case, &f.result.timeseries, &f.schedule, profile, lat))
-        .collect();
-    let u_th = [info.thresholds.olm_u_th, info.thresholds.ilm_u_th];
-    let margins: Vec<Margin> = finished
+        .collect()
+}
+
+/// The margins of the finished cases, in the order of [`table2`]. `u_th`
+/// is `[OLM, ILM]`.
+pub fn all_margins(cases: &[CaseResult], u_th: [f64; 2], lat: u16) -> Vec<Margin> {
+    cases
         .iter()
         .flat_map(|f| margins(f.case, &f.result.timeseries, &f.schedule, u_th, lat))
-        .collect();
-    let runs: Vec<ReportRun> = finished
-        .iter()
-        .map(|f| ReportRun {
-            case: f.case.as_str().to_string(),
-            faults: f.schedule.faults().iter().map(format_fault).collect(),
-            wall_s: f.result.stats.wall_s,
-            real_time_factor: f.result.stats.real_time_factor,
-            supply_j: f.result.energy.supply_j,
-            residual_j: f.result.energy.residual_j,
-        })
-        .collect();
-    let injections: Vec<(Case, Vec<f64>)> = finished
-        .iter()
-        .map(|f| (f.case, f.schedule.injection_times_s()))
-        .collect();
-
-    write_text(&layout.table1_path(), &report::table1_csv(&info.table1))?;
-
-    let figures: Vec<Result<ReportFigure, CampaignError>> = FigureSpec::all()
-        .par_iter()
-        .map(|&spec| {
-            let case_runs: Vec<CaseRun<'_>> = spec
-                .cases()
-                .iter()
-                .filter_map(|&c| {
-                    let f = finished.iter().find(|f| f.case == c)?;
-                    let inj = injections.iter().find(|(ic, _)| *ic == c)?;
-                    Some(CaseRun {
-                        case: c,
-                        ts: &f.result.timeseries,
-                        injections_s: &inj.1,
-                    })
-                })
-                .collect();
-            let svg = figures::render(spec, &case_runs, &info.normalisation, &info.thresholds)?;
-            write_text(&layout.figures_dir().join(spec.file_name()), &svg)?;
-            Ok(ReportFigure {
-                caption: spec.caption(),
-                svg,
-            })
-        })
-        .collect();
-    let figures: Vec<ReportFigure> = figures.into_iter().collect::<Result<_, _>>()?;
-
-    write_text(&layout.table2_md_path(), &report::table2_markdown(&rows))?;
-    write_text(&layout.table2_path(), &report::table2_csv(&rows))?;
-    let wall_s = start.elapsed().as_secs_f64();
-    let html = report::report_html(&Report {
-        version: &info.version,
-        command_line: &info.command_line,
-        fidelity: info.fidelity.as_str(),
-        seed: info.seed,
-        table1: &info.table1,
-        table2: &rows,
-        margins: &margins,
-        key_data: &info.key_data,
-        normalisation: &info.normalisation,
-        figures: &figures,
-        runs: &runs,
-        campaign_wall_s: wall_s,
-    });
-    write_text(&layout.report_path(), &html)?;
-    Ok(CampaignOutcome {
-        rows,
-        runs,
-        wall_s,
-        cases_wall_s,
-        table2_path: layout.table2_path(),
-        report_path: layout.report_path(),
-    })
-}
-
-fn write_text(path: &Path, text: &str) -> Result<(), FileError> {
-    write_atomic(path, |w| w.write_all(text.as_bytes()))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use ema_sim::Timeseries;
-    use std::sync::Mutex;
-
-    /// A synthetic run: the flags of the faulted cases rise at fixed
-    /// latencies after the last injection, and the ILM alone sees FM3.
-    fn synthetic(case: Case, schedule: &FaultSchedule, n: usize) -> SimResult {
-        let time_s: Vec<f64> = (0..n).map(|k| k as f64 * 0.004).collect();
-        let last = schedule.injection_times_s().last().copied();
-        let flag_at = |delay: Option<f64>| -> Vec<bool> {
-            time_s
-                .iter()
-                .map(|&t| matches!((last, delay), (Some(l), Some(d)) if t >= l + d))
-                .collect()
-        };
-        let (olm, ilm) = match case {
-            Case::Normal => (None, None),
-            Case::Fm1 => (Some(1.0), Some(0.96)),
-            Case::Fm2 => (Some(0.1), Some(0.1)),
-            Case::Fm3 => (None, Some(0.5)),
-            Case::Fm4 => (Some(0.3), Some(0.2)),
-        };
-        let olm_flag = flag_at(olm);
-        let ilm_flag = flag_at(ilm);
-        let zeros = vec![0.0; n];
-        SimResult {
-            timeseries: Timeseries {
-                olm_count: olm_flag.iter().map(|&f| if f { 40 } else { 3 }).collect(),
-                ilm_count: ilm_flag.iter().map(|&f| if f { 40 } else { 1 }).collect(),
-                olm_flag,
-                ilm_flag,
-                theta_demand_rad: zeros.clone(),
-                theta_surface_rad: zeros.clone(),
-                theta_lever_rad: zeros.clone(),
-                theta_rvdt1_rad: zeros.clone(),
-                theta_rvdt2_rad: zeros.clone(),
-                motor_speed_rad_s: zeros.clone(),
-                i_a_a: zeros.clone(),
-                i_b_a: zeros.clone(),
-                i_c_a: zeros.clone(),
-                supply_voltage_v: zeros.clone(),
-                hinge_moment_nm: zeros.clone(),
-                olm_theta_rad: zeros.clone(),
-                olm_u: zeros.clone(),
-                ilm_theta_rad: zeros.clone(),
-                ilm_u: zeros.clone(),
-                cs_a1_a: zeros.clone(),
-                cs_b1_a: zeros.clone(),
-                cs_c1_a: zeros.clone(),
-                resolver_rad: zeros.clone(),
-                cs_a2_a: zeros.clone(),
-                cs_b2_a: zeros.clone(),
-                cs_c2_a: zeros.clone(),
-                vs_a_v: zeros.clone(),
-                vs_b_v: zeros.clone(),
-                vs_c_v: zeros.clone(),
-                ts_c: zeros,
-                time_s,
-            },
-            ..SimResult::default()
-        }
-    }
-
-    fn info() -> CampaignInfo {
-        CampaignInfo {
-            version: "0.1.0".into(),
-            command_line: "ema reproduce".into(),
-            profile_name: "trainer".into(),
-            fidelity: Fidelity::Averaged,
-            seed: 0,
-            normalisation: Normalisation {
-                theta_sat_rad: 0.524,
-                motor_speed_ref_rad_s: 83.8,
-                current_ref_a: 4.0,
-                hinge_moment_ref_nm: 30.0,
-                hinge_moment_ref_name: "stall torque".into(),
-                hinge_moment_ref_short: "H(theta_sat)",
-            },
-            thresholds: Thresholds {
-                olm_u_th: 0.004,
-                ilm_u_th: 0.002,
-                lat: 40,
-            },
-            table1: vec![],
-            key_data: vec![],
-            configuration: serde_json::json!({}),
-            config_toml: None,
-        }
-    }
-
-    fn profile() -> CommandProfile {
-        CommandProfile {
-            time_s: vec![0.0, 31.2],
-            theta_demand_rad: vec![0.0, 0.0],
-            manoeuvre_starts_s: vec![0.0, 10.4, 20.8],
-        }
-    }
-
-    #[test]
-    fn campaign_writes_everything_table2_and_report_last() {
-        let dir = tempfile::tempdir().unwrap();
-        let root = dir.path().join("report");
-        // A stale table2.csv from an earlier run must not survive.
-        std::fs::create_dir_all(&root).unwrap();
-        std::fs::write(root.join("table2.csv"), "stale").unwrap();
-        std::fs::write(root.join("table2.md"), "stale").unwrap();
-        let layout = OutLayout::prepare(&root, &[]).unwrap();
-        assert!(!root.join("table2.csv").exists());
-        assert!(!root.join("table2.md").exists());
-        let seen = Mutex::new(Vec::new());
-        let outcome = run_campaign(
-            &info(),
-            &profile(),
-            &layout,
-            |case, schedule, tick| {
-                tick(0.5);
-                Ok::<_, std::io::Error>(synthetic(case, schedule, 7801))
-            },
-            &|case, f| seen.lock().unwrap().push((case, f)),
-        )
-        .unwrap();
-        assert_eq!(outcome.rows.len(), 14);
-        for case in Case::ALL {
-            let d = layout.case_dir(case);
-            assert!(d.join("timeseries.parquet").is_file());
-            let s: serde_json::Value =
-                serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap())
-                    .unwrap();
-            assert_eq!(s["case"], case.as_str());
-            assert_eq!(
-                s["faults"].as_array().unwrap().len(),
-                case.fault_specs().len()
-            );
-            assert!(seen.lock().unwrap().contains(&(case, 1.0)));
-        }
-        let t2 = std::fs::read_to_string(root.join("table2.csv")).unwrap();
-        assert!(
-            t2.contains("fm1_2nd,olm,true,1.000,1.000,1.04,0.075"),
-            "{t2}"
-        );
-        assert!(t2.contains("fm3,olm,false,,,,0.075"));
-        let md = std::fs::read_to_string(layout.table2_md_path()).unwrap();
-        let md_lines: Vec<&str> = md.lines().collect();
-        assert_eq!(md_lines.len(), 4, "{md}");
-        assert_eq!(
-            md_lines[0],
-            "| monitor | FM1 1st | FM1 2nd | FM2 1st | FM2 2nd | FM3 | FM4 |"
-        );
-        assert!(md_lines[2].starts_with("| OLM | "), "{md}");
-        assert!(md_lines[3].starts_with("| ILM | "), "{md}");
-        assert!(md_lines[2].contains("| 1.00 s (1.04 s) |"), "{md}");
-        assert!(root.join("table1.csv").is_file());
-        assert_eq!(std::fs::read_dir(layout.figures_dir()).unwrap().count(), 9);
-        let mtime = |p: PathBuf| std::fs::metadata(p).unwrap().modified().unwrap();
-        let report = mtime(layout.report_path());
-        let table2 = mtime(layout.table2_path());
-        assert!(report >= table2);
-        assert!(mtime(layout.table2_md_path()) <= table2);
-        for spec in FigureSpec::all() {
-            assert!(mtime(layout.figures_dir().join(spec.file_name())) <= table2);
-        }
-        let html = std::fs::read_to_string(layout.report_path()).unwrap();
-        assert_eq!(html.matches("<figure><svg").count(), 9);
-        // No temporary files left behind.
-        let leftovers: Vec<_> = std::fs::read_dir(&root)
-            .unwrap()
-            .filter_map(|e| e.ok())
-            .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
-            .collect();
-        assert!(leftovers.is_empty());
-    }
-
-    #[test]
-    fn a_failed_case_writes_no_table2() {
-        let dir = tempfile::tempdir().unwrap();
-        let layout = OutLayout::prepare(dir.path(), &[]).unwrap();
-        let err = run_campaign(
-            &info(),
-            &profile(),
-            &layout,
-            |case, schedule, _| {
-                if case == Case::Fm3 {
-                    Err(std::io::Error::other("diverged"))
-                } else {
-                    Ok(synthetic(case, schedule, 100))
-                }
-            },
-            &|_, _| {},
-        )
-        .unwrap_err();
-        // The case in the message, the cause as its source (printed once,
-        // after it, by an error chain).
-        assert_eq!(err.to_string(), "case fm3");
-        let source = std::error::Error::source(&err).expect("the cause");
-        assert_eq!(source.to_string(), "diverged");
-        assert!(!layout.table2_path().exists());
-        assert!(!layout.report_path().exists());
-    }
-
-    #[test]
-    fn unwritable_out_is_refused_before_running() {
-        let dir = tempfile::tempdir().unwrap();
-        let file = dir.path().join("a-file");
-        std::fs::write(&file, "x").unwrap();
-        let err = OutLayout::prepare(&file.join("sub"), &[])
-            .unwrap_err()
-            .to_string();
-        assert!(err.contains("a-file"), "{err}");
-    }
+        .collect()
 }

@@ -1,14 +1,13 @@
-//! Campaign layer: profiles, cases, metrics, files, figures and reports.
+//! The campaign logic of the `ema` toolkit: the paper's test cases
+//! ([`cases`]), what a monitor is worth on a run ([`metrics`]: Table 2, the
+//! margins, the paper's pattern), thresholds replayed offline
+//! ([`thresholds`]), and the paper's campaign run case by case
+//! ([`campaign`]).
+//!
+//! It reads and writes through `ema-io`; the figures, tables and report it
+//! feeds are `ema-report`'s.
 
 pub mod campaign;
-pub mod config;
-pub mod faults;
-pub mod figures;
-pub mod fsio;
+pub mod cases;
 pub mod metrics;
-pub mod monitor_log;
-pub mod output;
-pub mod profile;
-pub mod report;
-pub mod setup;
 pub mod thresholds;

@@ -3,7 +3,7 @@
 
 use ema_sim::{CommandProfile, FaultSchedule, Timeseries};
 
-use crate::faults::Case;
+use crate::cases::Case;
 
 /// Times closer than this are the same instant (a fault injected at a
 /// manoeuvre's start belongs to that manoeuvre, whatever the rounding).
@@ -556,7 +556,9 @@ pub fn table2_rows(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::faults::parse_fault;
+    fn parse_fault(s: &str) -> Result<ema_sim::Fault, ema_sim::FaultSpecError> {
+        s.parse()
+    }
 
     const T_M: f64 = 0.004;
 

@@ -9,7 +9,7 @@ use ema_sim::{
     CommandProfile, Fault, FaultKind, FaultSchedule, SimConfig, SimError, SimResult, simulate,
 };
 
-use crate::profile::TRAINER;
+use ema_io::profile::TRAINER;
 
 /// The jams of the rule's other half ("every jam caught within 100 ms"):
 /// 0.1 s into each move of the trainer's first manoeuvre, where the demand

@@ -8,9 +8,9 @@
 //! into agreement (or breaks an agreement), this test says so, and the
 //! documentation must follow.
 
-use ema_campaign::faults::Case;
+use ema_campaign::cases::Case;
 use ema_campaign::metrics::{Monitor, Table2Case, Table2Row, margins, pattern_checks, table2_rows};
-use ema_campaign::profile::trainer;
+use ema_io::profile::trainer;
 use ema_sim::{Fidelity, SimConfig};
 
 fn rows_of(case: Case, fidelity: Fidelity) -> Vec<Table2Row> {

@@ -3,14 +3,14 @@
 //! Table 1's, at which the first open coil of FM1 is already flagged; and
 //! Table 1's thresholds meet the rule's other half, a jam caught within
 //! 100 ms (`docs/campaign.md`, "What was tried"; the whole table comes
-//! from `cargo run --release -p ema-campaign --example threshold_rule`).
+//! from `cargo run --release -p ema-report --example threshold_rule`).
 
-use ema_campaign::faults::Case;
+use ema_campaign::cases::Case;
 use ema_campaign::metrics::Monitor;
-use ema_campaign::profile::trainer;
 use ema_campaign::thresholds::{
     first_flag, jam_instants_s, jam_run, replay, smallest_quiet_threshold,
 };
+use ema_io::profile::trainer;
 use ema_sim::{Fidelity, SimConfig, Timeseries};
 
 mod common;

@@ -48,7 +48,7 @@ fn main() -> ExitCode {
     // no temporary file behind (no result is complete before its rename),
     // and the status says the run was interrupted.
     let _ = ctrlc::set_handler(|| {
-        ema_campaign::fsio::remove_temporary_files();
+        ema_io::fsio::remove_temporary_files();
         std::process::exit(130);
     });
     let outcome = match cli.command {

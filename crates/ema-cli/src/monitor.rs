@@ -4,8 +4,8 @@ use std::io;
 use std::path::PathBuf;
 
 use anyhow::Context;
-use ema_campaign::config::EmaConfig;
-use ema_campaign::monitor_log::{self, LogError};
+use ema_io::config::EmaConfig;
+use ema_io::monitor_log::{self, LogError};
 
 /// Arguments of `ema monitor`.
 #[derive(Debug, clap::Args)]
@@ -51,7 +51,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 .iter()
                 .map(|c| ("--config", c.as_path()))
                 .collect();
-            ema_campaign::fsio::check_not_inputs(std::slice::from_ref(output), &inputs)
+            ema_io::fsio::check_not_inputs(std::slice::from_ref(output), &inputs)
                 .context("--output")?;
             monitor_log::run_to_file(&args.input, output, &monitors)?
         }

@@ -4,10 +4,11 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 
 use anyhow::Context;
-use ema_campaign::campaign::{OutLayout, run_campaign};
-use ema_campaign::faults::Case;
-use ema_campaign::report::table2_terminal;
-use ema_campaign::{profile, setup};
+use ema_campaign::cases::Case;
+use ema_io::{load, profile};
+use ema_report::info::campaign_info;
+use ema_report::report::table2_terminal;
+use ema_report::reproduce::{OutLayout, run_campaign};
 use ema_sim::Fidelity;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 
@@ -68,9 +69,8 @@ fn command_line() -> String {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let fidelity = Fidelity::from(args.fidelity);
     // A bad --config or an unwritable --out is reported before any simulation.
-    let (cfg, config_toml) =
-        setup::config_or_reference(args.config.as_deref(), fidelity, args.seed)
-            .context("--config")?;
+    let (cfg, config_toml) = load::config_or_reference(args.config.as_deref(), fidelity, args.seed)
+        .context("--config")?;
     let inputs: Vec<(&str, &std::path::Path)> = args
         .config
         .iter()
@@ -82,9 +82,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // the output directory is touched.
     ema_sim::run_periods(&cfg, duration_s).context("--config")?;
     let layout = OutLayout::prepare(&args.out, &inputs).context("--out")?;
-    let mut info =
-        setup::campaign_info(&cfg, env!("CARGO_PKG_VERSION").to_string(), command_line());
-    info.config_toml = config_toml;
+    let mut info = campaign_info(&cfg, env!("CARGO_PKG_VERSION").to_string(), command_line());
+    info.cases.config_toml = config_toml;
 
     let multi = MultiProgress::with_draw_target(if std::io::stderr().is_terminal() {
         ProgressDrawTarget::stderr()

@@ -5,10 +5,10 @@ use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 
 use anyhow::Context;
-use ema_campaign::faults::{self, Case, format_fault, parse_fault};
-use ema_campaign::fsio::{check_not_inputs, ensure_writable_dir, remove_stale};
-use ema_campaign::output::{self, Format, RunDescription, Summary};
-use ema_campaign::{profile, setup};
+use ema_campaign::cases::Case;
+use ema_io::fsio::{check_not_inputs, ensure_writable_dir, remove_stale};
+use ema_io::output::{self, Format, RunDescription, Summary};
+use ema_io::{load, profile};
 use ema_sim::{Fault, FaultSchedule, Fidelity};
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -89,12 +89,9 @@ pub struct Args {
     /// Fault schedule of one of the paper's test cases.
     #[arg(long, value_enum, default_value_t = CaseArg::Normal)]
     pub case: CaseArg,
-    /// Adds a fault, KIND[:ARG[:ARG]]@TIME_S: open_coil:PHASE, short_coil:PHASE,
-    /// magnet:REMAINING, supply:REMAINING, jam, sensor_bias:SENSOR:BIAS,
-    /// sensor_stuck:SENSOR, sensor_open:SENSOR (PHASE a|b|c; SENSOR svs, ts,
-    /// cs_a1..cs_c2, vs_a..vs_c, resolver, rvdt1, rvdt2). Repeatable; added to
-    /// the --case schedule.
-    #[arg(long = "fault", value_name = "SPEC")]
+    /// Adds a fault, KIND[:ARG[:ARG]]@TIME_S (e.g. open_coil:a@10.4); repeatable,
+    /// added to the --case schedule. `--help` lists the kinds.
+    #[arg(long = "fault", value_name = "SPEC", long_help = ema_sim::FaultKind::help())]
     pub faults: Vec<String>,
     /// Position demand: `trainer` (three severe 10.4 s manoeuvres) or a CSV
     /// file with columns time_s, theta_demand_rad [, manoeuvre_start].
@@ -158,7 +155,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let extra: Vec<Fault> = args
         .faults
         .iter()
-        .map(|s| parse_fault(s))
+        .map(|s| s.parse::<Fault>())
         .collect::<Result<_, _>>()
         .context("--fault")?;
     let duration = args
@@ -167,9 +164,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .map(duration_arg)
         .transpose()
         .context("--duration")?;
-    let (cfg, config_toml) =
-        setup::config_or_reference(args.config.as_deref(), fidelity, args.seed)
-            .context("--config")?;
+    let (cfg, config_toml) = load::config_or_reference(args.config.as_deref(), fidelity, args.seed)
+        .context("--config")?;
     let (profile, profile_name) = if args.profile == "trainer" {
         (profile::trainer(), "trainer".to_string())
     } else {
@@ -196,7 +192,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     for f in &extra {
         schedule.push(*f);
     }
-    for w in faults::overlaps(&schedule) {
+    for w in schedule.overlaps() {
         eprintln!("ema: warning: {w}");
     }
     let duration_s = duration.unwrap_or_else(|| profile.duration_s());
@@ -215,7 +211,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         eprintln!(
             "ema: warning: the fault {} is at or after the end of the run ({} s): \
              it is not injected",
-            format_fault(f),
+            f,
             ema_num::Num(duration_s)
         );
     }
@@ -243,10 +239,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     bar.finish_and_clear();
     let result = result.context("simulation")?;
 
-    let configuration = setup::configuration_json(&cfg);
+    let configuration = load::configuration_json(&cfg);
     let summary = Summary::new(
         &RunDescription {
-            case: (case != Case::Normal || extra.is_empty()).then_some(case),
+            case: (case != Case::Normal || extra.is_empty()).then_some(case.as_str()),
             profile_name: &profile_name,
             profile: &profile,
             duration_s,

@@ -33,4 +33,7 @@ pub use params::{
     StructureParams, SupplyConfig, SupplyParams, ThermalConfig, ThermalParams,
 };
 pub use sensing::line_currents_a;
-pub use sensors::{SensorConfig, SensorParams, SensorsConfig, SensorsParams};
+pub use sensors::{
+    Phase, SENSOR_COUNT, SensorConfig, SensorId, SensorParams, SensorsConfig, SensorsParams,
+    UnknownPhase, UnknownSensor,
+};

@@ -81,10 +81,33 @@ impl SensorParams {
     }
 }
 
-/// Generates [`SensorsParams`] and [`SensorsConfig`] from one list.
+/// Generates [`SensorId`], [`SensorsParams`] and [`SensorsConfig`] from one
+/// list: a sensor is added here and nowhere else.
 macro_rules! sensors {
-    ( $( $(#[$fm:meta])* $name:ident ),* $(,)? ) => {
-        /// The fourteen sensors of the actuator system (paper, Figure 2),
+    ( $( $(#[$fm:meta])* $name:ident => $variant:ident ),* $(,)? ) => {
+        /// Every sensor of the actuator system (paper, Figure 2). Its name
+        /// on the command line and in files is [`SensorId::as_str`]; its
+        /// index in [`SensorId::ALL`] is `id as usize`.
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+        #[serde(rename_all = "snake_case")]
+        pub enum SensorId {
+            $( $(#[$fm])* $variant, )*
+        }
+
+        impl SensorId {
+            /// All sensors, in a fixed order (`ALL[id as usize] == id`).
+            pub const ALL: [SensorId; SENSOR_COUNT] = [ $( SensorId::$variant, )* ];
+
+            /// The name used on the command line and in configuration keys
+            /// (`svs`, `cs_a1`, `rvdt2`, ...).
+            pub const fn as_str(self) -> &'static str {
+                match self {
+                    $( SensorId::$variant => stringify!($name), )*
+                }
+            }
+        }
+
+        /// The sensors of the actuator system, each with its error model,
         /// named as on the command line.
         #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
         pub struct SensorsParams {
@@ -114,12 +137,16 @@ macro_rules! sensors {
                 Ok(())
             }
 
+            /// The error model of the sensor `id`.
+            pub fn get(&self, id: SensorId) -> &SensorParams {
+                match id {
+                    $( SensorId::$variant => &self.$name, )*
+                }
+            }
+
             /// The sensor named `name` on the command line (`svs`, `cs_a1`, ...).
             pub fn by_name(&self, name: &str) -> Option<&SensorParams> {
-                match name {
-                    $( stringify!($name) => Some(&self.$name), )*
-                    _ => None,
-                }
+                name.parse::<SensorId>().ok().map(|id| self.get(id))
             }
 
             /// Removes every sensor's noise and quantisation (biases, drifts
@@ -133,41 +160,119 @@ macro_rules! sensors {
             }
 
             /// The sensor names, in declaration order.
-            pub const NAMES: [&'static str; 14] = [ $( stringify!($name), )* ];
+            pub const NAMES: [&'static str; SENSOR_COUNT] = [ $( stringify!($name), )* ];
         }
     };
 }
 
+/// The number of sensors.
+pub const SENSOR_COUNT: usize = 14;
+
 sensors! {
     /// Supply voltage sensor (bus voltage at the drive input), V.
-    svs,
+    svs => Svs,
     /// PSU temperature sensor, degC.
-    ts,
+    ts => Ts,
     /// CON-lane current sensor, phase a, A.
-    cs_a1,
+    cs_a1 => CsA1,
     /// CON-lane current sensor, phase b, A.
-    cs_b1,
+    cs_b1 => CsB1,
     /// CON-lane current sensor, phase c, A.
-    cs_c1,
+    cs_c1 => CsC1,
     /// MON-lane current sensor, phase a, A.
-    cs_a2,
+    cs_a2 => CsA2,
     /// MON-lane current sensor, phase b, A.
-    cs_b2,
+    cs_b2 => CsB2,
     /// MON-lane current sensor, phase c, A.
-    cs_c2,
+    cs_c2 => CsC2,
     /// Phase-voltage sensor (coil terminal voltage), phase a, V.
-    vs_a,
+    vs_a => VsA,
     /// Phase-voltage sensor (coil terminal voltage), phase b, V.
-    vs_b,
+    vs_b => VsB,
     /// Phase-voltage sensor (coil terminal voltage), phase c, V.
-    vs_c,
+    vs_c => VsC,
     /// Motor-shaft resolver: mechanical angle, wrapped to [-pi, pi), rad.
-    resolver,
+    resolver => Resolver,
     /// Output-lever RVDT of the CON lane, rad.
-    rvdt1,
+    rvdt1 => Rvdt1,
     /// Output-lever RVDT of the MON lane, rad.
-    rvdt2,
+    rvdt2 => Rvdt2,
 }
+
+impl SensorId {
+    /// The names, comma-separated, for messages and help texts.
+    pub fn names() -> String {
+        SensorsParams::NAMES.join(", ")
+    }
+}
+
+impl std::fmt::Display for SensorId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// The name is not a sensor's.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown sensor `{0}`")]
+pub struct UnknownSensor(pub String);
+
+impl std::str::FromStr for SensorId {
+    type Err = UnknownSensor;
+    fn from_str(s: &str) -> Result<Self, UnknownSensor> {
+        SensorId::ALL
+            .into_iter()
+            .find(|id| id.as_str() == s)
+            .ok_or_else(|| UnknownSensor(s.to_string()))
+    }
+}
+
+/// A motor phase (coil and its H-bridge); its index in `[a, b, c]` arrays
+/// is `phase as usize`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Phase {
+    /// Phase a.
+    A,
+    /// Phase b.
+    B,
+    /// Phase c.
+    C,
+}
+
+impl Phase {
+    /// The three phases, in order.
+    pub const ALL: [Phase; 3] = [Phase::A, Phase::B, Phase::C];
+
+    /// Index 0, 1, 2 of the phase in `[a, b, c]` arrays.
+    pub const fn index(self) -> usize {
+        self as usize
+    }
+
+    /// `a`, `b` or `c`.
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            Phase::A => "a",
+            Phase::B => "b",
+            Phase::C => "c",
+        }
+    }
+}
+
+impl std::str::FromStr for Phase {
+    type Err = UnknownPhase;
+    fn from_str(s: &str) -> Result<Self, UnknownPhase> {
+        Phase::ALL
+            .into_iter()
+            .find(|p| p.as_str() == s)
+            .ok_or_else(|| UnknownPhase(s.to_string()))
+    }
+}
+
+/// The name is not a phase's (`a`, `b` or `c`).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown phase `{0}`: expected a, b or c")]
+pub struct UnknownPhase(pub String);
 
 const fn sensor(
     bias: f64,

@@ -183,28 +183,7 @@ fn check_profile(p: &CommandProfile) -> Result<(), SimError> {
 }
 
 fn check_fault(f: &crate::Fault) -> Result<(), SimError> {
-    if !(f.time_s.is_finite() && f.time_s >= 0.0) {
-        return Err(SimError::Input(format!(
-            "fault injection time must be a finite number of seconds >= 0, found {}",
-            f.time_s
-        )));
-    }
-    match f.kind {
-        FaultKind::Magnet { remaining } | FaultKind::Supply { remaining }
-            if !(remaining.is_finite() && remaining > 0.0 && remaining <= 1.0) =>
-        {
-            return Err(SimError::Input(format!(
-                "remaining fraction of a magnet or supply fault must be in (0, 1], found {remaining}"
-            )));
-        }
-        FaultKind::SensorBias { bias, .. } if !bias.is_finite() => {
-            return Err(SimError::Input(format!(
-                "sensor bias must be finite, found {bias}"
-            )));
-        }
-        _ => {}
-    }
-    Ok(())
+    f.validate().map_err(SimError::Input)
 }
 
 /// Linear interpolation of the profile with a forward-moving cursor (the

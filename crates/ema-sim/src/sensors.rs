@@ -61,50 +61,24 @@ impl Channel {
     }
 }
 
-/// All fourteen sensors, indexed as [`SensorId::ALL`].
+/// All the sensors, indexed as [`SensorId::ALL`].
 #[derive(Debug, Clone)]
 pub(crate) struct SensorBank {
-    ch: [Channel; 14],
-}
-
-fn index(id: SensorId) -> usize {
-    SensorId::ALL
-        .iter()
-        .position(|&s| s == id)
-        .unwrap_or_default()
-}
-
-fn params_of(p: &ema_plant::SensorsParams, id: SensorId) -> SensorParams {
-    match id {
-        SensorId::Svs => p.svs,
-        SensorId::Ts => p.ts,
-        SensorId::CsA1 => p.cs_a1,
-        SensorId::CsB1 => p.cs_b1,
-        SensorId::CsC1 => p.cs_c1,
-        SensorId::CsA2 => p.cs_a2,
-        SensorId::CsB2 => p.cs_b2,
-        SensorId::CsC2 => p.cs_c2,
-        SensorId::VsA => p.vs_a,
-        SensorId::VsB => p.vs_b,
-        SensorId::VsC => p.vs_c,
-        SensorId::Resolver => p.resolver,
-        SensorId::Rvdt1 => p.rvdt1,
-        SensorId::Rvdt2 => p.rvdt2,
-    }
+    ch: [Channel; ema_plant::SENSOR_COUNT],
 }
 
 impl SensorBank {
     /// The sensors of `p`, with noise streams keyed by `seed`.
     pub fn new(p: &ema_plant::SensorsParams, seed: u64) -> Self {
         Self {
-            ch: SensorId::ALL.map(|id| Channel::new(params_of(p, id), seed, index(id) as u64)),
+            ch: SensorId::ALL.map(|id| Channel::new(*p.get(id), seed, id as u64)),
         }
     }
 
     /// The channel of a sensor.
     #[inline]
     pub fn get(&mut self, id: SensorId) -> &mut Channel {
-        &mut self.ch[index_fast(id)]
+        &mut self.ch[id as usize]
     }
 
     /// Adds a bias fault, sensor unit.
@@ -127,35 +101,14 @@ impl SensorBank {
     }
 }
 
-/// Index of a sensor in [`SensorId::ALL`], without a search.
-#[inline]
-fn index_fast(id: SensorId) -> usize {
-    match id {
-        SensorId::Svs => 0,
-        SensorId::Ts => 1,
-        SensorId::CsA1 => 2,
-        SensorId::CsB1 => 3,
-        SensorId::CsC1 => 4,
-        SensorId::CsA2 => 5,
-        SensorId::CsB2 => 6,
-        SensorId::CsC2 => 7,
-        SensorId::VsA => 8,
-        SensorId::VsB => 9,
-        SensorId::VsC => 10,
-        SensorId::Resolver => 11,
-        SensorId::Rvdt1 => 12,
-        SensorId::Rvdt2 => 13,
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
-    fn fast_index_matches_all() {
-        for id in SensorId::ALL {
-            assert_eq!(index(id), index_fast(id));
+    fn the_index_is_the_place_in_all() {
+        for (k, id) in SensorId::ALL.into_iter().enumerate() {
+            assert_eq!(id as usize, k);
         }
     }
 

@@ -1,7 +1,7 @@
 //! What the campaign's integration tests share.
 
-use ema_campaign::faults::Case;
-use ema_campaign::profile::trainer;
+use ema_campaign::cases::Case;
+use ema_io::profile::trainer;
 use ema_sim::{Fidelity, SimConfig, SimResult, simulate};
 
 /// One case of the campaign on `cfg`, over the whole trainer profile.
@@ -23,6 +23,5 @@ pub fn example_config(name: &str, fidelity: Fidelity) -> SimConfig {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../examples")
         .join(name);
-    ema_campaign::setup::load_config(&path, fidelity, 0)
-        .expect("the shipped example configuration loads")
+    ema_io::load::load_config(&path, fidelity, 0).expect("the shipped example configuration loads")
 }

@@ -6,15 +6,15 @@
 //! once, and the fault detection logic is rerun on its residuals (which do
 //! not depend on `u_th`).
 //!
-//! `cargo run --release -p ema-campaign --example threshold_rule -- [averaged|switching] [SEED]`
+//! `cargo run --release -p ema-report --example threshold_rule -- [averaged|switching] [SEED]`
 
-use ema_campaign::faults::Case;
+use ema_campaign::cases::Case;
 use ema_campaign::metrics::{Monitor, Table2Row, table2_rows};
-use ema_campaign::profile::trainer;
-use ema_campaign::report::table2_terminal;
 use ema_campaign::thresholds::{
     first_flag, jam_instants_s, jam_run, replay, smallest_quiet_threshold,
 };
+use ema_io::profile::trainer;
+use ema_report::report::table2_terminal;
 use ema_sim::{Fidelity, SimConfig, SimResult, simulate};
 use rayon::prelude::*;
 

@@ -15,7 +15,6 @@ use parquet::basic::Compression;
 use parquet::file::properties::WriterProperties;
 use serde::Serialize;
 
-use crate::faults::{Case, format_fault};
 use crate::fsio::{FileError, write_atomic};
 
 /// Why an output file could not be written.
@@ -335,8 +334,8 @@ pub struct Summary {
 /// What a run was, for its [`Summary`].
 #[derive(Debug, Clone, Copy)]
 pub struct RunDescription<'a> {
-    /// The test case preset, if one was used.
-    pub case: Option<Case>,
+    /// The test case preset's name, if one was used.
+    pub case: Option<&'a str>,
     /// `trainer` or the profile file.
     pub profile_name: &'a str,
     /// The profile.
@@ -360,7 +359,7 @@ impl Summary {
     pub fn new(run: &RunDescription<'_>, result: &SimResult) -> Self {
         Summary {
             ema_version: env!("CARGO_PKG_VERSION").to_string(),
-            case: run.case.map(|c| c.as_str().to_string()),
+            case: run.case.map(str::to_string),
             profile: run.profile_name.to_string(),
             manoeuvre_starts_s: run.profile.manoeuvre_starts_s.clone(),
             duration_s: run.duration_s,
@@ -373,7 +372,7 @@ impl Summary {
                 .faults()
                 .iter()
                 .map(|f| FaultEntry {
-                    spec: format_fault(f),
+                    spec: f.to_string(),
                     fault: *f,
                     injected: f.time_s < run.duration_s,
                 })
@@ -585,7 +584,7 @@ ilm_theta_rad,ilm_u,ilm_count,ilm_flag,theta_lever_rad,cs_a1_a,cs_b1_a,cs_c1_a,r
     fn summary_json_has_the_promised_keys() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("summary.json");
-        let fault = crate::faults::parse_fault("open_coil:a@10.4").unwrap();
+        let fault: Fault = "open_coil:a@10.4".parse().unwrap();
         let s = Summary {
             ema_version: "0.1.0".into(),
             case: Some("fm1".into()),

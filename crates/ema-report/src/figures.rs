@@ -7,7 +7,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use serde::Serialize;
 
-use crate::faults::Case;
+use ema_campaign::cases::Case;
 use ema_sim::Timeseries;
 
 /// The references the figures divide by (the paper plots normalised

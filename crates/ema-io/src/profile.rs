@@ -438,7 +438,7 @@ mod tests {
     }
 
     /// Pins the numbers quoted in docs/profile.md: print them with
-    /// `cargo test -p ema-campaign trainer_profile_numbers -- --nocapture`.
+    /// `cargo test -p ema-io trainer_profile_numbers -- --nocapture`.
     #[test]
     fn trainer_profile_numbers() {
         let k = TRAINER.build();

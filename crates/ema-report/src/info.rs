@@ -1,159 +1,12 @@
-//! From a configuration file to what a run needs: the [`SimConfig`], and
-//! what the campaign shows of it (Table 1, the actuator's key data, the
-//! figures' normalisation, the parameters as used).
-//!
-//! The configuration file is read here and only here ([`load_config`]).
+//! What the report shows of a configuration: Table 1 as used, the
+//! actuator's key data and the figures' normalisation.
 
-use std::path::{Path, PathBuf};
+use ema_campaign::campaign::CaseContext;
+use ema_sim::SimConfig;
 
-use ema_sim::{Fidelity, MonitorSetup, SimConfig};
-
-use crate::campaign::CampaignInfo;
-use crate::config::EmaConfig;
 use crate::figures::{Normalisation, Thresholds};
 use crate::report::{KeyDatum, ParamRow};
-
-/// A configuration file that cannot be used; the message names the file
-/// and the key.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum SetupError {
-    /// The file cannot be read.
-    #[error("{}", path.display())]
-    Read {
-        /// The file.
-        path: PathBuf,
-        /// Why.
-        #[source]
-        source: std::io::Error,
-    },
-    /// Not valid TOML, an unknown key or a value of the wrong type (the
-    /// message gives the line, column and key).
-    #[error("{}: {message}", path.display())]
-    Parse {
-        /// The file.
-        path: PathBuf,
-        /// Where and why.
-        message: String,
-    },
-    /// A value is refused (the message names the key).
-    #[error("{}: {message}", path.display())]
-    Invalid {
-        /// The file.
-        path: PathBuf,
-        /// Which key and why.
-        message: String,
-    },
-}
-
-/// The reference actuator with the Table 1 monitors.
-pub fn reference(fidelity: Fidelity, seed: u64) -> SimConfig {
-    SimConfig::reference(fidelity, seed)
-}
-
-/// Reads a configuration file (`[plant]`, `[control]`, `[monitor]`) and
-/// resolves it over the reference actuator: the control design follows a
-/// changed plant unless `[control]` overrides it. Every value is validated;
-/// an error names the file and the key.
-pub fn load_config(path: &Path, fidelity: Fidelity, seed: u64) -> Result<SimConfig, SetupError> {
-    read_config(path, fidelity, seed).map(|(cfg, _)| cfg)
-}
-
-/// [`load_config`], and the file's text as read (for `summary.json`, so a
-/// run records exactly the configuration it was given).
-pub fn read_config(
-    path: &Path,
-    fidelity: Fidelity,
-    seed: u64,
-) -> Result<(SimConfig, String), SetupError> {
-    let text = std::fs::read_to_string(path).map_err(|source| SetupError::Read {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    let cfg = parse_config(&text, path, fidelity, seed)?;
-    Ok((cfg, text))
-}
-
-/// The configuration of a run: the `--config` file's (with its text, for
-/// `summary.json`) when one is given, the reference actuator otherwise.
-pub fn config_or_reference(
-    path: Option<&Path>,
-    fidelity: Fidelity,
-    seed: u64,
-) -> Result<(SimConfig, Option<String>), SetupError> {
-    match path {
-        Some(path) => read_config(path, fidelity, seed).map(|(cfg, text)| (cfg, Some(text))),
-        None => Ok((reference(fidelity, seed), None)),
-    }
-}
-
-/// [`load_config`] on the text of the file; `path` names it in errors.
-pub fn parse_config(
-    text: &str,
-    path: &Path,
-    fidelity: Fidelity,
-    seed: u64,
-) -> Result<SimConfig, SetupError> {
-    let file: EmaConfig = toml::from_str(text).map_err(|e| SetupError::Parse {
-        path: path.to_path_buf(),
-        message: e.to_string().trim_end().to_string(),
-    })?;
-    let resolved = file.resolve().map_err(|e| SetupError::Invalid {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    })?;
-    let monitors = &resolved.monitor;
-    let monitor = MonitorSetup {
-        predictor: *monitors.olm.predictor.params(),
-        olm_u_th: monitors.olm.fdl.u_th(),
-        ilm_u_th: monitors.ilm.fdl.u_th(),
-        lat: monitors.olm.fdl.lat(),
-    };
-    let cfg = SimConfig {
-        plant: resolved.plant,
-        control: resolved.control,
-        monitor,
-        fidelity,
-        seed,
-    };
-    // What only the whole configuration can tell (the monitor sample time
-    // against the PWM period, the CON-lane rate), before anything is run
-    // or written.
-    cfg.validate().map_err(|e| SetupError::Invalid {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    })?;
-    Ok(cfg)
-}
-
-/// The monitor parameters as a JSON object (the monitor library has no
-/// serde).
-fn monitor_json(m: &MonitorSetup) -> serde_json::Value {
-    let p = &m.predictor;
-    serde_json::json!({
-        "theta_sat": p.theta_sat,
-        "omega_sat_per_volt": p.omega_sat_per_volt,
-        "alpha_sat": p.alpha_sat,
-        "p_a": p.p_a,
-        "p_v": p.p_v,
-        "t_m": p.t_m,
-        "supply_min_v": p.supply_min_v,
-        "lat": m.lat,
-        "olm": { "u_th": m.olm_u_th },
-        "ilm": { "u_th": m.ilm_u_th },
-    })
-}
-
-/// The parameters of a run as used: `plant`, `control`, `monitor`,
-/// `fidelity` (for `summary.json`).
-pub fn configuration_json(cfg: &SimConfig) -> serde_json::Value {
-    serde_json::json!({
-        "plant": serde_json::to_value(&cfg.plant).unwrap_or(serde_json::Value::Null),
-        "control": serde_json::to_value(cfg.control).unwrap_or(serde_json::Value::Null),
-        "monitor": monitor_json(&cfg.monitor),
-        "fidelity": cfg.fidelity.as_str(),
-    })
-}
+use crate::reproduce::CampaignInfo;
 
 /// The figures' references: position over `theta_sat`, motor speed over
 /// the no-load motor speed at the nominal supply, current over the CON
@@ -352,9 +205,13 @@ pub fn campaign_info(cfg: &SimConfig, version: String, command_line: String) -> 
     CampaignInfo {
         version,
         command_line,
-        profile_name: "trainer".to_string(),
-        fidelity: cfg.fidelity,
-        seed: cfg.seed,
+        cases: CaseContext {
+            profile_name: "trainer".to_string(),
+            fidelity: cfg.fidelity,
+            seed: cfg.seed,
+            configuration: ema_io::load::configuration_json(cfg),
+            config_toml: None,
+        },
         normalisation: normalisation(cfg),
         thresholds: Thresholds {
             olm_u_th: cfg.monitor.olm_u_th,
@@ -363,68 +220,16 @@ pub fn campaign_info(cfg: &SimConfig, version: String, command_line: String) -> 
         },
         table1: table1(cfg),
         key_data: key_data(cfg),
-        configuration: configuration_json(cfg),
-        config_toml: None,
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use ema_sim::Fidelity;
 
-    fn parse(text: &str) -> Result<SimConfig, SetupError> {
-        parse_config(text, Path::new("c.toml"), Fidelity::Averaged, 3)
-    }
-
-    #[test]
-    fn empty_file_is_the_reference() {
-        let cfg = parse("").unwrap();
-        let r = reference(Fidelity::Averaged, 3);
-        assert_eq!(cfg.plant, r.plant);
-        assert_eq!(cfg.control, r.control);
-        assert_eq!(cfg.monitor, r.monitor);
-        assert_eq!(cfg.seed, 3);
-    }
-
-    #[test]
-    fn sections_are_applied() {
-        let cfg = parse("[monitor]\nlat = 50\n[monitor.ilm]\nu_th = 0.003\n").unwrap();
-        assert_eq!(cfg.monitor.lat, 50);
-        assert_eq!(cfg.monitor.ilm_u_th, 0.003);
-        assert_eq!(cfg.monitor.olm_u_th, 0.004);
-    }
-
-    #[test]
-    fn errors_name_the_file_and_key() {
-        let e = |t: &str| parse(t).unwrap_err().to_string();
-        let m = e("[monitr]\nlat = 1\n");
-        assert!(m.starts_with("c.toml: ") && m.contains("monitr"), "{m}");
-        let m = e("[monitor]\np_a = -1.0\n");
-        assert!(m.starts_with("c.toml: ") && m.contains("p_a"), "{m}");
-        let m = e("[monitor]\nlat = 0\n");
-        assert!(m.contains("lat"), "{m}");
-        let m = e("[plant.motor]\nr_phase_ohm = -2.0\n");
-        assert!(m.contains("plant.motor.r_phase_ohm"), "{m}");
-        let m = e("[plant]\nmotr = 1\n");
-        assert!(m.contains("motr"), "{m}");
-        let m = e("[monitor\n");
-        assert!(m.starts_with("c.toml: "), "{m}");
-        // Refused when the file is read, not when a run starts: a sample
-        // time that is not a whole number of PWM periods, a threshold of a
-        // whole stroke.
-        let m = e("[monitor]\nt_m = 0.00402\n");
-        assert!(
-            m.starts_with("c.toml: ") && m.contains("monitor.t_m"),
-            "{m}"
-        );
-        let m = e("[monitor.olm]\nu_th = 4\n");
-        assert!(
-            m.contains("monitor.olm.u_th") && m.contains("below 1"),
-            "{m}"
-        );
-        let err = load_config(Path::new("no/such.toml"), Fidelity::Averaged, 0).unwrap_err();
-        assert_eq!(err.to_string(), "no/such.toml");
-        assert!(std::error::Error::source(&err).is_some(), "the I/O error");
+    fn reference(fidelity: Fidelity, seed: u64) -> SimConfig {
+        SimConfig::reference(fidelity, seed)
     }
 
     #[test]
@@ -442,7 +247,7 @@ mod tests {
         assert!(
             n.motor_speed_ref_rad_s > 0.0 && n.current_ref_a > 0.0 && n.hinge_moment_ref_nm > 0.0
         );
-        let j = &info.configuration;
+        let j = &info.cases.configuration;
         assert!(j["plant"].is_object() && j["control"].is_object());
         assert_eq!(j["monitor"]["lat"], 40);
         assert_eq!(j["monitor"]["ilm"]["u_th"], 0.002);

@@ -10,7 +10,7 @@ fn every_shipped_configuration_loads() {
     for entry in std::fs::read_dir(&dir).expect("the examples directory") {
         let path = entry.expect("a directory entry").path();
         if path.extension().is_some_and(|e| e == "toml") {
-            ema_campaign::setup::load_config(&path, Fidelity::Averaged, 0)
+            ema_io::load::load_config(&path, Fidelity::Averaged, 0)
                 .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
             n += 1;
         }

@@ -5,7 +5,7 @@
 use std::fmt::Write as _;
 
 use crate::figures::Normalisation;
-use crate::metrics::{
+use ema_campaign::metrics::{
     Agreement, Margin, Monitor, PatternCheck, Table2Case, Table2Row, pattern_checks,
 };
 

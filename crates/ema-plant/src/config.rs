@@ -8,39 +8,12 @@
 
 use serde::Deserialize;
 
+use crate::error::ConfigError;
 use crate::params::{
     AeroConfig, DriveConfig, GearboxConfig, MotorConfig, PlantParams, SolverConfig,
     StructureConfig, SupplyConfig, ThermalConfig,
 };
 use crate::sensors::SensorsConfig;
-
-/// A rejected parameter value: names the key (`plant.motor.r_phase_ohm`),
-/// what was expected (`a finite value > 0`) and what was found.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("invalid value for `{key}`: expected {expected}, found {found}")]
-pub struct ConfigError {
-    /// Full key of the parameter, from `plant.`.
-    pub key: String,
-    /// What the key accepts.
-    pub expected: String,
-    /// The value found.
-    pub found: String,
-}
-
-impl ConfigError {
-    /// A new error for `key`.
-    pub fn new(
-        key: impl Into<String>,
-        expected: impl Into<String>,
-        found: impl Into<String>,
-    ) -> Self {
-        Self {
-            key: key.into(),
-            expected: expected.into(),
-            found: found.into(),
-        }
-    }
-}
 
 /// The `[plant]` table of a configuration file: every section optional.
 #[derive(Debug, Clone, Default, PartialEq, Deserialize)]

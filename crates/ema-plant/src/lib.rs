@@ -14,13 +14,16 @@
 
 mod config;
 mod energy;
+mod error;
 mod model;
 mod params;
+mod section;
 mod sensing;
 mod sensors;
 
-pub use config::{ConfigError, PlantConfig};
+pub use config::PlantConfig;
 pub use energy::EnergyLedger;
+pub use error::ConfigError;
 pub use model::{
     Bridge, PlantFaults, PlantOutputs, PlantState, PreparedPlant, back_emf_v, bridge_isolated,
     bus_current_a, electrical_angle, electromagnetic_torque_nm, outputs, step, stored_energy_j,

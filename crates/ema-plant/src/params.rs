@@ -7,42 +7,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::ConfigError;
+use crate::error::{ConfigError, finite, in_range, non_negative, positive};
+use crate::section::section;
 use crate::sensors::SensorsParams;
-
-/// Generates a parameter section and its optional TOML form.
-///
-/// The config struct's `apply` returns the base parameters with every field
-/// that is set in the config replaced.
-macro_rules! section {
-    (
-        $(#[$pm:meta])* $params:ident,
-        $(#[$cm:meta])* $config:ident {
-            $( $(#[$fm:meta])* $field:ident : $ty:ty ),* $(,)?
-        }
-    ) => {
-        $(#[$pm])*
-        #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-        pub struct $params {
-            $( $(#[$fm])* pub $field: $ty, )*
-        }
-
-        $(#[$cm])*
-        #[derive(Debug, Clone, Copy, Default, PartialEq, Deserialize)]
-        #[serde(deny_unknown_fields)]
-        pub struct $config {
-            $( $(#[$fm])* pub $field: Option<$ty>, )*
-        }
-
-        impl $config {
-            /// `base` with every field set in this config replaced.
-            pub fn apply(&self, base: &$params) -> $params {
-                $params { $( $field: self.$field.unwrap_or(base.$field), )* }
-            }
-        }
-    };
-}
-pub(crate) use section;
 
 section! {
     /// Three-phase permanent-magnet synchronous motor with three electrically
@@ -879,53 +846,3 @@ pub(crate) fn smooth_sign(x: f64) -> f64 {
 
 /// Slope of [`smooth_sign`] at zero.
 pub(crate) const SMOOTH_SIGN_SLOPE: f64 = 1.5;
-
-pub(crate) fn finite(key: &str, v: f64) -> Result<(), ConfigError> {
-    if v.is_finite() {
-        Ok(())
-    } else {
-        Err(ConfigError::new(
-            key,
-            "a finite value",
-            ema_num::Num(v).to_string(),
-        ))
-    }
-}
-
-pub(crate) fn positive(key: &str, v: f64) -> Result<(), ConfigError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(ConfigError::new(
-            key,
-            "a finite value > 0",
-            ema_num::Num(v).to_string(),
-        ))
-    }
-}
-
-pub(crate) fn non_negative(key: &str, v: f64) -> Result<(), ConfigError> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(())
-    } else {
-        Err(ConfigError::new(
-            key,
-            "a finite value >= 0",
-            ema_num::Num(v).to_string(),
-        ))
-    }
-}
-
-pub(crate) fn in_range(
-    key: &str,
-    v: f64,
-    lo: f64,
-    hi: f64,
-    expected: &str,
-) -> Result<(), ConfigError> {
-    if v.is_finite() && v >= lo && v <= hi {
-        Ok(())
-    } else {
-        Err(ConfigError::new(key, expected, ema_num::Num(v).to_string()))
-    }
-}

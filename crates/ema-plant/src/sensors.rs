@@ -8,8 +8,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::ConfigError;
-use crate::params::{finite, non_negative, positive, section};
+use crate::error::{ConfigError, finite, non_negative, positive};
+use crate::section::section;
 
 section! {
     /// One sensor's error model:

@@ -13,6 +13,7 @@
 //! [`PlantParams::validate`].
 
 mod config;
+mod design;
 mod energy;
 mod error;
 mod model;
@@ -20,8 +21,10 @@ mod params;
 mod section;
 mod sensing;
 mod sensors;
+mod smooth;
 
 pub use config::PlantConfig;
+pub use design::IMPACT_SPEED_FACTOR;
 pub use energy::EnergyLedger;
 pub use error::ConfigError;
 pub use model::{
@@ -31,9 +34,9 @@ pub use model::{
 };
 pub use params::{
     AeroConfig, AeroParams, DriveConfig, DriveParams, GearboxConfig, GearboxParams,
-    IMPACT_SPEED_FACTOR, MAX_FIRST_MODE_GROWTH, MAX_STABILITY_FRACTION, MotorConfig, MotorParams,
-    PlantParams, RK4_REAL_STABILITY_LIMIT, Scheme, SolverConfig, SolverParams, StructureConfig,
-    StructureParams, SupplyConfig, SupplyParams, ThermalConfig, ThermalParams,
+    MAX_FIRST_MODE_GROWTH, MAX_STABILITY_FRACTION, MotorConfig, MotorParams, PlantParams,
+    RK4_REAL_STABILITY_LIMIT, Scheme, SolverConfig, SolverParams, StructureConfig, StructureParams,
+    SupplyConfig, SupplyParams, ThermalConfig, ThermalParams,
 };
 pub use sensing::line_currents_a;
 pub use sensors::{SensorConfig, SensorParams, SensorsConfig, SensorsParams};

@@ -40,7 +40,8 @@
 //! current therefore reaches zero and stays there, without chattering.
 
 use crate::energy::EnergyLedger;
-use crate::params::{PlantParams, Scheme, smooth_sign};
+use crate::params::{PlantParams, Scheme};
+use crate::smooth::smooth_sign;
 use ema_num::sin_cos;
 
 /// `sqrt(3) / 2 = sin(2 pi / 3)`.

@@ -22,6 +22,7 @@ mod section;
 mod sensing;
 mod sensors;
 mod smooth;
+mod stability;
 
 pub use config::PlantConfig;
 pub use design::IMPACT_SPEED_FACTOR;
@@ -33,10 +34,10 @@ pub use model::{
     switching_edge,
 };
 pub use params::{
-    AeroConfig, AeroParams, DriveConfig, DriveParams, GearboxConfig, GearboxParams,
-    MAX_FIRST_MODE_GROWTH, MAX_STABILITY_FRACTION, MotorConfig, MotorParams, PlantParams,
-    RK4_REAL_STABILITY_LIMIT, Scheme, SolverConfig, SolverParams, StructureConfig, StructureParams,
+    AeroConfig, AeroParams, DriveConfig, DriveParams, GearboxConfig, GearboxParams, MotorConfig,
+    MotorParams, PlantParams, Scheme, SolverConfig, SolverParams, StructureConfig, StructureParams,
     SupplyConfig, SupplyParams, ThermalConfig, ThermalParams,
 };
 pub use sensing::line_currents_a;
 pub use sensors::{SensorConfig, SensorParams, SensorsConfig, SensorsParams};
+pub use stability::{MAX_FIRST_MODE_GROWTH, MAX_STABILITY_FRACTION, RK4_REAL_STABILITY_LIMIT};

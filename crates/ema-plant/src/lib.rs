@@ -23,6 +23,7 @@ mod sensing;
 mod sensors;
 mod smooth;
 mod stability;
+mod validate;
 
 pub use config::PlantConfig;
 pub use design::IMPACT_SPEED_FACTOR;

@@ -39,7 +39,17 @@
 //! as diode loss) and the rest of the sub-step runs with the coil open. The
 //! current therefore reaches zero and stays there, without chattering.
 
+mod coefficients;
+mod state;
+
+pub use state::{Bridge, PlantFaults, PlantOutputs, PlantState};
+
 use crate::energy::EnergyLedger;
+use crate::model::coefficients::K;
+use crate::model::state::{
+    NP, NX, P_COND, P_CU, P_DAMP, P_DIODE, P_FRIC, P_GB, P_LOAD, P_SRC, P_SUPPLY, P_SW, Pv, TEMP,
+    TH_M, TH_S, W_M, W_S, Xv, to_x,
+};
 use crate::params::{PlantParams, Scheme};
 use crate::smooth::smooth_sign;
 use ema_num::sin_cos;
@@ -52,297 +62,11 @@ const SQRT3_2: f64 = 0.866_025_403_784_438_6;
 /// (a damper that engages at full strength would jump by `c v` at contact).
 const STOP_DAMPING_RAMP_RAD: f64 = 1.0e-4;
 
-/// Plain-data state of the plant.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PlantState {
-    /// Coil currents, phases a, b, c, A.
-    pub i_abc_a: [f64; 3],
-    /// Motor shaft (mechanical) angle, rad; lever angle = `theta_m / tau_g`.
-    pub theta_m_rad: f64,
-    /// Motor shaft speed, rad/s.
-    pub omega_m_rad_s: f64,
-    /// Surface angle (beyond the freeplay and the first mode), rad.
-    pub theta_s_rad: f64,
-    /// Surface speed, rad/s.
-    pub omega_s_rad_s: f64,
-    /// PSU temperature, degC.
-    pub psu_temp_c: f64,
-    /// Motor angle at which a jam engaged, rad (`None` while free).
-    pub jam_theta_m_rad: Option<f64>,
-}
-
-impl PlantState {
-    /// At rest with the lever at `theta_lever_rad`: no current, no motion,
-    /// the surface at its static equilibrium under the hinge moment (through
-    /// the first-mode spring and the freeplay), the PSU at ambient.
-    pub fn at_rest(p: &PlantParams, theta_lever_rad: f64) -> Self {
-        Self {
-            i_abc_a: [0.0; 3],
-            theta_m_rad: theta_lever_rad * p.gearbox.ratio,
-            omega_m_rad_s: 0.0,
-            theta_s_rad: surface_equilibrium_rad(p, theta_lever_rad),
-            omega_s_rad_s: 0.0,
-            psu_temp_c: p.thermal.ambient_temp_c,
-            jam_theta_m_rad: None,
-        }
-    }
-
-    /// Lever (gearbox output) angle, rad.
-    pub fn theta_lever_rad(&self, p: &PlantParams) -> f64 {
-        self.theta_m_rad / p.gearbox.ratio
-    }
-}
-
-/// Surface angle in static equilibrium with the lever at `theta_l`:
-/// `k dz(theta_l - theta_s) + H(theta_s) = 0`, `dz` the freeplay dead zone.
-fn surface_equilibrium_rad(p: &PlantParams, theta_l: f64) -> f64 {
-    let k = p.structure.first_mode_stiffness_nm_per_rad;
-    let b = p.structure.freeplay_half_width_rad;
-    let g = p.hinge_moment_gradient_nm_per_rad();
-    let h0 = p.aero.hinge_moment_offset_nm;
-    if g == 0.0 && h0 == 0.0 {
-        return theta_l;
-    }
-    // Inside the dead band: H(theta_s) = 0.
-    if g != 0.0 {
-        let ts = -h0 / g;
-        if (theta_l - ts).abs() <= b {
-            return ts;
-        }
-    }
-    // In contact on side sigma: k (theta_l - theta_s - sigma b) + g theta_s + h0 = 0.
-    for sigma in [1.0, -1.0] {
-        let den = k - g;
-        if den != 0.0 {
-            let ts = (k * (theta_l - sigma * b) + h0) / den;
-            let d = theta_l - ts;
-            if d * sigma > b {
-                return ts;
-            }
-        }
-    }
-    theta_l
-}
-
-/// Fault state applied to the physics: plain data, set by the loop from
-/// its schedule.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PlantFaults {
-    /// Open coil per phase: the coil carries no current (its bridge output
-    /// is open). Opening a coil that carries current dissipates the coil's
-    /// field energy at once (the break arc), booked as copper loss.
-    pub open: [bool; 3],
-    /// Short coil per phase: the coil's terminals are shorted (coil voltage
-    /// 0, so its current is driven by its own back-EMF through R and L); the
-    /// drive's protection isolates that phase's bridge, which carries no
-    /// current and books no switching loss. `open` wins over `short`.
-    pub short: [bool; 3],
-    /// Remaining magnet flux fraction (1 = healthy); scales back-EMF and torque.
-    pub flux_fraction: f64,
-    /// Remaining source-voltage fraction (1 = healthy).
-    pub supply_fraction: f64,
-    /// Mechanical jam: the lever (and so the motor shaft) is held where it
-    /// was when the jam engaged. The rotor's kinetic energy at that instant
-    /// is lost in the impact (booked as structural damping); the surface
-    /// keeps moving on the first-mode spring. Clearing it releases the lever.
-    pub jam: bool,
-}
-
-impl Default for PlantFaults {
-    fn default() -> Self {
-        Self {
-            open: [false; 3],
-            short: [false; 3],
-            flux_fraction: 1.0,
-            supply_fraction: 1.0,
-            jam: false,
-        }
-    }
-}
-
-/// What one H-bridge applies to its coil over an interval.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Bridge {
-    /// Averaged fidelity: mean bridge output over the interval as a fraction
-    /// of the bus voltage, in [-1, 1] (clipped; non-finite reads as 0). The
-    /// bridge conducts in both directions (synchronous rectification), and
-    /// books the period-average switching loss of the four leg commutations
-    /// per PWM period of the unipolar modulation (none at |duty| = 1).
-    Averaged(f64),
-    /// Switching fidelity: +V_bus across the coil (two diagonal switches on).
-    Positive,
-    /// -V_bus across the coil.
-    Negative,
-    /// Both low-side (or high-side) switches on: coil shorted through the
-    /// bridge, 0 V (freewheel).
-    Freewheel,
-    /// All four switches off (dead time, or a disabled bridge): the coil
-    /// current, if any, flows through the body diodes against the bus
-    /// (`-sign(i) (V_bus + 2 V_diode)`) until it reaches zero, then the coil
-    /// is open. If the back-EMF exceeds `V_bus + 2 V_diode`, the diodes
-    /// conduct the other way (rectification into the bus).
-    Off,
-}
-
-/// Instantaneous true outputs (what the sensors look at).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PlantOutputs {
-    /// Lever (gearbox output) angle, rad: what the RVDTs measure.
-    pub theta_lever_rad: f64,
-    /// Surface angle, rad.
-    pub theta_surface_rad: f64,
-    /// Motor shaft angle (not wrapped), rad: what the resolver measures.
-    pub theta_m_rad: f64,
-    /// Motor shaft speed, rad/s.
-    pub omega_m_rad_s: f64,
-    /// Coil currents, A: what the current sensors measure.
-    pub i_abc_a: [f64; 3],
-    /// Coil terminal voltages (bridge output), V: what the phase-voltage
-    /// sensors measure. A conducting bridge gives `a V_bus - 2 R_on i`;
-    /// diodes give `-sign(i) (V_bus + 2 V_d)`; an open-circuited coil (Off
-    /// bridge at zero current) shows its back-EMF; a shorted coil shows 0;
-    /// an open coil shows the bridge's no-load output (0 when Off).
-    pub v_coil_abc_v: [f64; 3],
-    /// Bus voltage at the drive input, V: what the SVS measures.
-    pub v_bus_v: f64,
-    /// Aerodynamic hinge moment on the surface, N m.
-    pub hinge_moment_nm: f64,
-    /// PSU temperature, degC: what the TS measures.
-    pub psu_temp_c: f64,
-}
-
 /// Electrical angle `theta_e = p * theta_m` (not wrapped), rad: the angle
 /// of the d axis (magnet flux) from coil a. The CON lane's Park transform
 /// uses the same convention (`i_q = -(2/3) sum i_k sin(theta_e - k 2pi/3)`).
 pub fn electrical_angle(p: &PlantParams, s: &PlantState) -> f64 {
     f64::from(p.motor.pole_pairs) * s.theta_m_rad
-}
-
-// ---------------------------------------------------------------------------
-// Constants of one call, state vector, modes.
-
-/// Indices into the state vector.
-const TH_M: usize = 3;
-const W_M: usize = 4;
-const TH_S: usize = 5;
-const W_S: usize = 6;
-const TEMP: usize = 7;
-const NX: usize = 8;
-type Xv = [f64; NX];
-
-/// Indices into the power vector (ledger terms, W).
-const P_SUPPLY: usize = 0;
-const P_SRC: usize = 1;
-const P_CU: usize = 2;
-const P_COND: usize = 3;
-const P_DIODE: usize = 4;
-const P_SW: usize = 5;
-const P_FRIC: usize = 6;
-const P_GB: usize = 7;
-const P_DAMP: usize = 8;
-const P_LOAD: usize = 9;
-const NP: usize = 10;
-type Pv = [f64; NP];
-
-/// Parameters of one call, in the form the right-hand side uses.
-#[derive(Debug, Clone, Copy)]
-struct K {
-    p: f64,
-    r: f64,
-    inv_l: f64,
-    l: f64,
-    lambda: f64,
-    j_m: f64,
-    inv_j_m: f64,
-    t_c: f64,
-    b_v: f64,
-    inv_w_c: f64,
-    r2on: f64,
-    vd2: f64,
-    v_src: f64,
-    r_src: f64,
-    /// `2 f_pwm t_sw`: period-average switching loss per unit of `V_bus |i|`
-    /// (four leg commutations per bridge per period of the unipolar PWM,
-    /// each `0.5 V_bus |i| t_sw`: the edges the switching fidelity books).
-    f_tsw: f64,
-    inv_tau: f64,
-    c_drive: f64,
-    c_back: f64,
-    inv_w_g: f64,
-    k_m: f64,
-    c_m: f64,
-    b_fp: f64,
-    inv_j_s: f64,
-    j_s: f64,
-    k_a: f64,
-    h0: f64,
-    th_sat: f64,
-    k_st: f64,
-    c_st: f64,
-    inv_c_th: f64,
-    inv_r_th: f64,
-    t_amb: f64,
-    jammed: bool,
-    scheme: Scheme,
-    /// Longest sub-step, s.
-    h_max: f64,
-}
-
-impl K {
-    #[inline]
-    fn new(p: &PlantParams, f: &PlantFaults, jammed: bool) -> Self {
-        let m = &p.motor;
-        let g = &p.gearbox;
-        let st = &p.structure;
-        let flux = if f.flux_fraction.is_finite() {
-            f.flux_fraction.max(0.0)
-        } else {
-            1.0
-        };
-        let sf = if f.supply_fraction.is_finite() {
-            f.supply_fraction.max(0.0)
-        } else {
-            1.0
-        };
-        let j_m = p.j_motor_side_kg_m2();
-        Self {
-            p: f64::from(m.pole_pairs),
-            r: m.r_phase_ohm,
-            inv_l: 1.0 / m.l_phase_h,
-            l: m.l_phase_h,
-            lambda: m.flux_linkage_wb * flux,
-            j_m,
-            inv_j_m: 1.0 / j_m,
-            t_c: m.coulomb_friction_nm,
-            b_v: m.viscous_friction_nm_s_per_rad,
-            inv_w_c: 1.0 / m.coulomb_smoothing_speed_rad_s,
-            r2on: 2.0 * p.drive.r_on_ohm,
-            vd2: 2.0 * p.drive.diode_drop_v,
-            v_src: p.supply.nominal_voltage_v * sf,
-            r_src: p.supply.source_resistance_ohm,
-            f_tsw: 2.0 * p.drive.pwm_frequency_hz * p.drive.switching_time_s,
-            inv_tau: 1.0 / g.ratio,
-            c_drive: 1.0 / g.efficiency_driving - 1.0,
-            c_back: 1.0 - g.efficiency_backdriven,
-            inv_w_g: 1.0 / g.loss_smoothing_speed_rad_s,
-            k_m: st.first_mode_stiffness_nm_per_rad,
-            c_m: st.first_mode_damping_nm_s_per_rad,
-            b_fp: st.freeplay_half_width_rad,
-            inv_j_s: 1.0 / st.j_surface_kg_m2,
-            j_s: st.j_surface_kg_m2,
-            k_a: p.hinge_moment_gradient_nm_per_rad(),
-            h0: p.aero.hinge_moment_offset_nm,
-            th_sat: st.theta_sat_rad,
-            k_st: st.stop_stiffness_nm_per_rad,
-            c_st: st.stop_damping_nm_s_per_rad,
-            inv_c_th: 1.0 / p.thermal.capacitance_j_per_k,
-            inv_r_th: 1.0 / p.thermal.resistance_k_per_w,
-            t_amb: p.thermal.ambient_temp_c,
-            jammed,
-            scheme: p.solver.scheme,
-            h_max: p.solver.max_substep_s,
-        }
-    }
 }
 
 /// How a coil is connected over one (piece of a) sub-step.
@@ -848,19 +572,6 @@ fn clamp_diodes(k: &K, m: &[Mode; 3], x: &mut Xv, acc: &mut Pv, first: usize) {
             x[ph] = 0.0;
         }
     }
-}
-
-fn to_x(s: &PlantState) -> Xv {
-    [
-        s.i_abc_a[0],
-        s.i_abc_a[1],
-        s.i_abc_a[2],
-        s.theta_m_rad,
-        s.omega_m_rad_s,
-        s.theta_s_rad,
-        s.omega_s_rad_s,
-        s.psu_temp_c,
-    ]
 }
 
 fn stored(k: &K, x: &Xv) -> f64 {

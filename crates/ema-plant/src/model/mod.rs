@@ -40,354 +40,28 @@
 //! current therefore reaches zero and stays there, without chattering.
 
 mod coefficients;
+mod electrical;
+mod mechanical;
 mod state;
 
+pub use electrical::{
+    back_emf_v, bridge_isolated, bus_current_a, electrical_angle, electromagnetic_torque_nm,
+    switching_edge,
+};
 pub use state::{Bridge, PlantFaults, PlantOutputs, PlantState};
 
 use crate::energy::EnergyLedger;
 use crate::model::coefficients::K;
+use crate::model::electrical::{
+    Driven, Mode, bus, clamp_diodes, driven, driven_healthy, modes, phase_sines, rhs, rhs_driven,
+    stage_sines,
+};
 use crate::model::state::{
     NP, NX, P_COND, P_CU, P_DAMP, P_DIODE, P_FRIC, P_GB, P_LOAD, P_SRC, P_SUPPLY, P_SW, Pv, TEMP,
     TH_M, TH_S, W_M, W_S, Xv, to_x,
 };
 use crate::params::{PlantParams, Scheme};
-use crate::smooth::smooth_sign;
 use ema_num::sin_cos;
-
-/// `sqrt(3) / 2 = sin(2 pi / 3)`.
-const SQRT3_2: f64 = 0.866_025_403_784_438_6;
-
-/// Penetration over which the damping of an end stop or of the freeplay
-/// contact ramps in from zero, rad: keeps the contact force continuous
-/// (a damper that engages at full strength would jump by `c v` at contact).
-const STOP_DAMPING_RAMP_RAD: f64 = 1.0e-4;
-
-/// Electrical angle `theta_e = p * theta_m` (not wrapped), rad: the angle
-/// of the d axis (magnet flux) from coil a. The CON lane's Park transform
-/// uses the same convention (`i_q = -(2/3) sum i_k sin(theta_e - k 2pi/3)`).
-pub fn electrical_angle(p: &PlantParams, s: &PlantState) -> f64 {
-    f64::from(p.motor.pole_pairs) * s.theta_m_rad
-}
-
-/// How a coil is connected over one (piece of a) sub-step.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Mode {
-    /// Coil open: current held at zero.
-    Open,
-    /// Coil shorted at its terminals; bridge isolated.
-    Short,
-    /// Bridge conducting through two MOSFETs: `u = a V_bus - 2 R_on i`.
-    /// `sw`: the period-average switching loss coefficient (times
-    /// `2 f_pwm t_sw V_bus |i|`), booked in the ledger and heating the PSU:
-    /// 1 for an averaged bridge that switches (`|a| < 1`), 0 otherwise (a
-    /// switching-fidelity state books its commutations at the edges,
-    /// [`switching_edge`]).
-    Drive { a: f64, sw: f64 },
-    /// Body diodes conducting, current direction `sigma` (+-1):
-    /// `u = -sigma (V_bus + 2 V_d)`.
-    Diode { sigma: f64 },
-    /// Off bridge at zero current, diodes blocking: coil open.
-    Blocked,
-}
-
-/// Sines of the three phase angles from `sin`/`cos` of `theta_e`.
-#[inline]
-fn phase_sines(s: f64, c: f64) -> [f64; 3] {
-    // sin(x - 2pi/3) = -s/2 - (sqrt3/2) c ; sin(x + 2pi/3) = -s/2 + (sqrt3/2) c.
-    [s, -0.5 * s - SQRT3_2 * c, -0.5 * s + SQRT3_2 * c]
-}
-
-/// `sin` and `cos` of a small angle by their Taylor series (errors below
-/// `d^7 / 5040` and `d^6 / 720`, 2e-11 at the 0.05 rad bound: far below the
-/// integrator's own error); falls back to the library for larger angles.
-/// The angle is the rotor's electrical advance within one sub-step,
-/// `p omega_m h`: 0.017 rad at the no-load speed and 50 us.
-#[inline]
-fn small_sin_cos(d: f64) -> (f64, f64) {
-    if d.abs() <= 0.05 {
-        let d2 = d * d;
-        let s = d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0)));
-        let c = 1.0 - d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0));
-        (s, c)
-    } else {
-        sin_cos(d)
-    }
-}
-
-/// Bus current drawn by the bridges (positive = from the supply), A, and
-/// the resulting bus voltage `V_bus = V_src sf - R_src i_bus`, V.
-#[inline]
-fn bus(k: &K, modes: &[Mode; 3], i: [f64; 3]) -> (f64, f64) {
-    let mut i_bus = 0.0;
-    for ph in 0..3 {
-        match modes[ph] {
-            Mode::Drive { a, .. } => i_bus += a * i[ph],
-            Mode::Diode { sigma } => i_bus -= sigma * i[ph],
-            _ => {}
-        }
-    }
-    (i_bus, k.v_src - k.r_src * i_bus)
-}
-
-/// Modes of the three coils at the start of a piece of sub-step.
-#[inline]
-fn modes(k: &K, bridges: &[Bridge; 3], f: &PlantFaults, x: &Xv, sn: &[f64; 3]) -> [Mode; 3] {
-    let mut m = [Mode::Blocked; 3];
-    let mut any_off = false;
-    for ph in 0..3 {
-        m[ph] = if f.open[ph] {
-            Mode::Open
-        } else if f.short[ph] {
-            Mode::Short
-        } else {
-            match bridges[ph] {
-                Bridge::Averaged(d) => {
-                    let a = if d.is_finite() {
-                        d.clamp(-1.0, 1.0)
-                    } else {
-                        0.0
-                    };
-                    let sw = if a.abs() < 1.0 { 1.0 } else { 0.0 };
-                    Mode::Drive { a, sw }
-                }
-                Bridge::Positive => Mode::Drive { a: 1.0, sw: 0.0 },
-                Bridge::Negative => Mode::Drive { a: -1.0, sw: 0.0 },
-                Bridge::Freewheel => Mode::Drive { a: 0.0, sw: 0.0 },
-                Bridge::Off => {
-                    any_off = true;
-                    let i = x[ph];
-                    if i > 0.0 {
-                        Mode::Diode { sigma: 1.0 }
-                    } else if i < 0.0 {
-                        Mode::Diode { sigma: -1.0 }
-                    } else {
-                        Mode::Blocked
-                    }
-                }
-            }
-        };
-    }
-    if any_off {
-        // A blocking coil starts conducting when its back-EMF exceeds the bus
-        // plus two diode drops (the bus voltage does not depend on it: it
-        // carries no current yet).
-        let (_, v_bus) = bus(k, &m, [x[0], x[1], x[2]]);
-        let omega_e = k.p * x[W_M];
-        for ph in 0..3 {
-            if m[ph] == Mode::Blocked && !f.open[ph] && !f.short[ph] {
-                let e = -omega_e * k.lambda * sn[ph];
-                if e.abs() > v_bus + k.vd2 {
-                    m[ph] = Mode::Diode { sigma: -e.signum() };
-                }
-            }
-        }
-    }
-    m
-}
-
-/// One-sided contact (end stop, or one side of the freeplay): returns the
-/// contact force magnitude (>= 0) and its dissipated power for penetration
-/// `pen` (> 0) and penetration rate `v_in`. The elastic part `k pen` is
-/// stored energy; the damping ramps in over [`STOP_DAMPING_RAMP_RAD`] and the
-/// contact never pulls (a clipped force dissipates `(F - k pen) v_in >= 0`).
-#[inline]
-fn contact(pen: f64, v_in: f64, k: f64, c: f64) -> (f64, f64) {
-    let w = (pen * (1.0 / STOP_DAMPING_RAMP_RAD)).min(1.0);
-    let f_el = k * pen;
-    let f = (f_el + c * w * v_in).max(0.0);
-    (f, (f - f_el) * v_in)
-}
-
-/// Phase sines at the stage state `x`, by rotation from the sub-step's
-/// start angle (`th0`, `sin`/`cos` of `p th0`): one library-free rotation
-/// instead of three `sin` calls.
-#[inline(always)]
-fn stage_sines(k: &K, x: &Xv, th0: f64, s0: f64, c0: f64) -> [f64; 3] {
-    let (sd, cd) = small_sin_cos(k.p * (x[TH_M] - th0));
-    phase_sines(s0 * cd + c0 * sd, c0 * cd - s0 * sd)
-}
-
-/// The right-hand side at state `x` with phase sines `sn`: state
-/// derivative and power terms, for any coil modes.
-#[inline(always)]
-fn rhs(k: &K, m: &[Mode; 3], x: &Xv, sn: &[f64; 3]) -> (Xv, Pv) {
-    let i = [x[0], x[1], x[2]];
-    let omega_e = k.p * x[W_M];
-    let (i_bus, v_bus) = bus(k, m, i);
-    let v_abs = v_bus.abs();
-
-    let mut dx = [0.0; NX];
-    let mut p_cu = 0.0;
-    let mut p_cond = 0.0;
-    let mut p_diode = 0.0;
-    let mut p_sw = 0.0;
-    let mut t_em = 0.0;
-    for ph in 0..3 {
-        let u = match m[ph] {
-            Mode::Open | Mode::Blocked => continue,
-            Mode::Short => 0.0,
-            Mode::Drive { a, sw } => {
-                let ii = i[ph];
-                p_cond += k.r2on * ii * ii;
-                let ps = k.f_tsw * v_abs * ii.abs();
-                p_sw += sw * ps;
-                a * v_bus - k.r2on * ii
-            }
-            Mode::Diode { sigma } => {
-                p_diode += k.vd2 * sigma * i[ph];
-                -sigma * (v_bus + k.vd2)
-            }
-        };
-        let ii = i[ph];
-        let e = -omega_e * k.lambda * sn[ph];
-        dx[ph] = (u - k.r * ii - e) * k.inv_l;
-        p_cu += k.r * ii * ii;
-        t_em -= k.p * k.lambda * sn[ph] * ii;
-    }
-    let el = Electrical {
-        i_bus,
-        t_em,
-        p_cu,
-        p_cond,
-        p_diode,
-        p_sw,
-    };
-    mechanics(k, x, &el, &mut dx)
-}
-
-/// Three bridges conducting (the modes of a healthy drive, in either
-/// fidelity): duty `a` and switching-loss coefficient `sw` (as in
-/// `Mode::Drive`), per phase.
-#[derive(Debug, Clone, Copy)]
-struct Driven {
-    a: [f64; 3],
-    sw: [f64; 3],
-}
-
-/// [`rhs`] with every coil conducting through its bridge: the same
-/// arithmetic in the same order (so the same bits), without the per-phase
-/// mode dispatch.
-#[inline(always)]
-fn rhs_driven(k: &K, d: &Driven, x: &Xv, sn: &[f64; 3]) -> (Xv, Pv) {
-    let i = [x[0], x[1], x[2]];
-    let omega_e = k.p * x[W_M];
-    let mut i_bus = 0.0;
-    for (a, ii) in d.a.iter().zip(i) {
-        i_bus += a * ii;
-    }
-    let v_bus = k.v_src - k.r_src * i_bus;
-    let v_abs = v_bus.abs();
-
-    let mut dx = [0.0; NX];
-    let mut p_cu = 0.0;
-    let mut p_cond = 0.0;
-    let mut p_sw = 0.0;
-    let mut t_em = 0.0;
-    for ph in 0..3 {
-        let ii = i[ph];
-        p_cond += k.r2on * ii * ii;
-        let ps = k.f_tsw * v_abs * ii.abs();
-        p_sw += d.sw[ph] * ps;
-        let u = d.a[ph] * v_bus - k.r2on * ii;
-        let e = -omega_e * k.lambda * sn[ph];
-        dx[ph] = (u - k.r * ii - e) * k.inv_l;
-        p_cu += k.r * ii * ii;
-        t_em -= k.p * k.lambda * sn[ph] * ii;
-    }
-    let el = Electrical {
-        i_bus,
-        t_em,
-        p_cu,
-        p_cond,
-        p_diode: 0.0,
-        p_sw,
-    };
-    mechanics(k, x, &el, &mut dx)
-}
-
-/// What the coils give the rest of the right-hand side.
-struct Electrical {
-    i_bus: f64,
-    t_em: f64,
-    p_cu: f64,
-    p_cond: f64,
-    p_diode: f64,
-    /// Switching loss, W: booked in the ledger and heating the PSU.
-    p_sw: f64,
-}
-
-/// The mechanical and thermal part of the right-hand side (lever, first
-/// mode with freeplay, surface, end stops, friction, gearbox, PSU), and the
-/// power vector.
-#[inline(always)]
-fn mechanics(k: &K, x: &Xv, el: &Electrical, dx: &mut Xv) -> (Xv, Pv) {
-    // Lever, first mode with freeplay, surface.
-    let th_l = x[TH_M] * k.inv_tau;
-    let w_l = x[W_M] * k.inv_tau;
-    let delta = th_l - x[TH_S];
-    let ddelta = w_l - x[W_S];
-    let (t_conn, p_conn) = if k.b_fp > 0.0 {
-        let pen = delta.abs() - k.b_fp;
-        if pen > 0.0 {
-            let sg = if delta > 0.0 { 1.0 } else { -1.0 };
-            let (fc, pl) = contact(pen, sg * ddelta, k.k_m, k.c_m);
-            (sg * fc, pl)
-        } else {
-            (0.0, 0.0)
-        }
-    } else {
-        (k.k_m * delta + k.c_m * ddelta, k.c_m * ddelta * ddelta)
-    };
-    let pen = th_l.abs() - k.th_sat;
-    let (t_stop, p_stop) = if pen > 0.0 {
-        let sg = if th_l > 0.0 { 1.0 } else { -1.0 };
-        let (fc, pl) = contact(pen, sg * w_l, k.k_st, k.c_st);
-        (-sg * fc, pl)
-    } else {
-        (0.0, 0.0)
-    };
-    // Torque of the load on the lever (positive along +theta).
-    let t_l = t_stop - t_conn;
-    let h = k.k_a * x[TH_S] + k.h0;
-
-    let (dth_m, dw_m, p_fric, p_gb) = if k.jammed {
-        (0.0, 0.0, 0.0, 0.0)
-    } else {
-        let w = x[W_M];
-        let t_f = k.t_c * smooth_sign(w * k.inv_w_c) + k.b_v * w;
-        // Driving (the load resists the motion): loss (1/eta_d - 1) |T_L|;
-        // back-driven: (1 - eta_b) |T_L|; always opposing the motion.
-        let c = if t_l * w < 0.0 { k.c_drive } else { k.c_back };
-        let t_loss = c * t_l.abs() * k.inv_tau * smooth_sign(w * k.inv_w_g);
-        (
-            w,
-            (el.t_em - t_f + t_l * k.inv_tau - t_loss) * k.inv_j_m,
-            t_f * w,
-            t_loss * w,
-        )
-    };
-    dx[TH_M] = dth_m;
-    dx[W_M] = dw_m;
-    dx[TH_S] = x[W_S];
-    dx[W_S] = (t_conn + h) * k.inv_j_s;
-    let p_heat = el.p_cond + el.p_diode + el.p_sw;
-    dx[TEMP] = (p_heat - (x[TEMP] - k.t_amb) * k.inv_r_th) * k.inv_c_th;
-
-    let i_bus = el.i_bus;
-    let pw = [
-        k.v_src * i_bus + el.p_sw,
-        k.r_src * i_bus * i_bus,
-        el.p_cu,
-        el.p_cond,
-        el.p_diode,
-        el.p_sw,
-        p_fric,
-        p_gb,
-        p_conn + p_stop,
-        -h * x[W_S],
-    ];
-    (*dx, pw)
-}
 
 #[inline(always)]
 fn axpy(x: &Xv, a: f64, d: &Xv) -> Xv {
@@ -559,21 +233,6 @@ fn substep(k: &K, bridges: &[Bridge; 3], f: &PlantFaults, x: &mut Xv, acc: &mut 
     }
 }
 
-/// Sets to zero the current of coil `first` and of every diode-conducting
-/// coil whose current reversed, booking its remaining field energy
-/// `0.5 L i^2` as diode loss (the reverse-recovery charge takes it).
-#[inline]
-fn clamp_diodes(k: &K, m: &[Mode; 3], x: &mut Xv, acc: &mut Pv, first: usize) {
-    for ph in 0..3 {
-        if let Mode::Diode { sigma } = m[ph]
-            && (ph == first || sigma * x[ph] < 0.0)
-        {
-            acc[P_DIODE] += 0.5 * k.l * x[ph] * x[ph];
-            x[ph] = 0.0;
-        }
-    }
-}
-
 fn stored(k: &K, x: &Xv) -> f64 {
     let e_l = 0.5 * k.l * (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
     let e_k = 0.5 * k.j_m * x[W_M] * x[W_M] + 0.5 * k.j_s * x[W_S] * x[W_S];
@@ -612,46 +271,6 @@ fn apply_faults(k: &K, f: &PlantFaults, s: &mut PlantState, ledger: &mut EnergyL
     } else {
         s.jam_theta_m_rad = None;
     }
-}
-
-/// The bridges as [`Driven`] when every coil conducts through its bridge
-/// (no open or shorted coil, no Off bridge): the modes [`modes`] gives them,
-/// which do not depend on the state.
-#[inline]
-fn driven(bridges: &[Bridge; 3], f: &PlantFaults) -> Option<Driven> {
-    let mut d = Driven {
-        a: [0.0; 3],
-        sw: [0.0; 3],
-    };
-    for (ph, bridge) in bridges.iter().enumerate() {
-        if f.open[ph] || f.short[ph] {
-            return None;
-        }
-        let (a, sw) = match *bridge {
-            Bridge::Averaged(a) => {
-                let a = if a.is_finite() {
-                    a.clamp(-1.0, 1.0)
-                } else {
-                    0.0
-                };
-                (a, if a.abs() < 1.0 { 1.0 } else { 0.0 })
-            }
-            Bridge::Positive => (1.0, 0.0),
-            Bridge::Negative => (-1.0, 0.0),
-            Bridge::Freewheel => (0.0, 0.0),
-            Bridge::Off => return None,
-        };
-        d.a[ph] = a;
-        d.sw[ph] = sw;
-    }
-    Some(d)
-}
-
-/// [`driven`] without an open or shorted coil: the same result, without
-/// the per-phase fault checks.
-#[inline]
-fn driven_healthy(bridges: &[Bridge; 3]) -> Option<Driven> {
-    driven(bridges, &PlantFaults::default())
 }
 
 /// Advances the state by `dt_s` with constant bridge states and faults.
@@ -855,75 +474,6 @@ impl PreparedPlant {
     }
 }
 
-/// Books the switching loss of one commutation of the bridge of `phase`:
-/// `0.5 * V_bus * |i| * t_sw`, energy taken from the supply (added to both
-/// `supply_j` and `switching_j`) and heat given to the PSU at once (its
-/// temperature rises by the energy over its heat capacity). The loop calls
-/// it at every edge of the switching fidelity; it must not call it for an
-/// isolated bridge (a shorted coil: see [`bridge_isolated`]). An open coil
-/// carries no current and books nothing. A `phase` beyond 2 is ignored.
-pub fn switching_edge(
-    p: &PlantParams,
-    s: &mut PlantState,
-    phase: usize,
-    v_bus: f64,
-    ledger: &mut EnergyLedger,
-) {
-    let Some(i) = s.i_abc_a.get(phase) else {
-        return;
-    };
-    let e = 0.5 * v_bus.abs() * i.abs() * p.drive.switching_time_s;
-    if e.is_finite() {
-        ledger.switching_j += e;
-        ledger.supply_j += e;
-        ledger.close();
-        s.psu_temp_c += e / p.thermal.capacitance_j_per_k;
-    }
-}
-
-/// Whether the drive's protection has isolated the bridge of `phase` (its
-/// coil is shorted): such a bridge carries no current and has no edges.
-pub fn bridge_isolated(f: &PlantFaults, phase: usize) -> bool {
-    f.short.get(phase).copied().unwrap_or(false) && !f.open.get(phase).copied().unwrap_or(false)
-}
-
-/// Electromagnetic torque `T_em = -p lambda sum sin(theta_k) i_k`
-/// (`= 1.5 p lambda i_q`), N m.
-pub fn electromagnetic_torque_nm(p: &PlantParams, s: &PlantState, f: &PlantFaults) -> f64 {
-    let k = K::new(p, f, false);
-    let (sn0, cs0) = sin_cos(electrical_angle(p, s));
-    let sn = phase_sines(sn0, cs0);
-    -k.p * k.lambda * (sn[0] * s.i_abc_a[0] + sn[1] * s.i_abc_a[1] + sn[2] * s.i_abc_a[2])
-}
-
-/// Phase back-EMFs `e_k = -omega_e lambda sin(theta_k)`, V.
-pub fn back_emf_v(p: &PlantParams, s: &PlantState, f: &PlantFaults) -> [f64; 3] {
-    let k = K::new(p, f, false);
-    let (sn0, cs0) = sin_cos(electrical_angle(p, s));
-    let sn = phase_sines(sn0, cs0);
-    let we = k.p * s.omega_m_rad_s;
-    [
-        -we * k.lambda * sn[0],
-        -we * k.lambda * sn[1],
-        -we * k.lambda * sn[2],
-    ]
-}
-
-/// Current drawn from the bus by the three bridges (negative when
-/// regenerating), A.
-pub fn bus_current_a(
-    p: &PlantParams,
-    s: &PlantState,
-    bridges: &[Bridge; 3],
-    f: &PlantFaults,
-) -> f64 {
-    let k = K::new(p, f, s.jam_theta_m_rad.is_some());
-    let x = to_x(s);
-    let (sn0, cs0) = sin_cos(electrical_angle(p, s));
-    let m = modes(&k, bridges, f, &x, &phase_sines(sn0, cs0));
-    bus(&k, &m, s.i_abc_a).0
-}
-
 /// Instantaneous true outputs (what the sensors look at).
 pub fn outputs(
     p: &PlantParams,
@@ -1058,41 +608,6 @@ mod tests {
                 l_full.stored_change_j
             );
             assert!((l.residual_j - l_full.residual_j).abs() <= 1e-12);
-        }
-    }
-
-    /// The all-conducting fast path [`rhs_driven`] is the general [`rhs`]
-    /// with every coil in `Mode::Drive`, bit for bit: the fast path must
-    /// never drift from the physics it shortcuts.
-    #[test]
-    fn driven_fast_path_matches_the_general_right_hand_side() {
-        let p = PlantParams::default();
-        let k = K::new(&p, &PlantFaults::default(), false);
-        let duties = [[0.3, -0.7, 0.0], [1.0, -1.0, 0.0], [-0.25, 0.5, 0.99]];
-        let states = [
-            [0.2, -0.1, -0.05, 3.0, 40.0, 0.03, 0.4, 30.0],
-            [-0.8, 0.6, 0.3, -11.0, -75.0, -0.12, -0.9, 45.0],
-            [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 25.0],
-        ];
-        for a in duties {
-            let sw = a.map(|d: f64| if d.abs() < 1.0 { 1.0 } else { 0.0 });
-            let m = [0, 1, 2].map(|ph| Mode::Drive {
-                a: a[ph],
-                sw: sw[ph],
-            });
-            let d = Driven { a, sw };
-            for x in &states {
-                let (s, c) = sin_cos(k.p * x[TH_M]);
-                let sn = phase_sines(s, c);
-                let (dx_g, p_g) = rhs(&k, &m, x, &sn);
-                let (dx_f, p_f) = rhs_driven(&k, &d, x, &sn);
-                assert_eq!(
-                    dx_g.map(f64::to_bits),
-                    dx_f.map(f64::to_bits),
-                    "{a:?} {x:?}"
-                );
-                assert_eq!(p_g.map(f64::to_bits), p_f.map(f64::to_bits), "{a:?} {x:?}");
-            }
         }
     }
 }

@@ -41,21 +41,26 @@
 
 mod coefficients;
 mod electrical;
+mod faults;
 mod mechanical;
+mod outputs;
 mod state;
 
 pub use electrical::{
     back_emf_v, bridge_isolated, bus_current_a, electrical_angle, electromagnetic_torque_nm,
     switching_edge,
 };
+pub use outputs::outputs;
 pub use state::{Bridge, PlantFaults, PlantOutputs, PlantState};
 
 use crate::energy::EnergyLedger;
 use crate::model::coefficients::K;
 use crate::model::electrical::{
-    Driven, Mode, bus, clamp_diodes, driven, driven_healthy, modes, phase_sines, rhs, rhs_driven,
+    Driven, Mode, clamp_diodes, driven, driven_healthy, modes, phase_sines, rhs, rhs_driven,
     stage_sines,
 };
+use crate::model::faults::apply_faults;
+use crate::model::outputs::outputs_k;
 use crate::model::state::{
     NP, NX, P_COND, P_CU, P_DAMP, P_DIODE, P_FRIC, P_GB, P_LOAD, P_SRC, P_SUPPLY, P_SW, Pv, TEMP,
     TH_M, TH_S, W_M, W_S, Xv, to_x,
@@ -245,32 +250,6 @@ fn stored(k: &K, x: &Xv) -> f64 {
     };
     let pen = (th_l.abs() - k.th_sat).max(0.0);
     e_l + e_k + 0.5 * k.k_m * d * d + 0.5 * k.k_st * pen * pen
-}
-
-/// Applies the discrete effects of the faults at the start of an interval:
-/// opens coils, engages or releases the jam. Books the energy they destroy.
-fn apply_faults(k: &K, f: &PlantFaults, s: &mut PlantState, ledger: &mut EnergyLedger) {
-    for ph in 0..3 {
-        if f.open[ph] && s.i_abc_a[ph] != 0.0 {
-            ledger.copper_j += 0.5 * k.l * s.i_abc_a[ph] * s.i_abc_a[ph];
-            s.i_abc_a[ph] = 0.0;
-        }
-    }
-    if f.jam {
-        match s.jam_theta_m_rad {
-            None => {
-                ledger.structural_damping_j += 0.5 * k.j_m * s.omega_m_rad_s * s.omega_m_rad_s;
-                s.jam_theta_m_rad = Some(s.theta_m_rad);
-                s.omega_m_rad_s = 0.0;
-            }
-            Some(th) => {
-                s.theta_m_rad = th;
-                s.omega_m_rad_s = 0.0;
-            }
-        }
-    } else {
-        s.jam_theta_m_rad = None;
-    }
 }
 
 /// Advances the state by `dt_s` with constant bridge states and faults.
@@ -472,73 +451,6 @@ impl PreparedPlant {
     pub fn outputs(&self, s: &PlantState, bridges: &[Bridge; 3]) -> PlantOutputs {
         outputs_k(&self.k, &self.f, s, bridges)
     }
-}
-
-/// Instantaneous true outputs (what the sensors look at).
-pub fn outputs(
-    p: &PlantParams,
-    s: &PlantState,
-    bridges: &[Bridge; 3],
-    f: &PlantFaults,
-) -> PlantOutputs {
-    outputs_k(&K::new(p, f, s.jam_theta_m_rad.is_some()), f, s, bridges)
-}
-
-#[inline]
-fn outputs_k(k: &K, f: &PlantFaults, s: &PlantState, bridges: &[Bridge; 3]) -> PlantOutputs {
-    let (v, v_bus) = if let Some(d) = driven(bridges, f) {
-        // Every coil conducts: the bridge outputs, no angle needed.
-        let mut i_bus = 0.0;
-        for (a, ii) in d.a.iter().zip(s.i_abc_a) {
-            i_bus += a * ii;
-        }
-        let v_bus = k.v_src - k.r_src * i_bus;
-        let mut v = [0.0; 3];
-        for ((v, a), ii) in v.iter_mut().zip(d.a).zip(s.i_abc_a) {
-            *v = a * v_bus - k.r2on * ii;
-        }
-        (v, v_bus)
-    } else {
-        coil_voltages(k, f, s, bridges)
-    };
-    PlantOutputs {
-        theta_lever_rad: s.theta_m_rad * k.inv_tau,
-        theta_surface_rad: s.theta_s_rad,
-        theta_m_rad: s.theta_m_rad,
-        omega_m_rad_s: s.omega_m_rad_s,
-        i_abc_a: s.i_abc_a,
-        v_coil_abc_v: v,
-        v_bus_v: v_bus,
-        hinge_moment_nm: k.k_a * s.theta_s_rad + k.h0,
-        psu_temp_c: s.psu_temp_c,
-    }
-}
-
-/// Coil terminal voltages and bus voltage for any coil modes.
-fn coil_voltages(k: &K, f: &PlantFaults, s: &PlantState, bridges: &[Bridge; 3]) -> ([f64; 3], f64) {
-    let x = to_x(s);
-    let (sn0, cs0) = sin_cos(k.p * s.theta_m_rad);
-    let sn = phase_sines(sn0, cs0);
-    let m = modes(k, bridges, f, &x, &sn);
-    let (_, v_bus) = bus(k, &m, s.i_abc_a);
-    let we = k.p * s.omega_m_rad_s;
-    let mut v = [0.0; 3];
-    for ph in 0..3 {
-        let i = s.i_abc_a[ph];
-        v[ph] = match m[ph] {
-            Mode::Drive { a, .. } => a * v_bus - k.r2on * i,
-            Mode::Diode { sigma } => -sigma * (v_bus + k.vd2),
-            Mode::Blocked => -we * k.lambda * sn[ph],
-            Mode::Short => 0.0,
-            Mode::Open => match bridges[ph] {
-                Bridge::Averaged(d) if d.is_finite() => d.clamp(-1.0, 1.0) * v_bus,
-                Bridge::Positive => v_bus,
-                Bridge::Negative => -v_bus,
-                _ => 0.0,
-            },
-        };
-    }
-    (v, v_bus)
 }
 
 /// Energy stored in the plant, J: inductive (`0.5 L sum i^2`), kinetic

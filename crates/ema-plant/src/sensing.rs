@@ -30,7 +30,7 @@ pub fn line_currents_a(s: &PlantState, f: &PlantFaults) -> [f64; 3] {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::PlantParams;
+    use crate::params::PlantParams;
 
     #[test]
     fn a_shorted_coil_circulates_inside_the_motor() {

@@ -13,27 +13,35 @@
 //! [`PlantParams::validate`].
 
 mod config;
+mod design;
 mod energy;
+mod error;
 mod model;
 mod params;
+mod section;
 mod sensing;
 mod sensors;
+mod smooth;
+mod stability;
+mod validate;
 
-pub use config::{ConfigError, PlantConfig};
+pub use config::PlantConfig;
+pub use design::IMPACT_SPEED_FACTOR;
 pub use energy::EnergyLedger;
+pub use error::ConfigError;
 pub use model::{
     Bridge, PlantFaults, PlantOutputs, PlantState, PreparedPlant, back_emf_v, bridge_isolated,
     bus_current_a, electrical_angle, electromagnetic_torque_nm, outputs, step, stored_energy_j,
     switching_edge,
 };
 pub use params::{
-    AeroConfig, AeroParams, DriveConfig, DriveParams, GearboxConfig, GearboxParams,
-    IMPACT_SPEED_FACTOR, MAX_FIRST_MODE_GROWTH, MAX_STABILITY_FRACTION, MotorConfig, MotorParams,
-    PlantParams, RK4_REAL_STABILITY_LIMIT, Scheme, SolverConfig, SolverParams, StructureConfig,
-    StructureParams, SupplyConfig, SupplyParams, ThermalConfig, ThermalParams,
+    AeroConfig, AeroParams, DriveConfig, DriveParams, GearboxConfig, GearboxParams, MotorConfig,
+    MotorParams, PlantParams, Scheme, SolverConfig, SolverParams, StructureConfig, StructureParams,
+    SupplyConfig, SupplyParams, ThermalConfig, ThermalParams,
 };
 pub use sensing::line_currents_a;
 pub use sensors::{
     Phase, SENSOR_COUNT, SensorConfig, SensorId, SensorParams, SensorsConfig, SensorsParams,
     UnknownPhase, UnknownSensor,
 };
+pub use stability::{MAX_FIRST_MODE_GROWTH, MAX_STABILITY_FRACTION, RK4_REAL_STABILITY_LIMIT};

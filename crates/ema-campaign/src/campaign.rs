@@ -5,13 +5,12 @@
 use std::error::Error;
 use std::path::PathBuf;
 
+use crate::batch::{BatchError, run_batch_collect};
+use crate::cases::Case;
+use crate::metrics::{Margin, Table2Row, margins, table2_rows};
 use ema_io::fsio::FileError;
 use ema_io::output::{self, Format, OutputError, RunDescription, Summary};
 use ema_sim::{CommandProfile, FaultSchedule, Fidelity, SimResult};
-use rayon::prelude::*;
-
-use crate::cases::Case;
-use crate::metrics::{Margin, Table2Row, margins, table2_rows};
 
 /// What every case's `summary.json` says of the campaign besides the run.
 #[derive(Debug, Clone, PartialEq)]
@@ -61,13 +60,13 @@ pub struct CaseResult {
     pub result: SimResult,
 }
 
-/// Runs the five cases of the paper on `profile` (its whole length), one
-/// per core. `runner` runs one case: it is given the case, its fault
-/// schedule and a progress callback (fraction done, 0..=1). As each case
-/// finishes, its time series (Parquet) and `summary.json` are written
-/// (atomically) into `case_dir(case)`, while the other cases still run.
-/// `progress` is told each case's progress. The results come in the order
-/// of [`Case::ALL`].
+/// Runs the five cases of the paper on `profile` (its whole length) on
+/// the batch runner, one per core. `runner` runs one case: it is given the
+/// case, its fault schedule and a progress callback (fraction done,
+/// 0..=1). As each case finishes, its time series (Parquet) and
+/// `summary.json` are written (atomically) into `case_dir(case)`, while the
+/// other cases still run. `progress` is told each case's progress. The
+/// results come in the order of [`Case::ALL`].
 pub fn run_cases<R, E>(
     context: &CaseContext,
     profile: &CommandProfile,
@@ -77,27 +76,31 @@ pub fn run_cases<R, E>(
 ) -> Result<Vec<CaseResult>, CampaignError>
 where
     R: Fn(Case, &FaultSchedule, &mut dyn FnMut(f64)) -> Result<SimResult, E> + Sync,
-    E: Into<Box<dyn Error + Send + Sync>>,
+    E: Into<Box<dyn Error + Send + Sync>> + Send,
 {
     let duration_s = profile.duration_s();
-    let finished: Vec<Result<CaseResult, CampaignError>> = Case::ALL
-        .par_iter()
-        .map(|&case| {
+    let cases = Case::ALL;
+    run_batch_collect(
+        &cases,
+        |_, &case, tick| -> Result<CaseResult, E> {
             let schedule = case.schedule();
-            let mut tick = |f: f64| progress(case, f);
-            let result = runner(case, &schedule, &mut tick).map_err(|e| CampaignError::Run {
-                case: case.as_str(),
-                source: e.into(),
-            })?;
-            let dir = case_dir(case);
+            let result = runner(case, &schedule, tick)?;
+            Ok(CaseResult {
+                case,
+                schedule,
+                result,
+            })
+        },
+        |_, done: &CaseResult| {
+            let dir = case_dir(done.case);
             output::write_timeseries(
                 &dir.join(Format::Parquet.file_name()),
-                &result.timeseries,
+                &done.result.record,
                 Format::Parquet,
             )?;
             let summary = Summary::new(
                 &RunDescription {
-                    case: Some(case.as_str()),
+                    case: Some(done.case.as_str()),
                     profile_name: &context.profile_name,
                     profile,
                     duration_s,
@@ -105,35 +108,38 @@ where
                     seed: context.seed,
                     configuration: &context.configuration,
                     config_toml: context.config_toml.as_deref(),
-                    faults: &schedule,
+                    faults: &done.schedule,
                 },
-                &result,
+                &done.result,
             );
             output::write_summary(&dir.join(output::SUMMARY_FILE), &summary)?;
-            progress(case, 1.0);
-            Ok(CaseResult {
-                case,
-                schedule,
-                result,
-            })
-        })
-        .collect();
-    finished.into_iter().collect()
+            progress(done.case, 1.0);
+            Ok::<_, CampaignError>(())
+        },
+        &|i, f| progress(cases[i], f),
+    )
+    .map_err(|e| match e {
+        BatchError::Run(i, source) => CampaignError::Run {
+            case: cases[i].as_str(),
+            source: source.into(),
+        },
+        BatchError::Reduce(_, e) => e,
+    })
 }
 
-/// Table 2 of the finished cases, in their order.
-pub fn table2(cases: &[CaseResult], profile: &CommandProfile, lat: u16) -> Vec<Table2Row> {
+/// Table 2 of the finished cases, in their order (every monitor of the
+/// lane).
+pub fn table2(cases: &[CaseResult], profile: &CommandProfile) -> Vec<Table2Row> {
     cases
         .iter()
-        .flat_map(|f| table2_rows(f.case, &f.result.timeseries, &f.schedule, profile, lat))
+        .flat_map(|f| table2_rows(f.case, &f.result.record, &f.schedule, profile))
         .collect()
 }
 
-/// The margins of the finished cases, in the order of [`table2`]. `u_th`
-/// is `[OLM, ILM]`.
-pub fn all_margins(cases: &[CaseResult], u_th: [f64; 2], lat: u16) -> Vec<Margin> {
+/// The margins of the finished cases, in the order of [`table2`].
+pub fn all_margins(cases: &[CaseResult]) -> Vec<Margin> {
     cases
         .iter()
-        .flat_map(|f| margins(f.case, &f.result.timeseries, &f.schedule, u_th, lat))
+        .flat_map(|f| margins(f.case, &f.result.record, &f.schedule))
         .collect()
 }

@@ -1,75 +1,70 @@
 //! What a monitor is worth on a run: detection, latency as the paper's
-//! Table 2 measures it, and the counter margin in normal operation.
+//! Table 2 measures it, and the counter and residual margins.
+//!
+//! Everything here is computed from a run's [`PeakRecord`] (per monitor and
+//! per window between fault injections, the first flag and the peaks of
+//! the residual and the counter): what the lean recorder
+//! [`ema_sim::WindowPeaks`] keeps of a run, and what
+//! [`PeakRecord::of_timeseries`] gives of a whole time series. One code
+//! path serves the paper's campaign and a campaign of thousands of runs.
 
-use ema_sim::{CommandProfile, FaultSchedule, Timeseries};
+use ema_sim::record::WindowPeak;
+use ema_sim::{CommandProfile, FaultSchedule, PeakRecord, Timeseries};
 
 use crate::cases::Case;
 
 /// Times closer than this are the same instant (a fault injected at a
 /// manoeuvre's start belongs to that manoeuvre, whatever the rounding).
-const SAME_INSTANT_S: f64 = 1e-9;
+const SAME_INSTANT_S: f64 = ema_sim::record::SAME_INSTANT_S;
 
-/// One of the two position-tracking monitors.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Monitor {
-    /// The outer loop monitor (first-order predictor, eq. 9-12).
-    Olm,
-    /// The inner loop monitor (second-order predictor, eq. 18-23).
-    Ilm,
+/// A monitor of the lane, by its name and its name as the paper writes it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Monitor {
+    /// Its name (`olm`): the `monitor` column of `table2.csv`.
+    pub name: &'static str,
+    /// As the paper writes it (`OLM`).
+    pub label: &'static str,
+}
+
+impl serde::Serialize for Monitor {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name)
+    }
 }
 
 impl Monitor {
-    /// Both monitors, in the paper's order.
-    pub const ALL: [Monitor; 2] = [Monitor::Olm, Monitor::Ilm];
+    /// The outer loop monitor (first-order predictor, eq. 9-12).
+    pub const OLM: Monitor = Monitor {
+        name: "olm",
+        label: "OLM",
+    };
+    /// The inner loop monitor (second-order predictor, eq. 18-23).
+    pub const ILM: Monitor = Monitor {
+        name: "ilm",
+        label: "ILM",
+    };
+    /// The paper's two monitors, in its order: the ones its Table 2 and
+    /// its result pattern speak of.
+    pub const PAPER: [Monitor; 2] = [Monitor::OLM, Monitor::ILM];
 
     /// `olm` or `ilm`.
     pub fn as_str(self) -> &'static str {
-        match self {
-            Monitor::Olm => "olm",
-            Monitor::Ilm => "ilm",
-        }
+        self.name
     }
 
     /// `OLM` or `ILM`, as the paper writes it.
     pub fn label(self) -> &'static str {
-        match self {
-            Monitor::Olm => "OLM",
-            Monitor::Ilm => "ILM",
-        }
+        self.label
     }
 
     /// The paper's bound on the counter peak in normal operation, as a
     /// fraction of `lat` (section "Results": below 40 % for the OLM and 30 %
-    /// for the ILM).
-    pub fn paper_normal_count_bound(self) -> f64 {
-        match self {
-            Monitor::Olm => 0.4,
-            Monitor::Ilm => 0.3,
-        }
-    }
-
-    /// The monitor's flag column.
-    pub fn flags(self, ts: &Timeseries) -> &[bool] {
-        match self {
-            Monitor::Olm => &ts.olm_flag,
-            Monitor::Ilm => &ts.ilm_flag,
-        }
-    }
-
-    /// The monitor's fault-state counter column.
-    pub fn counts(self, ts: &Timeseries) -> &[u32] {
-        match self {
-            Monitor::Olm => &ts.olm_count,
-            Monitor::Ilm => &ts.ilm_count,
-        }
-    }
-
-    /// The monitor's normalised residual column (eq. 1).
-    pub fn residuals(self, ts: &Timeseries) -> &[f64] {
-        match self {
-            Monitor::Olm => &ts.olm_u,
-            Monitor::Ilm => &ts.ilm_u,
+    /// for the ILM); `None` for a monitor the paper does not have.
+    pub fn paper_normal_count_bound(self) -> Option<f64> {
+        match self.name {
+            "olm" => Some(0.4),
+            "ilm" => Some(0.3),
+            _ => None,
         }
     }
 }
@@ -154,17 +149,30 @@ impl Table2Case {
         }
     }
 
-    /// The paper's latency (Table 2), s; `None` for "n.d." (not detected)
-    /// and for normal operation (no alarm).
+    /// The paper's latency (Table 2), s; `None` for "n.d." (not detected),
+    /// for normal operation (no alarm) and for a monitor the paper does not
+    /// have.
     pub fn paper_latency_s(self, monitor: Monitor) -> Option<f64> {
-        match (self, monitor) {
-            (Table2Case::Fm1Second, Monitor::Olm) => Some(1.04),
-            (Table2Case::Fm1Second, Monitor::Ilm) => Some(1.0),
-            (Table2Case::Fm2Second, _) => Some(0.1),
-            (Table2Case::Fm3, Monitor::Ilm) => Some(0.41),
-            (Table2Case::Fm4, Monitor::Olm) => Some(0.29),
-            (Table2Case::Fm4, Monitor::Ilm) => Some(0.20),
+        match (self, monitor.name) {
+            (Table2Case::Fm1Second, "olm") => Some(1.04),
+            (Table2Case::Fm1Second, "ilm") => Some(1.0),
+            (Table2Case::Fm2Second, "olm" | "ilm") => Some(0.1),
+            (Table2Case::Fm3, "ilm") => Some(0.41),
+            (Table2Case::Fm4, "olm") => Some(0.29),
+            (Table2Case::Fm4, "ilm") => Some(0.20),
             _ => None,
+        }
+    }
+
+    /// The index of the row's window among the windows of a run cut at its
+    /// injections: the whole run for normal operation; between the first
+    /// and the second injection for a `_1st` row; after the second for a
+    /// `_2nd` row; after the injection otherwise.
+    fn window(self) -> usize {
+        match self {
+            Table2Case::Normal => 0,
+            Table2Case::Fm1Second | Table2Case::Fm2Second => 2,
+            _ => 1,
         }
     }
 }
@@ -280,7 +288,7 @@ pub fn pattern_checks(rows: &[Table2Row]) -> Vec<PatternCheck> {
     let all_present = |cases: &[Table2Case]| {
         cases
             .iter()
-            .all(|&c| Monitor::ALL.iter().all(|&m| get(c, m).is_some()))
+            .all(|&c| Monitor::PAPER.iter().all(|&m| get(c, m).is_some()))
     };
     let show = |c: Table2Case, m: Monitor| match get(c, m) {
         None => "missing".to_string(),
@@ -289,14 +297,14 @@ pub fn pattern_checks(rows: &[Table2Row]) -> Vec<PatternCheck> {
     let mut out = Vec::new();
 
     let (o, i) = (
-        get(Table2Case::Normal, Monitor::Olm),
-        get(Table2Case::Normal, Monitor::Ilm),
+        get(Table2Case::Normal, Monitor::OLM),
+        get(Table2Case::Normal, Monitor::ILM),
     );
     out.push(PatternCheck {
         criterion: "normal operation: no false alarm; counter peaks below 40 % (OLM) and 30 % (ILM) of lat",
         passed: matches!((o, i), (Some(o), Some(i))
             if [o, i].iter().all(|r| !r.detected
-                && r.max_count_ratio < r.monitor.paper_normal_count_bound())),
+                && r.monitor.paper_normal_count_bound().is_some_and(|b| r.max_count_ratio < b))),
         detail: match (o, i) {
             (Some(o), Some(i)) => format!(
                 "OLM {}, peak {:.0} %; ILM {}, peak {:.0} %",
@@ -314,7 +322,7 @@ pub fn pattern_checks(rows: &[Table2Row]) -> Vec<PatternCheck> {
         (Table2Case::Fm2First, Table2Case::Fm2Second, "FM2"),
     ] {
         let passed = all_present(&[first, second])
-            && Monitor::ALL
+            && Monitor::PAPER
                 .iter()
                 .all(|&m| !det(first, m) && det(second, m));
         out.push(PatternCheck {
@@ -326,14 +334,14 @@ pub fn pattern_checks(rows: &[Table2Row]) -> Vec<PatternCheck> {
             passed,
             detail: format!(
                 "1st: OLM {}, ILM {}; 2nd: OLM {}, ILM {}",
-                show(first, Monitor::Olm),
-                show(first, Monitor::Ilm),
-                show(second, Monitor::Olm),
-                show(second, Monitor::Ilm)
+                show(first, Monitor::OLM),
+                show(first, Monitor::ILM),
+                show(second, Monitor::OLM),
+                show(second, Monitor::ILM)
             ),
         });
     }
-    let faster = Monitor::ALL.iter().all(|&m| {
+    let faster = Monitor::PAPER.iter().all(|&m| {
         matches!(
             (lat(Table2Case::Fm2Second, m), lat(Table2Case::Fm1Second, m)),
             (Some(short), Some(open)) if short <= MUCH_FASTER * open
@@ -344,60 +352,37 @@ pub fn pattern_checks(rows: &[Table2Row]) -> Vec<PatternCheck> {
         passed: faster,
         detail: format!(
             "short: OLM {}, ILM {}; open: OLM {}, ILM {}",
-            show(Table2Case::Fm2Second, Monitor::Olm),
-            show(Table2Case::Fm2Second, Monitor::Ilm),
-            show(Table2Case::Fm1Second, Monitor::Olm),
-            show(Table2Case::Fm1Second, Monitor::Ilm)
+            show(Table2Case::Fm2Second, Monitor::OLM),
+            show(Table2Case::Fm2Second, Monitor::ILM),
+            show(Table2Case::Fm1Second, Monitor::OLM),
+            show(Table2Case::Fm1Second, Monitor::ILM)
         ),
     });
     out.push(PatternCheck {
         criterion: "FM3: detected by the ILM only",
         passed: all_present(&[Table2Case::Fm3])
-            && !det(Table2Case::Fm3, Monitor::Olm)
-            && det(Table2Case::Fm3, Monitor::Ilm),
+            && !det(Table2Case::Fm3, Monitor::OLM)
+            && det(Table2Case::Fm3, Monitor::ILM),
         detail: format!(
             "OLM {}, ILM {}",
-            show(Table2Case::Fm3, Monitor::Olm),
-            show(Table2Case::Fm3, Monitor::Ilm)
+            show(Table2Case::Fm3, Monitor::OLM),
+            show(Table2Case::Fm3, Monitor::ILM)
         ),
     });
     out.push(PatternCheck {
         criterion: "FM4: detected by both, the ILM no later than the OLM",
         passed: matches!(
-            (lat(Table2Case::Fm4, Monitor::Olm), lat(Table2Case::Fm4, Monitor::Ilm)),
+            (lat(Table2Case::Fm4, Monitor::OLM), lat(Table2Case::Fm4, Monitor::ILM)),
             (Some(o), Some(i)) if i <= o + SAME_INSTANT_S
-        ) && det(Table2Case::Fm4, Monitor::Olm)
-            && det(Table2Case::Fm4, Monitor::Ilm),
+        ) && det(Table2Case::Fm4, Monitor::OLM)
+            && det(Table2Case::Fm4, Monitor::ILM),
         detail: format!(
             "OLM {}, ILM {}",
-            show(Table2Case::Fm4, Monitor::Olm),
-            show(Table2Case::Fm4, Monitor::Ilm)
+            show(Table2Case::Fm4, Monitor::OLM),
+            show(Table2Case::Fm4, Monitor::ILM)
         ),
     });
     out
-}
-
-/// The time of the first sample at or after `from_s` whose flag is raised.
-pub fn first_flag_at_or_after(time_s: &[f64], flag: &[bool], from_s: f64) -> Option<f64> {
-    time_s
-        .iter()
-        .zip(flag)
-        .find(|&(&t, &f)| f && t >= from_s - SAME_INSTANT_S)
-        .map(|(&t, _)| t)
-}
-
-/// The largest counter value over the samples before `before_s` (all
-/// samples if `None`), divided by `lat`.
-pub fn max_count_ratio(time_s: &[f64], count: &[u32], lat: u16, before_s: Option<f64>) -> f64 {
-    let end = before_s.unwrap_or(f64::INFINITY);
-    let max = time_s
-        .iter()
-        .zip(count)
-        .take_while(|&(&t, _)| t < end - SAME_INSTANT_S)
-        .map(|(_, &c)| c)
-        .max()
-        .unwrap_or(0);
-    f64::from(max) / f64::from(lat.max(1))
 }
 
 /// How close a monitor came to its thresholds on one row of Table 2: the
@@ -418,80 +403,6 @@ pub struct Margin {
     pub count_window_ratio: f64,
 }
 
-/// The row's window `[from, to)`, s: the whole run for normal operation;
-/// from the first to the second injection for a `_1st` row; from the
-/// second injection on for a `_2nd` row; from the injection on otherwise.
-fn row_window_s(which: Table2Case, injections: &[f64]) -> (f64, f64) {
-    match which {
-        Table2Case::Normal => (0.0, f64::INFINITY),
-        Table2Case::Fm1First | Table2Case::Fm2First => (
-            injections.first().copied().unwrap_or(0.0),
-            injections.get(1).copied().unwrap_or(f64::INFINITY),
-        ),
-        Table2Case::Fm1Second | Table2Case::Fm2Second => (
-            injections.get(1).copied().unwrap_or(f64::INFINITY),
-            f64::INFINITY,
-        ),
-        Table2Case::Fm3 | Table2Case::Fm4 => {
-            (injections.first().copied().unwrap_or(0.0), f64::INFINITY)
-        }
-    }
-}
-
-/// The values of `column` at the samples of `time_s` in `[from, to)`.
-fn in_window<'a, T: Copy>(
-    time_s: &'a [f64],
-    column: &'a [T],
-    from_s: f64,
-    to_s: f64,
-) -> impl Iterator<Item = T> + 'a {
-    time_s
-        .iter()
-        .zip(column)
-        .filter(move |&(&t, _)| t >= from_s - SAME_INSTANT_S && t < to_s - SAME_INSTANT_S)
-        .map(|(_, &v)| v)
-}
-
-/// The margins of one case's run, both monitors, row by row in the order
-/// of [`table2_rows`]. `u_th` is `[OLM, ILM]`. A non-finite residual (a bad
-/// sample, which the monitors count as an exceedance) is left out of the
-/// residual peaks; it shows in the counter.
-pub fn margins(
-    case: Case,
-    ts: &Timeseries,
-    faults: &FaultSchedule,
-    u_th: [f64; 2],
-    lat: u16,
-) -> Vec<Margin> {
-    let injections = faults.injection_times_s();
-    let before_to = match case {
-        Case::Normal => f64::INFINITY,
-        _ => injections.first().copied().unwrap_or(f64::INFINITY),
-    };
-    let peak_u = |m: Monitor, from: f64, to: f64| {
-        in_window(&ts.time_s, m.residuals(ts), from, to)
-            .filter(|x| x.is_finite())
-            .fold(0.0, f64::max)
-    };
-    let mut out = Vec::new();
-    for &which in Table2Case::of_case(case) {
-        let (from_s, to_s) = row_window_s(which, &injections);
-        for (monitor, th) in Monitor::ALL.into_iter().zip(u_th) {
-            let peak_count = in_window(&ts.time_s, monitor.counts(ts), from_s, to_s)
-                .max()
-                .unwrap_or(0);
-            out.push(Margin {
-                case: which,
-                monitor,
-                residual_before_ratio: peak_u(monitor, 0.0, before_to) / th,
-                residual_window_ratio: peak_u(monitor, from_s, to_s) / th,
-                count_window_ratio: f64::from(peak_count) / f64::from(lat.max(1)),
-            });
-        }
-    }
-    out
-}
-
 /// The reference of the paper's latency: the start of the first manoeuvre
 /// at or after `injection_s` (the injection itself if no manoeuvre starts
 /// after it).
@@ -504,7 +415,32 @@ pub fn latency_reference_s(profile: &CommandProfile, injection_s: f64) -> f64 {
         .unwrap_or(injection_s)
 }
 
-/// The Table 2 rows of one case's run, both monitors.
+/// The peaks of `ts` in the windows between `faults`' injections: what the
+/// metrics read.
+pub fn peaks_of(ts: &Timeseries, faults: &FaultSchedule) -> PeakRecord {
+    PeakRecord::of_timeseries(ts, &faults.injection_times_s())
+}
+
+/// The window `index` of a monitor's peaks (an empty one past the end).
+fn window(windows: &[WindowPeak], index: usize) -> WindowPeak {
+    windows.get(index).copied().unwrap_or_default()
+}
+
+/// The window's start, s: 0, or the injection that opens it.
+fn window_start_s(peaks: &PeakRecord, index: usize) -> f64 {
+    match index {
+        0 => 0.0,
+        k => peaks
+            .boundaries_s
+            .get(k - 1)
+            .copied()
+            .unwrap_or(f64::INFINITY),
+    }
+}
+
+/// The Table 2 rows of one case's run, one per row of the case and monitor
+/// of the run (in the lane's order), from the run's peaks between its
+/// injections ([`peaks_of`]).
 ///
 /// A case with two injection times (FM1, FM2) gives a `_1st` row, detected
 /// when the flag first rises between the two injections, and a `_2nd` row,
@@ -514,29 +450,25 @@ pub fn latency_reference_s(profile: &CommandProfile, injection_s: f64) -> f64 {
 /// alarm) when the flag rises at all, with its latency from the start of the
 /// run. `max_count_ratio` is taken before the first injection (over the
 /// whole run for normal operation).
-pub fn table2_rows(
+pub fn table2_rows_from_peaks(
     case: Case,
-    ts: &Timeseries,
-    faults: &FaultSchedule,
+    peaks: &PeakRecord,
     profile: &CommandProfile,
-    lat: u16,
 ) -> Vec<Table2Row> {
-    let injections = faults.injection_times_s();
-    let first_injection = injections.first().copied();
     let mut rows = Vec::new();
     for &which in Table2Case::of_case(case) {
-        // The row's window [from, to) of the flag's first rise.
-        let (from_s, to_s) = row_window_s(which, &injections);
+        let w = which.window();
+        let from_s = window_start_s(peaks, w);
         let reference_s = latency_reference_s(profile, from_s);
-        for monitor in Monitor::ALL {
-            let first_flag = first_flag_at_or_after(&ts.time_s, monitor.flags(ts), 0.0);
-            let flag_time_s =
-                first_flag.filter(|&t| t >= from_s - SAME_INSTANT_S && t < to_s - SAME_INSTANT_S);
-            let before = if which == Table2Case::Normal {
-                None
-            } else {
-                first_injection
+        for m in &peaks.monitors {
+            let monitor = Monitor {
+                name: m.name,
+                label: m.label,
             };
+            // The flag latches: its first rise is in the first window that
+            // saw it raised.
+            let first = m.windows.iter().position(|p| p.flag_s.is_some());
+            let flag_time_s = first.filter(|&k| k == w).and_then(|k| m.windows[k].flag_s);
             rows.push(Table2Row {
                 case: which,
                 monitor,
@@ -545,12 +477,53 @@ pub fn table2_rows(
                 latency_s: flag_time_s.map(|t| t - reference_s),
                 latency_from_injection_s: flag_time_s.map(|t| t - from_s),
                 paper_latency_s: which.paper_latency_s(monitor),
-                max_count_ratio: max_count_ratio(&ts.time_s, monitor.counts(ts), lat, before),
-                latched_before: first_flag.is_some_and(|t| t < from_s - SAME_INSTANT_S),
+                max_count_ratio: f64::from(window(&m.windows, 0).peak_count)
+                    / f64::from(m.lat.max(1)),
+                latched_before: first.is_some_and(|k| k < w),
             });
         }
     }
     rows
+}
+
+/// [`table2_rows_from_peaks`] of a whole time series.
+pub fn table2_rows(
+    case: Case,
+    ts: &Timeseries,
+    faults: &FaultSchedule,
+    profile: &CommandProfile,
+) -> Vec<Table2Row> {
+    table2_rows_from_peaks(case, &peaks_of(ts, faults), profile)
+}
+
+/// The margins of one case's run, every monitor, row by row in the order
+/// of [`table2_rows_from_peaks`]. A non-finite residual (a bad sample,
+/// which the monitors count as an exceedance) is left out of the residual
+/// peaks; it shows in the counter.
+pub fn margins_from_peaks(case: Case, peaks: &PeakRecord) -> Vec<Margin> {
+    let mut out = Vec::new();
+    for &which in Table2Case::of_case(case) {
+        let w = which.window();
+        for m in &peaks.monitors {
+            let p = window(&m.windows, w);
+            out.push(Margin {
+                case: which,
+                monitor: Monitor {
+                    name: m.name,
+                    label: m.label,
+                },
+                residual_before_ratio: window(&m.windows, 0).peak_u / m.u_th,
+                residual_window_ratio: p.peak_u / m.u_th,
+                count_window_ratio: f64::from(p.peak_count) / f64::from(m.lat.max(1)),
+            });
+        }
+    }
+    out
+}
+
+/// [`margins_from_peaks`] of a whole time series.
+pub fn margins(case: Case, ts: &Timeseries, faults: &FaultSchedule) -> Vec<Margin> {
+    margins_from_peaks(case, &peaks_of(ts, faults))
 }
 
 #[cfg(test)]
@@ -561,6 +534,37 @@ mod tests {
     }
 
     const T_M: f64 = 0.004;
+
+    /// A series of the paper's two monitors at Table 1 (`u_th` 0.004 and
+    /// 0.002, `lat` 40), with the given columns of each.
+    fn series(
+        time_s: Vec<f64>,
+        olm: (Vec<f64>, Vec<u32>, Vec<bool>),
+        ilm: (Vec<f64>, Vec<u32>, Vec<bool>),
+    ) -> Timeseries {
+        let n = time_s.len();
+        let mut samples = ema_sim::SampleSeries::zeros(n);
+        samples.time_s = time_s;
+        let monitors = ema_sim::MonitorSetup::<ema_monitor::StandardLane<f64>>::default()
+            .info()
+            .iter()
+            .zip([olm, ilm])
+            .map(|(info, (u, count, flag))| {
+                let mut m = ema_sim::MonitorSeries::with_capacity(info, n);
+                let fill = |x: Vec<f64>| if x.is_empty() { vec![0.0; n] } else { x };
+                m.signals[0].1 = vec![0.0; n];
+                m.u = fill(u);
+                m.count = if count.is_empty() { vec![0; n] } else { count };
+                m.flag = if flag.is_empty() {
+                    vec![false; n]
+                } else {
+                    flag
+                };
+                m
+            })
+            .collect();
+        Timeseries { samples, monitors }
+    }
 
     /// A synthetic run of `n` MON samples: both flags rise at the given
     /// times (latched), counters ramp to `lat` over the 20 samples before,
@@ -590,14 +594,9 @@ mod tests {
                 })
                 .collect()
         };
-        Timeseries {
-            olm_flag: flags(olm_flag_s),
-            ilm_flag: flags(ilm_flag_s),
-            olm_count: counts(olm_flag_s),
-            ilm_count: counts(ilm_flag_s),
-            time_s,
-            ..Timeseries::default()
-        }
+        let (of, if_) = (flags(olm_flag_s), flags(ilm_flag_s));
+        let (oc, ic) = (counts(olm_flag_s), counts(ilm_flag_s));
+        series(time_s, (vec![], oc, of), (vec![], ic, if_))
     }
 
     #[test]
@@ -629,30 +628,27 @@ mod tests {
             .iter()
             .map(|&t| if (12.0..12.1).contains(&t) { 12 } else { 0 })
             .collect();
-        let ts = Timeseries {
-            ilm_u: vec![0.001; n],
-            ilm_count: vec![0; n],
-            olm_u,
-            olm_count,
+        let ts = series(
             time_s,
-            ..Timeseries::default()
-        };
-        let m = margins(Case::Fm2, &ts, &faults, [0.004, 0.002], 40);
+            (olm_u, olm_count, vec![]),
+            (vec![0.001; n], vec![0; n], vec![]),
+        );
+        let m = margins(Case::Fm2, &ts, &faults);
         assert_eq!(m.len(), 4);
         let get = |c: Table2Case, mon: Monitor| {
             *m.iter().find(|x| x.case == c && x.monitor == mon).unwrap()
         };
-        let first = get(Table2Case::Fm2First, Monitor::Olm);
+        let first = get(Table2Case::Fm2First, Monitor::OLM);
         assert!((first.residual_before_ratio - 0.75).abs() < 1e-12);
         assert!(
             (first.residual_window_ratio - 1.3).abs() < 1e-12,
             "NaN left out"
         );
         assert!((first.count_window_ratio - 0.3).abs() < 1e-12);
-        let second = get(Table2Case::Fm2Second, Monitor::Olm);
+        let second = get(Table2Case::Fm2Second, Monitor::OLM);
         assert!((second.residual_window_ratio - 5.0).abs() < 1e-12);
         assert_eq!(second.count_window_ratio, 0.0);
-        let ilm = get(Table2Case::Fm2First, Monitor::Ilm);
+        let ilm = get(Table2Case::Fm2First, Monitor::ILM);
         assert!((ilm.residual_before_ratio - 0.5).abs() < 1e-12);
         assert!((ilm.residual_window_ratio - 0.5).abs() < 1e-12);
     }
@@ -674,28 +670,25 @@ mod tests {
     }
 
     #[test]
-    fn first_flag_and_count_ratio() {
+    fn window_peaks_of_a_series() {
         let ts = run(1000, Some(1.0), None, 12);
-        assert!(close(
-            first_flag_at_or_after(&ts.time_s, &ts.olm_flag, 0.0),
-            1.0
-        ));
-        assert!(close(
-            first_flag_at_or_after(&ts.time_s, &ts.olm_flag, 1.5),
-            1.5
-        ));
-        assert_eq!(first_flag_at_or_after(&ts.time_s, &ts.ilm_flag, 0.0), None);
-        assert_eq!(max_count_ratio(&ts.time_s, &ts.olm_count, 40, None), 1.0);
-        // Before the ramp to the flag: 0; the ramp's first samples count.
-        assert_eq!(
-            max_count_ratio(&ts.time_s, &ts.olm_count, 40, Some(0.9)),
-            0.0
+        let p = PeakRecord::of_timeseries(&ts, &[0.9, 1.0, 1.5]);
+        let olm = &p.monitor("olm").unwrap().windows;
+        assert_eq!(olm.len(), 4);
+        // Before 0.9 s: the bump at 2 s is later, the ramp to the flag too.
+        assert_eq!((olm[0].peak_count, olm[0].flag_s), (0, None));
+        // The ramp's samples before the flag: up to 38.
+        assert_eq!((olm[1].peak_count, olm[1].flag_s), (38, None));
+        assert!(close(olm[2].flag_s, 1.0));
+        assert!(
+            close(olm[3].flag_s, 1.5),
+            "latched: raised at the window's start"
         );
-        assert_eq!(
-            max_count_ratio(&ts.time_s, &ts.olm_count, 40, Some(1.0)),
-            38.0 / 40.0
-        );
-        assert_eq!(max_count_ratio(&ts.time_s, &[], 40, None), 0.0);
+        assert_eq!(olm[3].peak_count, 40);
+        assert_eq!(olm.iter().map(|w| w.samples).sum::<u64>(), 1000);
+        let ilm = &p.monitor("ilm").unwrap().windows;
+        assert!(ilm.iter().all(|w| w.flag_s.is_none()));
+        assert_eq!(ilm[3].peak_count, 12, "the bump at 2 s");
     }
 
     #[test]
@@ -707,7 +700,6 @@ mod tests {
             &ts,
             &schedule(&["open_coil:a@10.4", "open_coil:b@20.8"]),
             &profile(),
-            40,
         );
         assert_eq!(rows.len(), 4);
         let (first, second) = rows.split_at(2);
@@ -719,7 +711,7 @@ mod tests {
             // The bump at 2 s, before the first fault.
             assert_eq!(r.max_count_ratio, 0.25);
         }
-        assert_eq!(second[0].monitor, Monitor::Olm);
+        assert_eq!(second[0].monitor, Monitor::OLM);
         assert!(second[0].detected);
         assert!(close(second[0].latency_s, 1.04));
         assert!(close(second[0].latency_from_injection_s, 1.04));
@@ -736,7 +728,6 @@ mod tests {
             &ts,
             &schedule(&["short_coil:a@10.4", "short_coil:b@20.8"]),
             &profile(),
-            40,
         );
         let olm_1st = rows[0];
         let olm_2nd = rows[2];
@@ -751,7 +742,7 @@ mod tests {
     fn latency_from_the_next_manoeuvre_start() {
         // Injection at 5 s, inside the first manoeuvre: latency runs from 10.4 s.
         let ts = run(7801, Some(10.6), Some(10.5), 0);
-        let rows = table2_rows(Case::Fm4, &ts, &schedule(&["supply:0.7@5"]), &profile(), 40);
+        let rows = table2_rows(Case::Fm4, &ts, &schedule(&["supply:0.7@5"]), &profile());
         assert!(close(rows[0].latency_s, 0.2));
         assert!(close(rows[0].latency_from_injection_s, 5.6));
         // 0.2 s against the paper's 0.29 s: within a factor of two.
@@ -767,13 +758,7 @@ mod tests {
     #[test]
     fn fm3_latency_outside_factor_two_and_olm_pattern() {
         let ts = run(7801, Some(12.0), Some(11.4), 0);
-        let rows = table2_rows(
-            Case::Fm3,
-            &ts,
-            &schedule(&["magnet:0.6@10.4"]),
-            &profile(),
-            40,
-        );
+        let rows = table2_rows(Case::Fm3, &ts, &schedule(&["magnet:0.6@10.4"]), &profile());
         assert_eq!(rows[0].agreement(), Agreement::PatternDiffers); // OLM: paper n.d.
         assert!(close(rows[1].latency_s, 1.0));
         assert_eq!(rows[1].agreement(), Agreement::LatencyOutsideFactorTwo); // 1.0 > 2 * 0.41
@@ -784,7 +769,7 @@ mod tests {
         Table2Case::ALL
             .iter()
             .flat_map(|&c| {
-                Monitor::ALL.map(|m| Table2Row {
+                Monitor::PAPER.map(|m| Table2Row {
                     case: c,
                     monitor: m,
                     detected: lat(c, m).is_some(),
@@ -836,8 +821,8 @@ mod tests {
             |c, m| match (c, m) {
                 (Table2Case::Fm2First, _) => Some(0.2),
                 (Table2Case::Fm3, _) => Some(0.5),
-                (Table2Case::Fm4, Monitor::Olm) => Some(0.2),
-                (Table2Case::Fm4, Monitor::Ilm) => Some(0.3),
+                (Table2Case::Fm4, Monitor::OLM) => Some(0.2),
+                (Table2Case::Fm4, Monitor::ILM) => Some(0.3),
                 _ => c.paper_latency_s(m),
             },
             0.35,
@@ -859,7 +844,7 @@ mod tests {
     #[test]
     fn normal_false_alarm_and_margin() {
         let ts = run(7801, None, None, 14);
-        let rows = table2_rows(Case::Normal, &ts, &FaultSchedule::new(), &profile(), 40);
+        let rows = table2_rows(Case::Normal, &ts, &FaultSchedule::new(), &profile());
         assert_eq!(rows.len(), 2);
         for r in &rows {
             assert!(!r.detected);
@@ -867,7 +852,7 @@ mod tests {
             assert_eq!(r.agreement(), Agreement::Agrees);
         }
         let ts = run(7801, Some(3.0), None, 0);
-        let rows = table2_rows(Case::Normal, &ts, &FaultSchedule::new(), &profile(), 40);
+        let rows = table2_rows(Case::Normal, &ts, &FaultSchedule::new(), &profile());
         assert!(rows[0].detected && close(rows[0].latency_s, 3.0));
         assert_eq!(rows[0].max_count_ratio, 1.0);
         assert_eq!(rows[0].agreement(), Agreement::PatternDiffers);

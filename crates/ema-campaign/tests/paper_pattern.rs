@@ -19,13 +19,7 @@ fn rows_of(case: Case, fidelity: Fidelity) -> Vec<Table2Row> {
 
 fn rows_with(cfg: &SimConfig, case: Case) -> Vec<Table2Row> {
     let r = run(cfg, case);
-    table2_rows(
-        case,
-        &r.timeseries,
-        &case.schedule(),
-        &trainer(),
-        cfg.monitor.lat,
-    )
+    table2_rows(case, &r.record, &case.schedule(), &trainer())
 }
 
 mod common;
@@ -80,45 +74,45 @@ fn the_campaign_reproduces_normal_operation_fm1_and_fm3_and_documents_fm2_and_fm
 
     // Reproduced: no false alarm, counter peaks below 40 % / 30 % of lat.
     assert!(met("normal operation"));
-    let olm = row(&rows, Table2Case::Normal, Monitor::Olm);
-    let ilm = row(&rows, Table2Case::Normal, Monitor::Ilm);
+    let olm = row(&rows, Table2Case::Normal, Monitor::OLM);
+    let ilm = row(&rows, Table2Case::Normal, Monitor::ILM);
     assert!(!olm.detected && olm.max_count_ratio < 0.4);
     assert!(!ilm.detected && ilm.max_count_ratio < 0.3);
     // Reproduced: FM1, the first open coil seen by neither, the second by both.
     assert!(met("FM1"));
     // Reproduced: FM3 seen by the ILM only, within a factor of two of 0.41 s.
     assert!(met("FM3"));
-    let fm3 = row(&rows, Table2Case::Fm3, Monitor::Ilm);
+    let fm3 = row(&rows, Table2Case::Fm3, Monitor::ILM);
     let l = fm3.latency_s.expect("the ILM detects FM3");
     assert!((0.205..=0.82).contains(&l), "FM3 ILM latency {l}");
 
     // Documented deviation: the first shorted coil's drag is caught by the
     // ILM (the paper: n.d.); the OLM, with twice the threshold, misses it.
-    assert!(row(&rows, Table2Case::Fm2First, Monitor::Ilm).detected);
-    assert!(!row(&rows, Table2Case::Fm2First, Monitor::Olm).detected);
+    assert!(row(&rows, Table2Case::Fm2First, Monitor::ILM).detected);
+    assert!(!row(&rows, Table2Case::Fm2First, Monitor::OLM).detected);
     // So the ILM's flag is latched through the second short.
-    let second = row(&rows, Table2Case::Fm2Second, Monitor::Ilm);
+    let second = row(&rows, Table2Case::Fm2Second, Monitor::ILM);
     assert!(second.latched_before && !second.detected);
-    assert!(!row(&rows, Table2Case::Fm2Second, Monitor::Olm).latched_before);
+    assert!(!row(&rows, Table2Case::Fm2Second, Monitor::OLM).latched_before);
     // Documented deviation: the second coil faults are caught within 0.2 s of
     // the manoeuvre start for opens and shorts alike (the paper: ~1 s for the
     // opens).
-    for m in Monitor::ALL {
+    for m in Monitor::PAPER {
         let l = row(&rows, Table2Case::Fm1Second, m)
             .latency_s
             .expect("2nd open coil detected");
         assert!(l < 0.25, "{m:?} FM1 2nd latency {l}");
     }
     // Documented deviation: FM4 is seen late by the ILM and not by the OLM.
-    assert!(!row(&rows, Table2Case::Fm4, Monitor::Olm).detected);
-    assert!(row(&rows, Table2Case::Fm4, Monitor::Ilm).detected);
+    assert!(!row(&rows, Table2Case::Fm4, Monitor::OLM).detected);
+    assert!(row(&rows, Table2Case::Fm4, Monitor::ILM).detected);
 }
 
 #[test]
 fn fm3_in_switching_fidelity_is_seen_by_the_ilm_only() {
     let rows = rows_of(Case::Fm3, Fidelity::Switching);
-    let ilm = row(&rows, Table2Case::Fm3, Monitor::Ilm);
-    let olm = row(&rows, Table2Case::Fm3, Monitor::Olm);
+    let ilm = row(&rows, Table2Case::Fm3, Monitor::ILM);
+    let olm = row(&rows, Table2Case::Fm3, Monitor::OLM);
     println!(
         "FM3 switching: ILM {:?} s, OLM detected {}",
         ilm.latency_s, olm.detected
@@ -142,7 +136,7 @@ fn the_speed_loop_integral_variant_trades_fm3_for_fm2_and_fm4() {
     let met = pattern_of(&rows);
     assert!(met("normal operation") && met("FM1") && met("FM2") && met("FM4"));
     assert!(!met("FM3") && !met("much faster"));
-    assert!(!row(&rows, Table2Case::Fm3, Monitor::Ilm).detected);
+    assert!(!row(&rows, Table2Case::Fm3, Monitor::ILM).detected);
 }
 
 /// The variant shipped as `examples/high-reactance-winding.toml` (16 pole
@@ -159,8 +153,8 @@ fn the_high_reactance_variant_adds_fm4_and_narrows_fm1() {
     assert_eq!(cfg.plant.motor.pole_pairs, 16);
 
     let fm4 = rows_with(&cfg, Case::Fm4);
-    let olm = row(&fm4, Table2Case::Fm4, Monitor::Olm).latency_s;
-    let ilm = row(&fm4, Table2Case::Fm4, Monitor::Ilm).latency_s;
+    let olm = row(&fm4, Table2Case::Fm4, Monitor::OLM).latency_s;
+    let ilm = row(&fm4, Table2Case::Fm4, Monitor::ILM).latency_s;
     println!("FM4: OLM {olm:?} s, ILM {ilm:?} s");
     let (olm, ilm) = (olm.expect("OLM sees FM4"), ilm.expect("ILM sees FM4"));
     assert!(ilm <= olm);
@@ -169,16 +163,9 @@ fn the_high_reactance_variant_adds_fm4_and_narrows_fm1() {
     // FM1, with the counter peaks of the first open coil's window.
     let faults = Case::Fm1.schedule();
     let r = run(&cfg, Case::Fm1);
-    let fm1 = table2_rows(
-        Case::Fm1,
-        &r.timeseries,
-        &faults,
-        &trainer(),
-        cfg.monitor.lat,
-    );
-    let u_th = [cfg.monitor.olm_u_th, cfg.monitor.ilm_u_th];
-    let margins = margins(Case::Fm1, &r.timeseries, &faults, u_th, cfg.monitor.lat);
-    for m in Monitor::ALL {
+    let fm1 = table2_rows(Case::Fm1, &r.record, &faults, &trainer());
+    let margins = margins(Case::Fm1, &r.record, &faults);
+    for m in Monitor::PAPER {
         assert!(
             !row(&fm1, Table2Case::Fm1First, m).detected,
             "{m:?} sees the first open coil"
@@ -194,14 +181,14 @@ fn the_high_reactance_variant_adds_fm4_and_narrows_fm1() {
     };
     println!(
         "FM1 1st counter peaks: OLM {:.2}, ILM {:.2} of lat",
-        peak(Monitor::Olm),
-        peak(Monitor::Ilm)
+        peak(Monitor::OLM),
+        peak(Monitor::ILM)
     );
     // Unseen, but by a margin far narrower than the default's (0 and 0).
-    assert!(peak(Monitor::Ilm) > 0.4);
+    assert!(peak(Monitor::ILM) > 0.4);
 
     let fm2 = rows_with(&cfg, Case::Fm2);
-    assert!(row(&fm2, Table2Case::Fm2First, Monitor::Ilm).detected);
+    assert!(row(&fm2, Table2Case::Fm2First, Monitor::ILM).detected);
 }
 
 /// Flight software runs the monitors in `f32` (`ema-monitor-target`); the
@@ -212,46 +199,38 @@ fn the_high_reactance_variant_adds_fm4_and_narrows_fm1() {
 /// samples and the same counters, sample for sample, in all five cases.)
 #[test]
 fn the_f32_monitors_flag_where_the_campaign_s_f64_monitors_do() {
-    use ema_monitor::{IlmPtm, OlmPtm, Predictor, Ptm, PtmState};
-    fn replay<P: Predictor<f32>>(
-        ptm: &Ptm<f32, P>,
-        ts: &ema_sim::Timeseries,
-        counts: &[u32],
-    ) -> (Option<usize>, u32) {
-        let mut s = PtmState::default();
-        let mut first = None;
-        let mut worst = 0;
-        for (k, &count) in counts.iter().enumerate() {
-            let o = ptm.step(
-                &mut s,
-                ts.theta_demand_rad[k] as f32,
-                ts.theta_rvdt2_rad[k] as f32,
-                ts.supply_voltage_v[k] as f32,
-            );
-            if o.flag && first.is_none() {
-                first = Some(k);
-            }
-            worst = worst.max(u32::from(o.count).abs_diff(count));
-        }
-        (first, worst)
-    }
+    use ema_monitor::{LaneParams, MonInputs, MonLane, MonitorList, MonitorOutput, StandardLane};
+    let lane = StandardLane::<f32>::new(
+        &LaneParams::table1(),
+        &StandardLane::<f32>::default_params(),
+    )
+    .expect("Table 1 is valid");
     let cfg = SimConfig::reference(Fidelity::Averaged, 0);
     for case in Case::ALL {
         let r = run(&cfg, case);
-        let ts = &r.timeseries;
-        for (name, f64_flags, (first, worst)) in [
-            (
-                "OLM",
-                &ts.olm_flag,
-                replay(&OlmPtm::<f32>::table1(), ts, &ts.olm_count),
-            ),
-            (
-                "ILM",
-                &ts.ilm_flag,
-                replay(&IlmPtm::<f32>::table1(), ts, &ts.ilm_count),
-            ),
-        ] {
-            let expected = f64_flags.iter().position(|&f| f);
+        let ts = &r.record;
+        let s = &ts.samples;
+        let mut flight = MonLane::new(lane);
+        let outputs: Vec<[MonitorOutput<f32>; 2]> = (0..ts.len())
+            .map(|k| {
+                flight.step(&MonInputs::ptm(
+                    s.theta_demand_rad[k] as f32,
+                    s.theta_rvdt2_rad[k] as f32,
+                    s.supply_voltage_v[k] as f32,
+                ))
+            })
+            .collect();
+        assert_eq!(ts.monitors.len(), 2);
+        for (i, m) in ts.monitors.iter().enumerate() {
+            let first = outputs.iter().position(|o| o[i].flag);
+            let worst = outputs
+                .iter()
+                .zip(&m.count)
+                .map(|(o, &c)| u32::from(o[i].count).abs_diff(c))
+                .max()
+                .unwrap_or(0);
+            let expected = m.flag.iter().position(|&f| f);
+            let name = m.label;
             println!(
                 "{case:?} {name}: f64 flag at sample {expected:?}, f32 at {first:?}, \
                  counters differ by up to {worst}"

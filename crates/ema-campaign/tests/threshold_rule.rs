@@ -6,7 +6,6 @@
 //! from `cargo run --release -p ema-report --example threshold_rule`).
 
 use ema_campaign::cases::Case;
-use ema_campaign::metrics::Monitor;
 use ema_campaign::thresholds::{
     first_flag, jam_instants_s, jam_run, replay, smallest_quiet_threshold,
 };
@@ -17,53 +16,44 @@ mod common;
 
 /// One case's time series.
 fn run(cfg: &SimConfig, case: Case) -> Timeseries {
-    common::run(cfg, case).timeseries
+    common::run(cfg, case).record
 }
 
 #[test]
 fn the_rule_on_the_default_actuator() {
     let cfg = SimConfig::reference(Fidelity::Averaged, 0);
-    let lat = cfg.monitor.lat;
-    let table1 = [cfg.monitor.olm_u_th, cfg.monitor.ilm_u_th];
     let normal = run(&cfg, Case::Normal);
     let fm1 = run(&cfg, Case::Fm1);
 
     // Replayed at Table 1's thresholds, the logic gives the recorded
     // counters and flags, sample for sample.
     for ts in [&normal, &fm1] {
-        for (m, (counts, flags)) in [
-            (Monitor::Olm, (&ts.olm_count, &ts.olm_flag)),
-            (Monitor::Ilm, (&ts.ilm_count, &ts.ilm_flag)),
-        ] {
-            let k = usize::from(m == Monitor::Ilm);
-            let (c, f) = replay(m.residuals(ts), table1[k], lat).expect("Table 1 is valid");
-            assert_eq!(&c, counts, "{} counter", m.label());
-            assert_eq!(&f, flags, "{} flag", m.label());
+        for m in &ts.monitors {
+            let (c, f) = replay(&m.u, m.u_th, m.lat).expect("Table 1 is valid");
+            assert_eq!(c, m.count, "{} counter", m.label);
+            assert_eq!(f, m.flag, "{} flag", m.label);
         }
     }
 
     // The rule's thresholds: quiet on the normal run, below Table 1's.
     let injection = 10.4;
-    let k_inj = fm1
-        .time_s
+    let t = fm1.time_s();
+    let k_inj = t
         .iter()
         .position(|&t| t >= injection)
         .expect("the first fault is in the run");
-    for (k, m) in Monitor::ALL.into_iter().enumerate() {
-        let rule = smallest_quiet_threshold(m.residuals(&normal), lat).expect("a quiet threshold");
-        println!("{}: {rule:.7} (Table 1: {})", m.label(), table1[k]);
-        assert!(rule < table1[k]);
-        assert_eq!(first_flag(m.residuals(&normal), rule, lat), None);
+    assert_eq!(normal.monitors.len(), 2);
+    for (m, faulty) in normal.monitors.iter().zip(&fm1.monitors) {
+        let (table1, lat) = (m.u_th, m.lat);
+        let rule = smallest_quiet_threshold(&m.u, lat).expect("a quiet threshold");
+        println!("{}: {rule:.7} (Table 1: {table1})", m.label);
+        assert!(rule < table1);
+        assert_eq!(first_flag(&m.u, rule, lat), None);
         // At the rule's threshold the first open coil is flagged before
         // the second is injected (at 20.8 s), by both monitors.
-        let flag = first_flag(m.residuals(&fm1), rule, lat).expect("flagged");
-        assert!(flag >= k_inj, "{}: a flag before the fault", m.label());
-        assert!(
-            fm1.time_s[flag] < 20.8,
-            "{}: flag at {}",
-            m.label(),
-            fm1.time_s[flag]
-        );
+        let flag = first_flag(&faulty.u, rule, lat).expect("flagged");
+        assert!(flag >= k_inj, "{}: a flag before the fault", m.label);
+        assert!(t[flag] < 20.8, "{}: flag at {}", m.label, t[flag]);
     }
 }
 
@@ -79,19 +69,19 @@ fn table_1_catches_a_jam_within_100_ms_in_every_move() {
     for t_jam in jams {
         let ts = jam_run(&cfg, &profile, t_jam, 0.5)
             .expect("a jam run")
-            .timeseries;
-        for (m, flags) in [(Monitor::Olm, &ts.olm_flag), (Monitor::Ilm, &ts.ilm_flag)] {
-            let k = flags.iter().position(|&f| f).expect("the jam is flagged");
-            let latency = ts.time_s[k] - t_jam;
+            .record;
+        for m in &ts.monitors {
+            let k = m.flag.iter().position(|&f| f).expect("the jam is flagged");
+            let latency = ts.time_s()[k] - t_jam;
             println!(
                 "jam at {t_jam:.1} s: {} in {:.0} ms",
-                m.label(),
+                m.label,
                 1000.0 * latency
             );
             assert!(
                 latency > 0.0 && latency <= 0.100 + 1e-9,
                 "{} {latency}",
-                m.label()
+                m.label
             );
         }
     }

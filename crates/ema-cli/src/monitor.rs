@@ -32,7 +32,7 @@ pub struct Args {
 /// Runs `ema monitor`: one output row per input row, then one summary line
 /// per monitor on standard error.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let monitors = match &args.config {
+    let monitors: ema_sim::MonitorSetup = match &args.config {
         Some(path) => {
             EmaConfig::load(path)
                 .context("--config")?
@@ -73,10 +73,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.input.display(),
             summary.bad_samples,
             summary.samples,
-            monitors.supply_min_v()
+            monitors.lane().predictor.supply_min_v
         );
     }
-    eprintln!("OLM: {}", summary.olm);
-    eprintln!("ILM: {}", summary.ilm);
+    for m in &summary.monitors {
+        eprintln!("{}: {m}", m.label);
+    }
     Ok(())
 }

@@ -255,28 +255,32 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         &result,
     );
     let ts_path = args.out.join(format.file_name());
-    output::write_timeseries(&ts_path, &result.timeseries, format)?;
+    output::write_timeseries(&ts_path, &result.record, format)?;
     let summary_path = args.out.join(output::SUMMARY_FILE);
     output::write_summary(&summary_path, &summary)?;
 
     let flag =
         |t: Option<f64>| t.map_or_else(|| "no flag".to_string(), |t| format!("flag at {t:.3} s"));
     let n = schedule.faults().len() - late.len();
+    let flags = result
+        .first_flags
+        .iter()
+        .map(|f| format!("{} {}", f.label, flag(f.time_s)))
+        .collect::<Vec<_>>()
+        .join(", ");
     let text = format!(
-        "simulated {duration_s} s ({}, seed {}, {n} fault{} injected): OLM {}, ILM {}\n\
+        "simulated {duration_s} s ({}, seed {}, {n} fault{} injected): {flags}\n\
 wall time {:.2} s ({:.1} x real time); energy from the supply {:.3} J, balance residual {:.3e} J\n\
 wrote {} ({} rows) and {}\n",
         fidelity.as_str(),
         args.seed,
         if n == 1 { "" } else { "s" },
-        flag(result.olm_first_flag_s),
-        flag(result.ilm_first_flag_s),
         result.stats.wall_s,
         result.stats.real_time_factor,
         result.energy.supply_j,
         result.energy.residual_j,
         ts_path.display(),
-        result.timeseries.len(),
+        result.record.len(),
         summary_path.display()
     );
     print_stdout(&text)

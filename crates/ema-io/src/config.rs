@@ -3,7 +3,10 @@
 //! One file configures everything; each section is optional and every key
 //! in it defaults. Unknown keys are errors, so a misspelt key is never
 //! silently ignored. The sections are `[plant]` (`ema_plant::PlantConfig`),
-//! `[control]` (`ema_control::ControlConfig`) and `[monitor]`:
+//! `[control]` (`ema_control::ControlConfig`) and `[monitor]`: the keys the
+//! lane's monitors share ([`LaneParams::KEYS`]), and one section per
+//! monitor of the lane, named after it, with its own keys (for the
+//! project's lane, [`ema_monitor::StandardLane`]):
 //!
 //! ```toml
 //! [monitor]
@@ -23,6 +26,10 @@
 //! u_th = 0.002
 //! ```
 //!
+//! The monitor sections come from the lane's list ([`MonitorList`]): a
+//! monitor added to the list has its section, with its keys, and nothing
+//! here changes.
+//!
 //! Reading is in two steps, in the manner of a command line: [`EmaConfig`]
 //! is the file as written (all keys optional), and [`EmaConfig::resolve`]
 //! fills the defaults and validates every section (the monitors through
@@ -31,31 +38,45 @@
 //! `ema simulate` and `ema reproduce` read whole: a file valid for one
 //! command is valid for all.
 
+use std::fmt;
+use std::marker::PhantomData;
 use std::path::{Path, PathBuf};
 
-use ema_monitor::{Fdl, Float, Ilm, IlmPtm, Olm, OlmPtm, ParamError, PredictorParams, table1};
-use serde::Deserialize;
+use ema_monitor::{Float, LaneError, LaneParams, MonitorList, ParamError, StandardLane};
+use ema_sim::MonitorSetup;
+use serde::de::{self, DeserializeSeed, MapAccess, Visitor};
+use serde::{Deserialize, Deserializer};
 
 /// The configuration file as written: every section and key optional.
-#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct EmaConfig {
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, bound = "")]
+pub struct EmaConfig<L: MonitorList<f64> = StandardLane<f64>> {
     /// `[plant]`: the actuator's physics (default: the reference actuator).
     #[serde(default)]
     pub plant: ema_plant::PlantConfig,
     /// `[control]`: the CON lane (default: designed from the plant).
     #[serde(default)]
     pub control: ema_control::ControlConfig,
-    /// `[monitor]`: the two position-tracking monitors.
+    /// `[monitor]`: the lane's shared keys and each monitor's section.
     #[serde(default)]
-    pub monitor: MonitorConfig,
+    pub monitor: MonitorConfig<L>,
 }
 
-/// `[monitor]`: predictor parameters shared by the OLM and the ILM (Table 1),
-/// the counter threshold, and one `u_th` per monitor.
-#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct MonitorConfig {
+impl<L: MonitorList<f64>> Default for EmaConfig<L> {
+    fn default() -> Self {
+        Self {
+            plant: Default::default(),
+            control: Default::default(),
+            monitor: Default::default(),
+        }
+    }
+}
+
+/// `[monitor]`: the keys the lane's monitors share (Table 1, the sample
+/// time, the counter threshold, the supply floor), and each monitor's own
+/// keys from its `[monitor.<name>]` section.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MonitorConfig<L: MonitorList<f64> = StandardLane<f64>> {
     /// End stroke `theta_aSAT`, rad.
     pub theta_sat: Option<f64>,
     /// Speed saturation per supply volt, rad/(s V) (eq. (11)).
@@ -72,55 +93,40 @@ pub struct MonitorConfig {
     /// not in the paper: the input check that keeps a dead supply channel
     /// from freezing the predictors).
     pub supply_min_v: Option<f64>,
-    /// Counter threshold `lat_PTM` of both FDLs, 1 to 65535.
+    /// Counter threshold `lat_PTM` of the monitors, 1 to 65535.
     pub lat: Option<i64>,
-    /// `[monitor.olm]`.
-    #[serde(default)]
-    pub olm: ThresholdConfig,
-    /// `[monitor.ilm]`.
-    #[serde(default)]
-    pub ilm: ThresholdConfig,
+    /// Each monitor's own keys as given: `(monitor, key, value)`, in file
+    /// order; names and keys checked against the lane when read.
+    pub own: Vec<(&'static str, &'static str, f64)>,
+    _lane: PhantomData<L>,
 }
 
-/// `[monitor.olm]` or `[monitor.ilm]`: the monitor's own threshold.
-#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ThresholdConfig {
-    /// Normalised-error threshold `u_th`.
-    pub u_th: Option<f64>,
-}
-
-/// The two PTMs, built and validated.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Monitors<F> {
-    /// The outer loop monitor.
-    pub olm: OlmPtm<F>,
-    /// The inner loop monitor.
-    pub ilm: IlmPtm<F>,
-}
-
-impl<F: Float> Monitors<F> {
-    /// The monitor sample time `t_m`, s.
-    pub fn t_m(&self) -> F {
-        self.olm.predictor.params().t_m
-    }
-
-    /// The supply floor both monitors share: readings at or below it are
-    /// bad samples, V.
-    pub fn supply_min_v(&self) -> F {
-        self.olm.predictor.params().supply_min_v
+impl<L: MonitorList<f64>> Default for MonitorConfig<L> {
+    fn default() -> Self {
+        Self {
+            theta_sat: None,
+            omega_sat_per_volt: None,
+            alpha_sat: None,
+            p_a: None,
+            p_v: None,
+            t_m: None,
+            supply_min_v: None,
+            lat: None,
+            own: Vec::new(),
+            _lane: PhantomData,
+        }
     }
 }
 
 /// The configuration with defaults filled in and every value validated.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ResolvedConfig {
+pub struct ResolvedConfig<L: MonitorList<f64> = StandardLane<f64>> {
     /// The plant.
     pub plant: ema_plant::PlantParams,
     /// The CON lane (its gains designed from the plant where not set).
     pub control: ema_control::ControlParams,
     /// The monitors, in double precision.
-    pub monitor: Monitors<f64>,
+    pub monitor: MonitorSetup<L>,
 }
 
 /// A configuration file that cannot be used.
@@ -150,7 +156,7 @@ pub enum ConfigError {
     #[error("key `{key}`: {cause}")]
     Param {
         /// The key at fault, e.g. `monitor.p_a`.
-        key: &'static str,
+        key: String,
         /// Why.
         cause: ParamError,
     },
@@ -168,7 +174,7 @@ pub enum ConfigError {
     Control(ema_control::ConfigError),
 }
 
-impl EmaConfig {
+impl<L: MonitorList<f64>> EmaConfig<L> {
     /// Parses the text of a configuration file; `path` names it in errors.
     pub fn parse(text: &str, path: &Path) -> Result<Self, ConfigError> {
         toml::from_str(text).map_err(|cause| ConfigError::Parse {
@@ -188,8 +194,8 @@ impl EmaConfig {
 
     /// Fills the defaults and validates every section, in file order
     /// (plant, control, monitors): `ema simulate` and `ema reproduce` use
-    /// all three (`setup::parse_config`), `ema monitor` the monitors.
-    pub fn resolve(&self) -> Result<ResolvedConfig, ConfigError> {
+    /// all three (`load::parse_config`), `ema monitor` the monitors.
+    pub fn resolve(&self) -> Result<ResolvedConfig<L>, ConfigError> {
         let plant = self.plant.resolve().map_err(ConfigError::Plant)?;
         let control = ema_sim::design::resolve_control(&self.control, &plant)
             .map_err(ConfigError::Control)?;
@@ -201,86 +207,216 @@ impl EmaConfig {
     }
 }
 
-impl MonitorConfig {
-    /// The predictor parameters, defaults (Table 1) where a key is absent.
-    /// Not validated: [`MonitorConfig::resolve`] does that.
-    pub fn params<F: Float>(&self) -> PredictorParams<F> {
-        let d = PredictorParams::<f64>::table1();
+impl<L: MonitorList<f64>> MonitorConfig<L> {
+    /// The lane's parameters, defaults (Table 1) where a key is absent.
+    /// Not validated: the monitors' builders do that.
+    pub fn lane<F: Float>(&self) -> Result<LaneParams<F>, ConfigError> {
+        let d = LaneParams::<f64>::table1();
+        let p = d.predictor;
         let get = |x: Option<f64>, default: f64| F::from_f64(x.unwrap_or(default));
-        PredictorParams {
-            theta_sat: get(self.theta_sat, d.theta_sat),
-            omega_sat_per_volt: get(self.omega_sat_per_volt, d.omega_sat_per_volt),
-            alpha_sat: get(self.alpha_sat, d.alpha_sat),
-            p_a: get(self.p_a, d.p_a),
-            p_v: get(self.p_v, d.p_v),
-            t_m: get(self.t_m, d.t_m),
-            supply_min_v: get(self.supply_min_v, d.supply_min_v),
-        }
-    }
-
-    /// Builds both monitors in the precision `F` through their validating
-    /// builders; an error names the key at fault. (In `f32` a value beyond
-    /// its range becomes infinite and is refused as non-finite.)
-    pub fn resolve<F: Float>(&self) -> Result<Monitors<F>, ConfigError> {
-        let params = self.params::<F>();
         let lat = match self.lat {
-            None => table1::LAT,
+            None => d.lat,
             Some(v) => u16::try_from(v).map_err(|_| ConfigError::LatOutOfRange { value: v })?,
         };
-        let olm = Olm::new(params).map_err(predictor_key)?;
-        let ilm = Ilm::new(params).map_err(predictor_key)?;
-        let fdl = |u_th: Option<f64>, default: f64, key: &'static str| {
-            Fdl::new(F::from_f64(u_th.unwrap_or(default)), lat).map_err(|cause| {
-                ConfigError::Param {
-                    key: if cause == ParamError::ZeroLatency {
-                        "monitor.lat"
-                    } else {
-                        key
-                    },
-                    cause,
-                }
-            })
-        };
-        let olm_fdl = fdl(self.olm.u_th, table1::U_TH_OLM, "monitor.olm.u_th")?;
-        let ilm_fdl = fdl(self.ilm.u_th, table1::U_TH_ILM, "monitor.ilm.u_th")?;
-        Ok(Monitors {
-            olm: OlmPtm::new(olm, olm_fdl),
-            ilm: IlmPtm::new(ilm, ilm_fdl),
+        Ok(LaneParams {
+            predictor: ema_monitor::PredictorParams {
+                theta_sat: get(self.theta_sat, p.theta_sat),
+                omega_sat_per_volt: get(self.omega_sat_per_volt, p.omega_sat_per_volt),
+                alpha_sat: get(self.alpha_sat, p.alpha_sat),
+                p_a: get(self.p_a, p.p_a),
+                p_v: get(self.p_v, p.p_v),
+                t_m: get(self.t_m, p.t_m),
+                supply_min_v: get(self.supply_min_v, p.supply_min_v),
+            },
+            lat,
+        })
+    }
+
+    /// The lane's monitors in double precision, built through their
+    /// validating builders; an error names the key at fault.
+    pub fn resolve(&self) -> Result<MonitorSetup<L>, ConfigError> {
+        let lane = self.lane::<f64>()?;
+        let params = self.params::<f64, L>();
+        MonitorSetup::new(lane, params).map_err(key_of)
+    }
+
+    /// The same monitors in the precision `F` (the list `M` has the same
+    /// monitors as `L`, in `F`): what the flight build would run. In `f32`
+    /// a value beyond its range becomes infinite and is refused as
+    /// non-finite.
+    pub fn resolve_in<F: Float, M: MonitorList<F>>(&self) -> Result<M, ConfigError> {
+        let lane = self.lane::<F>()?;
+        M::new(&lane, &self.params::<F, M>()).map_err(key_of)
+    }
+
+    /// Each monitor's own parameters: its defaults, with the keys given.
+    fn params<F: Float, M: MonitorList<F>>(&self) -> M::Params {
+        let mut params = M::default_params();
+        for &(monitor, key, value) in &self.own {
+            M::set_param(&mut params, monitor, key, F::from_f64(value));
+        }
+        params
+    }
+}
+
+/// The configuration key of a parameter a monitor refused.
+fn key_of(e: LaneError) -> ConfigError {
+    let field = e.error.field();
+    let key = if e.own {
+        format!("monitor.{}.{field}", e.monitor)
+    } else {
+        match e.error {
+            // A product with the sample time is named with both of its
+            // keys: the user may have changed either.
+            ParamError::Unstable(_) | ParamError::UnstableIlmPositionLoop => {
+                format!("monitor.{field}` and `monitor.t_m")
+            }
+            _ => format!("monitor.{field}"),
+        }
+    };
+    ConfigError::Param {
+        key,
+        cause: e.error,
+    }
+}
+
+/// The names a key may have, for an unknown key's message.
+fn expected(names: &[&str]) -> String {
+    names
+        .iter()
+        .map(|n| format!("`{n}`"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// A key that must be one of `names`; gives the one it is.
+struct KeyOf<'a> {
+    names: &'a [&'static str],
+    what: &'a str,
+}
+
+impl<'de> DeserializeSeed<'de> for KeyOf<'_> {
+    type Value = &'static str;
+    fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<&'static str, D::Error> {
+        d.deserialize_str(self)
+    }
+}
+
+impl Visitor<'_> for KeyOf<'_> {
+    type Value = &'static str;
+    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "a key of {}", self.what)
+    }
+    fn visit_str<E: de::Error>(self, v: &str) -> Result<&'static str, E> {
+        self.names.iter().copied().find(|n| *n == v).ok_or_else(|| {
+            E::custom(format_args!(
+                "unknown field `{v}` in {}, expected {}",
+                self.what,
+                expected(self.names)
+            ))
         })
     }
 }
 
-/// The key of a refused predictor parameter.
-fn predictor_key(cause: ParamError) -> ConfigError {
-    // A product with the sample time is named with both of its keys: the
-    // user may have changed either.
-    let key = match (cause, cause.field()) {
-        (ParamError::Unstable(_) | ParamError::UnstableIlmPositionLoop, "p_a") => {
-            "monitor.p_a` and `monitor.t_m"
-        }
-        (ParamError::Unstable(_), "p_v") => "monitor.p_v` and `monitor.t_m",
-        (_, field) => plain_key(field),
-    };
-    ConfigError::Param { key, cause }
+/// One monitor's own section: its keys and numbers.
+struct OwnSection<'a> {
+    monitor: &'static str,
+    keys: &'a [&'static str],
+    what: String,
+    own: &'a mut Vec<(&'static str, &'static str, f64)>,
 }
 
-/// `monitor.<field>` for a predictor parameter.
-fn plain_key(field: &str) -> &'static str {
-    match field {
-        "theta_sat" => "monitor.theta_sat",
-        "omega_sat_per_volt" => "monitor.omega_sat_per_volt",
-        "alpha_sat" => "monitor.alpha_sat",
-        "p_a" => "monitor.p_a",
-        "p_v" => "monitor.p_v",
-        "t_m" => "monitor.t_m",
-        "supply_min_v" => "monitor.supply_min_v",
-        _ => "monitor",
+impl<'de> DeserializeSeed<'de> for OwnSection<'_> {
+    type Value = ();
+    fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<(), D::Error> {
+        d.deserialize_map(self)
     }
+}
+
+impl<'de> Visitor<'de> for OwnSection<'_> {
+    type Value = ();
+    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "the section {}", self.what)
+    }
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<(), A::Error> {
+        while let Some(key) = map.next_key_seed(KeyOf {
+            names: self.keys,
+            what: &self.what,
+        })? {
+            let value: f64 = map.next_value()?;
+            self.own.push((self.monitor, key, value));
+        }
+        Ok(())
+    }
+}
+
+impl<'de, L: MonitorList<f64>> Deserialize<'de> for MonitorConfig<L> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_map(MonitorVisitor(PhantomData))
+    }
+}
+
+struct MonitorVisitor<L>(PhantomData<L>);
+
+impl<'de, L: MonitorList<f64>> Visitor<'de> for MonitorVisitor<L> {
+    type Value = MonitorConfig<L>;
+    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("the section [monitor]")
+    }
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<MonitorConfig<L>, A::Error> {
+        let monitors: Vec<&'static str> = (0..L::LEN).filter_map(L::name).collect();
+        let names: Vec<&'static str> = LaneParams::<f64>::KEYS
+            .iter()
+            .copied()
+            .chain(monitors.iter().copied())
+            .collect();
+        let mut c = MonitorConfig::<L>::default();
+        while let Some(key) = map.next_key_seed(KeyOf {
+            names: &names,
+            what: "[monitor]",
+        })? {
+            let slot = match key {
+                "theta_sat" => &mut c.theta_sat,
+                "omega_sat_per_volt" => &mut c.omega_sat_per_volt,
+                "alpha_sat" => &mut c.alpha_sat,
+                "p_a" => &mut c.p_a,
+                "p_v" => &mut c.p_v,
+                "t_m" => &mut c.t_m,
+                "supply_min_v" => &mut c.supply_min_v,
+                "lat" => {
+                    c.lat = Some(map.next_value()?);
+                    continue;
+                }
+                monitor => {
+                    let keys: Vec<&'static str> = own_keys::<L>(monitor);
+                    map.next_value_seed(OwnSection {
+                        monitor,
+                        keys: &keys,
+                        what: format!("[monitor.{monitor}]"),
+                        own: &mut c.own,
+                    })?;
+                    continue;
+                }
+            };
+            *slot = Some(map.next_value()?);
+        }
+        Ok(c)
+    }
+}
+
+/// The own keys of the monitor named `monitor` in the list `L`.
+fn own_keys<L: MonitorList<f64>>(monitor: &str) -> Vec<&'static str> {
+    (0..L::LEN)
+        .find(|&i| L::name(i) == Some(monitor))
+        .and_then(L::own_params)
+        .map(|params| params.iter().map(|p| p.key).collect())
+        .unwrap_or_default()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use ema_monitor::{IlmPtm, OlmPtm, PredictorParams};
 
     fn parse(text: &str) -> Result<EmaConfig, ConfigError> {
         EmaConfig::parse(text, Path::new("test.toml"))
@@ -297,7 +433,7 @@ mod tests {
         let text = "[plant.motor]\nr_phase_ohm = 12.0\n[control]\nk_w_i = 0.2\n\
                     [monitor]\nlat = 30\n";
         let r = parse(text).unwrap().resolve().unwrap();
-        assert_eq!(r.monitor.olm.fdl.lat(), 30);
+        assert_eq!(r.monitor.monitors().0.fdl.lat(), 30);
         let e = resolve_err("[plant.motor]\nr_phase_ohm = -1.0\n");
         assert!(e.contains("plant.motor.r_phase_ohm"), "{e}");
         let e = parse("[plant.motr]\nx = 1\n").unwrap_err().to_string();
@@ -307,15 +443,15 @@ mod tests {
     #[test]
     fn empty_file_gives_table1() {
         let r = parse("").unwrap().resolve().unwrap();
-        assert_eq!(r.monitor.olm, OlmPtm::<f64>::table1());
-        assert_eq!(r.monitor.ilm, IlmPtm::<f64>::table1());
+        assert_eq!(r.monitor.monitors().0, OlmPtm::<f64>::table1());
+        assert_eq!(r.monitor.monitors().1, IlmPtm::<f64>::table1());
         assert_eq!(r.monitor.t_m(), 0.004);
         let r = parse("[monitor]\n")
             .unwrap()
             .monitor
-            .resolve::<f32>()
+            .resolve_in::<f32, StandardLane<f32>>()
             .unwrap();
-        assert_eq!(r.ilm, IlmPtm::<f32>::table1());
+        assert_eq!(r.1, IlmPtm::<f32>::table1());
     }
 
     #[test]
@@ -326,8 +462,8 @@ mod tests {
              [monitor.olm]\nu_th = 0.005\n[monitor.ilm]\nu_th = 0.003\n",
         )
         .unwrap();
-        let m = c.resolve().unwrap().monitor;
-        let p = m.ilm.predictor.params();
+        let m = *c.resolve().unwrap().monitor.monitors();
+        let p = m.1.predictor.params();
         assert_eq!(
             *p,
             PredictorParams {
@@ -340,9 +476,9 @@ mod tests {
                 supply_min_v: 5.0,
             }
         );
-        assert_eq!(m.olm.predictor.params(), p);
-        assert_eq!((m.olm.fdl.u_th(), m.olm.fdl.lat()), (0.005, 30));
-        assert_eq!((m.ilm.fdl.u_th(), m.ilm.fdl.lat()), (0.003, 30));
+        assert_eq!(m.0.predictor.params(), p);
+        assert_eq!((m.0.fdl.u_th(), m.0.fdl.lat()), (0.005, 30));
+        assert_eq!((m.1.fdl.u_th(), m.1.fdl.lat()), (0.003, 30));
     }
 
     #[test]
@@ -416,11 +552,8 @@ mod tests {
         // Out of f32 range: refused as non-finite in single precision only.
         let c = parse("[monitor]\np_v = 1e300\n").unwrap();
         assert!(matches!(
-            c.monitor.resolve::<f32>(),
-            Err(ConfigError::Param {
-                key: "monitor.p_v",
-                ..
-            })
+            c.monitor.resolve_in::<f32, StandardLane<f32>>(),
+            Err(ConfigError::Param { ref key, .. }) if key == "monitor.p_v"
         ));
     }
 

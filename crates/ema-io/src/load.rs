@@ -5,6 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
+use ema_monitor::{LaneParams, MonitorList};
 use ema_sim::{Fidelity, MonitorSetup, SimConfig};
 
 use crate::config::EmaConfig;
@@ -62,11 +63,20 @@ pub fn read_config(
     fidelity: Fidelity,
     seed: u64,
 ) -> Result<(SimConfig, String), SetupError> {
+    read_config_for(path, fidelity, seed)
+}
+
+/// [`read_config`] for the MON lane of the monitors `L`.
+pub fn read_config_for<L: MonitorList<f64>>(
+    path: &Path,
+    fidelity: Fidelity,
+    seed: u64,
+) -> Result<(SimConfig<L>, String), SetupError> {
     let text = std::fs::read_to_string(path).map_err(|source| SetupError::Read {
         path: path.to_path_buf(),
         source,
     })?;
-    let cfg = parse_config(&text, path, fidelity, seed)?;
+    let cfg = parse_config_for(&text, path, fidelity, seed)?;
     Ok((cfg, text))
 }
 
@@ -77,9 +87,21 @@ pub fn config_or_reference(
     fidelity: Fidelity,
     seed: u64,
 ) -> Result<(SimConfig, Option<String>), SetupError> {
+    config_or_reference_for(path, fidelity, seed)
+}
+
+/// [`config_or_reference`] for the MON lane of the monitors `L`.
+pub fn config_or_reference_for<L: MonitorList<f64>>(
+    path: Option<&Path>,
+    fidelity: Fidelity,
+    seed: u64,
+) -> Result<(SimConfig<L>, Option<String>), SetupError> {
     match path {
-        Some(path) => read_config(path, fidelity, seed).map(|(cfg, text)| (cfg, Some(text))),
-        None => Ok((reference(fidelity, seed), None)),
+        Some(path) => read_config_for(path, fidelity, seed).map(|(cfg, text)| (cfg, Some(text))),
+        None => Ok((
+            SimConfig::reference_with(MonitorSetup::default(), fidelity, seed),
+            None,
+        )),
     }
 }
 
@@ -90,7 +112,17 @@ pub fn parse_config(
     fidelity: Fidelity,
     seed: u64,
 ) -> Result<SimConfig, SetupError> {
-    let file: EmaConfig = toml::from_str(text).map_err(|e| SetupError::Parse {
+    parse_config_for(text, path, fidelity, seed)
+}
+
+/// [`parse_config`] for the MON lane of the monitors `L`.
+pub fn parse_config_for<L: MonitorList<f64>>(
+    text: &str,
+    path: &Path,
+    fidelity: Fidelity,
+    seed: u64,
+) -> Result<SimConfig<L>, SetupError> {
+    let file: EmaConfig<L> = toml::from_str(text).map_err(|e| SetupError::Parse {
         path: path.to_path_buf(),
         message: e.to_string().trim_end().to_string(),
     })?;
@@ -98,17 +130,10 @@ pub fn parse_config(
         path: path.to_path_buf(),
         message: e.to_string(),
     })?;
-    let monitors = &resolved.monitor;
-    let monitor = MonitorSetup {
-        predictor: *monitors.olm.predictor.params(),
-        olm_u_th: monitors.olm.fdl.u_th(),
-        ilm_u_th: monitors.ilm.fdl.u_th(),
-        lat: monitors.olm.fdl.lat(),
-    };
     let cfg = SimConfig {
         plant: resolved.plant,
         control: resolved.control,
-        monitor,
+        monitor: resolved.monitor,
         fidelity,
         seed,
     };
@@ -122,27 +147,46 @@ pub fn parse_config(
     Ok(cfg)
 }
 
-/// The monitor parameters as a JSON object (the monitor library has no
-/// serde).
-fn monitor_json(m: &MonitorSetup) -> serde_json::Value {
-    let p = &m.predictor;
-    serde_json::json!({
-        "theta_sat": p.theta_sat,
-        "omega_sat_per_volt": p.omega_sat_per_volt,
-        "alpha_sat": p.alpha_sat,
-        "p_a": p.p_a,
-        "p_v": p.p_v,
-        "t_m": p.t_m,
-        "supply_min_v": p.supply_min_v,
-        "lat": m.lat,
-        "olm": { "u_th": m.olm_u_th },
-        "ilm": { "u_th": m.ilm_u_th },
-    })
+/// The monitor parameters as a JSON object, keyed as in the configuration
+/// file: the lane's keys, then one object per monitor with its own keys
+/// (the monitor library has no serde).
+pub fn monitor_json<L: MonitorList<f64>>(m: &MonitorSetup<L>) -> serde_json::Value {
+    let lane = m.lane();
+    let p = &lane.predictor;
+    let mut out = serde_json::Map::new();
+    for key in LaneParams::<f64>::KEYS {
+        let value = match key {
+            "theta_sat" => serde_json::json!(p.theta_sat),
+            "omega_sat_per_volt" => serde_json::json!(p.omega_sat_per_volt),
+            "alpha_sat" => serde_json::json!(p.alpha_sat),
+            "p_a" => serde_json::json!(p.p_a),
+            "p_v" => serde_json::json!(p.p_v),
+            "t_m" => serde_json::json!(p.t_m),
+            "lat" => serde_json::json!(lane.lat),
+            "supply_min_v" => serde_json::json!(p.supply_min_v),
+            _ => serde_json::Value::Null,
+        };
+        out.insert(key.to_string(), value);
+    }
+    for info in m.info() {
+        let own: serde_json::Map<String, serde_json::Value> = info
+            .params
+            .iter()
+            .map(|k| {
+                (
+                    k.key.to_string(),
+                    serde_json::json!(m.param(info.name, k.key)),
+                )
+            })
+            .collect();
+        out.insert(info.name.to_string(), serde_json::Value::Object(own));
+    }
+    serde_json::Value::Object(out)
 }
 
 /// The parameters of a run as used: `plant`, `control`, `monitor`,
 /// `fidelity` (for `summary.json`).
-pub fn configuration_json(cfg: &SimConfig) -> serde_json::Value {
+pub fn configuration_json<L: MonitorList<f64>>(cfg: &SimConfig<L>) -> serde_json::Value {
     serde_json::json!({
         "plant": serde_json::to_value(&cfg.plant).unwrap_or(serde_json::Value::Null),
         "control": serde_json::to_value(cfg.control).unwrap_or(serde_json::Value::Null),
@@ -172,9 +216,9 @@ mod tests {
     #[test]
     fn sections_are_applied() {
         let cfg = parse("[monitor]\nlat = 50\n[monitor.ilm]\nu_th = 0.003\n").unwrap();
-        assert_eq!(cfg.monitor.lat, 50);
-        assert_eq!(cfg.monitor.ilm_u_th, 0.003);
-        assert_eq!(cfg.monitor.olm_u_th, 0.004);
+        assert_eq!(cfg.monitor.lane().lat, 50);
+        assert_eq!(cfg.monitor.param("ilm", "u_th"), Some(0.003));
+        assert_eq!(cfg.monitor.param("olm", "u_th"), Some(0.004));
     }
 
     #[test]

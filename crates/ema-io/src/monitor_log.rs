@@ -1,14 +1,18 @@
-//! The monitors on a recorded log: read a monitor log CSV, run the OLM and
-//! the ILM on every row, write one output row per input row.
+//! The monitors on a recorded log: read a monitor log CSV, run the lane's
+//! monitors (the OLM and the ILM) on every row, write one output row per
+//! input row.
 //!
-//! Input: a header row holding at least the columns of [`INPUT_COLUMNS`], in
-//! any order (other columns are ignored), then one row per monitor sample.
+//! Input: a header row holding at least `time_s` and the columns of the
+//! inputs the lane's monitors read ([`input_columns`]: for the project's
+//! lane, [`INPUT_COLUMNS`]), in any order (other columns are ignored), then
+//! one row per monitor sample.
 //! The spacing of `time_s` must be the monitor sample time `t_m` within 1 %
 //! and time must increase. The literal samples `NaN`, `inf` and `-inf` are
 //! accepted and handled as the monitor library handles them (an exceedance;
 //! the prediction runs on through it on the last valid demand and supply).
 //!
-//! Output: the columns of [`OUTPUT_HEADER`]: flags as 0/1, counters as
+//! Output: `time_s` and each monitor's columns ([`output_header`]: for
+//! the project's lane, [`OUTPUT_HEADER`]): flags as 0/1, counters as
 //! integers, floats exactly as `{}` writes them (Rust's shortest round-trip
 //! form), so each reads back to the same `f64`.
 //!
@@ -20,12 +24,12 @@ use std::fs::File;
 use std::io::{self, Read, Write};
 use std::path::{Path, PathBuf};
 
-use ema_monitor::{PtmOutput, PtmState};
-
-use crate::config::Monitors;
 use crate::fsio::{FileError, csv_error_message, open_input, write_atomic};
+use ema_monitor::{Input, MonInputs, MonitorInfo, MonitorList, MonitorOutput};
+use ema_sim::MonitorSetup;
 
-/// The input columns the monitors need, by name.
+/// The input columns the project's lane needs, by name: `time_s`, then
+/// [`input_columns`] of [`ema_monitor::StandardLane`].
 pub const INPUT_COLUMNS: [&str; 4] = [
     "time_s",
     "theta_demand_rad",
@@ -38,9 +42,46 @@ pub const INPUT_COLUMNS: [&str; 4] = [
 /// simulated run's CSV is a monitor log as it is.
 pub const SIMULATED_FEEDBACK_COLUMN: &str = "theta_rvdt2_rad";
 
-/// The header of the output CSV.
+/// The header of the output CSV for the project's lane: [`output_header`]
+/// of [`ema_monitor::StandardLane`].
 pub const OUTPUT_HEADER: &str =
     "time_s,olm_theta_rad,olm_u,olm_count,olm_flag,ilm_theta_rad,ilm_u,ilm_count,ilm_flag";
+
+/// The inputs the monitors `infos` read, in the order of [`Input::ALL`].
+pub fn inputs_of(infos: &[MonitorInfo<f64>]) -> Vec<Input> {
+    Input::ALL
+        .into_iter()
+        .filter(|i| infos.iter().any(|m| m.inputs.contains(i)))
+        .collect()
+}
+
+/// The columns a log must have for the monitors `infos`: `time_s`, then
+/// the columns of the inputs they read.
+pub fn input_columns(infos: &[MonitorInfo<f64>]) -> Vec<&'static str> {
+    std::iter::once("time_s")
+        .chain(inputs_of(infos).into_iter().map(Input::column))
+        .collect()
+}
+
+/// The columns of one monitor in a file: its signals, `u`, `count`, `flag`,
+/// each prefixed with its name (`olm_theta_rad`, `olm_u`, ...).
+pub fn monitor_columns(info: &MonitorInfo<f64>) -> Vec<String> {
+    info.signals
+        .iter()
+        .map(|s| s.suffix)
+        .chain(["u", "count", "flag"])
+        .map(|suffix| format!("{}_{suffix}", info.name))
+        .collect()
+}
+
+/// The header of the output CSV for the monitors `infos`: `time_s`, then
+/// each monitor's [`monitor_columns`].
+pub fn output_header(infos: &[MonitorInfo<f64>]) -> String {
+    std::iter::once("time_s".to_string())
+        .chain(infos.iter().flat_map(monitor_columns))
+        .collect::<Vec<_>>()
+        .join(",")
+}
 
 /// Allowed relative deviation of the sample spacing from `t_m`.
 pub const SPACING_TOLERANCE: f64 = 0.01;
@@ -205,6 +246,10 @@ pub struct FlagEvent {
 /// What one monitor did over the log.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MonitorSummary {
+    /// The monitor's name (`olm`).
+    pub name: &'static str,
+    /// The monitor's name as the paper writes it (`OLM`).
+    pub label: &'static str,
     /// When the flag first rose, if it did.
     pub first_flag: Option<FlagEvent>,
     /// Highest counter value over the log.
@@ -230,8 +275,8 @@ impl std::fmt::Display for MonitorSummary {
     }
 }
 
-/// What both monitors did over the log.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// What the monitors did over the log.
+#[derive(Debug, Clone, PartialEq)]
 pub struct LogSummary {
     /// Samples (data rows) read.
     pub samples: u64,
@@ -239,18 +284,23 @@ pub struct LogSummary {
     /// or below the monitors' floor `supply_min_v` (each counts as an
     /// exceedance).
     pub bad_samples: u64,
-    /// The OLM.
-    pub olm: MonitorSummary,
-    /// The ILM.
-    pub ilm: MonitorSummary,
+    /// Each monitor, in the lane's order.
+    pub monitors: Vec<MonitorSummary>,
+}
+
+impl LogSummary {
+    /// The monitor named `name`.
+    pub fn monitor(&self, name: &str) -> Option<&MonitorSummary> {
+        self.monitors.iter().find(|m| m.name == name)
+    }
 }
 
 /// Runs the monitors on the log `input` and writes the output to `out`
 /// (for instance standard output). On an input error, the rows before it
 /// have already been written.
-pub fn run_to_writer<W: Write>(
+pub fn run_to_writer<W: Write, L: MonitorList<f64>>(
     input: &Path,
-    monitors: &Monitors<f64>,
+    monitors: &MonitorSetup<L>,
     mut out: W,
 ) -> Result<LogSummary, LogError> {
     let file = open(input)?;
@@ -261,10 +311,10 @@ pub fn run_to_writer<W: Write>(
 
 /// Runs the monitors on the log `input` and writes the output file
 /// `output` atomically: on any error it is left as it was.
-pub fn run_to_file(
+pub fn run_to_file<L: MonitorList<f64>>(
     input: &Path,
     output: &Path,
-    monitors: &Monitors<f64>,
+    monitors: &MonitorSetup<L>,
 ) -> Result<LogSummary, LogError> {
     let file = open(input)?;
     // The same file under another name (a link, `./log.csv`) too; a path
@@ -308,10 +358,10 @@ const OUT_CHUNK: usize = 1 << 16;
 
 /// Reads the log from `reader` (named `path` in errors), runs both monitors
 /// and writes the output CSV to `out`.
-pub fn process<R: Read, W: Write + ?Sized>(
+pub fn process<R: Read, W: Write + ?Sized, L: MonitorList<f64>>(
     reader: R,
     path: &Path,
-    monitors: &Monitors<f64>,
+    monitors: &MonitorSetup<L>,
     out: &mut W,
 ) -> Result<LogSummary, LogError> {
     let csv_err = |cause: csv::Error, input: &LineIndexed<R>| LogError::Csv {
@@ -324,34 +374,38 @@ pub fn process<R: Read, W: Write + ?Sized>(
         .trim(csv::Trim::Headers)
         .buffer_capacity(OUT_CHUNK)
         .from_reader(LineIndexed::new(reader));
+    let infos = monitors.info();
+    let needed = input_columns(&infos);
+    let inputs = inputs_of(&infos);
     let columns = match rdr.byte_headers() {
-        Ok(h) => locate_columns(h, path)?,
+        Ok(h) => locate_columns(h, &needed, path)?,
         Err(e) => return Err(csv_err(e, rdr.get_ref())),
     };
     let t_m = monitors.t_m();
-    let (olm, ilm) = (&monitors.olm, &monitors.ilm);
-    let (mut olm_state, mut ilm_state) = (PtmState::default(), PtmState::default());
+    let lane = monitors.monitors();
+    let mut states = L::States::default();
     let mut summary = LogSummary {
         samples: 0,
         bad_samples: 0,
-        olm: MonitorSummary {
-            first_flag: None,
-            peak_count: 0,
-            lat: olm.fdl.lat(),
-        },
-        ilm: MonitorSummary {
-            first_flag: None,
-            peak_count: 0,
-            lat: ilm.fdl.lat(),
-        },
+        monitors: infos
+            .iter()
+            .map(|m| MonitorSummary {
+                name: m.name,
+                label: m.label,
+                first_flag: None,
+                peak_count: 0,
+                lat: m.lat,
+            })
+            .collect(),
     };
-    // Room for a full chunk plus the longest row (five floats of up to
-    // ~330 digits each in positional form), so the buffer never regrows.
-    let mut buf = Vec::with_capacity(OUT_CHUNK + 4096);
-    buf.extend_from_slice(OUTPUT_HEADER.as_bytes());
+    // Room for a full chunk plus the longest row (floats of up to ~330
+    // digits each in positional form), so the buffer never regrows.
+    let mut buf = Vec::with_capacity(OUT_CHUNK + 1024 * (1 + 4 * infos.len()));
+    buf.extend_from_slice(output_header(&infos).as_bytes());
     buf.push(b'\n');
     let mut record = csv::ByteRecord::new();
     let mut previous_s: Option<f64> = None;
+    let mut x = MonInputs::ptm(f64::NAN, f64::NAN, f64::NAN);
     loop {
         match rdr.read_byte_record(&mut record) {
             Ok(true) => {}
@@ -359,17 +413,18 @@ pub fn process<R: Read, W: Write + ?Sized>(
             Err(e) => return Err(csv_err(e, rdr.get_ref())),
         }
         let line = rdr.get_ref().line_of(record.position());
-        let field = |i: usize| parse_field(&record, columns[i], INPUT_COLUMNS[i], line, path);
+        let field = |i: usize| parse_field(&record, columns[i], needed[i], line, path);
         let time_s = field(0)?;
         check_time(time_s, previous_s, t_m, line, columns[0] + 1, path)?;
         previous_s = Some(time_s);
-        let (demand, feedback, supply) = (field(1)?, field(2)?, field(3)?);
-        let o = olm.step(&mut olm_state, demand, feedback, supply);
-        let i = ilm.step(&mut ilm_state, demand, feedback, supply);
+        for (k, input) in inputs.iter().enumerate() {
+            input.set(&mut x, field(k + 1)?);
+        }
+        let outputs = lane.step(&mut states, &x);
         let sample = summary.samples;
         summary.samples += 1;
-        summary.bad_samples += u64::from(!olm.sample_is_valid(demand, feedback, supply));
-        for (s, out) in [(&mut summary.olm, &o), (&mut summary.ilm, &i)] {
+        summary.bad_samples += u64::from(!lane.sample_is_valid(&x));
+        for (s, out) in summary.monitors.iter_mut().zip(outputs.as_ref()) {
             s.peak_count = s.peak_count.max(out.count);
             if out.flag && s.first_flag.is_none() {
                 s.first_flag = Some(FlagEvent {
@@ -379,7 +434,7 @@ pub fn process<R: Read, W: Write + ?Sized>(
                 });
             }
         }
-        write_row(&mut buf, time_s, &o, &i).map_err(LogError::Write)?;
+        write_row(&mut buf, time_s, &infos, outputs.as_ref()).map_err(LogError::Write)?;
         if buf.len() >= OUT_CHUNK {
             out.write_all(&buf).map_err(LogError::Write)?;
             buf.clear();
@@ -389,20 +444,24 @@ pub fn process<R: Read, W: Write + ?Sized>(
     Ok(summary)
 }
 
-/// The index of each of [`INPUT_COLUMNS`] in the header.
-fn locate_columns(header: &csv::ByteRecord, path: &Path) -> Result<[usize; 4], LogError> {
-    let mut found = [None; 4];
+/// The index of each of the `needed` columns in the header.
+fn locate_columns(
+    header: &csv::ByteRecord,
+    needed: &[&'static str],
+    path: &Path,
+) -> Result<Vec<usize>, LogError> {
+    let mut found = vec![None; needed.len()];
     let mut simulated_feedback = None;
     for (index, name) in header.iter().enumerate() {
         let name = name.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(name);
         if name == SIMULATED_FEEDBACK_COLUMN.as_bytes() {
             simulated_feedback = Some(index);
         }
-        if let Some(c) = INPUT_COLUMNS.iter().position(|c| c.as_bytes() == name) {
+        if let Some(c) = needed.iter().position(|c| c.as_bytes() == name) {
             if found[c].is_some() {
                 return Err(LogError::DuplicateColumn {
                     path: path.to_path_buf(),
-                    column: INPUT_COLUMNS[c],
+                    column: needed[c],
                 });
             }
             found[c] = Some(index);
@@ -419,18 +478,24 @@ fn locate_columns(header: &csv::ByteRecord, path: &Path) -> Result<[usize; 4], L
         }
         _ => "",
     };
-    if found[2].is_none() {
-        found[2] = simulated_feedback;
+    if let Some(c) = needed
+        .iter()
+        .position(|c| *c == Input::Feedback.column())
+        .filter(|&c| found[c].is_none())
+    {
+        found[c] = simulated_feedback;
     }
-    let mut columns = [0; 4];
-    for (c, f) in found.iter().enumerate() {
-        columns[c] = f.ok_or_else(|| LogError::MissingColumn {
-            path: path.to_path_buf(),
-            column: INPUT_COLUMNS[c],
-            hint,
-        })?;
-    }
-    Ok(columns)
+    found
+        .iter()
+        .zip(needed)
+        .map(|(f, column)| {
+            f.ok_or_else(|| LogError::MissingColumn {
+                path: path.to_path_buf(),
+                column,
+                hint,
+            })
+        })
+        .collect()
 }
 
 /// Parses one field as `f64` (`str::parse`: accepts `NaN`, `inf`, `-inf`),
@@ -501,30 +566,30 @@ fn check_time(
     Ok(())
 }
 
-/// Appends one output row. Floats are written exactly as `{}` writes them
-/// (see [`push_f64`]); no allocation once `buf` has room.
+/// Appends one output row: the time, then each monitor's signals, `u`,
+/// counter and flag. Floats are written exactly as `{}` writes them (see
+/// [`push_f64`]); no allocation once `buf` has room.
 #[inline]
 fn write_row(
     buf: &mut Vec<u8>,
     time_s: f64,
-    o: &PtmOutput<f64>,
-    i: &PtmOutput<f64>,
+    infos: &[MonitorInfo<f64>],
+    outputs: &[MonitorOutput<f64>],
 ) -> io::Result<()> {
     let mut ryu = ryu::Buffer::new();
     push_f64(buf, &mut ryu, time_s)?;
-    buf.push(b',');
-    push_f64(buf, &mut ryu, o.theta_rad)?;
-    buf.push(b',');
-    push_f64(buf, &mut ryu, o.u)?;
-    buf.push(b',');
-    push_u16(buf, o.count);
-    buf.extend_from_slice(if o.flag { b",1," } else { b",0," });
-    push_f64(buf, &mut ryu, i.theta_rad)?;
-    buf.push(b',');
-    push_f64(buf, &mut ryu, i.u)?;
-    buf.push(b',');
-    push_u16(buf, i.count);
-    buf.extend_from_slice(if i.flag { b",1\n" } else { b",0\n" });
+    for (info, o) in infos.iter().zip(outputs) {
+        for &x in o.signals.iter().take(info.signals.len()) {
+            buf.push(b',');
+            push_f64(buf, &mut ryu, x)?;
+        }
+        buf.push(b',');
+        push_f64(buf, &mut ryu, o.u)?;
+        buf.push(b',');
+        push_u16(buf, o.count);
+        buf.extend_from_slice(if o.flag { b",1" } else { b",0" });
+    }
+    buf.push(b'\n');
     Ok(())
 }
 
@@ -699,13 +764,18 @@ fn push_u16(buf: &mut Vec<u8>, n: u16) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use ema_monitor::{IlmPtm, OlmPtm};
 
-    fn table1() -> Monitors<f64> {
-        Monitors {
-            olm: OlmPtm::table1(),
-            ilm: IlmPtm::table1(),
-        }
+    use ema_monitor::PtmState;
+
+    fn table1() -> MonitorSetup {
+        MonitorSetup::default()
+    }
+
+    #[test]
+    fn the_standard_lane_s_columns_are_the_documented_ones() {
+        let infos = table1().info();
+        assert_eq!(input_columns(&infos), INPUT_COLUMNS);
+        assert_eq!(output_header(&infos), OUTPUT_HEADER);
     }
 
     fn run(text: &str) -> Result<(LogSummary, String), LogError> {
@@ -725,13 +795,13 @@ mod tests {
         // The first sample starts at the feedback: u = 0.
         assert_eq!(lines[1], "0,0.1,0,0,0,0.1,0,0,0");
         // Compare with the library on the same inputs.
-        let m = table1();
+        let (olm, ilm) = *table1().monitors();
         let (mut so, mut si) = (PtmState::default(), PtmState::default());
-        m.olm.step(&mut so, 0.3, 0.1, 28.0);
-        m.ilm.step(&mut si, 0.3, 0.1, 28.0);
+        olm.step(&mut so, 0.3, 0.1, 28.0);
+        ilm.step(&mut si, 0.3, 0.1, 28.0);
         let (o, i) = (
-            m.olm.step(&mut so, 0.3, 0.1, 28.0),
-            m.ilm.step(&mut si, 0.3, 0.1, 28.0),
+            olm.step(&mut so, 0.3, 0.1, 28.0),
+            ilm.step(&mut si, 0.3, 0.1, 28.0),
         );
         let f: Vec<&str> = lines[2].split(',').collect();
         assert_eq!(f[0].parse::<f64>().unwrap(), 0.004);
@@ -762,9 +832,9 @@ mod tests {
         assert_eq!(lines[5], "0.016,0,0,5,0,0,0,5,0");
         assert_eq!(lines[6], "0.02,0,NaN,7,0,0,NaN,7,0");
         assert_eq!(lines[7], "0.024,0,NaN,9,0,0,NaN,9,0");
-        assert_eq!(s.olm.peak_count, 9);
+        assert_eq!(s.monitor("olm").unwrap().peak_count, 9);
         assert_eq!(
-            s.olm.to_string(),
+            s.monitor("olm").unwrap().to_string(),
             "no fault detected (counter peak 9 of lat = 40)"
         );
     }
@@ -781,13 +851,17 @@ mod tests {
             ));
         }
         let (s, _) = run(&text).unwrap();
-        let e = s.olm.first_flag.unwrap();
+        let e = s.monitor("olm").unwrap().first_flag.unwrap();
         // Bad samples from sample 5; 20 exceedances flag at sample 24, line 26.
         assert_eq!((e.sample, e.line), (24, 26));
         assert_eq!(e.time_s, 24.0 * 0.004);
-        assert_eq!(s.ilm.first_flag, s.olm.first_flag);
+        assert_eq!(
+            s.monitor("ilm").unwrap().first_flag,
+            s.monitor("olm").unwrap().first_flag
+        );
         assert!(
-            s.olm
+            s.monitor("olm")
+                .unwrap()
                 .to_string()
                 .starts_with("fault detected at time_s = 0.096 (line 26, sample 24)")
         );

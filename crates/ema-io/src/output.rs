@@ -8,7 +8,8 @@ use std::sync::Arc;
 use arrow_array::{ArrayRef, BooleanArray, Float64Array, RecordBatch, UInt32Array};
 use arrow_schema::{DataType, Field, Schema};
 use ema_sim::{
-    CommandProfile, EnergyLedger, Fault, FaultSchedule, Fidelity, RunStats, SimResult, Timeseries,
+    CommandProfile, EnergyLedger, Fault, FaultSchedule, Fidelity, FirstFlag, RunStats, SimResult,
+    Timeseries,
 };
 use parquet::arrow::ArrowWriter;
 use parquet::basic::Compression;
@@ -28,7 +29,7 @@ pub enum OutputError {
     #[error("column `{column}` has {len} rows where `time_s` has {expected}")]
     Shape {
         /// The column.
-        column: &'static str,
+        column: String,
         /// Its length.
         len: usize,
         /// The length of `time_s`.
@@ -103,89 +104,43 @@ impl Column<'_> {
     }
 }
 
-/// The columns of a time series in file order: the columns `ema simulate`
-/// promises (issue order), the PTM columns as `ema monitor` writes them,
-/// then the extra columns.
-pub fn columns(ts: &Timeseries) -> Vec<(&'static str, Column<'_>)> {
-    // Destructured without `..`: a column added to `Timeseries` fails to
-    // compile here until it is given its place in the files.
-    let Timeseries {
-        time_s,
-        theta_demand_rad,
-        theta_surface_rad,
-        theta_lever_rad,
-        theta_rvdt1_rad,
-        theta_rvdt2_rad,
-        motor_speed_rad_s,
-        i_a_a,
-        i_b_a,
-        i_c_a,
-        supply_voltage_v,
-        hinge_moment_nm,
-        olm_theta_rad,
-        olm_u,
-        olm_count,
-        olm_flag,
-        ilm_theta_rad,
-        ilm_u,
-        ilm_count,
-        ilm_flag,
-        cs_a1_a,
-        cs_b1_a,
-        cs_c1_a,
-        resolver_rad,
-        cs_a2_a,
-        cs_b2_a,
-        cs_c2_a,
-        vs_a_v,
-        vs_b_v,
-        vs_c_v,
-        ts_c,
-    } = ts;
-    use Column::{Bool, F64, U32};
-    vec![
-        ("time_s", F64(time_s)),
-        ("theta_demand_rad", F64(theta_demand_rad)),
-        ("theta_surface_rad", F64(theta_surface_rad)),
-        ("theta_rvdt1_rad", F64(theta_rvdt1_rad)),
-        ("theta_rvdt2_rad", F64(theta_rvdt2_rad)),
-        ("motor_speed_rad_s", F64(motor_speed_rad_s)),
-        ("i_a_a", F64(i_a_a)),
-        ("i_b_a", F64(i_b_a)),
-        ("i_c_a", F64(i_c_a)),
-        ("supply_voltage_v", F64(supply_voltage_v)),
-        ("hinge_moment_nm", F64(hinge_moment_nm)),
-        ("olm_theta_rad", F64(olm_theta_rad)),
-        ("olm_u", F64(olm_u)),
-        ("olm_count", U32(olm_count)),
-        ("olm_flag", Bool(olm_flag)),
-        ("ilm_theta_rad", F64(ilm_theta_rad)),
-        ("ilm_u", F64(ilm_u)),
-        ("ilm_count", U32(ilm_count)),
-        ("ilm_flag", Bool(ilm_flag)),
-        ("theta_lever_rad", F64(theta_lever_rad)),
-        ("cs_a1_a", F64(cs_a1_a)),
-        ("cs_b1_a", F64(cs_b1_a)),
-        ("cs_c1_a", F64(cs_c1_a)),
-        ("resolver_rad", F64(resolver_rad)),
-        ("cs_a2_a", F64(cs_a2_a)),
-        ("cs_b2_a", F64(cs_b2_a)),
-        ("cs_c2_a", F64(cs_c2_a)),
-        ("vs_a_v", F64(vs_a_v)),
-        ("vs_b_v", F64(vs_b_v)),
-        ("vs_c_v", F64(vs_c_v)),
-        ("ts_c", F64(ts_c)),
-    ]
+/// The columns of a time series in file order: the plant and sensor
+/// columns that come first (`SampleSeries::HEAD`, the columns
+/// `ema simulate` promises), each monitor's columns as `ema monitor` writes
+/// them (signals, `u`, `count`, `flag`, prefixed with its name), then the
+/// other plant and sensor columns (`SampleSeries::TAIL`).
+pub fn columns(ts: &Timeseries) -> Vec<(String, Column<'_>)> {
+    let mut cols: Vec<(String, Column<'_>)> = ts
+        .samples
+        .head()
+        .into_iter()
+        .map(|(n, v)| (n.to_string(), Column::F64(v)))
+        .collect();
+    for m in &ts.monitors {
+        for (suffix, v) in &m.signals {
+            cols.push((format!("{}_{suffix}", m.name), Column::F64(v)));
+        }
+        cols.push((format!("{}_u", m.name), Column::F64(&m.u)));
+        cols.push((format!("{}_count", m.name), Column::U32(&m.count)));
+        cols.push((format!("{}_flag", m.name), Column::Bool(&m.flag)));
+    }
+    cols.extend(
+        ts.samples
+            .tail()
+            .into_iter()
+            .map(|(n, v)| (n.to_string(), Column::F64(v))),
+    );
+    cols
 }
 
 /// The columns, checked to have the same number of rows.
-fn checked_columns(ts: &Timeseries) -> Result<Vec<(&'static str, Column<'_>)>, OutputError> {
+fn checked_columns(ts: &Timeseries) -> Result<Vec<(String, Column<'_>)>, OutputError> {
     let cols = columns(ts);
-    let expected = ts.time_s.len();
+    let expected = ts.samples.time_s.len();
     for (name, c) in &cols {
         if c.len() != expected {
             return Err(OutputError::Shape {
-                column: name,
+                column: name.clone(),
                 len: c.len(),
                 expected,
             });
@@ -235,8 +190,8 @@ pub fn write_parquet(path: &Path, ts: &Timeseries) -> Result<(), OutputError> {
     Ok(())
 }
 
-fn csv_rows(w: &mut dyn Write, cols: &[(&'static str, Column<'_>)], rows: usize) -> io::Result<()> {
-    let header: Vec<&str> = cols.iter().map(|(n, _)| *n).collect();
+fn csv_rows(w: &mut dyn Write, cols: &[(String, Column<'_>)], rows: usize) -> io::Result<()> {
+    let header: Vec<&str> = cols.iter().map(|(n, _)| n.as_str()).collect();
     writeln!(w, "{}", header.join(","))?;
     for i in 0..rows {
         for (j, (_, c)) in cols.iter().enumerate() {
@@ -284,13 +239,13 @@ pub struct FaultEntry {
     pub injected: bool,
 }
 
-/// First flag time of each monitor, s (`null` when it did not rise).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct FirstFlags {
-    /// Outer loop monitor.
-    pub olm_s: Option<f64>,
-    /// Inner loop monitor.
-    pub ilm_s: Option<f64>,
+/// First flag time of each monitor, s (`null` when it did not rise), as
+/// `<name>_s` in the lane's order (`olm_s`, `ilm_s`).
+pub fn first_flags_json(flags: &[FirstFlag]) -> serde_json::Map<String, serde_json::Value> {
+    flags
+        .iter()
+        .map(|f| (format!("{}_s", f.monitor), serde_json::json!(f.time_s)))
+        .collect()
 }
 
 /// The content of `summary.json`: everything needed to know what a run
@@ -319,8 +274,9 @@ pub struct Summary {
     pub config_toml: Option<String>,
     /// The fault schedule, in order of injection.
     pub faults: Vec<FaultEntry>,
-    /// First flag time of each monitor.
-    pub first_flag: FirstFlags,
+    /// First flag time of each monitor, s: `<name>_s`, `null` when it did
+    /// not rise ([`first_flags_json`]).
+    pub first_flag: serde_json::Map<String, serde_json::Value>,
     /// Wall time of the simulation, s.
     pub wall_s: f64,
     /// Simulated time over wall time.
@@ -356,7 +312,7 @@ pub struct RunDescription<'a> {
 
 impl Summary {
     /// The summary of a finished run.
-    pub fn new(run: &RunDescription<'_>, result: &SimResult) -> Self {
+    pub fn new<R>(run: &RunDescription<'_>, result: &SimResult<R>) -> Self {
         Summary {
             ema_version: env!("CARGO_PKG_VERSION").to_string(),
             case: run.case.map(str::to_string),
@@ -377,10 +333,7 @@ impl Summary {
                     injected: f.time_s < run.duration_s,
                 })
                 .collect(),
-            first_flag: FirstFlags {
-                olm_s: result.olm_first_flag_s,
-                ilm_s: result.ilm_first_flag_s,
-            },
+            first_flag: first_flags_json(&result.first_flags),
             wall_s: result.stats.wall_s,
             real_time_factor: result.stats.real_time_factor,
             run: result.stats,
@@ -407,45 +360,44 @@ mod tests {
 
     fn synthetic(n: usize) -> Timeseries {
         let f = |k: f64| -> Vec<f64> { (0..n).map(|i| (i as f64 * 0.1 + k).sin() / 3.0).collect() };
-        let mut ts = Timeseries {
-            time_s: (0..n).map(|i| i as f64 * 0.004).collect(),
-            theta_demand_rad: f(0.0),
-            theta_surface_rad: f(0.1),
-            theta_lever_rad: f(0.2),
-            theta_rvdt1_rad: f(0.3),
-            theta_rvdt2_rad: f(0.4),
-            motor_speed_rad_s: f(0.5),
-            i_a_a: f(0.6),
-            i_b_a: f(0.7),
-            i_c_a: f(0.8),
-            supply_voltage_v: f(0.9),
-            hinge_moment_nm: f(1.0),
-            olm_theta_rad: f(1.1),
-            olm_u: f(1.2),
-            olm_count: (0..n as u32).map(|i| i % 41).collect(),
-            olm_flag: (0..n).map(|i| i > n / 2).collect(),
-            ilm_theta_rad: f(1.3),
-            ilm_u: f(1.4),
-            ilm_count: (0..n as u32).map(|i| (i * 7) % 41).collect(),
-            ilm_flag: (0..n).map(|i| i % 3 == 0).collect(),
-            cs_a1_a: f(1.5),
-            cs_b1_a: f(1.6),
-            cs_c1_a: f(1.7),
-            resolver_rad: f(1.8),
-            cs_a2_a: f(1.9),
-            cs_b2_a: f(2.0),
-            cs_c2_a: f(2.1),
-            vs_a_v: f(2.2),
-            vs_b_v: f(2.3),
-            vs_c_v: f(2.4),
-            ts_c: f(2.5),
-        };
+        let samples = ema_sim::SampleSeries::zeros(n);
+        let names: Vec<&str> = ema_sim::SampleSeries::HEAD
+            .iter()
+            .chain(ema_sim::SampleSeries::TAIL)
+            .copied()
+            .collect();
+        let mut monitors: Vec<ema_sim::MonitorSeries> =
+            ema_sim::MonitorSetup::<ema_monitor::StandardLane<f64>>::default()
+                .info()
+                .iter()
+                .map(|m| ema_sim::MonitorSeries::with_capacity(m, n))
+                .collect();
+        for (k, m) in monitors.iter_mut().enumerate() {
+            let k = k as f64;
+            m.signals[0].1 = f(1.1 + k * 0.2);
+            m.u = f(1.2 + k * 0.2);
+            m.count = (0..n as u32)
+                .map(|i| (i * (1 + 6 * k as u32)) % 41)
+                .collect();
+            m.flag = (0..n)
+                .map(|i| if k == 0.0 { i > n / 2 } else { i % 3 == 0 })
+                .collect();
+        }
+        let mut ts = Timeseries { samples, monitors };
+        for (k, name) in names.iter().enumerate() {
+            let values = if *name == "time_s" {
+                (0..n).map(|i| i as f64 * 0.004).collect()
+            } else {
+                f(k as f64 * 0.1)
+            };
+            *ts.samples.column_mut(name).expect("a column") = values;
+        }
         // Values that must survive: a bad sample's residual, tiny and huge numbers.
-        ts.olm_u[1] = f64::NAN;
-        ts.ilm_u[2] = f64::INFINITY;
-        ts.i_a_a[3] = 1e-300;
-        ts.i_b_a[3] = -1.234_567_890_123_456_7e200;
-        ts.theta_demand_rad[4] = 0.1 + 0.2;
+        ts.monitors[0].u[1] = f64::NAN;
+        ts.monitors[1].u[2] = f64::INFINITY;
+        ts.samples.i_a_a[3] = 1e-300;
+        ts.samples.i_b_a[3] = -1.234_567_890_123_456_7e200;
+        ts.samples.theta_demand_rad[4] = 0.1 + 0.2;
         ts
     }
 
@@ -480,7 +432,7 @@ ilm_theta_rad,ilm_u,ilm_count,ilm_flag,theta_lever_rad,cs_a1_a,cs_b1_a,cs_c1_a,r
         assert_eq!(names.join(","), EXPECTED_HEADER);
         assert_eq!(batch.num_rows(), ts.len());
         for (name, col) in columns(&ts) {
-            let array = batch.column_by_name(name).unwrap();
+            let array = batch.column_by_name(&name).unwrap();
             assert_eq!(array.null_count(), 0);
             match col {
                 Column::F64(v) => {
@@ -568,7 +520,7 @@ ilm_theta_rad,ilm_u,ilm_count,ilm_flag,theta_lever_rad,cs_a1_a,cs_b1_a,cs_c1_a,r
     #[test]
     fn ragged_series_is_refused() {
         let mut ts = synthetic(10);
-        ts.hinge_moment_nm.pop();
+        ts.samples.hinge_moment_nm.pop();
         let e = to_record_batch(&ts).unwrap_err().to_string();
         assert_eq!(
             e,
@@ -600,10 +552,18 @@ ilm_theta_rad,ilm_u,ilm_count,ilm_flag,theta_lever_rad,cs_a1_a,cs_b1_a,cs_c1_a,r
                 fault,
                 injected: true,
             }],
-            first_flag: FirstFlags {
-                olm_s: None,
-                ilm_s: Some(21.8),
-            },
+            first_flag: first_flags_json(&[
+                FirstFlag {
+                    monitor: "olm",
+                    label: "OLM",
+                    time_s: None,
+                },
+                FirstFlag {
+                    monitor: "ilm",
+                    label: "ILM",
+                    time_s: Some(21.8),
+                },
+            ]),
             wall_s: 0.5,
             real_time_factor: 62.4,
             run: RunStats::default(),

@@ -13,15 +13,15 @@
 
 #![no_std]
 
-use ema_monitor::{IlmPtm, IlmState, OlmPtm, OlmState, PtmOutput, PtmState};
+use ema_monitor::{
+    LaneParams, MonInputs, MonLane as Lane, MonitorList, MonitorOutput, StandardLane,
+};
 
-/// Both monitors and their states, as a MON lane holds them.
+/// Both monitors and their states, as a MON lane holds them: the
+/// library's generic lane on the project's list of monitors, in `f32`.
 #[derive(Debug, Clone, Copy)]
 pub struct MonLane {
-    olm: OlmPtm<f32>,
-    ilm: IlmPtm<f32>,
-    olm_state: PtmState<f32, OlmState<f32>>,
-    ilm_state: PtmState<f32, IlmState<f32>>,
+    lane: Lane<f32, StandardLane<f32>>,
 }
 
 impl Default for MonLane {
@@ -34,50 +34,48 @@ impl MonLane {
     /// Both monitors at Table 1, not yet initialised (the first valid
     /// sample, taken with the actuator at rest, initialises them).
     pub fn table1() -> Self {
+        let monitors = StandardLane::<f32>::new(
+            &LaneParams::table1(),
+            &StandardLane::<f32>::default_params(),
+        );
         Self {
-            olm: OlmPtm::table1(),
-            ilm: IlmPtm::table1(),
-            olm_state: PtmState::default(),
-            ilm_state: PtmState::default(),
+            // Table 1 is valid (a test of the library checks it); the
+            // fallback is the same lane built without the checks.
+            lane: Lane::new(
+                monitors.unwrap_or((ema_monitor::OlmPtm::table1(), ema_monitor::IlmPtm::table1())),
+            ),
         }
     }
 
     /// One MON-lane sample: demand and RVDT2 feedback in rad, supply in V;
-    /// the OLM's and the ILM's outputs.
+    /// the OLM's and the ILM's outputs, in the lane's order.
     #[inline(never)]
     pub fn step(
         &mut self,
         theta_demand: f32,
         theta_feedback: f32,
         supply_v: f32,
-    ) -> (PtmOutput<f32>, PtmOutput<f32>) {
-        let o = self
-            .olm
-            .step(&mut self.olm_state, theta_demand, theta_feedback, supply_v);
-        let i = self
-            .ilm
-            .step(&mut self.ilm_state, theta_demand, theta_feedback, supply_v);
-        (o, i)
+    ) -> [MonitorOutput<f32>; 2] {
+        self.lane
+            .step(&MonInputs::ptm(theta_demand, theta_feedback, supply_v))
     }
 
     /// Whether either monitor's flag is raised (latched).
     pub fn fault(&self) -> bool {
-        self.olm_state.flag() || self.ilm_state.flag()
+        self.lane.fault()
     }
 
     /// Raises and latches both flags: a detected fault restored from
     /// non-volatile memory after a restart ([`ema_monitor::Ptm::latch`]).
     pub fn latch(&mut self) {
-        self.olm.latch(&mut self.olm_state);
-        self.ilm.latch(&mut self.ilm_state);
+        self.lane.latch();
     }
 
     /// Clears both monitors (with the actuator at rest: see
     /// [`ema_monitor::Ptm::step`]).
     #[inline(never)]
     pub fn reset(&mut self) {
-        self.olm.reset(&mut self.olm_state);
-        self.ilm.reset(&mut self.ilm_state);
+        self.lane.reset();
     }
 
     /// Clears both monitors and starts them on the moving actuator (a warm
@@ -89,12 +87,10 @@ impl MonLane {
     #[inline(never)]
     pub fn restart_moving(&mut self, theta_feedback: f32, omega_rad_s: f32, supply_v: f32) -> bool {
         self.reset();
-        let o = self
-            .olm
-            .start_moving(&mut self.olm_state, theta_feedback, omega_rad_s, supply_v);
-        let i = self
-            .ilm
-            .start_moving(&mut self.ilm_state, theta_feedback, omega_rad_s, supply_v);
+        let (olm, ilm) = *self.lane.monitors();
+        let states = self.lane.states_mut();
+        let o = olm.start_moving(&mut states.0, theta_feedback, omega_rad_s, supply_v);
+        let i = ilm.start_moving(&mut states.1, theta_feedback, omega_rad_s, supply_v);
         o && i
     }
 }

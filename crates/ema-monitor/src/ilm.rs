@@ -54,6 +54,24 @@ impl<F: Float> Ilm<F> {
 impl<F: Float> Predictor<F> for Ilm<F> {
     type State = IlmState<F>;
 
+    const NAME: &'static str = "ilm";
+    const LABEL: &'static str = "ILM";
+    const TABLE1_U_TH: f64 = crate::table1::U_TH_ILM;
+    const LANE_KEYS: &'static [&'static str] = &[
+        "theta_sat",
+        "omega_sat_per_volt",
+        "alpha_sat",
+        "p_a",
+        "p_v",
+        "t_m",
+        "lat",
+        "supply_min_v",
+    ];
+
+    fn build(params: PredictorParams<F>) -> Result<Self, ParamError> {
+        Self::new(params)
+    }
+
     #[inline(always)]
     fn theta_sat(&self) -> F {
         self.params.theta_sat

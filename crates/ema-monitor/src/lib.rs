@@ -5,6 +5,7 @@
 mod fdl;
 mod float;
 mod ilm;
+mod lane;
 mod olm;
 mod params;
 mod ptm;
@@ -12,6 +13,10 @@ mod ptm;
 pub use fdl::{Fdl, FdlState};
 pub use float::Float;
 pub use ilm::{Ilm, IlmState};
+pub use lane::{
+    Input, LaneError, LaneParams, MAX_SIGNALS, MonInputs, MonLane, Monitor, MonitorInfo,
+    MonitorList, MonitorOutput, ParamInfo, Signal, StandardLane,
+};
 pub use olm::{Olm, OlmState};
 pub use params::{DEFAULT_SUPPLY_MIN_V, ParamError, PredictorParams, table1};
-pub use ptm::{IlmPtm, OlmPtm, Predictor, Ptm, PtmOutput, PtmState};
+pub use ptm::{IlmPtm, OlmPtm, Predictor, Ptm, PtmOutput, PtmParams, PtmState};

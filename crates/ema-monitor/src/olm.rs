@@ -50,6 +50,22 @@ impl<F: Float> Olm<F> {
 impl<F: Float> Predictor<F> for Olm<F> {
     type State = OlmState<F>;
 
+    const NAME: &'static str = "olm";
+    const LABEL: &'static str = "OLM";
+    const TABLE1_U_TH: f64 = crate::table1::U_TH_OLM;
+    const LANE_KEYS: &'static [&'static str] = &[
+        "theta_sat",
+        "omega_sat_per_volt",
+        "p_a",
+        "t_m",
+        "lat",
+        "supply_min_v",
+    ];
+
+    fn build(params: PredictorParams<F>) -> Result<Self, ParamError> {
+        Self::new(params)
+    }
+
     #[inline(always)]
     fn theta_sat(&self) -> F {
         self.params.theta_sat

@@ -3,17 +3,32 @@
 use core::fmt::Debug;
 
 use crate::fdl::FdlState;
+use crate::lane::{
+    Input, LaneParams, MAX_SIGNALS, MonInputs, Monitor, MonitorOutput, ParamInfo, Signal,
+};
 use crate::params::table1;
-use crate::{Fdl, Float, Ilm, Olm};
+use crate::{Fdl, Float, Ilm, Olm, ParamError, PredictorParams};
 
 /// A position predictor the [`Ptm`] can run: the OLM or the ILM.
 ///
 /// The PTM is generic over it (static dispatch, no trait objects), so both
 /// monitors share one implementation of initialisation, bad-sample handling
 /// and fault detection, and each predictor holds only its equations.
-pub trait Predictor<F: Float> {
+pub trait Predictor<F: Float>: Copy + Debug {
     /// The predictor's state: plain data, one per monitored channel.
     type State: Copy + Default + Debug;
+
+    /// The PTM's name ([`crate::Monitor::NAME`], `olm`).
+    const NAME: &'static str;
+    /// The PTM's name as the paper writes it (`OLM`).
+    const LABEL: &'static str;
+    /// The PTM's threshold `u_th` in Table 1.
+    const TABLE1_U_TH: f64;
+    /// The keys of [`crate::LaneParams`] it uses.
+    const LANE_KEYS: &'static [&'static str];
+
+    /// The predictor, checking the parameters it uses.
+    fn build(params: PredictorParams<F>) -> Result<Self, ParamError>;
 
     /// The end stroke `theta_aSAT`, rad, which normalises the residual of
     /// eq. (1).
@@ -310,6 +325,100 @@ impl<F: Float, P: Predictor<F>> Ptm<F, P> {
         state.held_demand = theta_feedback;
         state.held_supply = supply_v;
         true
+    }
+}
+
+/// A PTM's own parameter: its threshold `u_th` (`[monitor.olm]`,
+/// `[monitor.ilm]`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PtmParams<F> {
+    /// The normalised-error threshold `u_th` of eq. (1) and Figure 3.
+    pub u_th: F,
+}
+
+/// A PTM on the MON lane: its signal is the predicted position
+/// (`<name>_theta_rad`), its residual `u` that of eq. (1), its counter and
+/// flag those of the FDL; it reads the demand, the ML-RVDT and the SVS.
+impl<F: Float, P: Predictor<F>> Monitor<F> for Ptm<F, P> {
+    type State = PtmState<F, P::State>;
+    type Params = PtmParams<F>;
+
+    const NAME: &'static str = P::NAME;
+    const LABEL: &'static str = P::LABEL;
+    const SIGNALS: &'static [Signal] = &[Signal {
+        suffix: "theta_rad",
+        doc: "predicted position theta_aPTM (eqs. 12, 23), rad",
+    }];
+    const INPUTS: &'static [Input] = &[Input::Demand, Input::Feedback, Input::Supply];
+    const PARAMS: &'static [ParamInfo] = &[ParamInfo {
+        key: "u_th",
+        unit: "-",
+        doc: "normalised-error threshold (eq. 1, Figure 3)",
+    }];
+    const LANE_KEYS: &'static [&'static str] = P::LANE_KEYS;
+
+    fn default_params() -> PtmParams<F> {
+        PtmParams {
+            u_th: F::from_f64(P::TABLE1_U_TH),
+        }
+    }
+
+    fn param(params: &PtmParams<F>, key: &str) -> Option<F> {
+        (key == "u_th").then_some(params.u_th)
+    }
+
+    fn set_param(params: &mut PtmParams<F>, key: &str, value: F) -> bool {
+        if key == "u_th" {
+            params.u_th = value;
+        }
+        key == "u_th"
+    }
+
+    fn new(lane: &LaneParams<F>, params: &PtmParams<F>) -> Result<Self, ParamError> {
+        Ok(Ptm::new(
+            P::build(lane.predictor)?,
+            Fdl::new(params.u_th, lane.lat)?,
+        ))
+    }
+
+    #[inline(always)]
+    fn step(&self, state: &mut Self::State, x: &MonInputs<F>) -> MonitorOutput<F> {
+        let o = Ptm::step(
+            self,
+            state,
+            x.theta_demand_rad,
+            x.theta_feedback_rad,
+            x.supply_v,
+        );
+        let mut signals = [F::ZERO; MAX_SIGNALS];
+        signals[0] = o.theta_rad;
+        MonitorOutput {
+            signals,
+            u: o.u,
+            count: o.count,
+            flag: o.flag,
+        }
+    }
+
+    #[inline(always)]
+    fn sample_is_valid(&self, x: &MonInputs<F>) -> bool {
+        Ptm::sample_is_valid(self, x.theta_demand_rad, x.theta_feedback_rad, x.supply_v)
+    }
+
+    fn u_th(&self) -> F {
+        self.fdl.u_th()
+    }
+
+    fn lat(&self) -> u16 {
+        self.fdl.lat()
+    }
+
+    fn flag(state: &Self::State) -> bool {
+        state.flag()
+    }
+
+    fn latch(&self, state: &mut Self::State) {
+        Ptm::latch(self, state);
     }
 }
 

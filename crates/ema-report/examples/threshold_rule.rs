@@ -9,7 +9,7 @@
 //! `cargo run --release -p ema-report --example threshold_rule -- [averaged|switching] [SEED]`
 
 use ema_campaign::cases::Case;
-use ema_campaign::metrics::{Monitor, Table2Row, table2_rows};
+use ema_campaign::metrics::{Table2Row, table2_rows};
 use ema_campaign::thresholds::{
     first_flag, jam_instants_s, jam_run, replay, smallest_quiet_threshold,
 };
@@ -41,26 +41,28 @@ fn main() {
             (case, r)
         })
         .collect();
-    let lat = cfg.monitor.lat;
-    let table1 = [cfg.monitor.olm_u_th, cfg.monitor.ilm_u_th];
     let normal = &runs
         .iter()
         .find(|(c, _)| *c == Case::Normal)
         .expect("the normal case")
         .1
-        .timeseries;
-    let rule = Monitor::ALL.map(|m| {
-        smallest_quiet_threshold(m.residuals(normal), lat)
-            .expect("the normal run has a quiet threshold")
-    });
+        .record;
+    let table1: Vec<f64> = normal.monitors.iter().map(|m| m.u_th).collect();
+    let rule: Vec<f64> = normal
+        .monitors
+        .iter()
+        .map(|m| {
+            smallest_quiet_threshold(&m.u, m.lat).expect("the normal run has a quiet threshold")
+        })
+        .collect();
     println!(
         "{} fidelity, seed {seed}: the smallest u_th without a false alarm in the normal run",
         fidelity.as_str()
     );
-    for (k, m) in Monitor::ALL.iter().enumerate() {
+    for (k, m) in normal.monitors.iter().enumerate() {
         println!(
             "  {}: {:.7} (Table 1: {}, {:.2} times as large)",
-            m.label(),
+            m.label,
             rule[k],
             table1[k],
             table1[k] / rule[k]
@@ -77,36 +79,38 @@ fn main() {
         })
         .collect();
     println!("\nJams 0.1 s into each move: latency from the jam (the rule asks for <= 100 ms)");
-    for (name, u_th) in [("Table 1's", table1), ("the rule's", rule)] {
+    for (name, u_th) in [("Table 1's", &table1), ("the rule's", &rule)] {
         print!("  at {name:10}");
-        for (k, m) in Monitor::ALL.iter().enumerate() {
+        for (k, label) in normal.monitors.iter().map(|m| m.label).enumerate() {
             let lat_ms: Vec<String> = jams
                 .iter()
                 .map(|(t_jam, r)| {
-                    let ts = &r.timeseries;
-                    match first_flag(m.residuals(ts), u_th[k], lat) {
-                        Some(i) => format!("{:.0}", 1000.0 * (ts.time_s[i] - t_jam)),
+                    let ts = &r.record;
+                    let m = &ts.monitors[k];
+                    match first_flag(&m.u, u_th[k], m.lat) {
+                        Some(i) => format!("{:.0}", 1000.0 * (ts.time_s()[i] - t_jam)),
                         None => "n.d.".to_string(),
                     }
                 })
                 .collect();
-            print!(" {}: {} ms;", m.label(), lat_ms.join(", "));
+            print!(" {label}: {} ms;", lat_ms.join(", "));
         }
         println!();
     }
 
     for (name, u_th) in [
-        ("Table 1's thresholds", table1),
-        ("the rule's thresholds", rule),
+        ("Table 1's thresholds", &table1),
+        ("the rule's thresholds", &rule),
     ] {
         let rows: Vec<Table2Row> = runs
             .iter()
             .flat_map(|(case, r)| {
-                let mut ts = r.timeseries.clone();
-                let (oc, of) = replay(&ts.olm_u, u_th[0], lat).expect("a valid threshold");
-                let (ic, ifl) = replay(&ts.ilm_u, u_th[1], lat).expect("a valid threshold");
-                (ts.olm_count, ts.olm_flag, ts.ilm_count, ts.ilm_flag) = (oc, of, ic, ifl);
-                table2_rows(*case, &ts, &case.schedule(), &profile, lat)
+                let mut ts = r.record.clone();
+                for (m, &th) in ts.monitors.iter_mut().zip(u_th.iter()) {
+                    (m.count, m.flag) = replay(&m.u, th, m.lat).expect("a valid threshold");
+                    m.u_th = th;
+                }
+                table2_rows(*case, &ts, &case.schedule(), &profile)
             })
             .collect();
         println!("\nAt {name} (OLM {}, ILM {}):", u_th[0], u_th[1]);

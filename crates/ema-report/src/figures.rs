@@ -30,17 +30,6 @@ pub struct Normalisation {
     pub hinge_moment_ref_short: &'static str,
 }
 
-/// The monitors' thresholds drawn on the PTM figures.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Thresholds {
-    /// OLM residual threshold `u_th`.
-    pub olm_u_th: f64,
-    /// ILM residual threshold `u_th`.
-    pub ilm_u_th: f64,
-    /// Counter threshold `lat` (both monitors).
-    pub lat: u16,
-}
-
 /// One case's run, as a figure draws it.
 #[derive(Debug, Clone, Copy)]
 pub struct CaseRun<'a> {
@@ -222,6 +211,15 @@ const C_BLUE: RGBColor = RGBColor(31, 119, 180);
 const C_RED: RGBColor = RGBColor(214, 39, 40);
 const C_GREEN: RGBColor = RGBColor(44, 160, 44);
 const C_PURPLE: RGBColor = RGBColor(148, 103, 189);
+/// The monitors' colours, in the lane's order (the OLM blue, the ILM red).
+const MONITOR_COLOURS: [RGBColor; 6] = [
+    C_BLUE,
+    C_RED,
+    C_GREEN,
+    C_PURPLE,
+    RGBColor(255, 127, 14),
+    RGBColor(23, 190, 207),
+];
 const C_MARKER: RGBColor = RGBColor(120, 120, 120);
 
 /// A range that covers `series` (at least `min_span` wide), padded by 8 %.
@@ -263,14 +261,9 @@ fn three_significant(x: f64) -> String {
 }
 
 /// The panels of one case: two rows (one per quantity) of the figure.
-fn panels(
-    kind: FigureKind,
-    run: &CaseRun<'_>,
-    norm: &Normalisation,
-    thr: &Thresholds,
-) -> [Panel; 2] {
+fn panels(kind: FigureKind, run: &CaseRun<'_>, norm: &Normalisation) -> [Panel; 2] {
     let ts = run.ts;
-    let t = &ts.time_s;
+    let t = ts.time_s();
     let t_end = t.last().copied().unwrap_or(0.0);
     let free = (f64::NEG_INFINITY, f64::INFINITY);
     let pct = |v: &[f64], reference: f64| decimate(t, v, 100.0 / reference, free);
@@ -308,13 +301,13 @@ fn panels(
                         "demand",
                         DEMAND,
                         true,
-                        pct(&ts.theta_demand_rad, norm.theta_sat_rad),
+                        pct(&ts.samples.theta_demand_rad, norm.theta_sat_rad),
                     ),
                     line(
                         "surface",
                         C_BLUE,
                         false,
-                        pct(&ts.theta_surface_rad, norm.theta_sat_rad),
+                        pct(&ts.samples.theta_surface_rad, norm.theta_sat_rad),
                     ),
                 ],
                 None,
@@ -332,7 +325,7 @@ fn panels(
                     "motor speed",
                     C_BLUE,
                     false,
-                    pct(&ts.motor_speed_rad_s, norm.motor_speed_ref_rad_s),
+                    pct(&ts.samples.motor_speed_rad_s, norm.motor_speed_ref_rad_s),
                 )],
                 None,
                 20.0,
@@ -343,9 +336,24 @@ fn panels(
                 "motor current",
                 &of("phase current", "limit", norm.current_ref_a, "A"),
                 vec![
-                    line("i_a", C_RED, false, pct(&ts.i_a_a, norm.current_ref_a)),
-                    line("i_b", C_GREEN, false, pct(&ts.i_b_a, norm.current_ref_a)),
-                    line("i_c", C_BLUE, false, pct(&ts.i_c_a, norm.current_ref_a)),
+                    line(
+                        "i_a",
+                        C_RED,
+                        false,
+                        pct(&ts.samples.i_a_a, norm.current_ref_a),
+                    ),
+                    line(
+                        "i_b",
+                        C_GREEN,
+                        false,
+                        pct(&ts.samples.i_b_a, norm.current_ref_a),
+                    ),
+                    line(
+                        "i_c",
+                        C_BLUE,
+                        false,
+                        pct(&ts.samples.i_c_a, norm.current_ref_a),
+                    ),
                 ],
                 None,
                 20.0,
@@ -362,7 +370,7 @@ fn panels(
                     "hinge moment",
                     C_PURPLE,
                     false,
-                    pct(&ts.hinge_moment_nm, norm.hinge_moment_ref_nm),
+                    pct(&ts.samples.hinge_moment_nm, norm.hinge_moment_ref_nm),
                 )],
                 None,
                 10.0,
@@ -370,35 +378,53 @@ fn panels(
         ],
         FigureKind::Monitors => {
             // Residuals are drawn up to 3 u_th (clipped above: after a detection they grow without bound).
-            let u_max = 3.0 * thr.olm_u_th.max(thr.ilm_u_th);
+            let u_max = 3.0 * ts.monitors.iter().map(|m| m.u_th).fold(0.0, f64::max);
             let clip = (0.0, u_max);
             let flat = |y: f64| vec![(0.0, y), (t_end, y)];
-            let lat = f64::from(thr.lat);
+            let lat = f64::from(ts.monitors.iter().map(|m| m.lat).max().unwrap_or(1));
             let counts = |c: &[u32]| {
                 let v: Vec<f64> = c.iter().map(|&x| f64::from(x)).collect();
                 decimate(t, &v, 1.0, free)
             };
+            let colour = |k: usize| MONITOR_COLOURS[k % MONITOR_COLOURS.len()];
+            let monitors = ts.monitors.iter().enumerate();
+            let residuals = monitors
+                .clone()
+                .map(|(k, m)| {
+                    line(
+                        &format!("{} u", m.label),
+                        colour(k),
+                        false,
+                        decimate(t, &m.u, 1.0, clip),
+                    )
+                })
+                .chain(monitors.clone().map(|(k, m)| {
+                    line(&format!("{} u_th", m.label), colour(k), true, flat(m.u_th))
+                }))
+                .collect();
+            let counters = monitors
+                .map(|(k, m)| {
+                    line(
+                        &format!("{} count", m.label),
+                        colour(k),
+                        false,
+                        counts(&m.count),
+                    )
+                })
+                .chain(std::iter::once(line("lat", DEMAND, true, flat(lat))))
+                .collect();
             [
                 mk(
                     "PTM residuals",
                     &format!("residual u [-], clipped at {}", three_significant(u_max)),
-                    vec![
-                        line("OLM u", C_BLUE, false, decimate(t, &ts.olm_u, 1.0, clip)),
-                        line("ILM u", C_RED, false, decimate(t, &ts.ilm_u, 1.0, clip)),
-                        line("OLM u_th", C_BLUE, true, flat(thr.olm_u_th)),
-                        line("ILM u_th", C_RED, true, flat(thr.ilm_u_th)),
-                    ],
+                    residuals,
                     Some((0.0, u_max * 1.02)),
                     0.0,
                 ),
                 mk(
                     "fault-state counters",
                     "counter [-]",
-                    vec![
-                        line("OLM count", C_BLUE, false, counts(&ts.olm_count)),
-                        line("ILM count", C_RED, false, counts(&ts.ilm_count)),
-                        line("lat", DEMAND, true, flat(lat)),
-                    ],
+                    counters,
                     Some((0.0, 1.15 * lat)),
                     0.0,
                 ),
@@ -562,7 +588,6 @@ pub fn render(
     spec: FigureSpec,
     runs: &[CaseRun<'_>],
     norm: &Normalisation,
-    thr: &Thresholds,
 ) -> Result<String, FigureError> {
     let fail = |message: String| FigureError {
         figure: spec.file_name(),
@@ -573,7 +598,7 @@ pub fn render(
     }
     let t_end = runs
         .iter()
-        .filter_map(|r| r.ts.time_s.last().copied())
+        .filter_map(|r| r.ts.time_s().last().copied())
         .fold(0.0, f64::max);
     let cols = runs.len();
     let (w, h) = if cols == 1 {
@@ -589,7 +614,7 @@ pub fn render(
             let body = root.titled(&spec.caption(), ("sans-serif", 19))?;
             let grid = body.split_evenly((2, cols));
             for (c, run) in runs.iter().enumerate() {
-                let [top, bottom] = panels(spec.kind, run, norm, thr);
+                let [top, bottom] = panels(spec.kind, run, norm);
                 draw_panel(&grid[c], &top, t_end)?;
                 draw_panel(&grid[cols + c], &bottom, t_end)?;
             }
@@ -608,39 +633,46 @@ mod tests {
         let time_s: Vec<f64> = (0..n).map(|k| k as f64 * 0.004).collect();
         let wave =
             |a: f64, f: f64| -> Vec<f64> { time_s.iter().map(|&t| a * (f * t).sin()).collect() };
-        Timeseries {
-            theta_demand_rad: wave(0.15, 1.0),
-            theta_surface_rad: wave(0.149, 1.0),
-            theta_lever_rad: wave(0.15, 1.0),
-            theta_rvdt1_rad: wave(0.15, 1.0),
-            theta_rvdt2_rad: wave(0.15, 1.0),
-            motor_speed_rad_s: wave(60.0, 1.0),
-            i_a_a: wave(2.0, 300.0),
-            i_b_a: wave(2.0, 301.0),
-            i_c_a: wave(2.0, 302.0),
-            supply_voltage_v: vec![28.0; n],
-            hinge_moment_nm: wave(3.0, 1.0),
-            olm_theta_rad: wave(0.15, 1.0),
-            olm_u: (0..n)
-                .map(|k| {
-                    if k == 5 {
-                        f64::NAN
-                    } else {
-                        0.001 + k as f64 * 1e-6
-                    }
-                })
-                .collect(),
-            olm_count: (0..n as u32)
-                .map(|k| if k as usize >= flag_at { 40 } else { k % 9 })
-                .collect(),
-            olm_flag: (0..n).map(|k| k >= flag_at).collect(),
-            ilm_theta_rad: wave(0.15, 1.0),
-            ilm_u: vec![0.0005; n],
-            ilm_count: vec![0; n],
-            ilm_flag: vec![false; n],
-            time_s,
-            ..Timeseries::default()
-        }
+        let mut samples = ema_sim::SampleSeries::zeros(n);
+        samples.theta_demand_rad = wave(0.15, 1.0);
+        samples.theta_surface_rad = wave(0.149, 1.0);
+        samples.theta_lever_rad = wave(0.15, 1.0);
+        samples.theta_rvdt1_rad = wave(0.15, 1.0);
+        samples.theta_rvdt2_rad = wave(0.15, 1.0);
+        samples.motor_speed_rad_s = wave(60.0, 1.0);
+        samples.i_a_a = wave(2.0, 300.0);
+        samples.i_b_a = wave(2.0, 301.0);
+        samples.i_c_a = wave(2.0, 302.0);
+        samples.supply_voltage_v = vec![28.0; n];
+        samples.hinge_moment_nm = wave(3.0, 1.0);
+        let mut monitors: Vec<ema_sim::MonitorSeries> =
+            ema_sim::MonitorSetup::<ema_monitor::StandardLane<f64>>::default()
+                .info()
+                .iter()
+                .map(|m| ema_sim::MonitorSeries::with_capacity(m, n))
+                .collect();
+        let olm = &mut monitors[0];
+        olm.signals[0].1 = wave(0.15, 1.0);
+        olm.u = (0..n)
+            .map(|k| {
+                if k == 5 {
+                    f64::NAN
+                } else {
+                    0.001 + k as f64 * 1e-6
+                }
+            })
+            .collect();
+        olm.count = (0..n as u32)
+            .map(|k| if k as usize >= flag_at { 40 } else { k % 9 })
+            .collect();
+        olm.flag = (0..n).map(|k| k >= flag_at).collect();
+        let ilm = &mut monitors[1];
+        ilm.signals[0].1 = wave(0.15, 1.0);
+        ilm.u = vec![0.0005; n];
+        ilm.count = vec![0; n];
+        ilm.flag = vec![false; n];
+        samples.time_s = time_s;
+        Timeseries { samples, monitors }
     }
 
     fn norm() -> Normalisation {
@@ -653,12 +685,6 @@ mod tests {
             hinge_moment_ref_short: "H(theta_sat)",
         }
     }
-
-    const THR: Thresholds = Thresholds {
-        olm_u_th: 0.004,
-        ilm_u_th: 0.002,
-        lat: 40,
-    };
 
     #[test]
     fn decimation_keeps_extremes_in_order() {
@@ -694,7 +720,7 @@ mod tests {
         ];
         for kind in FigureKind::ALL {
             let spec = FigureSpec { set: 1, kind };
-            let svg = render(spec, &runs, &norm(), &THR).unwrap();
+            let svg = render(spec, &runs, &norm()).unwrap();
             if let Some(dir) = std::env::var_os("EMA_FIGURE_DUMP") {
                 std::fs::write(std::path::Path::new(&dir).join(spec.file_name()), &svg).unwrap();
             }
@@ -723,8 +749,7 @@ mod tests {
                     kind: FigureKind::Monitors
                 },
                 &[],
-                &norm(),
-                &THR
+                &norm()
             )
             .is_err()
         );

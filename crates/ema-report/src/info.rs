@@ -2,19 +2,21 @@
 //! actuator's key data and the figures' normalisation.
 
 use ema_campaign::campaign::CaseContext;
+use ema_campaign::metrics::Monitor;
+use ema_monitor::MonitorList;
 use ema_sim::SimConfig;
 
-use crate::figures::{Normalisation, Thresholds};
-use crate::report::{KeyDatum, ParamRow};
+use crate::figures::Normalisation;
+use crate::report::{KeyDatum, ParamRow, Table1};
 use crate::reproduce::CampaignInfo;
 
 /// The figures' references: position over `theta_sat`, motor speed over
 /// the no-load motor speed at the nominal supply, current over the CON
 /// lane's current limit, hinge moment over the largest design hinge moment
 /// (the aerodynamic hinge moment at full stroke).
-pub fn normalisation(cfg: &SimConfig) -> Normalisation {
+pub fn normalisation<L: MonitorList<f64>>(cfg: &SimConfig<L>) -> Normalisation {
     let p = &cfg.plant;
-    let theta_sat = cfg.monitor.predictor.theta_sat;
+    let theta_sat = cfg.monitor.lane().predictor.theta_sat;
     let h_max = p.hinge_moment_nm(p.structure.theta_sat_rad).abs();
     let (hinge_moment_ref_nm, hinge_moment_ref_name, hinge_moment_ref_short) =
         if h_max > 0.0 && h_max.is_finite() {
@@ -41,82 +43,174 @@ pub fn normalisation(cfg: &SimConfig) -> Normalisation {
     }
 }
 
-/// Table 1 as used.
-pub fn table1(cfg: &SimConfig) -> Vec<ParamRow> {
-    let m = &cfg.monitor;
-    let p = &m.predictor;
+/// How Table 1 shows one key of `[monitor]`: its name as the paper
+/// writes it, its unit, where it comes from, and its value as shown.
+struct LaneRow {
+    key: &'static str,
+    parameter: &'static str,
+    unit: &'static str,
+    derivation: &'static str,
+}
+
+/// The rows of Table 1 for the lane's keys, in the paper's order (`omega_sat`,
+/// derived from `omega_sat_per_volt`, after it; the supply floor, which is
+/// not in the paper, last).
+const LANE_ROWS: [LaneRow; 9] = [
+    LaneRow {
+        key: "theta_sat",
+        parameter: "theta_sat",
+        unit: "rad",
+        derivation: "System data (end stroke)",
+    },
+    LaneRow {
+        key: "omega_sat_per_volt",
+        parameter: "K_vw (omega_sat_per_volt)",
+        unit: "rad/(s V)",
+        derivation: "System data: omega_sat / nominal supply (eq. 11; the paper prints 0.733)",
+    },
+    LaneRow {
+        key: "omega_sat_per_volt",
+        parameter: "omega_sat",
+        unit: "rad/s",
+        derivation: "System data: K_vw times the nominal supply",
+    },
+    LaneRow {
+        key: "alpha_sat",
+        parameter: "alpha_sat",
+        unit: "rad/s^2",
+        derivation: "System data",
+    },
+    LaneRow {
+        key: "p_a",
+        parameter: "p_a",
+        unit: "rad/s",
+        derivation: "Dynamic response (eq. 8)",
+    },
+    LaneRow {
+        key: "p_v",
+        parameter: "p_v",
+        unit: "rad/s",
+        derivation: "Dynamic response (eq. 16)",
+    },
+    LaneRow {
+        key: "t_m",
+        parameter: "T_M",
+        unit: "ms",
+        derivation: "Requirement",
+    },
+    LaneRow {
+        key: "lat",
+        parameter: "lat_PTM",
+        unit: "-",
+        derivation: "Requirement",
+    },
+    LaneRow {
+        key: "supply_min_v",
+        parameter: "V_s,min (supply_min_v)",
+        unit: "V",
+        derivation: "Input check, not in the paper: a supply reading at or below it is a bad sample",
+    },
+];
+
+/// Table 1 as used: one column per monitor of the lane, a row per key of
+/// `[monitor]` (with its value where the monitor uses it) and per own key
+/// of the monitors (`u_th`), generated from the lane.
+pub fn table1<L: MonitorList<f64>>(cfg: &SimConfig<L>) -> Table1 {
+    let setup = &cfg.monitor;
+    let lane = setup.lane();
+    let p = &lane.predictor;
     let v_nom = cfg.plant.supply.nominal_voltage_v;
-    let both = |parameter: &str, unit: &str, v: String, derivation: &str| ParamRow {
-        parameter: parameter.into(),
-        unit: unit.into(),
-        olm: Some(v.clone()),
-        ilm: Some(v),
-        derivation: derivation.into(),
+    let infos = setup.info();
+    let value = |parameter: &str, key: &str| -> String {
+        match (parameter, key) {
+            ("omega_sat", _) => format!("{:.3}", p.omega_sat_per_volt * v_nom),
+            (_, "theta_sat") => format!("{}", p.theta_sat),
+            (_, "omega_sat_per_volt") => format!("{:.6}", p.omega_sat_per_volt),
+            (_, "alpha_sat") => format!("{}", p.alpha_sat),
+            (_, "p_a") => format!("{}", p.p_a),
+            (_, "p_v") => format!("{}", p.p_v),
+            (_, "t_m") => format!("{}", 1e3 * p.t_m),
+            (_, "lat") => format!("{}", lane.lat),
+            (_, "supply_min_v") => format!("{}", p.supply_min_v),
+            _ => String::new(),
+        }
     };
-    let ilm_only = |parameter: &str, unit: &str, v: String, derivation: &str| ParamRow {
-        parameter: parameter.into(),
-        unit: unit.into(),
-        olm: None,
-        ilm: Some(v),
-        derivation: derivation.into(),
+    let mut rows: Vec<ParamRow> = Vec::new();
+    let mut push = |row: ParamRow| {
+        if row.values.iter().any(Option::is_some) {
+            rows.push(row);
+        }
     };
-    vec![
-        both(
-            "theta_sat",
-            "rad",
-            format!("{}", p.theta_sat),
-            "System data (end stroke)",
-        ),
-        both(
-            "K_vw (omega_sat_per_volt)",
-            "rad/(s V)",
-            format!("{:.6}", p.omega_sat_per_volt),
-            "System data: omega_sat / nominal supply (eq. 11; the paper prints 0.733)",
-        ),
-        both(
-            "omega_sat",
-            "rad/s",
-            format!("{:.3}", p.omega_sat_per_volt * v_nom),
-            "System data: K_vw times the nominal supply",
-        ),
-        ilm_only(
-            "alpha_sat",
-            "rad/s^2",
-            format!("{}", p.alpha_sat),
-            "System data",
-        ),
-        both(
-            "p_a",
-            "rad/s",
-            format!("{}", p.p_a),
-            "Dynamic response (eq. 8)",
-        ),
-        ilm_only(
-            "p_v",
-            "rad/s",
-            format!("{}", p.p_v),
-            "Dynamic response (eq. 16)",
-        ),
-        both("T_M", "ms", format!("{}", 1e3 * p.t_m), "Requirement"),
-        both("lat_PTM", "-", format!("{}", m.lat), "Requirement"),
-        ParamRow {
-            parameter: "u_th".into(),
-            unit: "-".into(),
-            olm: Some(format!("{}", m.olm_u_th)),
-            ilm: Some(format!("{}", m.ilm_u_th)),
-            derivation: "Tuning".into(),
-        },
-        both(
-            "V_s,min (supply_min_v)",
-            "V",
-            format!("{}", p.supply_min_v),
-            "Input check, not in the paper: a supply reading at or below it is a bad sample",
-        ),
-    ]
+    // The lane's keys, in the paper's order; the own keys before the
+    // supply floor (the paper's `u_th` closes its table).
+    let (paper, floor) = LANE_ROWS.split_at(LANE_ROWS.len() - 1);
+    for r in paper {
+        push(ParamRow {
+            parameter: r.parameter.into(),
+            unit: r.unit.into(),
+            values: infos
+                .iter()
+                .map(|m| {
+                    m.lane_keys
+                        .contains(&r.key)
+                        .then(|| value(r.parameter, r.key))
+                })
+                .collect(),
+            derivation: r.derivation.into(),
+        });
+    }
+    let mut own: Vec<&ema_monitor::ParamInfo> = Vec::new();
+    for m in &infos {
+        for k in m.params {
+            if !own.iter().any(|o| o.key == k.key) {
+                own.push(k);
+            }
+        }
+    }
+    for k in own {
+        push(ParamRow {
+            parameter: k.key.into(),
+            unit: k.unit.into(),
+            values: infos
+                .iter()
+                .map(|m| setup.param(m.name, k.key).map(|v| format!("{v}")))
+                .collect(),
+            derivation: if k.key == "u_th" {
+                "Tuning".into()
+            } else {
+                k.doc.into()
+            },
+        });
+    }
+    for r in floor {
+        push(ParamRow {
+            parameter: r.parameter.into(),
+            unit: r.unit.into(),
+            values: infos
+                .iter()
+                .map(|m| {
+                    m.lane_keys
+                        .contains(&r.key)
+                        .then(|| value(r.parameter, r.key))
+                })
+                .collect(),
+            derivation: r.derivation.into(),
+        });
+    }
+    Table1 {
+        monitors: infos
+            .iter()
+            .map(|m| Monitor {
+                name: m.name,
+                label: m.label,
+            })
+            .collect(),
+        rows,
+    }
 }
 
 /// The actuator's key data shown in the report.
-pub fn key_data(cfg: &SimConfig) -> Vec<KeyDatum> {
+pub fn key_data<L: MonitorList<f64>>(cfg: &SimConfig<L>) -> Vec<KeyDatum> {
     let p = &cfg.plant;
     let c = &cfg.control;
     let v_nom = p.supply.nominal_voltage_v;
@@ -201,7 +295,11 @@ pub fn key_data(cfg: &SimConfig) -> Vec<KeyDatum> {
 
 /// What the campaign report shows of a configuration, for a campaign on
 /// the trainer profile.
-pub fn campaign_info(cfg: &SimConfig, version: String, command_line: String) -> CampaignInfo {
+pub fn campaign_info<L: MonitorList<f64>>(
+    cfg: &SimConfig<L>,
+    version: String,
+    command_line: String,
+) -> CampaignInfo {
     CampaignInfo {
         version,
         command_line,
@@ -213,11 +311,6 @@ pub fn campaign_info(cfg: &SimConfig, version: String, command_line: String) -> 
             config_toml: None,
         },
         normalisation: normalisation(cfg),
-        thresholds: Thresholds {
-            olm_u_th: cfg.monitor.olm_u_th,
-            ilm_u_th: cfg.monitor.ilm_u_th,
-            lat: cfg.monitor.lat,
-        },
         table1: table1(cfg),
         key_data: key_data(cfg),
     }
@@ -236,12 +329,15 @@ mod tests {
     fn reference_meets_the_system_data_and_table1() {
         let cfg = reference(Fidelity::Switching, 0);
         let info = campaign_info(&cfg, "v".into(), "ema reproduce".into());
-        assert_eq!(info.thresholds.lat, 40);
-        assert_eq!(info.table1.len(), 10);
-        assert_eq!(info.table1[9].olm.as_deref(), Some("7"));
-        assert_eq!(info.table1[8].olm.as_deref(), Some("0.004"));
-        assert_eq!(info.table1[8].ilm.as_deref(), Some("0.002"));
-        assert_eq!(info.table1[3].olm, None);
+        let t = &info.table1;
+        assert_eq!(t.monitors, Monitor::PAPER);
+        assert_eq!(t.rows.len(), 10);
+        assert_eq!(t.rows[9].values[0].as_deref(), Some("7"));
+        assert_eq!(t.rows[8].parameter, "u_th");
+        assert_eq!(t.rows[8].values[0].as_deref(), Some("0.004"));
+        assert_eq!(t.rows[8].values[1].as_deref(), Some("0.002"));
+        assert_eq!(t.rows[3].parameter, "alpha_sat");
+        assert_eq!(t.rows[3].values[0], None);
         let n = &info.normalisation;
         assert_eq!(n.theta_sat_rad, 0.524);
         assert!(

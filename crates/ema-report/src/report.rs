@@ -16,12 +16,20 @@ pub struct ParamRow {
     pub parameter: String,
     /// Unit (`rad`, `rad/s`, `-`).
     pub unit: String,
-    /// Value used by the OLM (`None`: not applicable).
-    pub olm: Option<String>,
-    /// Value used by the ILM (`None`: not applicable).
-    pub ilm: Option<String>,
+    /// The value each monitor of [`Table1::monitors`] uses (`None`: not
+    /// applicable).
+    pub values: Vec<Option<String>>,
     /// Where it comes from.
     pub derivation: String,
+}
+
+/// Table 1 as used: one column per monitor of the lane.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Table1 {
+    /// The monitors, in the lane's order.
+    pub monitors: Vec<Monitor>,
+    /// The rows.
+    pub rows: Vec<ParamRow>,
 }
 
 /// One line of the actuator's key data shown in the report.
@@ -75,21 +83,35 @@ pub fn table2_csv(rows: &[Table2Row]) -> String {
     s
 }
 
-/// `table1.csv`: `parameter,unit,olm,ilm,derivation` (empty: not applicable).
-pub fn table1_csv(rows: &[ParamRow]) -> String {
-    let mut s = String::from("parameter,unit,olm,ilm,derivation\n");
-    for r in rows {
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{}",
-            csv_field(&r.parameter),
-            csv_field(&r.unit),
-            csv_field(r.olm.as_deref().unwrap_or("")),
-            csv_field(r.ilm.as_deref().unwrap_or("")),
-            csv_field(&r.derivation)
-        );
+/// `table1.csv`: `parameter,unit,<monitor>...,derivation`, one column per
+/// monitor of the lane (for the project's lane `parameter,unit,olm,ilm,
+/// derivation`; empty: not applicable).
+pub fn table1_csv(t: &Table1) -> String {
+    let mut s = String::from("parameter,unit");
+    for m in &t.monitors {
+        s.push(',');
+        s.push_str(m.name);
+    }
+    s.push_str(",derivation\n");
+    for r in &t.rows {
+        let _ = write!(s, "{},{}", csv_field(&r.parameter), csv_field(&r.unit));
+        for v in &r.values {
+            let _ = write!(s, ",{}", csv_field(v.as_deref().unwrap_or("")));
+        }
+        let _ = writeln!(s, ",{}", csv_field(&r.derivation));
     }
     s
+}
+
+/// The monitors of `rows`, in the order they first appear (the lane's).
+fn monitors_of(rows: &[Table2Row]) -> Vec<Monitor> {
+    let mut out: Vec<Monitor> = Vec::new();
+    for r in rows {
+        if !out.contains(&r.monitor) {
+            out.push(r.monitor);
+        }
+    }
+    out
 }
 
 /// The row of `rows` for a case and monitor.
@@ -130,7 +152,7 @@ pub fn table2_markdown(rows: &[Table2Row]) -> String {
         s.push_str(" --- |");
     }
     s.push('\n');
-    for m in Monitor::ALL {
+    for m in monitors_of(rows) {
         let _ = write!(s, "| {} |", m.label());
         for &c in cases {
             let cell = find(rows, c, m).map_or_else(|| "-".to_string(), |r| table2_cell(r).0);
@@ -160,7 +182,7 @@ pub fn table2_terminal(rows: &[Table2Row]) -> String {
     s.push('\n');
     let mut any_flag = false;
     let mut any_latched = false;
-    for m in Monitor::ALL {
+    for m in monitors_of(rows) {
         let _ = write!(s, "{:5}", m.label());
         for &c in cases {
             let cell = match find(rows, c, m) {
@@ -183,10 +205,13 @@ pub fn table2_terminal(rows: &[Table2Row]) -> String {
     if !normal.is_empty() {
         let _ = write!(s, "normal operation:");
         for r in normal {
-            let limit = 100.0 * r.monitor.paper_normal_count_bound();
+            let limit = match r.monitor.paper_normal_count_bound() {
+                Some(b) => format!("paper < {:.0} %", 100.0 * b),
+                None => "not in the paper".to_string(),
+            };
             let _ = write!(
                 s,
-                " {} {}, counter peak {:.0} % of lat (paper < {limit:.0} %);",
+                " {} {}, counter peak {:.0} % of lat ({limit});",
                 r.monitor.label(),
                 if r.detected {
                     any_flag = true;
@@ -298,7 +323,7 @@ pub struct Report<'a> {
     /// Seed.
     pub seed: u64,
     /// Table 1 as used.
-    pub table1: &'a [ParamRow],
+    pub table1: &'a Table1,
     /// Table 2 rows.
     pub table2: &'a [Table2Row],
     /// The margins of the Table 2 rows, in the same order.
@@ -367,7 +392,7 @@ outside a factor of two of the paper's.</p>"
         let _ = write!(h, "<th>ours</th><th>paper</th>");
     }
     h.push_str("</tr>\n");
-    for m in Monitor::ALL {
+    for m in monitors_of(r.table2) {
         let _ = write!(h, "<tr><th class=\"l\">{}</th>", m.label());
         for &c in cases {
             match find(r.table2, c, m) {
@@ -413,7 +438,11 @@ counter peak below 100 % is a near miss.</p>\
     );
     for row in r.table2 {
         let bad = row.case == Table2Case::Normal
-            && (row.detected || row.max_count_ratio >= row.monitor.paper_normal_count_bound());
+            && (row.detected
+                || row
+                    .monitor
+                    .paper_normal_count_bound()
+                    .is_some_and(|b| row.max_count_ratio >= b));
         let m = r
             .margins
             .iter()
@@ -437,22 +466,27 @@ counter peak below 100 % is a near miss.</p>\
     h.push_str("</table>\n");
 
     // Table 1.
-    let _ = writeln!(
+    let _ = write!(
         h,
         "<h2>Table 1: monitor parameters used</h2><table><tr><th class=\"l\">parameter</th>\
-<th class=\"l\">unit</th><th>OLM</th><th>ILM</th><th class=\"l\">derivation</th></tr>"
+<th class=\"l\">unit</th>"
     );
-    for p in r.table1 {
+    for m in &r.table1.monitors {
+        let _ = write!(h, "<th>{}</th>", e(m.label()));
+    }
+    let _ = writeln!(h, "<th class=\"l\">derivation</th></tr>");
+    for p in &r.table1.rows {
         let na = "not applicable";
-        let _ = writeln!(
+        let _ = write!(
             h,
-            "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td><td class=\"l\">{}</td></tr>",
+            "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td>",
             e(&p.parameter),
-            e(&p.unit),
-            e(p.olm.as_deref().unwrap_or(na)),
-            e(p.ilm.as_deref().unwrap_or(na)),
-            e(&p.derivation)
+            e(&p.unit)
         );
+        for v in &p.values {
+            let _ = write!(h, "<td>{}</td>", e(v.as_deref().unwrap_or(na)));
+        }
+        let _ = writeln!(h, "<td class=\"l\">{}</td></tr>", e(&p.derivation));
     }
     h.push_str("</table>\n");
 
@@ -548,13 +582,13 @@ mod tests {
         let lat = |c: Table2Case, m: Monitor| match (c, m) {
             (Table2Case::Fm1Second, _) => Some(1.2),
             (Table2Case::Fm2Second, _) => Some(0.096),
-            (Table2Case::Fm3, Monitor::Ilm) => Some(1.0),
+            (Table2Case::Fm3, Monitor::ILM) => Some(1.0),
             (Table2Case::Fm4, _) => Some(0.25),
             _ => None,
         };
         Table2Case::ALL
             .iter()
-            .flat_map(|&c| Monitor::ALL.map(|m| row(c, m, lat(c, m), 0.15)))
+            .flat_map(|&c| Monitor::PAPER.map(|m| row(c, m, lat(c, m), 0.15)))
             .collect()
     }
 
@@ -575,13 +609,15 @@ mod tests {
 
     #[test]
     fn table1_csv_quotes_commas() {
-        let s = table1_csv(&[ParamRow {
-            parameter: "alpha_sat".into(),
-            unit: "rad/s^2".into(),
-            olm: None,
-            ilm: Some("121.671".into()),
-            derivation: "system data (acceleration at current limit, eq. 3)".into(),
-        }]);
+        let s = table1_csv(&Table1 {
+            monitors: Monitor::PAPER.to_vec(),
+            rows: vec![ParamRow {
+                parameter: "alpha_sat".into(),
+                unit: "rad/s^2".into(),
+                values: vec![None, Some("121.671".into())],
+                derivation: "system data (acceleration at current limit, eq. 3)".into(),
+            }],
+        });
         assert_eq!(
             s,
             "parameter,unit,olm,ilm,derivation\nalpha_sat,rad/s^2,,121.671,\"system data (acceleration at current limit, eq. 3)\"\n"
@@ -615,7 +651,7 @@ mod tests {
     fn a_flag_latched_at_the_first_fault_shows_as_latched() {
         let mut rs = rows();
         for r in rs.iter_mut() {
-            if r.monitor == Monitor::Ilm {
+            if r.monitor == Monitor::ILM {
                 match r.case {
                     Table2Case::Fm2First => {
                         r.detected = true;
@@ -674,7 +710,10 @@ mod tests {
             command_line: "ema reproduce --out 'a b'",
             fidelity: "switching",
             seed: 0,
-            table1: &[],
+            table1: &Table1 {
+                monitors: Monitor::PAPER.to_vec(),
+                rows: vec![],
+            },
             table2: &rows,
             margins: &margins,
             key_data: &[KeyDatum {

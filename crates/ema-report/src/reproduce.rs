@@ -24,8 +24,8 @@ use ema_io::output;
 use ema_sim::{CommandProfile, FaultSchedule, SimResult};
 use rayon::prelude::*;
 
-use crate::figures::{self, CaseRun, FigureError, FigureSpec, Normalisation, Thresholds};
-use crate::report::{self, KeyDatum, ParamRow, Report, ReportFigure, ReportRun};
+use crate::figures::{self, CaseRun, FigureError, FigureSpec, Normalisation};
+use crate::report::{self, KeyDatum, Report, ReportFigure, ReportRun, Table1};
 
 /// What the campaign needs to know besides the runs themselves.
 #[derive(Debug, Clone, PartialEq)]
@@ -38,10 +38,8 @@ pub struct CampaignInfo {
     pub cases: CaseContext,
     /// The figures' normalisation.
     pub normalisation: Normalisation,
-    /// The monitors' thresholds.
-    pub thresholds: Thresholds,
     /// Table 1 as used.
-    pub table1: Vec<ParamRow>,
+    pub table1: Table1,
     /// The actuator's key data.
     pub key_data: Vec<KeyDatum>,
 }
@@ -179,7 +177,7 @@ pub fn run_campaign<R, E>(
 ) -> Result<CampaignOutcome, ReproduceError>
 where
     R: Fn(Case, &FaultSchedule, &mut dyn FnMut(f64)) -> Result<SimResult, E> + Sync,
-    E: Into<Box<dyn Error + Send + Sync>>,
+    E: Into<Box<dyn Error + Send + Sync>> + Send,
 {
     let start = Instant::now();
     let finished = run_cases(
@@ -192,10 +190,8 @@ where
     let cases_wall_s = start.elapsed().as_secs_f64();
 
     // Every case has finished: now the campaign's own files.
-    let lat = info.thresholds.lat;
-    let rows = table2(&finished, profile, lat);
-    let u_th = [info.thresholds.olm_u_th, info.thresholds.ilm_u_th];
-    let margins = all_margins(&finished, u_th, lat);
+    let rows = table2(&finished, profile);
+    let margins = all_margins(&finished);
     let runs: Vec<ReportRun> = finished
         .iter()
         .map(|f| ReportRun {
@@ -230,12 +226,12 @@ where
                     let inj = injections.iter().find(|(ic, _)| *ic == c)?;
                     Some(CaseRun {
                         case: c,
-                        ts: &f.result.timeseries,
+                        ts: &f.result.record,
                         injections_s: &inj.1,
                     })
                 })
                 .collect();
-            let svg = figures::render(spec, &case_runs, &info.normalisation, &info.thresholds)?;
+            let svg = figures::render(spec, &case_runs, &info.normalisation)?;
             write_text(&layout.figures_dir().join(spec.file_name()), &svg)?;
             Ok(ReportFigure {
                 caption: spec.caption(),
@@ -301,43 +297,23 @@ mod tests {
             Case::Fm3 => (None, Some(0.5)),
             Case::Fm4 => (Some(0.3), Some(0.2)),
         };
-        let olm_flag = flag_at(olm);
-        let ilm_flag = flag_at(ilm);
-        let zeros = vec![0.0; n];
+        let mut samples = ema_sim::SampleSeries::zeros(n);
+        let monitors = ema_sim::MonitorSetup::<ema_monitor::StandardLane<f64>>::default()
+            .info()
+            .iter()
+            .zip([(olm, 3), (ilm, 1)])
+            .map(|(info, (delay, base))| {
+                let mut m = ema_sim::MonitorSeries::with_capacity(info, n);
+                m.signals[0].1 = vec![0.0; n];
+                m.u = vec![0.0; n];
+                m.flag = flag_at(delay);
+                m.count = m.flag.iter().map(|&f| if f { 40 } else { base }).collect();
+                m
+            })
+            .collect();
+        samples.time_s = time_s;
         SimResult {
-            timeseries: Timeseries {
-                olm_count: olm_flag.iter().map(|&f| if f { 40 } else { 3 }).collect(),
-                ilm_count: ilm_flag.iter().map(|&f| if f { 40 } else { 1 }).collect(),
-                olm_flag,
-                ilm_flag,
-                theta_demand_rad: zeros.clone(),
-                theta_surface_rad: zeros.clone(),
-                theta_lever_rad: zeros.clone(),
-                theta_rvdt1_rad: zeros.clone(),
-                theta_rvdt2_rad: zeros.clone(),
-                motor_speed_rad_s: zeros.clone(),
-                i_a_a: zeros.clone(),
-                i_b_a: zeros.clone(),
-                i_c_a: zeros.clone(),
-                supply_voltage_v: zeros.clone(),
-                hinge_moment_nm: zeros.clone(),
-                olm_theta_rad: zeros.clone(),
-                olm_u: zeros.clone(),
-                ilm_theta_rad: zeros.clone(),
-                ilm_u: zeros.clone(),
-                cs_a1_a: zeros.clone(),
-                cs_b1_a: zeros.clone(),
-                cs_c1_a: zeros.clone(),
-                resolver_rad: zeros.clone(),
-                cs_a2_a: zeros.clone(),
-                cs_b2_a: zeros.clone(),
-                cs_c2_a: zeros.clone(),
-                vs_a_v: zeros.clone(),
-                vs_b_v: zeros.clone(),
-                vs_c_v: zeros.clone(),
-                ts_c: zeros,
-                time_s,
-            },
+            record: Timeseries { samples, monitors },
             ..SimResult::default()
         }
     }
@@ -361,12 +337,10 @@ mod tests {
                 hinge_moment_ref_name: "stall torque".into(),
                 hinge_moment_ref_short: "H(theta_sat)",
             },
-            thresholds: Thresholds {
-                olm_u_th: 0.004,
-                ilm_u_th: 0.002,
-                lat: 40,
+            table1: crate::report::Table1 {
+                monitors: ema_campaign::metrics::Monitor::PAPER.to_vec(),
+                rows: vec![],
             },
-            table1: vec![],
             key_data: vec![],
         }
     }

@@ -74,18 +74,18 @@ fn main() {
             }
             let r = simulate(&cfg, &prof, &fs, 3.0, &mut |_| {}).unwrap();
             let mut h = DefaultHasher::new();
-            let t = &r.timeseries;
+            let t = &r.record;
             for v in [
-                &t.theta_lever_rad,
-                &t.theta_surface_rad,
-                &t.i_a_a,
-                &t.i_b_a,
-                &t.i_c_a,
-                &t.motor_speed_rad_s,
-                &t.supply_voltage_v,
-                &t.theta_rvdt1_rad,
-                &t.olm_u,
-                &t.ilm_u,
+                &t.samples.theta_lever_rad,
+                &t.samples.theta_surface_rad,
+                &t.samples.i_a_a,
+                &t.samples.i_b_a,
+                &t.samples.i_c_a,
+                &t.samples.motor_speed_rad_s,
+                &t.samples.supply_voltage_v,
+                &t.samples.theta_rvdt1_rad,
+                &t.monitor("olm").unwrap().u,
+                &t.monitor("ilm").unwrap().u,
             ] {
                 for x in v.iter() {
                     h.write_u64(x.to_bits());
@@ -102,7 +102,7 @@ fn main() {
                 case,
                 h.finish(),
                 he.finish(),
-                t.theta_lever_rad.last().unwrap(),
+                t.samples.theta_lever_rad.last().unwrap(),
                 e.supply_j,
                 e.residual_j
             );

@@ -1,21 +1,20 @@
 //! What a run needs besides the profile and the faults, and what can go wrong.
 
+use ema_monitor::{LaneError, LaneParams, MonitorInfo, MonitorList, StandardLane};
+
 use crate::Fidelity;
 
-/// Table 1 thresholds and latency.
-const OLM_U_TH: f64 = 0.004;
-const ILM_U_TH: f64 = 0.002;
-const LAT: u16 = 40;
-
-/// Everything a run needs besides the profile and the faults.
+/// Everything a run needs besides the profile and the faults. `L` is the
+/// MON lane's list of monitors (default: the project's,
+/// [`ema_monitor::StandardLane`]).
 #[derive(Debug, Clone)]
-pub struct SimConfig {
+pub struct SimConfig<L: MonitorList<f64> = StandardLane<f64>> {
     /// Physical parameters of the actuator.
     pub plant: ema_plant::PlantParams,
     /// CON-lane parameters.
     pub control: ema_control::ControlParams,
-    /// MON-lane monitor parameters.
-    pub monitor: MonitorSetup,
+    /// The MON lane's monitors and their parameters.
+    pub monitor: MonitorSetup<L>,
     /// How the bridges are resolved in time.
     pub fidelity: Fidelity,
     /// Seeds every random draw (sensor noise); same seed => bit-identical result.
@@ -27,8 +26,15 @@ impl SimConfig {
     /// designed for the Table 1 poles (`p_a`, `p_v`) and acceleration at
     /// current limit, and the Table 1 monitors.
     pub fn reference(fidelity: Fidelity, seed: u64) -> Self {
+        SimConfig::reference_with(MonitorSetup::default(), fidelity, seed)
+    }
+}
+
+impl<L: MonitorList<f64>> SimConfig<L> {
+    /// The reference actuator and its CON lane (as
+    /// [`SimConfig::reference`]) with the MON lane `monitor`.
+    pub fn reference_with(monitor: MonitorSetup<L>, fidelity: Fidelity, seed: u64) -> Self {
         let plant = ema_plant::PlantParams::default();
-        let monitor = MonitorSetup::default();
         let control = crate::design::reference_control(&plant)
             .expect("the built-in reference control design is valid");
         Self {
@@ -60,8 +66,7 @@ impl SimConfig {
             )));
         }
         let t_pwm_s = 1.0 / f_pwm;
-        let m = &self.monitor;
-        let t_m = m.predictor.t_m;
+        let t_m = self.monitor.t_m();
         let ratio = t_m / t_pwm_s;
         let mon = ratio.round();
         if !(t_m.is_finite() && mon >= 1.0 && (ratio - mon).abs() < 1e-6) {
@@ -71,52 +76,72 @@ impl SimConfig {
                  period start"
             )));
         }
-        self.monitors()?;
         Ok(mon as u64)
     }
+}
 
-    /// The two PTMs of the MON lane, built through the monitor library's
-    /// validating constructors.
-    pub(crate) fn monitors(
-        &self,
-    ) -> Result<(ema_monitor::OlmPtm<f64>, ema_monitor::IlmPtm<f64>), SimError> {
-        use ema_monitor::{Fdl, Ilm, IlmPtm, Olm, OlmPtm};
-        let m = &self.monitor;
-        let err = |e: ema_monitor::ParamError| SimError::Monitor(e.to_string());
-        Ok((
-            OlmPtm::new(
-                Olm::new(m.predictor).map_err(err)?,
-                Fdl::new(m.olm_u_th, m.lat).map_err(err)?,
-            ),
-            IlmPtm::new(
-                Ilm::new(m.predictor).map_err(err)?,
-                Fdl::new(m.ilm_u_th, m.lat).map_err(err)?,
-            ),
-        ))
+/// The MON lane's monitors, built and validated, and the parameters they
+/// were built from (Table 1 by default). Immutable: a change is a new
+/// [`MonitorSetup::new`], which validates it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MonitorSetup<L: MonitorList<f64> = StandardLane<f64>> {
+    lane: LaneParams<f64>,
+    params: L::Params,
+    monitors: L,
+}
+
+impl<L: MonitorList<f64>> MonitorSetup<L> {
+    /// The monitors of `L` built from the lane's parameters and their own;
+    /// the error names the monitor and the parameter.
+    pub fn new(lane: LaneParams<f64>, params: L::Params) -> Result<Self, LaneError> {
+        Ok(Self {
+            monitors: L::new(&lane, &params)?,
+            lane,
+            params,
+        })
+    }
+
+    /// The lane's parameters (`[monitor]`).
+    pub fn lane(&self) -> &LaneParams<f64> {
+        &self.lane
+    }
+
+    /// The monitors' own parameters (`[monitor.<name>]`).
+    pub fn params(&self) -> &L::Params {
+        &self.params
+    }
+
+    /// The monitors, built.
+    pub fn monitors(&self) -> &L {
+        &self.monitors
+    }
+
+    /// The monitor sample time `t_m`, s.
+    pub fn t_m(&self) -> f64 {
+        self.lane.predictor.t_m
+    }
+
+    /// What each monitor is, in the lane's order.
+    pub fn info(&self) -> Vec<MonitorInfo<f64>> {
+        (0..L::LEN).filter_map(|i| self.monitors.info(i)).collect()
+    }
+
+    /// The own parameter `key` of the monitor named `monitor`.
+    pub fn param(&self, monitor: &str, key: &str) -> Option<f64> {
+        L::param(&self.params, monitor, key)
     }
 }
 
-/// MON-lane monitor parameters (Table 1 by default).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MonitorSetup {
-    /// Predictor parameters shared by the OLM and the ILM.
-    pub predictor: ema_monitor::PredictorParams<f64>,
-    /// OLM threshold `u_th` (Table 1: 0.004).
-    pub olm_u_th: f64,
-    /// ILM threshold `u_th` (Table 1: 0.002).
-    pub ilm_u_th: f64,
-    /// Fault-counter threshold `lat` of both monitors (Table 1: 40).
-    pub lat: u16,
-}
-
-impl Default for MonitorSetup {
-    /// Table 1.
+impl<L: MonitorList<f64>> Default for MonitorSetup<L> {
+    /// Table 1, and each monitor's own defaults.
     fn default() -> Self {
+        let lane = LaneParams::table1();
+        let params = L::default_params();
         Self {
-            predictor: ema_monitor::PredictorParams::table1(),
-            olm_u_th: OLM_U_TH,
-            ilm_u_th: ILM_U_TH,
-            lat: LAT,
+            monitors: L::new(&lane, &params)
+                .expect("every registered monitor is valid at its defaults"),
+            lane,
+            params,
         }
     }
 }
@@ -125,8 +150,8 @@ impl Default for MonitorSetup {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum SimError {
-    /// A monitor parameter was refused by the monitor library.
-    #[error("monitor parameter: {0}")]
+    /// A monitor parameter was refused (the message names the key).
+    #[error("{0}")]
     Monitor(String),
     /// A plant parameter is invalid.
     #[error(transparent)]

@@ -14,6 +14,7 @@ pub mod design;
 mod faults;
 mod profile;
 mod pwm;
+pub mod record;
 mod result;
 mod run;
 mod sensors;
@@ -22,8 +23,12 @@ pub use config::{MonitorSetup, SimConfig, SimError};
 pub use ema_plant::EnergyLedger;
 pub use faults::{Fault, FaultKind, FaultSchedule, FaultSpecError, KindInfo, Phase, SensorId};
 pub use profile::CommandProfile;
-pub use result::{RunStats, SimResult, Timeseries};
-pub use run::{MAX_RECORDED_ROWS, run_periods, simulate};
+pub use record::{
+    FullSeries, MonitorSeries, PeakRecord, Recorder, SampleRow, SampleSeries, Timeseries,
+    WindowPeaks,
+};
+pub use result::{FirstFlag, RunStats, SimResult};
+pub use run::{MAX_RECORDED_ROWS, run_periods, simulate, simulate_with};
 
 /// How the drive's bridges are resolved in time.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]

@@ -33,31 +33,55 @@
 
 use crate::config::{SimConfig, SimError};
 use crate::pwm::{BridgeTiming, Events, bridge_state};
+use crate::record::{FullSeries, Recorder, SampleRow};
 use crate::sensors::SensorBank;
 use crate::{
-    CommandProfile, FaultKind, FaultSchedule, Fidelity, RunStats, SensorId, SimResult, Timeseries,
+    CommandProfile, FaultKind, FaultSchedule, Fidelity, FirstFlag, RunStats, SensorId, SimResult,
+    Timeseries,
 };
 use ema_control::{ConMeasurements, ControlState};
-use ema_monitor::{Ilm, IlmPtm, Olm, OlmPtm, PtmState};
+use ema_monitor::{MonInputs, MonitorInfo, MonitorList};
 use ema_plant::{Bridge, EnergyLedger, PlantFaults, PlantState, PreparedPlant};
 
-/// Runs one simulation of `duration_s` seconds of the profile with the fault schedule.
-/// `progress` is called with the fraction done (0..=1) at most ~100 times per run.
-pub fn simulate(
-    cfg: &SimConfig,
+/// Runs one simulation of `duration_s` seconds of the profile with the
+/// fault schedule, and keeps its whole time series. `progress` is called
+/// with the fraction done (0..=1) at most ~100 times per run.
+pub fn simulate<L: MonitorList<f64>>(
+    cfg: &SimConfig<L>,
     profile: &CommandProfile,
     faults: &FaultSchedule,
     duration_s: f64,
     progress: &mut dyn FnMut(f64),
-) -> Result<SimResult, SimError> {
+) -> Result<SimResult<Timeseries>, SimError> {
+    simulate_with(
+        cfg,
+        profile,
+        faults,
+        duration_s,
+        FullSeries::default(),
+        progress,
+    )
+}
+
+/// [`simulate`], keeping what `recorder` keeps of each MON-lane sample
+/// ([`crate::record`]).
+pub fn simulate_with<L: MonitorList<f64>, R: Recorder>(
+    cfg: &SimConfig<L>,
+    profile: &CommandProfile,
+    faults: &FaultSchedule,
+    duration_s: f64,
+    mut recorder: R,
+    progress: &mut dyn FnMut(f64),
+) -> Result<SimResult<R::Output>, SimError> {
     let wall_start = std::time::Instant::now();
     let setup = Setup::new(cfg, profile, faults, duration_s)?;
+    recorder.start(&setup.monitors, setup.rows);
     let mut run = Run::new(cfg, profile, &setup);
-    if let Some(time_s) = run.go(cfg, profile, &setup, progress) {
+    if let Some(time_s) = run.go(cfg, profile, &setup, &mut recorder, progress) {
         return Err(SimError::Diverged { time_s });
     }
     let wall_s = wall_start.elapsed().as_secs_f64();
-    Ok(run.finish(cfg, &setup, wall_s))
+    Ok(run.finish(cfg, &setup, recorder, wall_s))
 }
 
 /// A fault with the period it applies from.
@@ -73,8 +97,8 @@ struct Setup {
     n_periods: u64,
     mon_divider: u64,
     faults: Vec<DueFault>,
-    olm: OlmPtm<f64>,
-    ilm: IlmPtm<f64>,
+    /// What each monitor of the lane is, in order.
+    monitors: Vec<MonitorInfo<f64>>,
     rows: usize,
 }
 
@@ -90,7 +114,10 @@ pub const MAX_RECORDED_ROWS: u64 = 21_600_000;
 /// ([`ema_plant::PlantParams::check_first_mode_growth`]). [`simulate`]
 /// checks it; a caller can check it first, to name the flag or file that
 /// set the length.
-pub fn run_periods(cfg: &SimConfig, duration_s: f64) -> Result<u64, SimError> {
+pub fn run_periods<L: MonitorList<f64>>(
+    cfg: &SimConfig<L>,
+    duration_s: f64,
+) -> Result<u64, SimError> {
     let f_pwm = cfg.plant.drive.pwm_frequency_hz;
     if !(duration_s.is_finite() && duration_s > 0.0) {
         return Err(SimError::Input(format!(
@@ -105,7 +132,7 @@ pub fn run_periods(cfg: &SimConfig, duration_s: f64) -> Result<u64, SimError> {
             1.0 / f_pwm
         )));
     }
-    let per_sample = (cfg.monitor.predictor.t_m * f_pwm).round().max(1.0);
+    let per_sample = (cfg.monitor.t_m() * f_pwm).round().max(1.0);
     let rows = (n / per_sample).floor() + 1.0;
     // Both ends count: a run of exactly 24 h at 4 ms is allowed.
     if rows > MAX_RECORDED_ROWS as f64 + 1.0 {
@@ -120,8 +147,8 @@ pub fn run_periods(cfg: &SimConfig, duration_s: f64) -> Result<u64, SimError> {
 }
 
 impl Setup {
-    fn new(
-        cfg: &SimConfig,
+    fn new<L: MonitorList<f64>>(
+        cfg: &SimConfig<L>,
         profile: &CommandProfile,
         faults: &FaultSchedule,
         duration_s: f64,
@@ -130,7 +157,6 @@ impl Setup {
         let t_pwm_s = 1.0 / cfg.plant.drive.pwm_frequency_hz;
         let n_periods = run_periods(cfg, duration_s)?;
         check_profile(profile)?;
-        let (olm, ilm) = cfg.monitors()?;
 
         let mut due = Vec::with_capacity(faults.faults().len());
         for f in faults.faults() {
@@ -147,8 +173,7 @@ impl Setup {
             n_periods,
             mon_divider,
             faults: due,
-            olm,
-            ilm,
+            monitors: cfg.monitor.info(),
             rows,
         })
     }
@@ -213,27 +238,28 @@ impl Cursor {
 }
 
 /// The mutable state of one run.
-struct Run {
+struct Run<L: MonitorList<f64>> {
     plant: PlantState,
     faults: PlantFaults,
     /// The plant's coefficients under `faults` (rebuilt when they change).
     prepared: PreparedPlant,
     sensors: SensorBank,
     con: ControlState,
-    olm: PtmState<f64, <Olm<f64> as ema_monitor::Predictor<f64>>::State>,
-    ilm: PtmState<f64, <Ilm<f64> as ema_monitor::Predictor<f64>>::State>,
+    /// The MON lane's monitors (a copy: the loop reads them locally).
+    monitors: L,
+    /// Their states.
+    states: L::States,
     ledger: EnergyLedger,
     stored_start_j: f64,
-    ts: Timeseries,
     cursor: Cursor,
     next_fault: usize,
     plant_steps: u64,
-    olm_first_flag_s: Option<f64>,
-    ilm_first_flag_s: Option<f64>,
+    /// Each monitor's first flag, s.
+    first_flag_s: Vec<Option<f64>>,
 }
 
-impl Run {
-    fn new(cfg: &SimConfig, profile: &CommandProfile, setup: &Setup) -> Self {
+impl<L: MonitorList<f64>> Run<L> {
+    fn new(cfg: &SimConfig<L>, profile: &CommandProfile, setup: &Setup) -> Self {
         let theta0 = profile.sample(0.0);
         let plant = PlantState::at_rest(&cfg.plant, theta0);
         let faults = PlantFaults::default();
@@ -244,16 +270,14 @@ impl Run {
             prepared: PreparedPlant::new(&cfg.plant, &faults),
             sensors: SensorBank::new(&cfg.plant.sensors, cfg.seed),
             con: ControlState::default(),
-            olm: PtmState::default(),
-            ilm: PtmState::default(),
+            monitors: *cfg.monitor.monitors(),
+            states: L::States::default(),
             ledger: EnergyLedger::default(),
             stored_start_j,
-            ts: timeseries_with_capacity(setup.rows),
             cursor: Cursor { k: 0 },
             next_fault: 0,
             plant_steps: 0,
-            olm_first_flag_s: None,
-            ilm_first_flag_s: None,
+            first_flag_s: vec![None; setup.monitors.len()],
         }
     }
 
@@ -281,11 +305,12 @@ impl Run {
         }
     }
 
-    fn go(
+    fn go<R: Recorder>(
         &mut self,
-        cfg: &SimConfig,
+        cfg: &SimConfig<L>,
         profile: &CommandProfile,
         setup: &Setup,
+        recorder: &mut R,
         progress: &mut dyn FnMut(f64),
     ) -> Option<f64> {
         let p = &cfg.plant;
@@ -368,55 +393,51 @@ impl Run {
                     s.get(SensorId::VsC).read(y.v_coil_abc_v[2], t),
                 ];
                 let ts_reading = s.get(SensorId::Ts).read(y.psu_temp_c, t);
-                let o = setup
-                    .olm
-                    .step(&mut self.olm, theta_demand, rvdt2, m.supply_v);
-                let i = setup
-                    .ilm
-                    .step(&mut self.ilm, theta_demand, rvdt2, m.supply_v);
+                let inputs = MonInputs {
+                    theta_demand_rad: theta_demand,
+                    theta_feedback_rad: rvdt2,
+                    supply_v: m.supply_v,
+                    i_abc_a: cs2,
+                    v_abc_v: vs,
+                    psu_temp_c: ts_reading,
+                };
+                let outputs = self.monitors.step(&mut self.states, &inputs);
                 // The recorded time is `k / f_pwm`, the double nearest the
                 // exact instant (`k * T_pwm` is off by an ulp: 0.172 would
                 // print as 0.17200000000000001); the loop's own `t` is
                 // unchanged, so the simulation is too.
                 let t_rec = k as f64 / f_pwm;
-                if o.flag && self.olm_first_flag_s.is_none() {
-                    self.olm_first_flag_s = Some(t_rec);
+                for (first, o) in self.first_flag_s.iter_mut().zip(outputs.as_ref()) {
+                    if o.flag && first.is_none() {
+                        *first = Some(t_rec);
+                    }
                 }
-                if i.flag && self.ilm_first_flag_s.is_none() {
-                    self.ilm_first_flag_s = Some(t_rec);
-                }
-                let ts = &mut self.ts;
-                ts.time_s.push(t_rec);
-                ts.theta_demand_rad.push(theta_demand);
-                ts.theta_surface_rad.push(y.theta_surface_rad);
-                ts.theta_lever_rad.push(y.theta_lever_rad);
-                ts.theta_rvdt1_rad.push(m.theta_rvdt1_rad);
-                ts.theta_rvdt2_rad.push(rvdt2);
-                ts.motor_speed_rad_s.push(y.omega_m_rad_s);
-                ts.i_a_a.push(y.i_abc_a[0]);
-                ts.i_b_a.push(y.i_abc_a[1]);
-                ts.i_c_a.push(y.i_abc_a[2]);
-                ts.supply_voltage_v.push(m.supply_v);
-                ts.hinge_moment_nm.push(y.hinge_moment_nm);
-                ts.olm_theta_rad.push(o.theta_rad);
-                ts.olm_u.push(o.u);
-                ts.olm_count.push(u32::from(o.count));
-                ts.olm_flag.push(o.flag);
-                ts.ilm_theta_rad.push(i.theta_rad);
-                ts.ilm_u.push(i.u);
-                ts.ilm_count.push(u32::from(i.count));
-                ts.ilm_flag.push(i.flag);
-                ts.cs_a1_a.push(m.i_abc_a[0]);
-                ts.cs_b1_a.push(m.i_abc_a[1]);
-                ts.cs_c1_a.push(m.i_abc_a[2]);
-                ts.resolver_rad.push(m.theta_resolver_rad);
-                ts.cs_a2_a.push(cs2[0]);
-                ts.cs_b2_a.push(cs2[1]);
-                ts.cs_c2_a.push(cs2[2]);
-                ts.vs_a_v.push(vs[0]);
-                ts.vs_b_v.push(vs[1]);
-                ts.vs_c_v.push(vs[2]);
-                ts.ts_c.push(ts_reading);
+                let row = SampleRow {
+                    time_s: t_rec,
+                    theta_demand_rad: theta_demand,
+                    theta_surface_rad: y.theta_surface_rad,
+                    theta_rvdt1_rad: m.theta_rvdt1_rad,
+                    theta_rvdt2_rad: rvdt2,
+                    motor_speed_rad_s: y.omega_m_rad_s,
+                    i_a_a: y.i_abc_a[0],
+                    i_b_a: y.i_abc_a[1],
+                    i_c_a: y.i_abc_a[2],
+                    supply_voltage_v: m.supply_v,
+                    hinge_moment_nm: y.hinge_moment_nm,
+                    theta_lever_rad: y.theta_lever_rad,
+                    cs_a1_a: m.i_abc_a[0],
+                    cs_b1_a: m.i_abc_a[1],
+                    cs_c1_a: m.i_abc_a[2],
+                    resolver_rad: m.theta_resolver_rad,
+                    cs_a2_a: cs2[0],
+                    cs_b2_a: cs2[1],
+                    cs_c2_a: cs2[2],
+                    vs_a_v: vs[0],
+                    vs_b_v: vs[1],
+                    vs_c_v: vs[2],
+                    ts_c: ts_reading,
+                };
+                recorder.record(&row, outputs.as_ref());
             }
 
             if k == n {
@@ -485,17 +506,31 @@ impl Run {
         }
     }
 
-    fn finish(mut self, cfg: &SimConfig, setup: &Setup, wall_s: f64) -> SimResult {
+    fn finish<R: Recorder>(
+        mut self,
+        cfg: &SimConfig<L>,
+        setup: &Setup,
+        recorder: R,
+        wall_s: f64,
+    ) -> SimResult<R::Output> {
         let stored_end = ema_plant::stored_energy_j(&cfg.plant, &self.plant, &self.faults);
         let l = &mut self.ledger;
         l.stored_change_j = stored_end - self.stored_start_j;
         l.close();
         let simulated_s = setup.n_periods as f64 / cfg.plant.drive.pwm_frequency_hz;
         SimResult {
-            timeseries: self.ts,
+            record: recorder.finish(),
             energy: self.ledger,
-            olm_first_flag_s: self.olm_first_flag_s,
-            ilm_first_flag_s: self.ilm_first_flag_s,
+            first_flags: setup
+                .monitors
+                .iter()
+                .zip(&self.first_flag_s)
+                .map(|(m, &time_s)| FirstFlag {
+                    monitor: m.name,
+                    label: m.label,
+                    time_s,
+                })
+                .collect(),
             stats: RunStats {
                 simulated_s,
                 wall_s,
@@ -507,41 +542,5 @@ impl Run {
                 plant_steps: self.plant_steps,
             },
         }
-    }
-}
-
-fn timeseries_with_capacity(n: usize) -> Timeseries {
-    Timeseries {
-        time_s: Vec::with_capacity(n),
-        theta_demand_rad: Vec::with_capacity(n),
-        theta_surface_rad: Vec::with_capacity(n),
-        theta_lever_rad: Vec::with_capacity(n),
-        theta_rvdt1_rad: Vec::with_capacity(n),
-        theta_rvdt2_rad: Vec::with_capacity(n),
-        motor_speed_rad_s: Vec::with_capacity(n),
-        i_a_a: Vec::with_capacity(n),
-        i_b_a: Vec::with_capacity(n),
-        i_c_a: Vec::with_capacity(n),
-        supply_voltage_v: Vec::with_capacity(n),
-        hinge_moment_nm: Vec::with_capacity(n),
-        olm_theta_rad: Vec::with_capacity(n),
-        olm_u: Vec::with_capacity(n),
-        olm_count: Vec::with_capacity(n),
-        olm_flag: Vec::with_capacity(n),
-        ilm_theta_rad: Vec::with_capacity(n),
-        ilm_u: Vec::with_capacity(n),
-        ilm_count: Vec::with_capacity(n),
-        ilm_flag: Vec::with_capacity(n),
-        cs_a1_a: Vec::with_capacity(n),
-        cs_b1_a: Vec::with_capacity(n),
-        cs_c1_a: Vec::with_capacity(n),
-        resolver_rad: Vec::with_capacity(n),
-        cs_a2_a: Vec::with_capacity(n),
-        cs_b2_a: Vec::with_capacity(n),
-        cs_c2_a: Vec::with_capacity(n),
-        vs_a_v: Vec::with_capacity(n),
-        vs_b_v: Vec::with_capacity(n),
-        vs_c_v: Vec::with_capacity(n),
-        ts_c: Vec::with_capacity(n),
     }
 }

@@ -12,7 +12,7 @@ fn one(time_s: f64, kind: FaultKind) -> FaultSchedule {
 }
 
 fn rows_after(r: &SimResult, t: f64) -> impl Iterator<Item = usize> + '_ {
-    (0..r.timeseries.len()).filter(move |&k| r.timeseries.time_s[k] >= t)
+    (0..r.record.len()).filter(move |&k| r.record.samples.time_s[k] >= t)
 }
 
 #[test]
@@ -26,24 +26,24 @@ fn open_coil_carries_no_current() {
             &one(t_f, FaultKind::OpenCoil { phase: Phase::A }),
             2.0,
         );
-        let ts = &r.timeseries;
+        let ts = &r.record;
         let before = (0..ts.len())
-            .filter(|&k| ts.time_s[k] < t_f)
-            .map(|k| ts.i_a_a[k].abs())
+            .filter(|&k| ts.samples.time_s[k] < t_f)
+            .map(|k| ts.samples.i_a_a[k].abs())
             .fold(0.0, f64::max);
         assert!(before > 0.05, "phase a carried current before the fault");
         for k in rows_after(&r, t_f) {
             assert_eq!(
-                ts.i_a_a[k],
+                ts.samples.i_a_a[k],
                 0.0,
                 "{}: open coil current at {}",
                 fid.as_str(),
-                ts.time_s[k]
+                ts.samples.time_s[k]
             );
         }
         // The other two coils still move the actuator.
         let moved = rows_after(&r, t_f)
-            .map(|k| ts.i_b_a[k].abs())
+            .map(|k| ts.samples.i_b_a[k].abs())
             .fold(0.0, f64::max);
         assert!(moved > 0.05);
     }
@@ -62,10 +62,10 @@ fn shorted_coil_carries_current_and_brakes() {
         1.6,
     );
     let cruise = |r: &SimResult| {
-        let ts = &r.timeseries;
+        let ts = &r.record;
         let v: Vec<f64> = (0..ts.len())
-            .filter(|&k| ts.theta_lever_rad[k].abs() < 0.15)
-            .map(|k| ts.motor_speed_rad_s[k])
+            .filter(|&k| ts.samples.theta_lever_rad[k].abs() < 0.15)
+            .map(|k| ts.samples.motor_speed_rad_s[k])
             .collect();
         v.iter().sum::<f64>() / v.len() as f64
     };
@@ -78,9 +78,9 @@ fn shorted_coil_carries_current_and_brakes() {
         1.6,
     );
     let (w_h, w_s, w_o) = (cruise(&healthy), cruise(&shorted), cruise(&open));
-    let i_short = (0..shorted.timeseries.len())
-        .filter(|&k| shorted.timeseries.theta_lever_rad[k].abs() < 0.15)
-        .map(|k| shorted.timeseries.i_b_a[k].abs())
+    let i_short = (0..shorted.record.len())
+        .filter(|&k| shorted.record.samples.theta_lever_rad[k].abs() < 0.15)
+        .map(|k| shorted.record.samples.i_b_a[k].abs())
         .fold(0.0, f64::max);
     println!(
         "cruise motor speed healthy {w_h:.2} rad/s, one coil open {w_o:.2} rad/s, one coil shorted {w_s:.2} rad/s; shorted-coil current peak {i_short:.3} A"
@@ -107,16 +107,16 @@ fn jam_holds_the_lever() {
         &one(t_jam, FaultKind::Jam),
         2.0,
     );
-    let ts = &r.timeseries;
+    let ts = &r.record;
     let held: Vec<f64> = rows_after(&r, t_jam + 0.004)
-        .map(|k| ts.theta_lever_rad[k])
+        .map(|k| ts.samples.theta_lever_rad[k])
         .collect();
     let spread = held.iter().cloned().fold(f64::MIN, f64::max)
         - held.iter().cloned().fold(f64::MAX, f64::min);
     assert!(spread < 1e-9, "lever moved by {spread} rad while jammed");
     // ... while the demand moved on.
     let k_end = ts.len() - 1;
-    assert!((ts.theta_demand_rad[k_end] - held[0]).abs() > 0.01);
+    assert!((ts.samples.theta_demand_rad[k_end] - held[0]).abs() > 0.01);
 }
 
 #[test]
@@ -134,8 +134,8 @@ fn degraded_magnet_accelerates_slower() {
     // Motor speed 4 ms into the move: still accelerating at the current limit.
     let k = (0.104 / 0.004_f64).round() as usize;
     let (w_h, w_m) = (
-        healthy.timeseries.motor_speed_rad_s[k],
-        magnet.timeseries.motor_speed_rad_s[k],
+        healthy.record.samples.motor_speed_rad_s[k],
+        magnet.record.samples.motor_speed_rad_s[k],
     );
     println!(
         "motor speed 4 ms into the move: healthy {w_h:.2} rad/s, magnet at 60 % {w_m:.2} rad/s"

@@ -23,12 +23,12 @@ fn cruise_speed(supply_fraction: Option<f64>) -> f64 {
         });
     }
     let r = run_with(&cfg, &prof, &faults, t_end);
-    let ts = &r.timeseries;
+    let ts = &r.record;
     // The lever crosses the middle third of the travel at its top speed.
     let ratio = cfg.plant.gearbox.ratio;
     let v: Vec<f64> = (0..ts.len())
-        .filter(|&k| ts.theta_lever_rad[k].abs() < 0.15)
-        .map(|k| ts.motor_speed_rad_s[k] / ratio)
+        .filter(|&k| ts.samples.theta_lever_rad[k].abs() < 0.15)
+        .map(|k| ts.samples.motor_speed_rad_s[k] / ratio)
         .collect();
     assert!(v.len() > 20, "too few samples in the middle of the travel");
     v.iter().sum::<f64>() / v.len() as f64

@@ -27,12 +27,12 @@ fn fitted_pole(theta0: f64, step: f64) -> f64 {
     let t_end = 0.5;
     let prof = step_profile(theta0, theta0 + step, t_step - 2e-9, t_end);
     let r = run(&cfg, &prof, t_end);
-    let ts = &r.timeseries;
+    let ts = &r.record;
     let n = ts.len();
-    let settled: f64 = ts.theta_lever_rad[n - 25..].iter().sum::<f64>() / 25.0;
+    let settled: f64 = ts.samples.theta_lever_rad[n - 25..].iter().sum::<f64>() / 25.0;
     let start: f64 = {
         let k0 = (t_step / 0.004) as usize;
-        ts.theta_lever_rad[k0 - 5..k0].iter().sum::<f64>() / 5.0
+        ts.samples.theta_lever_rad[k0 - 5..k0].iter().sum::<f64>() / 5.0
     };
     let moved = settled - start;
     assert!(
@@ -42,12 +42,12 @@ fn fitted_pole(theta0: f64, step: f64) -> f64 {
     // Trapezoidal area of the normalised error from the step instant.
     let mut area = 0.0;
     for k in 0..n - 1 {
-        let (t0, t1) = (ts.time_s[k], ts.time_s[k + 1]);
+        let (t0, t1) = (ts.samples.time_s[k], ts.samples.time_s[k + 1]);
         if t0 < t_step - 1e-9 {
             continue;
         }
-        let e0 = (settled - ts.theta_lever_rad[k]) / moved;
-        let e1 = (settled - ts.theta_lever_rad[k + 1]) / moved;
+        let e0 = (settled - ts.samples.theta_lever_rad[k]) / moved;
+        let e1 = (settled - ts.samples.theta_lever_rad[k + 1]) / moved;
         area += 0.5 * (e0 + e1) * (t1 - t0);
     }
     1.0 / area

@@ -26,7 +26,7 @@ fn the_shorted_coils_drag_to_speed_gain_ratio_has_its_closed_form() {
     let gain = cfg.control.k_w * p.torque_constant_nm_per_a();
     let ratio = c_drag / gain;
     // Table 1, as the monitors hold it.
-    let t1 = &cfg.monitor.predictor;
+    let t1 = &cfg.monitor.lane().predictor;
     let (alpha_sat, p_v) = (t1.alpha_sat, t1.p_v);
     let omega_sat = t1.omega_sat_per_volt * p.supply.nominal_voltage_v;
     let e0 = pl * p.no_load_motor_speed_rad_s(p.supply.nominal_voltage_v);

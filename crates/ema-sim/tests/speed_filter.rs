@@ -23,10 +23,10 @@ fn a_speed_filter_quiets_the_standstill_voltages() {
     cfg.control.validate().expect("a valid filter");
     let filtered = run(&cfg, &prof, 2.0);
     // The second half: the hold has settled.
-    let half = plain.timeseries.len() / 2;
-    let vs = |r: &ema_sim::SimResult| std_dev(&r.timeseries.vs_b_v[half..]);
+    let half = plain.record.len() / 2;
+    let vs = |r: &ema_sim::SimResult| std_dev(&r.record.samples.vs_b_v[half..]);
     let lever_err = |r: &ema_sim::SimResult| {
-        r.timeseries.theta_lever_rad[half..]
+        r.record.samples.theta_lever_rad[half..]
             .iter()
             .map(|t| (t - 0.05).abs())
             .fold(0.0, f64::max)

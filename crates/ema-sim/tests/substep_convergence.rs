@@ -17,7 +17,8 @@ fn lever_with_substep(h_s: f64) -> Vec<f64> {
     cfg.plant.sensors.remove_noise_and_quantisation();
     let prof = normal_manoeuvre();
     run(&cfg, &prof, prof.duration_s())
-        .timeseries
+        .record
+        .samples
         .theta_lever_rad
 }
 

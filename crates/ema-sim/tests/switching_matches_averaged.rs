@@ -12,8 +12,8 @@ fn switching_and_averaged_agree_on_the_position() {
     let sw = run(&config(Fidelity::Switching), &prof, d);
     let av = run(&config(Fidelity::Averaged), &prof, d);
     let rms = rms_diff(
-        &sw.timeseries.theta_lever_rad,
-        &av.timeseries.theta_lever_rad,
+        &sw.record.samples.theta_lever_rad,
+        &av.record.samples.theta_lever_rad,
     );
     println!(
         "switching vs averaged: lever RMS difference {rms:.3e} rad = {:.4} % of full stroke",
@@ -22,7 +22,7 @@ fn switching_and_averaged_agree_on_the_position() {
     assert!(rms < 0.005 * FULL_STROKE_RAD);
     // The switching run resolves the ripple: its currents differ from the
     // averaged ones sample by sample, but not on the mean.
-    assert_ne!(sw.timeseries.i_a_a, av.timeseries.i_a_a);
+    assert_ne!(sw.record.samples.i_a_a, av.record.samples.i_a_a);
 }
 
 /// Both fidelities book the same switching loss: the averaged one the

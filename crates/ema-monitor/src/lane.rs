@@ -1,0 +1,551 @@
+//! The MON lane as a list of monitors, each driven the same way.
+//!
+//! A MON-lane monitor is a [`Monitor`]: immutable, validated parameters and
+//! a plain-data state, one [`Monitor::step`] per sample on the lane's
+//! [`MonInputs`], which returns a [`MonitorOutput`] (its signals, its
+//! normalised residual `u`, its counter and its latched flag). A PTM is one
+//! ([`crate::Ptm`]); the isolation monitors of the paper's list are others.
+//!
+//! A lane is a tuple of monitors ([`MonitorList`], implemented for tuples
+//! of one to eight), so flight software gets concrete, statically
+//! dispatched code for exactly the monitors it flies, with no heap:
+//! [`MonLane`] holds the list and its states. Everything the rest of the
+//! toolkit shows of a monitor (its file columns, its configuration section,
+//! its metrics, its summary fields and report rows) is generated from the
+//! list's [`MonitorInfo`], so adding a monitor is writing its module plus
+//! one registration: adding its type to the list ([`StandardLane`] for the
+//! project's own MON lane).
+
+use core::fmt::Debug;
+
+use crate::{Float, IlmPtm, OlmPtm, ParamError, PredictorParams, table1};
+
+/// What the MON lane reads at one sample: its own sensors, and the position
+/// demand received over the cross-lane link. A monitor reads only the
+/// inputs it declares ([`Monitor::INPUTS`]); a replay of a recorded log
+/// fills the others with NaN.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MonInputs<F> {
+    /// Deflection demand `theta_ad`, rad.
+    pub theta_demand_rad: F,
+    /// The MON lane's output-position feedback `theta_aML` (RVDT2), rad.
+    pub theta_feedback_rad: F,
+    /// Supply voltage `V_s` (SVS), V.
+    pub supply_v: F,
+    /// The MON lane's phase-line current sensors CS_a2, CS_b2, CS_c2, A.
+    pub i_abc_a: [F; 3],
+    /// The phase-voltage sensors VS_a, VS_b, VS_c, V.
+    pub v_abc_v: [F; 3],
+    /// The PSU temperature sensor TS, degC.
+    pub psu_temp_c: F,
+}
+
+impl<F: Float> MonInputs<F> {
+    /// The three inputs of the PTMs, every other input NaN.
+    #[must_use]
+    pub fn ptm(theta_demand_rad: F, theta_feedback_rad: F, supply_v: F) -> Self {
+        Self {
+            theta_demand_rad,
+            theta_feedback_rad,
+            supply_v,
+            i_abc_a: [F::NAN; 3],
+            v_abc_v: [F::NAN; 3],
+            psu_temp_c: F::NAN,
+        }
+    }
+}
+
+/// One input of the MON lane, by the name of its column in a monitor log.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[non_exhaustive]
+pub enum Input {
+    /// [`MonInputs::theta_demand_rad`].
+    Demand,
+    /// [`MonInputs::theta_feedback_rad`].
+    Feedback,
+    /// [`MonInputs::supply_v`].
+    Supply,
+}
+
+impl Input {
+    /// Every input, in the order of a log's columns.
+    pub const ALL: [Input; 3] = [Input::Demand, Input::Feedback, Input::Supply];
+
+    /// Its column in a monitor log (`theta_demand_rad`).
+    #[must_use]
+    pub const fn column(self) -> &'static str {
+        match self {
+            Input::Demand => "theta_demand_rad",
+            Input::Feedback => "theta_feedback_rad",
+            Input::Supply => "supply_voltage_v",
+        }
+    }
+
+    /// Sets this input of `inputs` to `value`.
+    pub fn set<F>(self, inputs: &mut MonInputs<F>, value: F) {
+        match self {
+            Input::Demand => inputs.theta_demand_rad = value,
+            Input::Feedback => inputs.theta_feedback_rad = value,
+            Input::Supply => inputs.supply_v = value,
+        }
+    }
+}
+
+/// A named signal a monitor reports besides its residual, counter and flag
+/// (a PTM's predicted position): its column suffix and what it is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Signal {
+    /// The column suffix, unit included (`theta_rad`): the column is
+    /// `<monitor>_<suffix>`.
+    pub suffix: &'static str,
+    /// What it is, with its unit.
+    pub doc: &'static str,
+}
+
+/// A parameter of a monitor's own, set in `[monitor.<name>]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ParamInfo {
+    /// The key (`u_th`).
+    pub key: &'static str,
+    /// Its unit (`-` for a pure number).
+    pub unit: &'static str,
+    /// What it is.
+    pub doc: &'static str,
+}
+
+/// The most signals a monitor reports besides `u`, `count` and `flag`.
+pub const MAX_SIGNALS: usize = 4;
+
+/// What a monitor reports for one sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MonitorOutput<F> {
+    /// Its signals, in the order of [`Monitor::SIGNALS`] (the rest zero).
+    pub signals: [F; MAX_SIGNALS],
+    /// The normalised residual it compares with its threshold `u_th`: NaN
+    /// for a bad sample, which counts as an exceedance.
+    pub u: F,
+    /// The persistence counter, in `[0, lat]`.
+    pub count: u16,
+    /// The latched fault flag.
+    pub flag: bool,
+}
+
+impl<F: Float> Default for MonitorOutput<F> {
+    fn default() -> Self {
+        Self {
+            signals: [F::ZERO; MAX_SIGNALS],
+            u: F::ZERO,
+            count: 0,
+            flag: false,
+        }
+    }
+}
+
+/// The parameters every monitor of the lane may use: the actuator's
+/// performance limits and dynamics as the MON lane knows them (Table 1),
+/// the sample time and the counter threshold (`[monitor]`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LaneParams<F> {
+    /// The predictors' parameters, the sample time `t_m` and the supply
+    /// floor.
+    pub predictor: PredictorParams<F>,
+    /// The counter threshold `lat_PTM` (Table 1: 40).
+    pub lat: u16,
+}
+
+impl<F: Float> LaneParams<F> {
+    /// Table 1.
+    #[must_use]
+    pub fn table1() -> Self {
+        Self {
+            predictor: PredictorParams::table1(),
+            lat: table1::LAT,
+        }
+    }
+
+    /// The keys of `[monitor]`, in the order of Table 1.
+    pub const KEYS: [&'static str; 8] = [
+        "theta_sat",
+        "omega_sat_per_volt",
+        "alpha_sat",
+        "p_a",
+        "p_v",
+        "t_m",
+        "lat",
+        "supply_min_v",
+    ];
+}
+
+/// A MON-lane monitor: validated, immutable parameters, a plain-data state,
+/// one step per sample.
+///
+/// Its step never fails, never panics, never allocates and runs in bounded
+/// time, and a bad sample (an input that is not finite, or out of its
+/// physical range) counts as an exceedance, so it can never hide a fault.
+pub trait Monitor<F: Float>: Copy + Debug {
+    /// Its state: plain data, `Default` is the state after a reset.
+    type State: Copy + Default + Debug;
+    /// Its own parameters, `[monitor.<NAME>]` ([`Monitor::PARAMS`]).
+    type Params: Copy + Debug + PartialEq;
+
+    /// Lower-case name: the prefix of its file columns, its configuration
+    /// section `[monitor.<NAME>]` and its summary keys (`olm`).
+    const NAME: &'static str;
+    /// Its name as the paper writes it (`OLM`).
+    const LABEL: &'static str;
+    /// The signals it reports besides `u`, `count` and `flag`.
+    const SIGNALS: &'static [Signal];
+    /// The inputs it reads.
+    const INPUTS: &'static [Input];
+    /// Its own parameters' keys.
+    const PARAMS: &'static [ParamInfo];
+    /// The keys of [`LaneParams`] it uses.
+    const LANE_KEYS: &'static [&'static str];
+
+    /// Its own parameters' defaults.
+    fn default_params() -> Self::Params;
+    /// The value of its own parameter `key` in `params`.
+    fn param(params: &Self::Params, key: &str) -> Option<F>;
+    /// Sets its own parameter `key`; `false` if it has no such key.
+    fn set_param(params: &mut Self::Params, key: &str, value: F) -> bool;
+    /// Builds it, validating every parameter it uses; the error names the
+    /// parameter.
+    fn new(lane: &LaneParams<F>, params: &Self::Params) -> Result<Self, ParamError>;
+
+    /// One sample.
+    fn step(&self, state: &mut Self::State, inputs: &MonInputs<F>) -> MonitorOutput<F>;
+    /// Whether [`Monitor::step`] takes this sample as valid (a bad one
+    /// counts as an exceedance).
+    fn sample_is_valid(&self, inputs: &MonInputs<F>) -> bool;
+    /// Its threshold on `u`.
+    fn u_th(&self) -> F;
+    /// Its counter threshold.
+    fn lat(&self) -> u16;
+    /// Its latched flag in `state`.
+    fn flag(state: &Self::State) -> bool;
+    /// Raises and latches its flag (a detected fault restored after a
+    /// restart).
+    fn latch(&self, state: &mut Self::State);
+    /// Clears its state: the only way the flag falls.
+    fn reset(&self, state: &mut Self::State) {
+        *state = Self::State::default();
+    }
+}
+
+/// What the toolkit shows of one monitor of a lane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MonitorInfo<F> {
+    /// [`Monitor::NAME`].
+    pub name: &'static str,
+    /// [`Monitor::LABEL`].
+    pub label: &'static str,
+    /// [`Monitor::SIGNALS`].
+    pub signals: &'static [Signal],
+    /// [`Monitor::INPUTS`].
+    pub inputs: &'static [Input],
+    /// [`Monitor::PARAMS`].
+    pub params: &'static [ParamInfo],
+    /// [`Monitor::LANE_KEYS`].
+    pub lane_keys: &'static [&'static str],
+    /// Its threshold on `u`.
+    pub u_th: F,
+    /// Its counter threshold.
+    pub lat: u16,
+}
+
+impl<F: Float> MonitorInfo<F> {
+    /// The description of the monitor `m`.
+    #[must_use]
+    pub fn of<M: Monitor<F>>(m: &M) -> Self {
+        Self {
+            name: M::NAME,
+            label: M::LABEL,
+            signals: M::SIGNALS,
+            inputs: M::INPUTS,
+            params: M::PARAMS,
+            lane_keys: M::LANE_KEYS,
+            u_th: m.u_th(),
+            lat: m.lat(),
+        }
+    }
+}
+
+/// A monitor refused when a lane is built: which monitor, and why.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LaneError {
+    /// The monitor's [`Monitor::NAME`].
+    pub monitor: &'static str,
+    /// Whether the parameter at fault is one of its own
+    /// ([`Monitor::PARAMS`]) rather than one of the lane's.
+    pub own: bool,
+    /// Why.
+    pub error: ParamError,
+}
+
+impl core::fmt::Display for LaneError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(f, "{}: {}", self.monitor, self.error)
+    }
+}
+
+impl core::error::Error for LaneError {}
+
+/// A list of monitors: a tuple of one to eight [`Monitor`]s.
+pub trait MonitorList<F: Float>: Copy + Debug {
+    /// The states, one per monitor.
+    type States: Copy + Default + Debug;
+    /// The outputs of one sample, one per monitor (`[MonitorOutput<F>; N]`).
+    type Outputs: Copy + Default + Debug + AsRef<[MonitorOutput<F>]>;
+    /// The own parameters, one per monitor.
+    type Params: Copy + Debug + PartialEq;
+    /// The number of monitors.
+    const LEN: usize;
+
+    /// The defaults of every monitor's own parameters.
+    fn default_params() -> Self::Params;
+    /// Every monitor built from the lane's parameters and its own; the
+    /// error names the monitor and the parameter.
+    fn new(lane: &LaneParams<F>, params: &Self::Params) -> Result<Self, LaneError>;
+    /// The value of the own parameter `key` of the monitor `monitor`.
+    fn param(params: &Self::Params, monitor: &str, key: &str) -> Option<F>;
+    /// Sets the own parameter `key` of the monitor `monitor`; `false` if
+    /// the list has no such monitor, or it no such key.
+    fn set_param(params: &mut Self::Params, monitor: &str, key: &str, value: F) -> bool;
+    /// The description of the monitor at `index`.
+    fn info(&self, index: usize) -> Option<MonitorInfo<F>>;
+    /// The name of the monitor at `index` ([`Monitor::NAME`]).
+    fn name(index: usize) -> Option<&'static str>;
+    /// The own parameters of the monitor at `index` ([`Monitor::PARAMS`]).
+    fn own_params(index: usize) -> Option<&'static [ParamInfo]>;
+    /// One sample of every monitor, in order.
+    fn step(&self, states: &mut Self::States, inputs: &MonInputs<F>) -> Self::Outputs;
+    /// Whether every monitor takes the sample as valid.
+    fn sample_is_valid(&self, inputs: &MonInputs<F>) -> bool;
+    /// Whether any monitor's flag is raised.
+    fn any_flag(states: &Self::States) -> bool;
+    /// Raises and latches every flag.
+    fn latch(&self, states: &mut Self::States);
+}
+
+macro_rules! monitor_list {
+    ($n:literal; $($i:tt $m:ident),+) => {
+        impl<F: Float, $($m: Monitor<F>),+> MonitorList<F> for ($($m,)+) {
+            type States = ($($m::State,)+);
+            type Outputs = [MonitorOutput<F>; $n];
+            type Params = ($($m::Params,)+);
+            const LEN: usize = $n;
+
+            fn default_params() -> Self::Params {
+                ($($m::default_params(),)+)
+            }
+
+            fn new(lane: &LaneParams<F>, params: &Self::Params) -> Result<Self, LaneError> {
+                Ok(($(
+                    $m::new(lane, &params.$i).map_err(|error| LaneError {
+                        monitor: $m::NAME,
+                        own: $m::PARAMS.iter().any(|p| p.key == error.field()),
+                        error,
+                    })?,
+                )+))
+            }
+
+            fn param(params: &Self::Params, monitor: &str, key: &str) -> Option<F> {
+                $( if monitor == $m::NAME { return $m::param(&params.$i, key); } )+
+                None
+            }
+
+            fn set_param(params: &mut Self::Params, monitor: &str, key: &str, value: F) -> bool {
+                $( if monitor == $m::NAME { return $m::set_param(&mut params.$i, key, value); } )+
+                false
+            }
+
+            fn info(&self, index: usize) -> Option<MonitorInfo<F>> {
+                match index {
+                    $( $i => Some(MonitorInfo::of(&self.$i)), )+
+                    _ => None,
+                }
+            }
+
+            fn name(index: usize) -> Option<&'static str> {
+                match index {
+                    $( $i => Some($m::NAME), )+
+                    _ => None,
+                }
+            }
+
+            fn own_params(index: usize) -> Option<&'static [ParamInfo]> {
+                match index {
+                    $( $i => Some($m::PARAMS), )+
+                    _ => None,
+                }
+            }
+
+            #[inline(always)]
+            fn step(&self, states: &mut Self::States, inputs: &MonInputs<F>) -> Self::Outputs {
+                [$( self.$i.step(&mut states.$i, inputs), )+]
+            }
+
+            #[inline(always)]
+            fn sample_is_valid(&self, inputs: &MonInputs<F>) -> bool {
+                true $( & self.$i.sample_is_valid(inputs) )+
+            }
+
+            fn any_flag(states: &Self::States) -> bool {
+                false $( | $m::flag(&states.$i) )+
+            }
+
+            fn latch(&self, states: &mut Self::States) {
+                $( self.$i.latch(&mut states.$i); )+
+            }
+        }
+    };
+}
+
+monitor_list!(1; 0 A);
+monitor_list!(2; 0 A, 1 B);
+monitor_list!(3; 0 A, 1 B, 2 C);
+monitor_list!(4; 0 A, 1 B, 2 C, 3 D);
+monitor_list!(5; 0 A, 1 B, 2 C, 3 D, 4 E);
+monitor_list!(6; 0 A, 1 B, 2 C, 3 D, 4 E, 5 G);
+monitor_list!(7; 0 A, 1 B, 2 C, 3 D, 4 E, 5 G, 6 H);
+monitor_list!(8; 0 A, 1 B, 2 C, 3 D, 4 E, 5 G, 6 H, 7 I);
+
+/// The project's MON lane: the paper's two position-tracking monitors, the
+/// OLM and the ILM. A monitor joins the lane by joining this list.
+pub type StandardLane<F> = (OlmPtm<F>, IlmPtm<F>);
+
+/// A lane of monitors and their states, as the MON lane runs it.
+#[derive(Debug, Clone, Copy)]
+pub struct MonLane<F: Float, L: MonitorList<F>> {
+    monitors: L,
+    states: L::States,
+}
+
+impl<F: Float, L: MonitorList<F>> MonLane<F, L> {
+    /// The lane of `monitors`, each at its initial state.
+    #[must_use]
+    pub fn new(monitors: L) -> Self {
+        Self {
+            monitors,
+            states: L::States::default(),
+        }
+    }
+
+    /// The monitors.
+    #[must_use]
+    pub fn monitors(&self) -> &L {
+        &self.monitors
+    }
+
+    /// The states, one per monitor.
+    #[must_use]
+    pub fn states(&self) -> &L::States {
+        &self.states
+    }
+
+    /// One sample of every monitor.
+    #[inline(always)]
+    pub fn step(&mut self, inputs: &MonInputs<F>) -> L::Outputs {
+        self.monitors.step(&mut self.states, inputs)
+    }
+
+    /// Whether any monitor's flag is raised (latched).
+    #[must_use]
+    pub fn fault(&self) -> bool {
+        L::any_flag(&self.states)
+    }
+
+    /// Raises and latches every flag: a detected fault restored from
+    /// non-volatile memory after a restart ([`crate::Ptm::latch`]).
+    pub fn latch(&mut self) {
+        self.monitors.latch(&mut self.states);
+    }
+
+    /// Clears every monitor (with the actuator at rest: see
+    /// [`crate::Ptm::step`]).
+    pub fn reset(&mut self) {
+        self.states = L::States::default();
+    }
+
+    /// The states, to change them (a warm restart:
+    /// [`crate::Ptm::start_moving`]).
+    pub fn states_mut(&mut self) -> &mut L::States {
+        &mut self.states
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Fdl, Olm, Ptm, PtmState};
+
+    #[test]
+    fn the_standard_lane_is_the_paper_s_two_monitors() {
+        let lane = StandardLane::<f64>::new(
+            &LaneParams::table1(),
+            &StandardLane::<f64>::default_params(),
+        )
+        .unwrap();
+        assert_eq!(lane.0, OlmPtm::<f64>::table1());
+        assert_eq!(lane.1, crate::IlmPtm::<f64>::table1());
+        assert_eq!(StandardLane::<f64>::LEN, 2);
+        assert_eq!(
+            [0, 1, 2].map(StandardLane::<f64>::name),
+            [Some("olm"), Some("ilm"), None]
+        );
+        let olm = lane.info(0).unwrap();
+        assert_eq!(
+            (olm.name, olm.label, olm.u_th, olm.lat),
+            ("olm", "OLM", 0.004, 40)
+        );
+        assert_eq!(olm.signals[0].suffix, "theta_rad");
+        assert_eq!(lane.info(1).unwrap().u_th, 0.002);
+        assert!(lane.info(2).is_none());
+    }
+
+    #[test]
+    fn own_parameters_by_name_and_errors_by_monitor() {
+        let mut p = StandardLane::<f64>::default_params();
+        assert!(StandardLane::<f64>::set_param(&mut p, "ilm", "u_th", 0.003));
+        assert!(!StandardLane::<f64>::set_param(&mut p, "ilm", "lat", 3.0));
+        assert!(!StandardLane::<f64>::set_param(&mut p, "xlm", "u_th", 3.0));
+        assert_eq!(StandardLane::<f64>::param(&p, "ilm", "u_th"), Some(0.003));
+        assert_eq!(StandardLane::<f64>::param(&p, "olm", "u_th"), Some(0.004));
+        let lane = StandardLane::<f64>::new(&LaneParams::table1(), &p).unwrap();
+        assert_eq!(lane.1.fdl.u_th(), 0.003);
+        StandardLane::<f64>::set_param(&mut p, "olm", "u_th", 2.0);
+        let e = StandardLane::<f64>::new(&LaneParams::table1(), &p).unwrap_err();
+        assert_eq!((e.monitor, e.own), ("olm", true));
+        let mut lane_p = LaneParams::<f64>::table1();
+        lane_p.predictor.p_v = -1.0;
+        let e =
+            StandardLane::<f64>::new(&lane_p, &StandardLane::<f64>::default_params()).unwrap_err();
+        assert_eq!((e.monitor, e.own, e.error.field()), ("ilm", false, "p_v"));
+    }
+
+    /// The lane's step is each monitor's own step on the same inputs.
+    #[test]
+    fn the_lane_steps_each_monitor_as_alone() {
+        let olm = Ptm::new(Olm::<f64>::table1(), Fdl::new(0.004, 40).unwrap());
+        let mut lane = MonLane::new((olm, olm));
+        let mut alone = PtmState::default();
+        for k in 0..200 {
+            let demand = if k < 10 { 0.0 } else { 0.2 };
+            let feedback = 0.0005 * f64::from(k);
+            let out = lane.step(&MonInputs::ptm(demand, feedback, 28.0));
+            let own = olm.step(&mut alone, demand, feedback, 28.0);
+            for o in out {
+                assert_eq!(o.signals[0], own.theta_rad);
+                assert_eq!(
+                    (o.u.to_bits(), o.count, o.flag),
+                    (own.u.to_bits(), own.count, own.flag)
+                );
+            }
+        }
+        assert_eq!(lane.fault(), alone.flag());
+        lane.reset();
+        assert!(!lane.fault());
+        lane.latch();
+        assert!(lane.fault());
+    }
+}

@@ -74,9 +74,9 @@ impl PlantParams {
         in_range(
             "plant.gearbox.ratio",
             g.ratio,
-            f64::MIN_POSITIVE,
+            1e-3,
             1e5,
-            "a value in (0, 1e5]",
+            "a value in [0.001, 1e5]",
         )?;
         in_range(
             "plant.gearbox.efficiency_driving",
@@ -175,6 +175,19 @@ impl PlantParams {
             "a value in (0, 1 ms]",
         )?;
         let (element, bound) = self.stiffest_element();
+        if !bound.is_finite() {
+            // Not the sub-step's fault: some value makes an element's
+            // stiffness overflow or vanish into 0/0. Name the element (its
+            // keys are in its name), not the solver.
+            return Err(ConfigError::new(
+                element_key(element),
+                format!(
+                    "values of physical size: with these parameters {element} has no finite \
+                     stiffness (|lambda| = {bound} 1/s)"
+                ),
+                "a value far outside its range".to_string(),
+            ));
+        }
         let max = MAX_STABILITY_FRACTION * self.solver.scheme.real_stability_limit();
         let product = h * bound;
         if product.is_nan() || product > max {
@@ -190,5 +203,19 @@ impl PlantParams {
             ));
         }
         Ok(())
+    }
+}
+
+/// The configuration key that stands for an element of
+/// [`PlantParams::stiffest_element`]: the section its name gives.
+fn element_key(element: &str) -> &'static str {
+    if element.contains("end stops") || element.contains("first mode") {
+        "plant.structure"
+    } else if element.contains("gearbox") {
+        "plant.gearbox"
+    } else if element.contains("thermal") {
+        "plant.thermal"
+    } else {
+        "plant.motor"
     }
 }

@@ -107,6 +107,20 @@ fn an_unstable_substep_is_rejected() {
     assert!(e.expected.contains("plant.thermal"), "{e}");
 }
 
+/// A value so far out of range that a derived stiffness is no number is
+/// named at its own key, not as a sub-step "at most NaN s" (a gear ratio
+/// of 1e-200 made the end stops' stiffness 0/0).
+#[test]
+fn a_value_out_of_physical_size_is_named_not_the_substep() {
+    let e = resolve("[gearbox]\nratio = 1e-200\n").unwrap_err();
+    assert_eq!(e.key, "plant.gearbox.ratio", "{e}");
+    assert!(e.expected.contains("[0.001, 1e5]"), "{e}");
+    let e = resolve("[structure]\nstop_stiffness_nm_per_rad = 1e308\n").unwrap_err();
+    assert_eq!(e.key, "plant.structure", "{e}");
+    assert!(!e.to_string().contains("NaN s"), "{e}");
+    assert!(e.expected.contains("no finite stiffness"), "{e}");
+}
+
 /// A winding too resistive to start the motor against its friction is
 /// named as such (not as a solver step it makes meaningless).
 #[test]

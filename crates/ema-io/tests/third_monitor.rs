@@ -11,7 +11,7 @@ use ema_io::load::{configuration_json, parse_config_for};
 use ema_io::monitor_log;
 use ema_io::output::{self, Format, RunDescription, Summary};
 use ema_monitor::{
-    Fdl, FdlState, Float, Input, IlmPtm, LaneParams, MAX_SIGNALS, MonInputs, Monitor,
+    Fdl, FdlState, Float, IlmPtm, Input, LaneParams, MAX_SIGNALS, MonInputs, Monitor,
     MonitorOutput, OlmPtm, ParamError, ParamInfo, Signal,
 };
 use ema_sim::{Fault, FaultSchedule, Fidelity, simulate};
@@ -132,13 +132,21 @@ fn its_section_is_read_and_checked() {
             .to_string()
     };
     let e = err("[monitor.dem]\nu_th = 2\n");
-    assert!(e.contains("monitor.dem.u_th") && e.contains("below 1"), "{e}");
+    assert!(
+        e.contains("monitor.dem.u_th") && e.contains("below 1"),
+        "{e}"
+    );
     let e = err("[monitor.dem]\nlat = 3\n");
     assert!(e.contains("`lat`") && e.contains("line 2"), "{e}");
     // The project's lane has no such section.
-    let e = ema_io::load::parse_config("[monitor.dem]\n", Path::new("c.toml"), Fidelity::Averaged, 0)
-        .unwrap_err()
-        .to_string();
+    let e = ema_io::load::parse_config(
+        "[monitor.dem]\n",
+        Path::new("c.toml"),
+        Fidelity::Averaged,
+        0,
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("`dem`"), "{e}");
     let json = configuration_json(&cfg);
     assert_eq!(json["monitor"]["dem"]["u_th"], 0.3);
@@ -180,9 +188,7 @@ fn its_columns_and_first_flag_are_in_a_run_s_files() {
     let text = std::fs::read_to_string(&ts).unwrap();
     let header = text.lines().next().unwrap();
     assert!(
-        header.contains(
-            ",ilm_flag,dem_error_rad,dem_u,dem_count,dem_flag,theta_lever_rad,"
-        ),
+        header.contains(",ilm_flag,dem_error_rad,dem_u,dem_count,dem_flag,theta_lever_rad,"),
         "{header}"
     );
     let json: serde_json::Value =
@@ -194,19 +200,17 @@ fn its_columns_and_first_flag_are_in_a_run_s_files() {
     // columns of all three monitors.
     let monitors = ema_sim::MonitorSetup::<ThreeMonitors>::default();
     let mut out = Vec::new();
-    let log = monitor_log::process(
-        std::fs::File::open(&ts).unwrap(),
-        &ts,
-        &monitors,
-        &mut out,
-    )
-    .expect("the run's CSV is a monitor log");
+    let log = monitor_log::process(std::fs::File::open(&ts).unwrap(), &ts, &monitors, &mut out)
+        .expect("the run's CSV is a monitor log");
     let out = String::from_utf8(out).unwrap();
     assert_eq!(
         out.lines().next().unwrap(),
         "time_s,olm_theta_rad,olm_u,olm_count,olm_flag,ilm_theta_rad,ilm_u,ilm_count,ilm_flag,\
          dem_error_rad,dem_u,dem_count,dem_flag"
     );
-    let replayed = log.monitor("dem").and_then(|m| m.first_flag).expect("flagged");
+    let replayed = log
+        .monitor("dem")
+        .and_then(|m| m.first_flag)
+        .expect("flagged");
     assert_eq!(replayed.time_s, flag);
 }

@@ -1,6 +1,8 @@
 //! Inner loop monitor (ILM): the second-order predictor of eqs. (18)-(23).
 
-use crate::{Float, ParamError, Predictor, PredictorParams};
+use crate::float::Float;
+use crate::params::{ParamError, PredictorParams};
+use crate::predictor::Predictor;
 
 /// The ILM predictor, eqs. (18)-(23): the current loop is assumed ideal and
 /// the load zero (eqs. (13), (14)), so the output acceleration follows the

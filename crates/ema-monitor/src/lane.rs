@@ -18,7 +18,8 @@
 
 use core::fmt::Debug;
 
-use crate::{Float, IlmPtm, OlmPtm, ParamError, PredictorParams, table1};
+use crate::float::Float;
+use crate::params::{ParamError, PredictorParams, table1};
 
 /// What the MON lane reads at one sample: its own sensors, and the position
 /// demand received over the cross-lane link. A monitor reads only the
@@ -410,10 +411,6 @@ monitor_list!(6; 0 A, 1 B, 2 C, 3 D, 4 E, 5 G);
 monitor_list!(7; 0 A, 1 B, 2 C, 3 D, 4 E, 5 G, 6 H);
 monitor_list!(8; 0 A, 1 B, 2 C, 3 D, 4 E, 5 G, 6 H, 7 I);
 
-/// The project's MON lane: the paper's two position-tracking monitors, the
-/// OLM and the ILM. A monitor joins the lane by joining this list.
-pub type StandardLane<F> = (OlmPtm<F>, IlmPtm<F>);
-
 /// A lane of monitors and their states, as the MON lane runs it.
 #[derive(Debug, Clone, Copy)]
 pub struct MonLane<F: Float, L: MonitorList<F>> {
@@ -477,7 +474,7 @@ impl<F: Float, L: MonitorList<F>> MonLane<F, L> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{Fdl, Olm, Ptm, PtmState};
+    use crate::{Fdl, Olm, OlmPtm, Ptm, PtmState, StandardLane};
 
     #[test]
     fn the_standard_lane_is_the_paper_s_two_monitors() {

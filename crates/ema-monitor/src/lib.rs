@@ -8,15 +8,19 @@ mod ilm;
 mod lane;
 mod olm;
 mod params;
+mod predictor;
 mod ptm;
+pub mod standard;
 
 pub use fdl::{Fdl, FdlState};
 pub use float::Float;
 pub use ilm::{Ilm, IlmState};
 pub use lane::{
     Input, LaneError, LaneParams, MAX_SIGNALS, MonInputs, MonLane, Monitor, MonitorInfo,
-    MonitorList, MonitorOutput, ParamInfo, Signal, StandardLane,
+    MonitorList, MonitorOutput, ParamInfo, Signal,
 };
 pub use olm::{Olm, OlmState};
 pub use params::{DEFAULT_SUPPLY_MIN_V, ParamError, PredictorParams, table1};
-pub use ptm::{IlmPtm, OlmPtm, Predictor, Ptm, PtmOutput, PtmParams, PtmState};
+pub use predictor::Predictor;
+pub use ptm::{Ptm, PtmOutput, PtmParams, PtmState};
+pub use standard::{IlmPtm, OlmPtm, StandardLane};

@@ -1,6 +1,8 @@
 //! Outer loop monitor (OLM): the first-order predictor of eqs. (9)-(12).
 
-use crate::{Float, ParamError, Predictor, PredictorParams};
+use crate::float::Float;
+use crate::params::{ParamError, PredictorParams};
+use crate::predictor::Predictor;
 
 /// The OLM predictor, eqs. (9)-(12): the speed loop is assumed ideal
 /// (eq. (7)), so the predicted output speed is the position loop's demand

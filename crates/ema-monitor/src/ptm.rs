@@ -1,69 +1,12 @@
 //! Position-tracking monitor (PTM): a predictor coupled with the FDL.
 
-use core::fmt::Debug;
-
-use crate::fdl::FdlState;
+use crate::fdl::{Fdl, FdlState};
+use crate::float::Float;
 use crate::lane::{
     Input, LaneParams, MAX_SIGNALS, MonInputs, Monitor, MonitorOutput, ParamInfo, Signal,
 };
-use crate::params::table1;
-use crate::{Fdl, Float, Ilm, Olm, ParamError, PredictorParams};
-
-/// A position predictor the [`Ptm`] can run: the OLM or the ILM.
-///
-/// The PTM is generic over it (static dispatch, no trait objects), so both
-/// monitors share one implementation of initialisation, bad-sample handling
-/// and fault detection, and each predictor holds only its equations.
-pub trait Predictor<F: Float>: Copy + Debug {
-    /// The predictor's state: plain data, one per monitored channel.
-    type State: Copy + Default + Debug;
-
-    /// The PTM's name ([`crate::Monitor::NAME`], `olm`).
-    const NAME: &'static str;
-    /// The PTM's name as the paper writes it (`OLM`).
-    const LABEL: &'static str;
-    /// The PTM's threshold `u_th` in Table 1.
-    const TABLE1_U_TH: f64;
-    /// The keys of [`crate::LaneParams`] it uses.
-    const LANE_KEYS: &'static [&'static str];
-
-    /// The predictor, checking the parameters it uses.
-    fn build(params: PredictorParams<F>) -> Result<Self, ParamError>;
-
-    /// The end stroke `theta_aSAT`, rad, which normalises the residual of
-    /// eq. (1).
-    fn theta_sat(&self) -> F;
-
-    /// Supply readings at or below this are bad samples, V
-    /// ([`crate::PredictorParams::supply_min_v`]).
-    fn supply_min_v(&self) -> F;
-
-    /// The state before the first sample (note 6): the prediction starts at
-    /// the measured position, with zero predicted speeds and accelerations.
-    fn initial_state(&self, theta_feedback: F) -> Self::State;
-
-    /// The state of a prediction started on a moving actuator: at the
-    /// measured position, with the predicted speeds at `omega_rad_s` (an
-    /// estimate from the feedback) limited to eq. (11)'s speed saturation
-    /// at `supply_v`, and zero acceleration. Not the paper's start (note 6
-    /// starts at rest): for a warm restart in flight, [`Ptm::start_moving`].
-    fn moving_state(&self, theta_feedback: F, omega_rad_s: F, supply_v: F) -> Self::State;
-
-    /// The predicted position held in `state`, rad.
-    fn position(&self, state: &Self::State) -> F;
-
-    /// One sample in the step order of note 7; returns the predicted
-    /// position, rad. The inputs must be finite: [`Ptm::step`] screens them.
-    ///
-    /// `theta_demand` and `theta_feedback` in rad, `supply_v` in V.
-    fn predict(
-        &self,
-        state: &mut Self::State,
-        theta_demand: F,
-        theta_feedback: F,
-        supply_v: F,
-    ) -> F;
-}
+use crate::params::ParamError;
+use crate::predictor::Predictor;
 
 /// A position-tracking monitor: one predictor plus the fault detection
 /// logic. Immutable; its state is a [`PtmState`].
@@ -422,36 +365,10 @@ impl<F: Float, P: Predictor<F>> Monitor<F> for Ptm<F, P> {
     }
 }
 
-/// The OLM position-tracking monitor.
-pub type OlmPtm<F> = Ptm<F, Olm<F>>;
-/// The ILM position-tracking monitor.
-pub type IlmPtm<F> = Ptm<F, Ilm<F>>;
-
-impl<F: Float> OlmPtm<F> {
-    /// The OLM PTM of Table 1: `u_th = 0.004`, `lat = 40`.
-    #[must_use]
-    pub fn table1() -> Self {
-        Ptm::new(
-            Olm::table1(),
-            Fdl::new_unchecked(F::from_f64(table1::U_TH_OLM), table1::LAT),
-        )
-    }
-}
-
-impl<F: Float> IlmPtm<F> {
-    /// The ILM PTM of Table 1: `u_th = 0.002`, `lat = 40`.
-    #[must_use]
-    pub fn table1() -> Self {
-        Ptm::new(
-            Ilm::table1(),
-            Fdl::new_unchecked(F::from_f64(table1::U_TH_ILM), table1::LAT),
-        )
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::{Ilm, IlmPtm, Olm, OlmPtm};
     use crate::{PredictorParams, table1};
 
     #[test]

@@ -1,0 +1,41 @@
+//! The project's monitors by name: the OLM and ILM PTMs of Table 1, and
+//! the project's MON lane, [`StandardLane`]. A monitor joins the lane by
+//! joining its list.
+
+use crate::fdl::Fdl;
+use crate::float::Float;
+use crate::ilm::Ilm;
+use crate::olm::Olm;
+use crate::params::table1;
+use crate::ptm::Ptm;
+
+/// The OLM position-tracking monitor.
+pub type OlmPtm<F> = Ptm<F, Olm<F>>;
+/// The ILM position-tracking monitor.
+pub type IlmPtm<F> = Ptm<F, Ilm<F>>;
+
+impl<F: Float> OlmPtm<F> {
+    /// The OLM PTM of Table 1: `u_th = 0.004`, `lat = 40`.
+    #[must_use]
+    pub fn table1() -> Self {
+        Ptm::new(
+            Olm::table1(),
+            Fdl::new_unchecked(F::from_f64(table1::U_TH_OLM), table1::LAT),
+        )
+    }
+}
+
+impl<F: Float> IlmPtm<F> {
+    /// The ILM PTM of Table 1: `u_th = 0.002`, `lat = 40`.
+    #[must_use]
+    pub fn table1() -> Self {
+        Ptm::new(
+            Ilm::table1(),
+            Fdl::new_unchecked(F::from_f64(table1::U_TH_ILM), table1::LAT),
+        )
+    }
+}
+
+/// The project's MON lane: the paper's two position-tracking monitors, the
+/// OLM and the ILM. A monitor joins the lane by joining this list.
+pub type StandardLane<F> = (OlmPtm<F>, IlmPtm<F>);

@@ -543,27 +543,20 @@ mod tests {
         ilm: (Vec<f64>, Vec<u32>, Vec<bool>),
     ) -> Timeseries {
         let n = time_s.len();
-        let mut samples = ema_sim::SampleSeries::zeros(n);
-        samples.time_s = time_s;
-        let monitors = ema_sim::MonitorSetup::<ema_monitor::StandardLane<f64>>::default()
-            .info()
-            .iter()
-            .zip([olm, ilm])
-            .map(|(info, (u, count, flag))| {
-                let mut m = ema_sim::MonitorSeries::with_capacity(info, n);
-                let fill = |x: Vec<f64>| if x.is_empty() { vec![0.0; n] } else { x };
-                m.signals[0].1 = vec![0.0; n];
-                m.u = fill(u);
-                m.count = if count.is_empty() { vec![0; n] } else { count };
-                m.flag = if flag.is_empty() {
-                    vec![false; n]
-                } else {
-                    flag
-                };
-                m
-            })
-            .collect();
-        Timeseries { samples, monitors }
+        let mut ts = Timeseries::zeros(n, T_M, &ema_sim::MonitorSetup::table1().info());
+        ts.samples.time_s = time_s;
+        for (m, (u, count, flag)) in ts.monitors.iter_mut().zip([olm, ilm]) {
+            if !u.is_empty() {
+                m.u = u;
+            }
+            if !count.is_empty() {
+                m.count = count;
+            }
+            if !flag.is_empty() {
+                m.flag = flag;
+            }
+        }
+        ts
     }
 
     /// A synthetic run of `n` MON samples: both flags rise at the given

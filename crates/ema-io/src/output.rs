@@ -360,19 +360,13 @@ mod tests {
 
     fn synthetic(n: usize) -> Timeseries {
         let f = |k: f64| -> Vec<f64> { (0..n).map(|i| (i as f64 * 0.1 + k).sin() / 3.0).collect() };
-        let samples = ema_sim::SampleSeries::zeros(n);
         let names: Vec<&str> = ema_sim::SampleSeries::HEAD
             .iter()
             .chain(ema_sim::SampleSeries::TAIL)
             .copied()
             .collect();
-        let mut monitors: Vec<ema_sim::MonitorSeries> =
-            ema_sim::MonitorSetup::<ema_monitor::StandardLane<f64>>::default()
-                .info()
-                .iter()
-                .map(|m| ema_sim::MonitorSeries::with_capacity(m, n))
-                .collect();
-        for (k, m) in monitors.iter_mut().enumerate() {
+        let mut ts = Timeseries::zeros(n, 0.004, &ema_sim::MonitorSetup::table1().info());
+        for (k, m) in ts.monitors.iter_mut().enumerate() {
             let k = k as f64;
             m.signals[0].1 = f(1.1 + k * 0.2);
             m.u = f(1.2 + k * 0.2);
@@ -383,14 +377,8 @@ mod tests {
                 .map(|i| if k == 0.0 { i > n / 2 } else { i % 3 == 0 })
                 .collect();
         }
-        let mut ts = Timeseries { samples, monitors };
-        for (k, name) in names.iter().enumerate() {
-            let values = if *name == "time_s" {
-                (0..n).map(|i| i as f64 * 0.004).collect()
-            } else {
-                f(k as f64 * 0.1)
-            };
-            *ts.samples.column_mut(name).expect("a column") = values;
+        for (k, name) in names.iter().enumerate().filter(|(_, n)| **n != "time_s") {
+            *ts.samples.column_mut(name).expect("a column") = f(k as f64 * 0.1);
         }
         // Values that must survive: a bad sample's residual, tiny and huge numbers.
         ts.monitors[0].u[1] = f64::NAN;

@@ -633,7 +633,8 @@ mod tests {
         let time_s: Vec<f64> = (0..n).map(|k| k as f64 * 0.004).collect();
         let wave =
             |a: f64, f: f64| -> Vec<f64> { time_s.iter().map(|&t| a * (f * t).sin()).collect() };
-        let mut samples = ema_sim::SampleSeries::zeros(n);
+        let mut ts = Timeseries::zeros(n, 0.004, &ema_sim::MonitorSetup::table1().info());
+        let samples = &mut ts.samples;
         samples.theta_demand_rad = wave(0.15, 1.0);
         samples.theta_surface_rad = wave(0.149, 1.0);
         samples.theta_lever_rad = wave(0.15, 1.0);
@@ -645,12 +646,7 @@ mod tests {
         samples.i_c_a = wave(2.0, 302.0);
         samples.supply_voltage_v = vec![28.0; n];
         samples.hinge_moment_nm = wave(3.0, 1.0);
-        let mut monitors: Vec<ema_sim::MonitorSeries> =
-            ema_sim::MonitorSetup::<ema_monitor::StandardLane<f64>>::default()
-                .info()
-                .iter()
-                .map(|m| ema_sim::MonitorSeries::with_capacity(m, n))
-                .collect();
+        let monitors = &mut ts.monitors;
         let olm = &mut monitors[0];
         olm.signals[0].1 = wave(0.15, 1.0);
         olm.u = (0..n)
@@ -671,8 +667,7 @@ mod tests {
         ilm.u = vec![0.0005; n];
         ilm.count = vec![0; n];
         ilm.flag = vec![false; n];
-        samples.time_s = time_s;
-        Timeseries { samples, monitors }
+        ts
     }
 
     fn norm() -> Normalisation {

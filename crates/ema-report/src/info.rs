@@ -144,20 +144,21 @@ pub fn table1<L: MonitorList<f64>>(cfg: &SimConfig<L>) -> Table1 {
     // The lane's keys, in the paper's order; the own keys before the
     // supply floor (the paper's `u_th` closes its table).
     let (paper, floor) = LANE_ROWS.split_at(LANE_ROWS.len() - 1);
+    let lane_row = |r: &LaneRow| ParamRow {
+        parameter: r.parameter.into(),
+        unit: r.unit.into(),
+        values: infos
+            .iter()
+            .map(|m| {
+                m.lane_keys
+                    .contains(&r.key)
+                    .then(|| value(r.parameter, r.key))
+            })
+            .collect(),
+        derivation: r.derivation.into(),
+    };
     for r in paper {
-        push(ParamRow {
-            parameter: r.parameter.into(),
-            unit: r.unit.into(),
-            values: infos
-                .iter()
-                .map(|m| {
-                    m.lane_keys
-                        .contains(&r.key)
-                        .then(|| value(r.parameter, r.key))
-                })
-                .collect(),
-            derivation: r.derivation.into(),
-        });
+        push(lane_row(r));
     }
     let mut own: Vec<&ema_monitor::ParamInfo> = Vec::new();
     for m in &infos {
@@ -183,19 +184,7 @@ pub fn table1<L: MonitorList<f64>>(cfg: &SimConfig<L>) -> Table1 {
         });
     }
     for r in floor {
-        push(ParamRow {
-            parameter: r.parameter.into(),
-            unit: r.unit.into(),
-            values: infos
-                .iter()
-                .map(|m| {
-                    m.lane_keys
-                        .contains(&r.key)
-                        .then(|| value(r.parameter, r.key))
-                })
-                .collect(),
-            derivation: r.derivation.into(),
-        });
+        push(lane_row(r));
     }
     Table1 {
         monitors: infos

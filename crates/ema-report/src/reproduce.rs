@@ -297,23 +297,13 @@ mod tests {
             Case::Fm3 => (None, Some(0.5)),
             Case::Fm4 => (Some(0.3), Some(0.2)),
         };
-        let mut samples = ema_sim::SampleSeries::zeros(n);
-        let monitors = ema_sim::MonitorSetup::<ema_monitor::StandardLane<f64>>::default()
-            .info()
-            .iter()
-            .zip([(olm, 3), (ilm, 1)])
-            .map(|(info, (delay, base))| {
-                let mut m = ema_sim::MonitorSeries::with_capacity(info, n);
-                m.signals[0].1 = vec![0.0; n];
-                m.u = vec![0.0; n];
-                m.flag = flag_at(delay);
-                m.count = m.flag.iter().map(|&f| if f { 40 } else { base }).collect();
-                m
-            })
-            .collect();
-        samples.time_s = time_s;
+        let mut ts = Timeseries::zeros(n, 0.004, &ema_sim::MonitorSetup::table1().info());
+        for (m, (delay, base)) in ts.monitors.iter_mut().zip([(olm, 3), (ilm, 1)]) {
+            m.flag = flag_at(delay);
+            m.count = m.flag.iter().map(|&f| if f { 40 } else { base }).collect();
+        }
         SimResult {
-            record: Timeseries { samples, monitors },
+            record: ts,
             ..SimResult::default()
         }
     }

@@ -132,6 +132,13 @@ impl<L: MonitorList<f64>> MonitorSetup<L> {
     }
 }
 
+impl MonitorSetup {
+    /// The project's lane at Table 1 (the default).
+    pub fn table1() -> Self {
+        Self::default()
+    }
+}
+
 impl<L: MonitorList<f64>> Default for MonitorSetup<L> {
     /// Table 1, and each monitor's own defaults.
     fn default() -> Self {

@@ -206,6 +206,19 @@ impl MonitorSeries {
         }
     }
 
+    /// `n` samples of zeros (no flag) for the monitor `info`: for tests
+    /// and synthetic series.
+    pub fn zeros(info: &MonitorInfo<f64>, n: usize) -> Self {
+        let mut m = Self::with_capacity(info, n);
+        for (_, v) in &mut m.signals {
+            v.resize(n, 0.0);
+        }
+        m.u.resize(n, 0.0);
+        m.count.resize(n, 0);
+        m.flag.resize(n, false);
+        m
+    }
+
     /// Appends one sample.
     #[inline]
     pub fn push(&mut self, o: &MonitorOutput<f64>) {
@@ -245,6 +258,21 @@ impl Timeseries {
     /// True when there are no rows.
     pub fn is_empty(&self) -> bool {
         self.samples.is_empty()
+    }
+
+    /// `n` rows of zeros (no flag) for the plant, the sensors and the
+    /// monitors `monitors`, the sample times `k t_m` (`t_m` in s): for
+    /// tests and synthetic series.
+    pub fn zeros(n: usize, t_m: f64, monitors: &[MonitorInfo<f64>]) -> Self {
+        let mut samples = SampleSeries::zeros(n);
+        samples.time_s = (0..n).map(|k| k as f64 * t_m).collect();
+        Self {
+            samples,
+            monitors: monitors
+                .iter()
+                .map(|m| MonitorSeries::zeros(m, n))
+                .collect(),
+        }
     }
 
     /// The sample times, s.

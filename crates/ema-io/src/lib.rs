@@ -3,13 +3,15 @@
 //! command profiles ([`profile`]: the trainer profile and user CSVs), a
 //! run's outputs ([`output`]: the time series as Parquet or CSV, and
 //! `summary.json`), the monitors replayed on a recorded log
-//! ([`monitor_log`]), and the atomic writes that never leave a half file
-//! behind ([`fsio`]).
+//! ([`monitor_log`]), the checks both CSV readers make of the text
+//! ([`csvtext`]), and the atomic writes that never leave a half file behind
+//! ([`fsio`]).
 //!
 //! It depends on the simulation's data types, not on the campaign or the
 //! report, so `ema simulate` and `ema monitor` need nothing more.
 
 pub mod config;
+pub mod csvtext;
 pub mod fsio;
 pub mod load;
 pub mod monitor_log;

@@ -70,6 +70,35 @@ pub enum LogError {
         /// Where and why.
         cause: csv::Error,
     },
+    /// A field runs over a line end: most likely a quote that is never
+    /// closed, which would make the rest of the file one field.
+    #[error("{}, line {line}, column {index}: {}", path.display(), crate::csvtext::LINE_SPANNING)]
+    SpansLines {
+        /// The input file.
+        path: PathBuf,
+        /// The line where the field (and its quote) starts.
+        line: u64,
+        /// Column, from 1.
+        index: usize,
+    },
+    /// A row with another number of fields than the header.
+    #[error("{}, line {line}: {len} fields where the header has {expected}", path.display())]
+    FieldCount {
+        /// The input file.
+        path: PathBuf,
+        /// Line, from 1 (the header).
+        line: u64,
+        /// Fields in the row.
+        len: usize,
+        /// Fields in the header.
+        expected: usize,
+    },
+    /// The file is UTF-16 text, not UTF-8.
+    #[error("{}, line 1: {}", path.display(), crate::csvtext::UTF16)]
+    Utf16 {
+        /// The input file.
+        path: PathBuf,
+    },
     /// The header lacks a column the monitors need.
     #[error("{}, line 1: missing column `{column}`{hint}", path.display())]
     MissingColumn {
@@ -80,7 +109,8 @@ pub enum LogError {
         /// A hint at the likely cause (empty when there is none).
         hint: &'static str,
     },
-    /// The header names a needed column twice.
+    /// The header names a needed column twice (or, without a
+    /// `theta_feedback_rad`, names `theta_rvdt2_rad` twice).
     #[error("{}, line 1: column `{column}` appears twice", path.display())]
     DuplicateColumn {
         /// The input file.
@@ -89,7 +119,11 @@ pub enum LogError {
         column: &'static str,
     },
     /// A field is not a number.
-    #[error("{}, line {line}, column {index} (`{column}`): `{value}` is not a number", path.display())]
+    #[error(
+        "{}, line {line}, column {index} (`{column}`): `{}` is not a number",
+        path.display(),
+        crate::csvtext::quote_field(value.as_bytes())
+    )]
     NotANumber {
         /// The input file.
         path: PathBuf,
@@ -319,13 +353,16 @@ pub fn process<R: Read, W: Write + ?Sized>(
         line: csv_error_line(&cause, input),
         cause,
     };
+    // Untrimmed and flexible: a field over a line end (an unclosed quote)
+    // and a row of another length are told here, in that order, so the
+    // first names the line where the quote opens.
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(true)
-        .trim(csv::Trim::Headers)
+        .flexible(true)
         .buffer_capacity(OUT_CHUNK)
         .from_reader(LineIndexed::new(reader));
-    let columns = match rdr.byte_headers() {
-        Ok(h) => locate_columns(h, path)?,
+    let (columns, header_len) = match rdr.byte_headers() {
+        Ok(h) => (locate_columns(h, path)?, h.len()),
         Err(e) => return Err(csv_err(e, rdr.get_ref())),
     };
     let t_m = monitors.t_m();
@@ -359,6 +396,7 @@ pub fn process<R: Read, W: Write + ?Sized>(
             Err(e) => return Err(csv_err(e, rdr.get_ref())),
         }
         let line = rdr.get_ref().line_of(record.position());
+        check_record(&record, header_len, line, path)?;
         let field = |i: usize| parse_field(&record, columns[i], INPUT_COLUMNS[i], line, path);
         let time_s = field(0)?;
         check_time(time_s, previous_s, t_m, line, columns[0] + 1, path)?;
@@ -389,13 +427,64 @@ pub fn process<R: Read, W: Write + ?Sized>(
     Ok(summary)
 }
 
+/// A record's shape: no field over a line end, as many fields as the
+/// header.
+#[inline]
+fn check_record(
+    record: &csv::ByteRecord,
+    header_len: usize,
+    line: u64,
+    path: &Path,
+) -> Result<(), LogError> {
+    if let Some(i) = crate::csvtext::line_spanning_field(record) {
+        return Err(LogError::SpansLines {
+            path: path.to_path_buf(),
+            line,
+            index: i + 1,
+        });
+    }
+    if record.len() != header_len {
+        return Err(LogError::FieldCount {
+            path: path.to_path_buf(),
+            line,
+            len: record.len(),
+            expected: header_len,
+        });
+    }
+    Ok(())
+}
+
+/// The hint of a missing column when the file is Parquet.
+const PARQUET_HINT: &str =
+    " (this is a Parquet file: the monitor log is CSV, as `ema simulate --format csv` writes it)";
+
 /// The index of each of [`INPUT_COLUMNS`] in the header.
 fn locate_columns(header: &csv::ByteRecord, path: &Path) -> Result<[usize; 4], LogError> {
+    if header.get(0).is_some_and(|f| f.starts_with(b"PAR1")) {
+        // Binary: its bytes say nothing of quotes, lines or encodings.
+        return Err(LogError::MissingColumn {
+            path: path.to_path_buf(),
+            column: INPUT_COLUMNS[0],
+            hint: PARQUET_HINT,
+        });
+    }
+    if crate::csvtext::is_utf16(header) {
+        return Err(LogError::Utf16 {
+            path: path.to_path_buf(),
+        });
+    }
+    check_record(header, header.len(), 1, path)?;
     let mut found = [None; 4];
     let mut simulated_feedback = None;
+    let mut simulated_feedback_twice = false;
     for (index, name) in header.iter().enumerate() {
-        let name = name.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(name);
+        let name = name.trim_ascii();
+        let name = name
+            .strip_prefix(b"\xEF\xBB\xBF")
+            .unwrap_or(name)
+            .trim_ascii();
         if name == SIMULATED_FEEDBACK_COLUMN.as_bytes() {
+            simulated_feedback_twice |= simulated_feedback.is_some();
             simulated_feedback = Some(index);
         }
         if let Some(c) = INPUT_COLUMNS.iter().position(|c| c.as_bytes() == name) {
@@ -411,15 +500,20 @@ fn locate_columns(header: &csv::ByteRecord, path: &Path) -> Result<[usize; 4], L
     // One header field holding the names and a separator other than the
     // comma: a CSV exported with semicolons or tabs.
     let hint = match header.iter().next() {
-        Some(first) if first.starts_with(b"PAR1") => {
-            " (this is a Parquet file: the monitor log is CSV, as `ema simulate --format csv` writes it)"
-        }
         Some(only) if header.len() == 1 && only.iter().any(|b| matches!(b, b';' | b'\t')) => {
             " (the header is one field: the columns must be separated by commas)"
         }
         _ => "",
     };
     if found[2].is_none() {
+        // Read as the feedback only without a `theta_feedback_rad` column;
+        // then twice is as ambiguous as that column twice.
+        if simulated_feedback_twice {
+            return Err(LogError::DuplicateColumn {
+                path: path.to_path_buf(),
+                column: SIMULATED_FEEDBACK_COLUMN,
+            });
+        }
         found[2] = simulated_feedback;
     }
     let mut columns = [0; 4];
@@ -857,6 +951,93 @@ mod tests {
                 "{e:?} does not start with {expected:?}"
             );
         }
+    }
+
+    /// A quote that is never closed, in a column the monitors ignore,
+    /// would make the rest of the log one field: refused at the line where
+    /// it opens, whatever the line ends, and with a short message when the
+    /// quote is in a column the monitors read.
+    #[test]
+    fn an_unclosed_quote_is_refused_at_its_line() {
+        let h = "time_s,theta_demand_rad,theta_feedback_rad,supply_voltage_v,note\n";
+        let mut text = String::from(h);
+        for k in 0..50 {
+            let note = if k == 20 { "\"open" } else { "x" };
+            text.push_str(&format!("{:.3},0.1,0,28,{note}\n", k as f64 * 0.004));
+        }
+        for text in [text.clone(), text.replace('\n', "\r\n")] {
+            let e = run(&text).unwrap_err().to_string();
+            assert_eq!(
+                e,
+                format!(
+                    "log.csv, line 22, column 5: {}",
+                    crate::csvtext::LINE_SPANNING
+                )
+            );
+        }
+        // In a column the monitors read: the same, not the rest of the file.
+        let mut text = String::from(h);
+        for k in 0..2000 {
+            let supply = if k == 20 { "\"28" } else { "28" };
+            text.push_str(&format!("{:.3},0.1,0,{supply},x\n", k as f64 * 0.004));
+        }
+        let e = run(&text).unwrap_err().to_string();
+        assert!(
+            e.starts_with("log.csv, line 22, column 4: a quote opens"),
+            "{e}"
+        );
+        // A closed quote over a line end is refused too; one on its line is
+        // a field as any other.
+        let e = run(&format!("{h}0,0,0,28,\"a\nb\"\n"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("log.csv, line 2, column 5: "), "{e}");
+        assert!(run(&format!("{h}0,0,0,28,\"a,b\"\n0.004,\"0\",0,28,\"\"\n")).is_ok());
+        // In the header.
+        let e = run("time_s,\"theta\ndemand\",x\n").unwrap_err().to_string();
+        assert!(e.starts_with("log.csv, line 1, column 2: "), "{e}");
+    }
+
+    #[test]
+    fn a_long_bad_field_is_quoted_short() {
+        let h = "time_s,theta_demand_rad,theta_feedback_rad,supply_voltage_v\n";
+        let e = run(&format!("{h}0,0,{}x,28\n", "7".repeat(5000)))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.ends_with(&format!("`{}…` is not a number", "7".repeat(40))),
+            "{e}"
+        );
+        assert!(e.len() < 200, "{e}");
+    }
+
+    #[test]
+    fn a_utf16_log_is_told() {
+        let text = "time_s,theta_demand_rad,theta_feedback_rad,supply_voltage_v\n0,0,0,28\n";
+        for bom in [true, false] {
+            let units = if bom { "\u{feff}" } else { "" }.to_string() + text;
+            let le: Vec<u8> = units.encode_utf16().flat_map(u16::to_le_bytes).collect();
+            let mut out = Vec::new();
+            let e = process(&le[..], Path::new("log.csv"), &table1(), &mut out)
+                .unwrap_err()
+                .to_string();
+            assert_eq!(e, format!("log.csv, line 1: {}", crate::csvtext::UTF16));
+        }
+    }
+
+    /// Without `theta_feedback_rad`, `theta_rvdt2_rad` is the feedback: twice,
+    /// it is refused as a doubled feedback column is; beside a
+    /// `theta_feedback_rad` it is ignored, once or twice.
+    #[test]
+    fn a_doubled_simulated_feedback_column_is_refused() {
+        let e = run("time_s,theta_demand_rad,theta_rvdt2_rad,supply_voltage_v,theta_rvdt2_rad\n0,0,0,28,1\n")
+            .unwrap_err()
+            .to_string();
+        assert_eq!(e, "log.csv, line 1: column `theta_rvdt2_rad` appears twice");
+        let both = "time_s,theta_demand_rad,theta_rvdt2_rad,theta_feedback_rad,supply_voltage_v,theta_rvdt2_rad\n0,0,0,0,28,1\n";
+        assert_eq!(run(both).unwrap().0.samples, 1);
+        let once = "time_s,theta_demand_rad,theta_rvdt2_rad,supply_voltage_v\n0,0,0,28\n";
+        assert_eq!(run(once).unwrap().0.samples, 1);
     }
 
     #[test]

@@ -296,16 +296,51 @@ pub fn parse_csv<R: std::io::Read>(path: &Path, reader: R) -> Result<CommandProf
         line: csv_error_line(&e, input).unwrap_or(0),
         message: crate::fsio::csv_error_message(&e),
     };
+    // Untrimmed (each field is trimmed below) and flexible: a field over a
+    // line end (an unclosed quote) and a row of another length are told
+    // here, in that order, so the first names the line where the quote
+    // opens.
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(true)
-        .trim(csv::Trim::All)
+        .flexible(true)
         .from_reader(LineIndexed::new(reader));
+    let shape = |record: &csv::ByteRecord, len: usize, line: u64| {
+        if let Some(i) = crate::csvtext::line_spanning_field(record) {
+            return Err(ProfileError::Csv {
+                path: p(),
+                line,
+                message: format!("column {}: {}", i + 1, crate::csvtext::LINE_SPANNING),
+            });
+        }
+        if record.len() != len {
+            return Err(ProfileError::Csv {
+                path: p(),
+                line,
+                message: format!("{} fields where the header has {len}", record.len()),
+            });
+        }
+        Ok(())
+    };
+    let header_len = match rdr.byte_headers() {
+        Ok(h) if crate::csvtext::is_utf16(h) => {
+            return Err(ProfileError::Header {
+                path: p(),
+                message: crate::csvtext::UTF16.to_string(),
+            });
+        }
+        Ok(h) => {
+            shape(h, h.len(), 1)?;
+            h.len()
+        }
+        Err(e) => return Err(csv_err(e, rdr.get_ref())),
+    };
     let headers = match rdr.headers() {
         Ok(h) => h.clone(),
         Err(e) => return Err(csv_err(e, rdr.get_ref())),
     };
     let (mut i_time, mut i_theta, mut i_start) = (None, None, None);
     for (i, h) in headers.iter().enumerate() {
+        let h = h.trim();
         let slot = match h {
             COL_TIME => &mut i_time,
             COL_THETA => &mut i_theta,
@@ -314,7 +349,8 @@ pub fn parse_csv<R: std::io::Read>(path: &Path, reader: R) -> Result<CommandProf
                 return Err(ProfileError::Header {
                     path: p(),
                     message: format!(
-                        "unknown column `{other}` (column {}); expected `{COL_TIME}`, `{COL_THETA}` and optionally `{COL_START}`",
+                        "unknown column `{}` (column {}); expected `{COL_TIME}`, `{COL_THETA}` and optionally `{COL_START}`",
+                        crate::csvtext::quote_field(other.as_bytes()),
                         i + 1
                     ),
                 });
@@ -345,6 +381,7 @@ pub fn parse_csv<R: std::io::Read>(path: &Path, reader: R) -> Result<CommandProf
             Err(e) => return Err(csv_err(e, rdr.get_ref())),
         }
         let line = rdr.get_ref().line_of(record.position());
+        shape(record.as_byte_record(), header_len, line)?;
         let value_err = |i: usize, name: &'static str, message: String| ProfileError::Value {
             path: p(),
             line,
@@ -353,11 +390,16 @@ pub fn parse_csv<R: std::io::Read>(path: &Path, reader: R) -> Result<CommandProf
             message,
         };
         let number = |i: usize, name: &'static str| -> Result<f64, ProfileError> {
-            let s = record.get(i).unwrap_or("");
+            let s = record.get(i).unwrap_or("").trim();
+            let quoted = || crate::csvtext::quote_field(s.as_bytes());
             match s.parse::<f64>() {
                 Ok(v) if v.is_finite() => Ok(v),
-                Ok(_) => Err(value_err(i, name, format!("`{s}` is not finite"))),
-                Err(_) => Err(value_err(i, name, format!("`{s}` is not a number"))),
+                Ok(_) => Err(value_err(i, name, format!("`{}` is not finite", quoted()))),
+                Err(_) => Err(value_err(
+                    i,
+                    name,
+                    format!("`{}` is not a number", quoted()),
+                )),
             }
         };
         let t = number(i_time, COL_TIME)?;
@@ -380,10 +422,13 @@ pub fn parse_csv<R: std::io::Read>(path: &Path, reader: R) -> Result<CommandProf
         }
         let theta = number(i_theta, COL_THETA)?;
         if let Some(i) = i_start {
-            match record.get(i).unwrap_or("") {
+            match record.get(i).unwrap_or("").trim() {
                 "0" => {}
                 "1" => manoeuvre_starts_s.push(t),
-                s => return Err(value_err(i, COL_START, format!("`{s}` must be 0 or 1"))),
+                s => {
+                    let s = crate::csvtext::quote_field(s.as_bytes());
+                    return Err(value_err(i, COL_START, format!("`{s}` must be 0 or 1")));
+                }
             }
         }
         time_s.push(t);
@@ -637,6 +682,40 @@ manoeuvre peak {smax:.4} rad/s, peak accel {amax:.3} rad/s^2, theta in [{lo:.4},
         assert!(
             msg("time_s,theta_demand_rad,manoeuvre_start\n0,0,0\n1,0,0\n").contains("no row has")
         );
+        // A quote never closed: refused where it opens, not read as the
+        // rest of the file (the message stays short).
+        let mut text = String::from("time_s,theta_demand_rad\n0,0\n");
+        for k in 1..500 {
+            let theta = if k == 3 { "\"0.1" } else { "0.1" };
+            text.push_str(&format!("{k},{theta}\n"));
+        }
+        let m = msg(&text);
+        assert_eq!(
+            m,
+            format!("p.csv: line 5: column 2: {}", crate::csvtext::LINE_SPANNING)
+        );
+        assert!(
+            msg(&format!(
+                "time_s,theta_demand_rad\n0,0\n1,{}\n",
+                "9".repeat(400)
+            ))
+            .ends_with(&format!("`{}…` is not finite", "9".repeat(40)))
+        );
+        assert!(
+            msg(&format!(
+                "time_s,theta_demand_rad\n0,0\n1,{}x\n",
+                "9".repeat(400)
+            ))
+            .ends_with(&format!("`{}…` is not a number", "9".repeat(40)))
+        );
+        let utf16: Vec<u8> = "\u{feff}time_s,theta_demand_rad\n0,0\n1,0\n"
+            .encode_utf16()
+            .flat_map(u16::to_le_bytes)
+            .collect();
+        let m = parse_csv(Path::new("p.csv"), &utf16[..])
+            .unwrap_err()
+            .to_string();
+        assert_eq!(m, format!("p.csv: line 1: {}", crate::csvtext::UTF16));
         let e = load_csv(Path::new("does/not/exist.csv")).unwrap_err();
         // The file in the message, the I/O error as its source (printed
         // once, after it, by an error chain).

@@ -569,3 +569,126 @@ fn an_interrupted_run_leaves_no_temporary_file() {
     assert_eq!(status.code(), Some(130));
     assert_eq!(dir.files(), ["log.csv"]);
 }
+
+/// The shipped jam log with a note column appended, and on line 1002 a
+/// quote opened in that note and never closed. Read as CSV, the rest of the
+/// file would be one field of an ignored column: 1,001 samples, and no jam.
+/// Refused instead, at the line where the quote opens; closed on its line,
+/// the same note is a field like any other and the jam is seen.
+#[test]
+fn an_unclosed_quote_in_an_ignored_column_cannot_hide_the_jam() {
+    let jam = std::fs::read_to_string(example("jam-log.csv")).unwrap();
+    let with_note = |note: &str| -> String {
+        jam.lines()
+            .enumerate()
+            .map(|(i, l)| match i {
+                0 => format!("{l},note\n"),
+                1001 => format!("{l},{note}\n"),
+                _ => format!("{l},x\n"),
+            })
+            .collect()
+    };
+    let dir = Dir::new();
+    dir.write("bad.csv", &with_note("\"open"));
+    let e = dir
+        .ema(["monitor", "--input", "bad.csv", "--output", "out.csv"])
+        .error();
+    assert_eq!(
+        e,
+        "ema: error: bad.csv, line 1002, column 5: a quote opens this field and is not closed \
+         on its line (a field may not run over several lines)\n"
+    );
+    assert_eq!(dir.files(), ["bad.csv"]);
+    dir.write("good.csv", &with_note("\"open\""));
+    let run = dir.ema(["monitor", "--input", "good.csv"]).ok();
+    assert!(
+        run.stderr
+            .contains("OLM: fault detected at time_s = 6.18 (line 1547, sample 1545)"),
+        "{}",
+        run.stderr
+    );
+    assert!(run.stderr.contains("of 2500 samples"), "{}", run.stderr);
+}
+
+/// A quote opened in a column the monitors read gives the same short
+/// message, not the rest of the file.
+#[test]
+fn an_unclosed_quote_in_a_used_column_gives_a_short_message() {
+    let jam = std::fs::read_to_string(example("jam-log.csv")).unwrap();
+    let text: String = jam
+        .lines()
+        .enumerate()
+        .map(|(i, l)| match i {
+            1001 => format!("{}\n", l.replacen(',', ",\"", 1)),
+            _ => format!("{l}\n"),
+        })
+        .collect();
+    let dir = Dir::new();
+    dir.write("bad.csv", &text);
+    let e = dir.ema(["monitor", "--input", "bad.csv"]).error();
+    assert!(
+        e.starts_with("ema: error: bad.csv, line 1002, column 2: a quote opens this field"),
+        "{e}"
+    );
+    assert_eq!(e.lines().count(), 1);
+    assert!(e.len() < 200, "{} bytes: {e}", e.len());
+    // A field that is not a number is quoted to 40 characters.
+    dir.write(
+        "long.csv",
+        &format!("{HEADER}0,0,{}x,28\n", "1".repeat(50_000)),
+    );
+    let e = dir.ema(["monitor", "--input", "long.csv"]).error();
+    assert!(
+        e.ends_with(&format!("`{}…` is not a number\n", "1".repeat(40))),
+        "{e}"
+    );
+}
+
+/// Without `theta_feedback_rad`, two `theta_rvdt2_rad` columns are as
+/// ambiguous as two feedback columns.
+#[test]
+fn two_simulated_feedback_columns_are_refused() {
+    let dir = Dir::new();
+    dir.write(
+        "log.csv",
+        "time_s,theta_demand_rad,theta_rvdt2_rad,supply_voltage_v,theta_rvdt2_rad\n0,0,0,28,0.3\n",
+    );
+    let e = dir
+        .ema(["monitor", "--input", "log.csv", "--output", "out.csv"])
+        .error();
+    assert_eq!(
+        e,
+        "ema: error: log.csv, line 1: column `theta_rvdt2_rad` appears twice\n"
+    );
+    assert_eq!(dir.files(), ["log.csv"]);
+}
+
+/// A log saved as UTF-16 (with its byte-order mark, or without: NUL bytes)
+/// is told as such, not as a missing column.
+#[test]
+fn a_utf16_log_says_it_is_utf16() {
+    let dir = Dir::new();
+    let text = log(5);
+    for (name, bytes) in [
+        (
+            "le.csv",
+            "\u{feff}"
+                .encode_utf16()
+                .chain(text.encode_utf16())
+                .flat_map(u16::to_le_bytes)
+                .collect::<Vec<u8>>(),
+        ),
+        (
+            "be.csv",
+            text.encode_utf16().flat_map(u16::to_be_bytes).collect(),
+        ),
+    ] {
+        std::fs::write(dir.join(name), bytes).unwrap();
+        let e = dir.ema(["monitor", "--input", name]).error();
+        assert!(
+            e.contains(&format!("{name}, line 1: the file is UTF-16 text"))
+                && e.contains("save it as UTF-8"),
+            "{e}"
+        );
+    }
+}

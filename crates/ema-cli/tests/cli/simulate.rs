@@ -335,3 +335,34 @@ fn unwritable_out_is_refused() {
     let e = simulate(&dir, &["--out", "f/sub"]).error();
     assert!(e.contains("--out") && e.contains("f/sub"), "{e}");
 }
+
+/// A profile with a quote that is never closed is refused at the line
+/// where it opens (not read as a shorter profile), and a UTF-16 profile is
+/// told as such.
+#[test]
+fn a_profile_with_an_unclosed_quote_or_in_utf16_is_refused() {
+    let dir = Dir::new();
+    let mut text = String::from("time_s,theta_demand_rad\n0,0\n");
+    for k in 1..100 {
+        let theta = if k == 40 { "\"0.01" } else { "0.01" };
+        text.push_str(&format!("{},{theta}\n", f64::from(k) * 0.01));
+    }
+    dir.write("p.csv", &text);
+    let e = simulate(&dir, &["--profile", "p.csv", "--out", "o"]).error();
+    assert_eq!(
+        e,
+        "ema: error: --profile: p.csv: line 42: column 2: a quote opens this field and is not \
+         closed on its line (a field may not run over several lines)\n"
+    );
+    let utf16: Vec<u8> = "\u{feff}time_s,theta_demand_rad\n0,0\n0.1,0\n"
+        .encode_utf16()
+        .flat_map(u16::to_le_bytes)
+        .collect();
+    std::fs::write(dir.join("u.csv"), utf16).unwrap();
+    let e = simulate(&dir, &["--profile", "u.csv", "--out", "o"]).error();
+    assert!(
+        e.contains("u.csv: line 1: the file is UTF-16 text") && e.contains("save it as UTF-8"),
+        "{e}"
+    );
+    assert!(!dir.join("o").exists());
+}

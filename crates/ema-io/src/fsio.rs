@@ -1,6 +1,16 @@
 //! Atomic file output: write to a temporary file beside the target, then
 //! rename, so an interrupted run never leaves a truncated file that looks
 //! whole.
+//!
+//! A temporary file is `.ema-<random>.tmp`, made new, and held under an
+//! exclusive lock by its writer until it is renamed or removed; a signal
+//! that stops the program removes it ([`remove_temporary_files`]), and one
+//! left by a writer killed outright is removed by the next write into its
+//! directory ([`remove_dead_temporary_files`]: the lock is free). Messages
+//! name the output, never a temporary file. A replaced file keeps its
+//! permission bits (and owner and group, where the process may set them).
+//! Symbolic links are followed as the kernel's `fs.protected_symlinks`
+//! allows ([`may_follow_link`]), and a loop is an error.
 
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -31,13 +41,37 @@ enum Plan {
     InPlace(PathBuf),
 }
 
+/// The most symbolic links followed in a row before a path is taken for a
+/// loop (as the kernel, which gives up after 40).
+const MAX_LINK_HOPS: usize = 40;
+
+/// "Too many levels of symbolic links", as the system says it.
+fn link_loop() -> io::Error {
+    #[cfg(unix)]
+    {
+        io::Error::from(rustix::io::Errno::LOOP)
+    }
+    #[cfg(not(unix))]
+    {
+        io::Error::other("too many levels of symbolic links")
+    }
+}
+
 fn plan(path: &Path) -> io::Result<Plan> {
     // Follow symbolic links to the file they name (a dangling link names a
-    // file to create, relative to the link's directory).
+    // file to create, relative to the link's directory), each as the
+    // kernel's `fs.protected_symlinks` would allow it, and no more of them
+    // than the kernel follows.
     let mut target = path.to_path_buf();
-    for _ in 0..40 {
+    let mut hops = 0;
+    loop {
+        check_protected_symlinks(&target)?;
         match std::fs::symlink_metadata(&target) {
             Ok(m) if m.file_type().is_symlink() => {
+                if hops == MAX_LINK_HOPS {
+                    return Err(link_loop());
+                }
+                hops += 1;
                 let link = std::fs::read_link(&target)?;
                 target = match target.parent() {
                     Some(parent) if link.is_relative() => parent.join(link),
@@ -63,12 +97,85 @@ fn plan(path: &Path) -> io::Result<Plan> {
     Ok(Plan::Atomic { target, dir })
 }
 
+/// Whether a process of the user `follower_uid` may follow a symbolic link
+/// owned by `link_uid` in a directory of mode `dir_mode` owned by
+/// `dir_uid`: the rule of the Linux kernel's `fs.protected_symlinks`, which
+/// this toolkit applies whether or not the kernel does. In a sticky,
+/// world-writable directory (`/tmp`) anyone may plant a link, so one is
+/// followed only if it is the follower's own or the directory owner's;
+/// elsewhere, always.
+pub fn may_follow_link(dir_mode: u32, dir_uid: u32, link_uid: u32, follower_uid: u32) -> bool {
+    const STICKY: u32 = 0o1000;
+    const WORLD_WRITABLE: u32 = 0o002;
+    let open_to_all = dir_mode & STICKY != 0 && dir_mode & WORLD_WRITABLE != 0;
+    !open_to_all || link_uid == follower_uid || link_uid == dir_uid
+}
+
+/// The effective user of this process.
+#[cfg(unix)]
+fn euid() -> u32 {
+    rustix::process::geteuid().as_raw()
+}
+
+/// Fails if a component of `path` is a symbolic link that
+/// [`may_follow_link`] refuses to this process: the path (or the link in
+/// it) is named, and nothing is followed.
+pub fn check_protected_symlinks(path: &Path) -> io::Result<()> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        let mut prefix = PathBuf::new();
+        for c in path.components() {
+            prefix.push(c);
+            if !matches!(c, std::path::Component::Normal(_)) {
+                continue;
+            }
+            let Ok(link) = std::fs::symlink_metadata(&prefix) else {
+                break; // nothing further exists
+            };
+            if !link.file_type().is_symlink() {
+                continue;
+            }
+            let parent = match prefix.parent() {
+                Some(p) if !p.as_os_str().is_empty() => p,
+                _ => Path::new("."),
+            };
+            let dir = std::fs::metadata(parent)?;
+            if !may_follow_link(dir.mode(), dir.uid(), link.uid(), euid()) {
+                let which = if prefix == path {
+                    "is a symbolic link".to_string()
+                } else {
+                    format!("leads through the symbolic link {}", prefix.display())
+                };
+                return Err(io::Error::new(
+                    io::ErrorKind::PermissionDenied,
+                    format!(
+                        "{which} in a sticky, world-writable directory, owned by neither you nor \
+                         the directory's owner: not followed (the rule of the kernel's \
+                         fs.protected_symlinks)"
+                    ),
+                ));
+            }
+        }
+    }
+    #[cfg(not(unix))]
+    let _ = path;
+    Ok(())
+}
+
 /// Writes `path` atomically: `write` fills a buffered temporary file in the
 /// same directory, which is flushed, synced and renamed over `path` only if
 /// `write` succeeds. On error the temporary file is removed and `path` is
 /// untouched. A symbolic link is followed (the link stays, its target is
-/// replaced). A path that exists and is not a regular file (`/dev/null`, a
-/// pipe) is written in place: there is no file to replace.
+/// replaced), but not one that [`may_follow_link`] refuses, and not a loop.
+/// A path that exists and is not a regular file (`/dev/null`, a pipe) is
+/// written in place: there is no file to replace.
+///
+/// A file that is replaced keeps its permission bits, and its owner and
+/// group where the process may set them; a new file is readable by all
+/// (0644 under the usual umask). Before the write, the temporary files that
+/// a dead writer left in the directory are removed
+/// ([`remove_dead_temporary_files`]).
 pub fn write_atomic<F>(path: &Path, write: F) -> Result<(), FileError>
 where
     F: FnOnce(&mut dyn Write) -> io::Result<()>,
@@ -79,10 +186,10 @@ where
     };
     let (target, dir) = match plan(path).map_err(err)? {
         Plan::InPlace(target) => {
-            let file = std::fs::OpenOptions::new()
-                .write(true)
-                .open(&target)
-                .map_err(err)?;
+            let mut options = std::fs::OpenOptions::new();
+            options.write(true);
+            no_follow(&mut options);
+            let file = options.open(&target).map_err(err)?;
             let mut w = BufWriter::new(file);
             write(&mut w).map_err(err)?;
             w.flush().map_err(err)?;
@@ -90,55 +197,256 @@ where
         }
         Plan::Atomic { target, dir } => (target, dir),
     };
-    let mut builder = tempfile::Builder::new();
-    builder.prefix(".ema-").suffix(".tmp");
-    // A temporary file is private (0600); the result is an ordinary output
-    // file, readable by all (0644), as `File::create` under the usual umask.
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        builder.permissions(std::fs::Permissions::from_mode(0o644));
-    }
     if !dir.is_dir() {
         return Err(err(io::Error::new(
             io::ErrorKind::NotFound,
             format!("its directory {} does not exist", dir.display()),
         )));
     }
-    // Known to `remove_temporary_files` until it is renamed or removed.
-    let (tmp, _registered) = registered_tempfile(&builder, &dir).map_err(err)?;
-    let mut w = BufWriter::new(tmp);
+    remove_dead_temporary_files(&dir);
+    let existing = std::fs::symlink_metadata(&target)
+        .ok()
+        .filter(std::fs::Metadata::is_file);
+    let tmp = TempFile::create_in(&dir, existing.as_ref()).map_err(err)?;
+    let mut w = BufWriter::new(tmp.file());
     write(&mut w).map_err(err)?;
-    let tmp = w.into_inner().map_err(|e| err(e.into_error()))?;
-    tmp.as_file().sync_all().map_err(err)?;
-    tmp.persist(&target).map_err(|e| err(e.error))?;
+    w.flush().map_err(err)?;
+    drop(w);
+    tmp.file().sync_all().map_err(err)?;
+    tmp.persist(&target).map_err(err)?;
     Ok(())
+}
+
+/// Opens without following a symbolic link in the last component (on
+/// Unix), so a link swapped in after a path was checked is not written
+/// through.
+fn no_follow(options: &mut std::fs::OpenOptions) {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        options.custom_flags(rustix::fs::OFlags::NOFOLLOW.bits() as i32);
+    }
+    #[cfg(not(unix))]
+    let _ = options;
+}
+
+/// How the toolkit's temporary files are named: `.ema-` and `.tmp` around
+/// a random part. Nothing else of the toolkit has both.
+pub const TEMP_PREFIX: &str = ".ema-";
+/// See [`TEMP_PREFIX`].
+pub const TEMP_SUFFIX: &str = ".tmp";
+
+/// Whether `name` is that of a temporary file of the toolkit.
+pub fn is_temporary_name(name: &std::ffi::OsStr) -> bool {
+    name.to_str().is_some_and(|n| {
+        n.len() > TEMP_PREFIX.len() + TEMP_SUFFIX.len()
+            && n.starts_with(TEMP_PREFIX)
+            && n.ends_with(TEMP_SUFFIX)
+    })
+}
+
+/// A random name part: 13 characters of `[0-9a-z]`.
+pub(crate) fn random_token() -> String {
+    use std::hash::{BuildHasher, RandomState};
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let now = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos());
+    let mut n = RandomState::new().hash_one((
+        COUNTER.fetch_add(1, Ordering::Relaxed),
+        std::process::id(),
+        now,
+    ));
+    let mut s = String::with_capacity(13);
+    for _ in 0..13 {
+        s.push(char::from(
+            b"0123456789abcdefghijklmnopqrstuvwxyz"[(n % 36) as usize],
+        ));
+        n /= 36;
+    }
+    s
+}
+
+/// Creates the new file `path` for writing (it must not exist). With
+/// `replacing`, the metadata of the file it is to replace, it gets that
+/// file's permission bits, owner and group (the owner and group where the
+/// process may set them: as root, or the group of a member); without, it
+/// is 0644 under the umask, as `File::create` makes it.
+pub(crate) fn create_new_file(
+    path: &Path,
+    replacing: Option<&std::fs::Metadata>,
+) -> io::Result<std::fs::File> {
+    let mut options = std::fs::OpenOptions::new();
+    options.read(true).write(true).create_new(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        // Private until it has the replaced file's mode.
+        options.mode(if replacing.is_some() { 0o600 } else { 0o644 });
+    }
+    let file = options.open(path)?;
+    #[cfg(unix)]
+    if let Some(old) = replacing {
+        use std::os::unix::fs::{MetadataExt, PermissionsExt};
+        let new = file.metadata()?;
+        if (new.uid(), new.gid()) != (old.uid(), old.gid())
+            && std::os::unix::fs::fchown(&file, Some(old.uid()), Some(old.gid())).is_err()
+            && new.gid() != old.gid()
+        {
+            // Not root: the group alone, if this user is one of it.
+            let _ = std::os::unix::fs::fchown(&file, None, Some(old.gid()));
+        }
+        file.set_permissions(std::fs::Permissions::from_mode(old.mode() & 0o777))?;
+    }
+    #[cfg(not(unix))]
+    let _ = replacing;
+    Ok(file)
+}
+
+/// A temporary file of the toolkit ([`TEMP_PREFIX`]...[`TEMP_SUFFIX`]):
+/// created new, held under an exclusive lock for as long as it lives (so a
+/// cleaner that can take the lock knows its writer is dead), known to
+/// [`remove_temporary_files`], and removed when dropped unless it was
+/// renamed into place.
+pub(crate) struct TempFile {
+    path: PathBuf,
+    file: std::fs::File,
+    registered: Option<Registered>,
+}
+
+impl TempFile {
+    /// A new temporary file in `dir` (see [`create_new_file`] for
+    /// `replacing`).
+    pub(crate) fn create_in(dir: &Path, replacing: Option<&std::fs::Metadata>) -> io::Result<Self> {
+        for _ in 0..100 {
+            let path = dir.join(format!("{TEMP_PREFIX}{}{TEMP_SUFFIX}", random_token()));
+            // Created with the registry locked, so a signal's
+            // `remove_temporary_files` either finds it or comes before it
+            // exists (the creating thread then waits on the lock until the
+            // exit).
+            let mut list = IN_PROGRESS.lock().unwrap_or_else(|e| e.into_inner());
+            let file = match create_new_file(&path, replacing) {
+                Err(e) if e.kind() == io::ErrorKind::AlreadyExists => continue,
+                other => other?,
+            };
+            // A cleaner may have locked the file between its creation and
+            // this lock (and then removed it): it is ours only if this
+            // lock is taken and the file is still there under its name.
+            let ours = file.try_lock().is_ok() && same_file_at(&file, &path);
+            if !ours {
+                drop(list);
+                continue;
+            }
+            list.push(path.clone());
+            drop(list);
+            let registered = Some(Registered(path.clone()));
+            return Ok(TempFile {
+                path,
+                file,
+                registered,
+            });
+        }
+        Err(io::Error::other("no temporary file could be created"))
+    }
+
+    /// The open file.
+    pub(crate) fn file(&self) -> &std::fs::File {
+        &self.file
+    }
+
+    /// Renames it to `target` (still locked, so no cleaner takes it on the
+    /// way).
+    pub(crate) fn persist(mut self, target: &Path) -> io::Result<()> {
+        std::fs::rename(&self.path, target)?;
+        self.registered = None;
+        Ok(())
+    }
+}
+
+impl Drop for TempFile {
+    fn drop(&mut self) {
+        if self.registered.is_some() {
+            let _ = std::fs::remove_file(&self.path);
+        }
+    }
+}
+
+/// Whether the open `file` is the file named `path` (and still has a name).
+fn same_file_at(file: &std::fs::File, path: &Path) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        match (file.metadata(), std::fs::symlink_metadata(path)) {
+            (Ok(a), Ok(b)) => a.nlink() > 0 && a.dev() == b.dev() && a.ino() == b.ino(),
+            _ => false,
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = file;
+        path.exists()
+    }
+}
+
+/// Removes from `dir` the temporary files of the toolkit
+/// ([`is_temporary_name`]) whose writer is dead: regular files of this
+/// user whose lock it can take (a live writer holds its file's lock until
+/// it renames or removes it). Anything else, and any file it cannot look
+/// at, is left alone; nothing here fails. A run killed outright (`SIGKILL`,
+/// a power cut) leaves such files; the next write into the directory
+/// removes them.
+pub fn remove_dead_temporary_files(dir: &Path) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        if !is_temporary_name(&entry.file_name()) {
+            continue;
+        }
+        let path = entry.path();
+        let Ok(m) = std::fs::symlink_metadata(&path) else {
+            continue;
+        };
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::MetadataExt;
+            if m.uid() != euid() {
+                continue;
+            }
+        }
+        if !m.is_file() {
+            continue;
+        }
+        let mut options = std::fs::OpenOptions::new();
+        options.read(true);
+        no_follow(&mut options);
+        let Ok(file) = options.open(&path) else {
+            continue;
+        };
+        // Removed with the lock held, so a writer that took the lock
+        // before finds its file gone (and makes another).
+        if file.try_lock().is_ok() && same_file_at(&file, &path) {
+            let _ = std::fs::remove_file(&path);
+        }
+    }
 }
 
 /// The temporary files of the writes in progress, in every thread.
 static IN_PROGRESS: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
 
-/// A temporary file's entry in [`IN_PROGRESS`], for as long as it lives.
-struct Registered(PathBuf);
+/// A file's entry in [`IN_PROGRESS`], for as long as it lives.
+pub(crate) struct Registered(PathBuf);
 
-/// A temporary file made by `builder` in `dir`, and its entry in
-/// [`IN_PROGRESS`]. The file is created with the registry locked, so a
-/// signal's [`remove_temporary_files`] either finds it or comes before it
-/// exists (the creating thread then waits on the lock until the exit).
-fn registered_tempfile(
-    builder: &tempfile::Builder<'_, '_>,
-    dir: &Path,
-) -> io::Result<(tempfile::NamedTempFile, Registered)> {
-    let mut list = IN_PROGRESS.lock().unwrap_or_else(|e| e.into_inner());
-    let tmp = builder.tempfile_in(dir)?;
-    list.push(tmp.path().to_path_buf());
-    let registered = Registered(tmp.path().to_path_buf());
-    Ok((tmp, registered))
+/// The registry of files in progress, locked: while it is held, a signal's
+/// [`remove_temporary_files`] waits (and so does the exit it leads to).
+fn registry() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+    IN_PROGRESS.lock().unwrap_or_else(|e| e.into_inner())
 }
 
 impl Drop for Registered {
     fn drop(&mut self) {
-        let mut list = IN_PROGRESS.lock().unwrap_or_else(|e| e.into_inner());
+        let mut list = registry();
         if let Some(i) = list.iter().position(|p| *p == self.0) {
             list.swap_remove(i);
         }
@@ -149,10 +457,10 @@ impl Drop for Registered {
 /// program stopped by a signal (Ctrl-C, `kill`), which runs no destructor,
 /// so an interrupted write leaves no `.ema-*.tmp` behind. A write that has
 /// just renamed its file has nothing left to remove; the result it renamed
-/// is whole. Afterwards no write of this process may finish: call it only
-/// on the way out.
+/// is whole. Afterwards no write of this process may finish: call
+/// it only on the way out.
 pub fn remove_temporary_files() {
-    let list = IN_PROGRESS.lock().unwrap_or_else(|e| e.into_inner());
+    let list = registry();
     for path in list.iter() {
         let _ = std::fs::remove_file(path);
     }
@@ -168,11 +476,9 @@ pub fn ensure_writable_dir(dir: &Path) -> Result<(), FileError> {
         source,
     };
     check_dir_path(dir)?;
+    check_protected_symlinks(dir).map_err(err)?;
     std::fs::create_dir_all(dir).map_err(err)?;
-    let mut builder = tempfile::Builder::new();
-    builder.prefix(".ema-probe-");
-    let (probe, _registered) = registered_tempfile(&builder, dir).map_err(err)?;
-    probe.close().map_err(err)
+    TempFile::create_in(dir, None).map(drop).map_err(err)
 }
 
 /// Opens the input file `path` for reading. A directory is refused at once
@@ -515,6 +821,216 @@ mod tests {
             std::fs::read(dir.path().join("data/created.csv")).unwrap(),
             b"x"
         );
+    }
+
+    /// The kernel's `fs.protected_symlinks` rule, case by case: in a
+    /// sticky, world-writable directory only the follower's own links and
+    /// the directory owner's are followed.
+    #[test]
+    fn protected_symlinks_rule() {
+        let (me, owner, other) = (1000, 0, 1234);
+        for (dir_mode, link_uid, follow) in [
+            (0o1777, me, true),
+            (0o1777, owner, true),
+            (0o1777, other, false),
+            (0o1773, other, false), // world-writable, not readable: still open to all
+            (0o0777, other, true),  // not sticky
+            (0o1775, other, true),  // sticky, not world-writable
+            (0o0755, other, true),
+        ] {
+            assert_eq!(
+                may_follow_link(dir_mode, owner, link_uid, me),
+                follow,
+                "mode {dir_mode:o}, link of {link_uid}"
+            );
+        }
+        // The directory's owner too follows only its own links there.
+        assert!(!may_follow_link(0o1777, 500, other, 500));
+        assert!(may_follow_link(0o1777, 500, 500, me));
+    }
+
+    /// In a sticky, world-writable directory, one's own link is followed
+    /// as anywhere; as root (who can make a link owned by another user) a
+    /// stranger's link is refused and its target left alone.
+    #[cfg(unix)]
+    #[test]
+    fn a_strangers_link_in_a_sticky_directory_is_not_followed() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = tempfile::tempdir().unwrap();
+        let sticky = dir.path().join("tmp");
+        std::fs::create_dir(&sticky).unwrap();
+        std::fs::set_permissions(&sticky, std::fs::Permissions::from_mode(0o1777)).unwrap();
+        let real = dir.path().join("real.csv");
+        std::fs::write(&real, "old").unwrap();
+        let link = sticky.join("out.csv");
+        std::os::unix::fs::symlink(&real, &link).unwrap();
+        write_atomic(&link, |w| w.write_all(b"mine")).unwrap();
+        assert_eq!(std::fs::read(&real).unwrap(), b"mine");
+        // A link under a stranger's directory link: each component counts.
+        let via = sticky.join("via");
+        std::os::unix::fs::symlink(dir.path(), &via).unwrap();
+        write_atomic(&via.join("real.csv"), |w| w.write_all(b"via")).unwrap();
+        assert_eq!(std::fs::read(&real).unwrap(), b"via");
+        if std::os::unix::fs::lchown(&link, Some(4321), Some(4321)).is_err() {
+            eprintln!("not root: a link of another user cannot be made; the rule is tested above");
+            return;
+        }
+        std::os::unix::fs::lchown(&via, Some(4321), Some(4321)).unwrap();
+        let e = write_atomic(&link, |w| w.write_all(b"theirs")).unwrap_err();
+        assert_eq!(e.path, link);
+        assert_eq!(e.source.kind(), io::ErrorKind::PermissionDenied);
+        assert!(
+            e.source
+                .to_string()
+                .starts_with("is a symbolic link in a sticky"),
+            "{e:#}"
+        );
+        let e = write_atomic(&via.join("real.csv"), |w| w.write_all(b"theirs")).unwrap_err();
+        assert!(
+            e.source
+                .to_string()
+                .contains("leads through the symbolic link"),
+            "{e:#}"
+        );
+        assert_eq!(std::fs::read(&real).unwrap(), b"via");
+        assert!(
+            std::fs::symlink_metadata(&link)
+                .unwrap()
+                .file_type()
+                .is_symlink()
+        );
+    }
+
+    /// A link loop is an error, as the system gives it for an input, and
+    /// the link stays a link.
+    #[cfg(unix)]
+    #[test]
+    fn a_symbolic_link_loop_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let (a, b) = (dir.path().join("a.csv"), dir.path().join("b.csv"));
+        std::os::unix::fs::symlink("b.csv", &a).unwrap();
+        std::os::unix::fs::symlink("a.csv", &b).unwrap();
+        let e = write_atomic(&a, |w| w.write_all(b"x")).unwrap_err();
+        let input = std::fs::File::open(&a).unwrap_err();
+        assert_eq!(e.source.to_string(), input.to_string());
+        assert!(
+            std::fs::symlink_metadata(&a)
+                .unwrap()
+                .file_type()
+                .is_symlink()
+        );
+        assert!(
+            std::fs::symlink_metadata(&b)
+                .unwrap()
+                .file_type()
+                .is_symlink()
+        );
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
+        // A chain of 40 links is followed, as the kernel follows it.
+        std::fs::write(dir.path().join("l40"), "old").unwrap();
+        for k in 0..40 {
+            std::os::unix::fs::symlink(format!("l{}", k + 1), dir.path().join(format!("l{k}")))
+                .unwrap();
+        }
+        write_atomic(&dir.path().join("l0"), |w| w.write_all(b"new")).unwrap();
+        assert_eq!(std::fs::read(dir.path().join("l40")).unwrap(), b"new");
+    }
+
+    /// A replaced file keeps its permission bits, owner and group (where
+    /// the process may set them: the owner as root only).
+    #[cfg(unix)]
+    #[test]
+    fn a_replaced_file_keeps_its_mode_and_owner() {
+        use std::os::unix::fs::{MetadataExt, PermissionsExt};
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("private.csv");
+        std::fs::write(&path, "old").unwrap();
+        std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o600)).unwrap();
+        let as_root = std::os::unix::fs::chown(&path, Some(4321), Some(4322)).is_ok();
+        write_atomic(&path, |w| w.write_all(b"new")).unwrap();
+        let m = std::fs::metadata(&path).unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), b"new");
+        assert_eq!(m.mode() & 0o7777, 0o600);
+        if as_root {
+            assert_eq!((m.uid(), m.gid()), (4321, 4322));
+        }
+        std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o640)).unwrap();
+        write_atomic(&path, |w| w.write_all(b"newer")).unwrap();
+        assert_eq!(std::fs::metadata(&path).unwrap().mode() & 0o7777, 0o640);
+    }
+
+    /// A temporary file whose writer is dead (its lock free) goes; a live
+    /// writer's, another name, and another user's file stay.
+    #[test]
+    fn dead_temporary_files_are_removed_and_live_ones_kept() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        std::fs::write(d.join(".ema-dead01.tmp"), "half a file").unwrap();
+        std::fs::write(d.join(".ema-dead02.tmp"), "").unwrap();
+        let live = std::fs::File::create(d.join(".ema-live01.tmp")).unwrap();
+        live.lock().unwrap();
+        for keep in [
+            ".ema-manifest",
+            ".ema-.tmp",
+            "x.tmp",
+            ".ema-notes.txt",
+            "ema-a.tmp",
+        ] {
+            std::fs::write(d.join(keep), "user's").unwrap();
+        }
+        #[cfg(unix)]
+        let strangers = {
+            let p = d.join(".ema-theirs.tmp");
+            std::fs::write(&p, "x").unwrap();
+            std::os::unix::fs::chown(&p, Some(4321), None).is_ok()
+        };
+        std::fs::create_dir(d.join(".ema-dir.tmp")).unwrap();
+        write_atomic(&d.join("out.csv"), |w| w.write_all(b"x")).unwrap();
+        let mut left: Vec<String> = std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        left.sort();
+        let mut expected = vec![
+            ".ema-.tmp",
+            ".ema-dir.tmp",
+            ".ema-live01.tmp",
+            ".ema-manifest",
+            ".ema-notes.txt",
+            "ema-a.tmp",
+            "out.csv",
+            "x.tmp",
+        ];
+        #[cfg(unix)]
+        {
+            // Another user's file is kept (as root it is one; otherwise it
+            // is this user's and dead).
+            if strangers {
+                expected.push(".ema-theirs.tmp");
+            }
+        }
+        expected.sort();
+        assert_eq!(left, expected);
+        drop(live);
+    }
+
+    /// A failure to make the temporary file names the output, never the
+    /// temporary file.
+    #[test]
+    fn errors_name_no_temporary_file() {
+        let dir = Path::new("/proc/self");
+        if !dir.is_dir() {
+            return;
+        }
+        let e = ensure_writable_dir(dir).unwrap_err();
+        assert!(
+            !format!("{e}: {}", e.source).contains(TEMP_PREFIX),
+            "{e}: {}",
+            e.source
+        );
+        let e = write_atomic(&dir.join("out.csv"), |w| w.write_all(b"x")).unwrap_err();
+        assert_eq!(e.path, dir.join("out.csv"));
+        assert!(!e.source.to_string().contains(TEMP_PREFIX), "{}", e.source);
     }
 
     #[test]

@@ -692,3 +692,170 @@ fn a_utf16_log_says_it_is_utf16() {
         );
     }
 }
+
+/// An `--output` in a sticky, world-writable directory (as `/tmp`): one's
+/// own symbolic link there is followed, as anywhere; a link owned by
+/// neither this user nor the directory's owner is refused (the kernel's
+/// `fs.protected_symlinks` rule), and what it points at is left alone.
+/// Only root can make a link owned by another user, so that half runs as
+/// root only.
+#[cfg(unix)]
+#[test]
+fn a_link_in_a_sticky_directory_is_followed_only_if_its_owner_may_be_trusted() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = Dir::new();
+    dir.write("log.csv", &log(5));
+    std::fs::create_dir(dir.join("tmp")).unwrap();
+    std::fs::set_permissions(dir.join("tmp"), std::fs::Permissions::from_mode(0o1777)).unwrap();
+    dir.write("target.csv", "old");
+    std::os::unix::fs::symlink(dir.join("target.csv"), dir.join("tmp/out.csv")).unwrap();
+    dir.ema(["monitor", "--input", "log.csv", "--output", "tmp/out.csv"])
+        .ok();
+    assert!(dir.read("target.csv").starts_with(OUT_HEADER));
+    assert!(
+        std::fs::symlink_metadata(dir.join("tmp/out.csv"))
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    );
+    dir.write("target.csv", "old");
+    if std::os::unix::fs::lchown(dir.join("tmp/out.csv"), Some(4321), Some(4321)).is_err() {
+        eprintln!("not root: no link of another user can be made; that half is skipped");
+        return;
+    }
+    let e = dir
+        .ema(["monitor", "--input", "log.csv", "--output", "tmp/out.csv"])
+        .error();
+    assert!(
+        e.contains("tmp/out.csv: is a symbolic link in a sticky, world-writable directory")
+            && e.contains("fs.protected_symlinks"),
+        "{e}"
+    );
+    assert_eq!(e.lines().count(), 1, "{e}");
+    assert_eq!(dir.read("target.csv"), "old");
+}
+
+/// An `--output` that is a symbolic link loop is refused as an `--input`
+/// loop is, and stays a link.
+#[cfg(unix)]
+#[test]
+fn an_output_link_loop_is_refused() {
+    let dir = Dir::new();
+    dir.write("log.csv", &log(5));
+    std::os::unix::fs::symlink("loop.csv", dir.join("loop.csv")).unwrap();
+    let input = dir.ema(["monitor", "--input", "loop.csv"]).error();
+    let reason = input.trim_end().rsplit(": ").next().unwrap().to_string();
+    let e = dir
+        .ema(["monitor", "--input", "log.csv", "--output", "loop.csv"])
+        .error();
+    assert!(
+        e.contains("loop.csv") && e.trim_end().ends_with(&reason),
+        "{e} (the input: {input})"
+    );
+    assert!(
+        std::fs::symlink_metadata(dir.join("loop.csv"))
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    );
+    assert_eq!(dir.files(), ["log.csv", "loop.csv"]);
+}
+
+/// A replaced `--output` keeps its mode (and its owner, where the process
+/// may set it: as root); a new one is 0644.
+#[cfg(unix)]
+#[test]
+fn a_replaced_output_keeps_its_mode_and_owner() {
+    use std::os::unix::fs::{MetadataExt, PermissionsExt};
+    let dir = Dir::new();
+    dir.write("log.csv", &log(5));
+    dir.ema(["monitor", "--input", "log.csv", "--output", "new.csv"])
+        .ok();
+    let mode = |name: &str| std::fs::metadata(dir.join(name)).unwrap().mode() & 0o7777;
+    assert_eq!(mode("new.csv"), 0o644);
+    dir.write("private.csv", "old");
+    std::fs::set_permissions(
+        dir.join("private.csv"),
+        std::fs::Permissions::from_mode(0o600),
+    )
+    .unwrap();
+    let as_root = std::os::unix::fs::chown(dir.join("private.csv"), Some(4321), Some(4322)).is_ok();
+    dir.ema(["monitor", "--input", "log.csv", "--output", "private.csv"])
+        .ok();
+    assert!(dir.read("private.csv").starts_with(OUT_HEADER));
+    assert_eq!(mode("private.csv"), 0o600);
+    if as_root {
+        let m = std::fs::metadata(dir.join("private.csv")).unwrap();
+        assert_eq!((m.uid(), m.gid()), (4321, 4322));
+    }
+}
+
+/// Killed outright (`SIGKILL`, no handler runs) while it writes its
+/// output, `ema monitor` leaves its temporary file; the next run into the
+/// directory removes it (its writer's lock is free), and leaves a live
+/// writer's temporary file and the user's own files alone.
+#[cfg(unix)]
+#[test]
+fn a_killed_runs_temporary_file_is_removed_by_the_next_run() {
+    use std::io::Write;
+    use std::process::{Command, Stdio};
+    let dir = Dir::new();
+    let fifo = dir.join("log.csv");
+    let made = Command::new("mkfifo").arg(&fifo).status();
+    if !made.is_ok_and(|s| s.success()) {
+        eprintln!("no mkfifo here: test skipped");
+        return;
+    }
+    let mut child = Command::new(env!("CARGO_BIN_EXE_ema"))
+        .args(["monitor", "--input", "log.csv", "--output", "out.csv"])
+        .current_dir(dir.path())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut log = std::fs::OpenOptions::new().write(true).open(&fifo).unwrap();
+    log.write_all(HEADER.as_bytes()).unwrap();
+    for k in 0..3000 {
+        writeln!(log, "{:.3},0.1,0,28", k as f64 * 0.004).unwrap();
+    }
+    log.flush().unwrap();
+    let tmp = || {
+        dir.files()
+            .into_iter()
+            .find(|f| f.starts_with(".ema-") && f.ends_with(".tmp"))
+    };
+    // Some output written (the writer flushes every 64 KiB).
+    let written = (0..200).any(|_| {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        tmp().is_some_and(|t| std::fs::metadata(dir.join(&t)).is_ok_and(|m| m.len() > 0))
+    });
+    assert!(written, "the run never wrote: {:?}", dir.files());
+    let killed = Command::new("kill")
+        .args(["-KILL", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    child.wait().unwrap();
+    drop(log);
+    let dead = tmp().expect("a killed run leaves its temporary file");
+    // A live writer's temporary file (this test holds its lock), and
+    // files of the user.
+    let live = std::fs::File::create(dir.join(".ema-live000000.tmp")).unwrap();
+    live.lock().unwrap();
+    dir.write("notes.tmp", "mine");
+    dir.write("good.csv", &self::log(5));
+    dir.ema(["monitor", "--input", "good.csv", "--output", "out.csv"])
+        .ok();
+    let files = dir.files();
+    assert!(!files.contains(&dead), "{files:?}");
+    assert_eq!(
+        files,
+        [
+            ".ema-live000000.tmp",
+            "good.csv",
+            "log.csv",
+            "notes.tmp",
+            "out.csv"
+        ]
+    );
+    drop(live);
+}

@@ -1,12 +1,14 @@
 //! The paper's test campaign, case by case: the five cases in parallel, each
-//! case's data written as soon as it finishes, then Table 2 and the margins.
+//! case's data staged as soon as it finishes, then Table 2 and the margins.
 //! The figures, tables and report made of them are `ema-report`'s.
 
 use std::error::Error;
 use std::path::PathBuf;
 
 use ema_io::fsio::FileError;
-use ema_io::output::{self, Format, OutputError, RunDescription, Summary};
+use ema_io::outdir::OutDir;
+use ema_io::output::{Format, OutputError, RunDescription, Summary};
+use ema_io::rundir;
 use ema_sim::{CommandProfile, FaultSchedule, Fidelity, SimResult};
 use rayon::prelude::*;
 
@@ -64,13 +66,17 @@ pub struct CaseResult {
 /// Runs the five cases of the paper on `profile` (its whole length), one
 /// per core. `runner` runs one case: it is given the case, its fault
 /// schedule and a progress callback (fraction done, 0..=1). As each case
-/// finishes, its time series (Parquet) and `summary.json` are written
-/// (atomically) into `case_dir(case)`, while the other cases still run.
+/// finishes, its time series (Parquet) and `summary.json` are staged into
+/// `case_dir(case)` of `out` (a directory relative to it, whose
+/// [`rundir::run_outputs`] in Parquet were given to [`OutDir::open`];
+/// the same files as `ema simulate` writes, by the same function), while
+/// the other cases still run; they are in place once `out` is committed.
 /// `progress` is told each case's progress. The results come in the order
 /// of [`Case::ALL`].
 pub fn run_cases<R, E>(
     context: &CaseContext,
     profile: &CommandProfile,
+    out: &OutDir,
     case_dir: &(dyn Fn(Case) -> PathBuf + Sync),
     runner: R,
     progress: &(dyn Fn(Case, f64) + Sync),
@@ -89,12 +95,6 @@ where
                 case: case.as_str(),
                 source: e.into(),
             })?;
-            let dir = case_dir(case);
-            output::write_timeseries(
-                &dir.join(Format::Parquet.file_name()),
-                &result.timeseries,
-                Format::Parquet,
-            )?;
             let summary = Summary::new(
                 &RunDescription {
                     case: Some(case.as_str()),
@@ -109,7 +109,13 @@ where
                 },
                 &result,
             );
-            output::write_summary(&dir.join(output::SUMMARY_FILE), &summary)?;
+            rundir::stage_run(
+                out,
+                &case_dir(case),
+                &result.timeseries,
+                Format::Parquet,
+                &summary,
+            )?;
             progress(case, 1.0);
             Ok(CaseResult {
                 case,

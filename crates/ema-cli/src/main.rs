@@ -45,7 +45,8 @@ fn main() -> ExitCode {
         }
     };
     // Ctrl-C or a `kill` during a run: the atomic writes in progress leave
-    // no temporary file behind (no result is complete before its rename),
+    // no temporary or staged file behind (no result is complete before its
+    // rename; an output directory's commit, once begun, is finished first),
     // and the status says the run was interrupted.
     let _ = ctrlc::set_handler(|| {
         ema_io::fsio::remove_temporary_files();

@@ -81,7 +81,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // What the configuration allows over the campaign's run length, before
     // the output directory is touched.
     ema_sim::run_periods(&cfg, duration_s).context("--config")?;
-    let layout = OutLayout::prepare(&args.out, &inputs).context("--out")?;
+    let (layout, out) = OutLayout::prepare(&args.out, &inputs).context("--out")?;
     let mut info = campaign_info(&cfg, env!("CARGO_PKG_VERSION").to_string(), command_line());
     info.cases.config_toml = config_toml;
 
@@ -114,6 +114,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         &info,
         &profile,
         &layout,
+        out,
         |_case, schedule, tick| ema_sim::simulate(&cfg, &profile, schedule, duration_s, tick),
         &progress,
     );

@@ -2,13 +2,13 @@
 //! on its MON lane, written to a directory.
 
 use std::io::{IsTerminal, Write};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use ema_campaign::cases::Case;
-use ema_io::fsio::{check_not_inputs, ensure_writable_dir, remove_stale};
+use ema_io::outdir::OutDir;
 use ema_io::output::{self, Format, RunDescription, Summary};
-use ema_io::{load, profile};
+use ema_io::{load, profile, rundir};
 use ema_sim::{Fault, FaultSchedule, Fidelity};
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -215,22 +215,22 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             ema_num::Num(duration_s)
         );
     }
-    ensure_writable_dir(&args.out).context("--out")?;
     let format = Format::from(args.format);
-    // The outputs of an earlier run in the same directory go first (the
-    // other format's time series too), so an old file never stands beside
-    // this run's as if it were one of them.
-    // Nor may an output replace an input the run read.
-    let outputs = output::run_files(&args.out);
+    // The output directory, locked for this run, checked against what an
+    // earlier run wrote there (nothing of the user's is replaced), before
+    // the simulation; its files appear together at the commit, replacing
+    // the earlier run's set (the other format's time series too). Nor may
+    // an output replace an input the run read.
+    let here = Path::new("");
     let profile_path = (args.profile != "trainer").then(|| PathBuf::from(&args.profile));
-    let inputs: Vec<(&str, &std::path::Path)> = args
+    let inputs: Vec<(&str, &Path)> = args
         .config
         .iter()
         .map(|c| ("--config", c.as_path()))
         .chain(profile_path.iter().map(|p| ("--profile", p.as_path())))
         .collect();
-    check_not_inputs(&outputs, &inputs).context("--out")?;
-    remove_stale(&outputs).context("--out")?;
+    let out =
+        OutDir::open(&args.out, &rundir::run_outputs(here, format), &inputs).context("--out")?;
 
     let bar = progress_bar("simulating");
     let result = ema_sim::simulate(&cfg, &profile, &schedule, duration_s, &mut |f| {
@@ -254,10 +254,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         },
         &result,
     );
+    rundir::stage_run(&out, here, &result.timeseries, format, &summary)?;
+    out.commit()?;
     let ts_path = args.out.join(format.file_name());
-    output::write_timeseries(&ts_path, &result.timeseries, format)?;
     let summary_path = args.out.join(output::SUMMARY_FILE);
-    output::write_summary(&summary_path, &summary)?;
 
     let flag =
         |t: Option<f64>| t.map_or_else(|| "no flag".to_string(), |t| format!("flag at {t:.3} s"));

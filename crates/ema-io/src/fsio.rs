@@ -312,20 +312,36 @@ pub(crate) fn create_new_file(
 pub(crate) struct TempFile {
     path: PathBuf,
     file: std::fs::File,
-    registered: Option<Registered>,
+    persisted: bool,
+    /// Held for its effect: the registration ends with the file.
+    _registered: Option<Registered>,
 }
 
 impl TempFile {
     /// A new temporary file in `dir` (see [`create_new_file`] for
-    /// `replacing`).
+    /// `replacing`), registered.
     pub(crate) fn create_in(dir: &Path, replacing: Option<&std::fs::Metadata>) -> io::Result<Self> {
+        Self::create(dir, replacing, true)
+    }
+
+    /// [`TempFile::create_in`], not registered: for a caller that holds
+    /// the registry already ([`registry`]), so no signal can come between.
+    pub(crate) fn create_unregistered(dir: &Path) -> io::Result<Self> {
+        Self::create(dir, None, false)
+    }
+
+    fn create(
+        dir: &Path,
+        replacing: Option<&std::fs::Metadata>,
+        register: bool,
+    ) -> io::Result<Self> {
         for _ in 0..100 {
             let path = dir.join(format!("{TEMP_PREFIX}{}{TEMP_SUFFIX}", random_token()));
             // Created with the registry locked, so a signal's
             // `remove_temporary_files` either finds it or comes before it
             // exists (the creating thread then waits on the lock until the
             // exit).
-            let mut list = IN_PROGRESS.lock().unwrap_or_else(|e| e.into_inner());
+            let mut list = register.then(registry);
             let file = match create_new_file(&path, replacing) {
                 Err(e) if e.kind() == io::ErrorKind::AlreadyExists => continue,
                 other => other?,
@@ -335,16 +351,17 @@ impl TempFile {
             // lock is taken and the file is still there under its name.
             let ours = file.try_lock().is_ok() && same_file_at(&file, &path);
             if !ours {
-                drop(list);
                 continue;
             }
-            list.push(path.clone());
+            let registered = list
+                .as_mut()
+                .map(|list| Registered::push(path.clone(), list));
             drop(list);
-            let registered = Some(Registered(path.clone()));
             return Ok(TempFile {
                 path,
                 file,
-                registered,
+                persisted: false,
+                _registered: registered,
             });
         }
         Err(io::Error::other("no temporary file could be created"))
@@ -359,16 +376,36 @@ impl TempFile {
     /// way).
     pub(crate) fn persist(mut self, target: &Path) -> io::Result<()> {
         std::fs::rename(&self.path, target)?;
-        self.registered = None;
+        self.persisted = true;
         Ok(())
     }
 }
 
 impl Drop for TempFile {
     fn drop(&mut self) {
-        if self.registered.is_some() {
+        if !self.persisted {
             let _ = std::fs::remove_file(&self.path);
         }
+    }
+}
+
+/// Writes `bytes` to `target` atomically, synced, through a temporary file
+/// in `dir` (its directory) that is not registered: for a caller holding
+/// the registry ([`registry`]). The directory is synced after the rename.
+pub(crate) fn write_file_unregistered(dir: &Path, target: &Path, bytes: &[u8]) -> io::Result<()> {
+    let tmp = TempFile::create_unregistered(dir)?;
+    tmp.file().write_all(bytes)?;
+    tmp.file().sync_all()?;
+    tmp.persist(target)?;
+    sync_dir(dir);
+    Ok(())
+}
+
+/// Syncs the directory `dir` (its entries: a rename or a removal in it
+/// survives a power cut), where the system allows it.
+pub(crate) fn sync_dir(dir: &Path) {
+    if let Ok(d) = std::fs::File::open(dir) {
+        let _ = d.sync_all();
     }
 }
 
@@ -436,11 +473,28 @@ pub fn remove_dead_temporary_files(dir: &Path) {
 static IN_PROGRESS: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
 
 /// A file's entry in [`IN_PROGRESS`], for as long as it lives.
+#[derive(Debug)]
 pub(crate) struct Registered(PathBuf);
+
+impl Registered {
+    /// Registers `path` in the registry already held by `list`.
+    pub(crate) fn push(path: PathBuf, list: &mut Vec<PathBuf>) -> Self {
+        list.push(path.clone());
+        Registered(path)
+    }
+
+    /// Deregisters, with the registry already held by `list`.
+    pub(crate) fn release(self, list: &mut Vec<PathBuf>) {
+        if let Some(i) = list.iter().position(|p| *p == self.0) {
+            list.swap_remove(i);
+        }
+        std::mem::forget(self);
+    }
+}
 
 /// The registry of files in progress, locked: while it is held, a signal's
 /// [`remove_temporary_files`] waits (and so does the exit it leads to).
-fn registry() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+pub(crate) fn registry() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
     IN_PROGRESS.lock().unwrap_or_else(|e| e.into_inner())
 }
 
@@ -457,7 +511,9 @@ impl Drop for Registered {
 /// program stopped by a signal (Ctrl-C, `kill`), which runs no destructor,
 /// so an interrupted write leaves no `.ema-*.tmp` behind. A write that has
 /// just renamed its file has nothing left to remove; the result it renamed
-/// is whole. Afterwards no write of this process may finish: call
+/// is whole. An output directory's commit ([`crate::outdir`]) holds the
+/// registry from its commit record to its new manifest, so a signal then
+/// waits for the whole set to be in place. Afterwards no write of this process may finish: call
 /// it only on the way out.
 pub fn remove_temporary_files() {
     let list = registry();
@@ -621,7 +677,7 @@ pub fn check_dir_path(dir: &Path) -> Result<(), FileError> {
 }
 
 /// Fails if a directory stands where the output file `path` is to be
-/// written (see [`remove_stale`]); creates and removes nothing.
+/// written; creates and removes nothing.
 pub fn check_file_path(path: &Path) -> Result<(), FileError> {
     match std::fs::symlink_metadata(path) {
         Ok(m) if m.is_dir() => Err(directory_in_place(path)),
@@ -639,7 +695,7 @@ fn directory_in_place(path: &Path) -> FileError {
 /// Fails if one of the output files `outputs` is one of the run's input
 /// files (`inputs`: the flag that named it, and its path), under any name
 /// (a link, `./`): the run would replace what it reads. An output that
-/// does not exist yet is no input. Call it before [`remove_stale`].
+/// does not exist yet is no input. Call it before anything is replaced.
 pub fn check_not_inputs(outputs: &[PathBuf], inputs: &[(&str, &Path)]) -> Result<(), FileError> {
     for out in outputs {
         for (flag, input) in inputs {
@@ -657,47 +713,17 @@ pub fn check_not_inputs(outputs: &[PathBuf], inputs: &[(&str, &Path)]) -> Result
     Ok(())
 }
 
-/// Removes the output files of an earlier run that a new run is about to
-/// write, before it starts, so an interrupted run never leaves old results
-/// beside new ones. A file that is not there is fine; a directory (or
-/// anything but a file) where a file is to be written is an error, found
-/// before any work starts.
-pub fn remove_stale(paths: &[PathBuf]) -> Result<(), FileError> {
-    for path in paths {
-        let err = |source| FileError {
-            path: path.clone(),
-            source,
-        };
-        match std::fs::symlink_metadata(path) {
-            Err(e) if e.kind() == io::ErrorKind::NotFound => continue,
-            Err(e) => return Err(err(e)),
-            Ok(m) if m.is_dir() => return Err(directory_in_place(path)),
-            Ok(m) if m.is_file() || m.file_type().is_symlink() => {
-                std::fs::remove_file(path).map_err(err)?;
-            }
-            // A device or a pipe: written in place, nothing to remove.
-            Ok(_) => {}
-        }
-    }
-    Ok(())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
-    fn stale_outputs_are_removed_and_a_directory_in_their_place_refused() {
+    fn a_directory_in_an_outputs_place_is_refused() {
         let dir = tempfile::tempdir().unwrap();
         let (a, b) = (dir.path().join("a.csv"), dir.path().join("b.csv"));
-        std::fs::write(&a, "old").unwrap();
-        remove_stale(&[a.clone(), b.clone()]).unwrap();
-        assert!(!a.exists());
+        check_file_path(&b).unwrap();
         std::fs::create_dir(&b).unwrap();
-        let e = remove_stale(std::slice::from_ref(&b))
-            .unwrap_err()
-            .source
-            .to_string();
+        let e = check_file_path(&b).unwrap_err().source.to_string();
         assert!(e.contains("is a directory where an output file"), "{e}");
         assert!(b.is_dir());
         std::fs::write(&a, "a file").unwrap();

@@ -4,8 +4,10 @@
 //! run's outputs ([`output`]: the time series as Parquet or CSV, and
 //! `summary.json`), the monitors replayed on a recorded log
 //! ([`monitor_log`]), the checks both CSV readers make of the text
-//! ([`csvtext`]), and the atomic writes that never leave a half file behind
-//! ([`fsio`]).
+//! ([`csvtext`]), the atomic writes that never leave a half file behind
+//! ([`fsio`]), and the output directories that hold one run's complete set
+//! of files or the previous one ([`outdir`]; a run's own directory:
+//! [`rundir`]).
 //!
 //! It depends on the simulation's data types, not on the campaign or the
 //! report, so `ema simulate` and `ema monitor` need nothing more.
@@ -15,5 +17,7 @@ pub mod csvtext;
 pub mod fsio;
 pub mod load;
 pub mod monitor_log;
+pub mod outdir;
 pub mod output;
 pub mod profile;
+pub mod rundir;

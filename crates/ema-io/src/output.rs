@@ -65,9 +65,9 @@ impl Format {
 /// The summary's file name in an output directory.
 pub const SUMMARY_FILE: &str = "summary.json";
 
-/// Every file one run writes into `dir`, whatever its format: both
-/// time-series files and the summary (what a new run into the same
-/// directory removes first, so no file of an earlier run stands beside it).
+/// Every file one run may write into `dir`, whatever its format: both
+/// time-series files and the summary. (What a run writes, and how a new run
+/// replaces an earlier one's files: [`crate::rundir`], [`crate::outdir`].)
 pub fn run_files(dir: &Path) -> [PathBuf; 3] {
     [
         dir.join(Format::Parquet.file_name()),
@@ -258,9 +258,18 @@ fn csv_rows(w: &mut dyn Write, cols: &[(&'static str, Column<'_>)], rows: usize)
 /// names, then one line per row; floats in Rust's shortest round-trip form,
 /// flags 0/1.
 pub fn write_csv(path: &Path, ts: &Timeseries) -> Result<(), OutputError> {
-    let cols = checked_columns(ts)?;
-    write_atomic(path, |w| csv_rows(w, &cols, ts.len()))?;
+    let csv = csv_encoder(ts)?;
+    write_atomic(path, csv)?;
     Ok(())
+}
+
+/// The time series' CSV file (as [`write_csv`] writes it), checked: a
+/// function that writes it to any writer.
+pub fn csv_encoder(
+    ts: &Timeseries,
+) -> Result<impl FnOnce(&mut dyn Write) -> io::Result<()> + '_, OutputError> {
+    let cols = checked_columns(ts)?;
+    Ok(move |w: &mut dyn Write| csv_rows(w, &cols, ts.len()))
 }
 
 /// Writes the time series to `path` in `format`, atomically.

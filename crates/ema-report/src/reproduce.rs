@@ -2,12 +2,15 @@
 //! `ema-campaign`), their data, Table 1 and Table 2, the figures and the
 //! report.
 //!
-//! The order of the files is part of the contract: each case's data is
-//! written (atomically) as soon as the case finishes; only once every case
-//! has finished come `table1.csv`, the figures, `table2.md`, `table2.csv`
-//! (last but one) and `report.html` (last). Every output file of an earlier
-//! run is removed before any simulation starts ([`OutLayout::prepare`]), so
-//! a run interrupted half way leaves no `table2.csv` that looks complete.
+//! The campaign's output directory is one transaction
+//! ([`ema_io::outdir`]): it is opened, locked and checked before any
+//! simulation ([`OutLayout::prepare`]); each case's data is staged as soon
+//! as the case finishes; only once every case has finished come
+//! `table1.csv`, the figures, `table2.md`, `table2.csv` (last but one) and
+//! `report.html` (last); and all of them are put in place together at the
+//! commit, in that order, replacing the earlier run's set. A run that
+//! fails or is interrupted leaves the earlier run's files as they were,
+//! so no `table2.csv` of one run stands beside the data of another.
 
 use std::error::Error;
 use std::path::{Path, PathBuf};
@@ -16,11 +19,10 @@ use std::time::Instant;
 use ema_campaign::campaign::{CampaignError, CaseContext, all_margins, run_cases, table2};
 use ema_campaign::cases::Case;
 use ema_campaign::metrics::Table2Row;
-use ema_io::fsio::{
-    FileError, check_dir_path, check_file_path, check_not_inputs, ensure_writable_dir,
-    remove_stale, write_atomic,
-};
-use ema_io::output;
+use ema_io::fsio::FileError;
+use ema_io::outdir::OutDir;
+use ema_io::output::Format;
+use ema_io::rundir;
 use ema_sim::{CommandProfile, FaultSchedule, SimResult};
 use rayon::prelude::*;
 
@@ -69,52 +71,55 @@ pub struct OutLayout {
 }
 
 impl OutLayout {
-    /// Creates the output directory and its `data/<case>/` and `figures/`
-    /// directories, checks that each is writable, and removes every output
-    /// file of an earlier run (`table2.csv`, `table2.md`, `report.html`,
-    /// `table1.csv`, the figures, each case's time series and summary), so
-    /// an interrupted run leaves no old result beside new ones. Call it
-    /// before any simulation, so an unwritable directory, or a directory
-    /// where a file is to be written, is reported first.
+    /// The layout of the directory `root`.
+    pub fn new(root: &Path) -> Self {
+        OutLayout {
+            root: root.to_path_buf(),
+        }
+    }
+
+    /// Every file a campaign writes, relative to the directory, in the
+    /// order they are put in place: each case's time series and summary,
+    /// `table1.csv`, the figures, `table2.md`, `table2.csv`, `report.html`.
+    pub fn outputs() -> Vec<PathBuf> {
+        let mut files: Vec<PathBuf> = Case::ALL
+            .iter()
+            .flat_map(|&c| rundir::run_outputs(&Self::case_rel_dir(c), Format::Parquet))
+            .collect();
+        files.push("table1.csv".into());
+        files.extend(
+            FigureSpec::all()
+                .into_iter()
+                .map(|f| Path::new("figures").join(f.file_name())),
+        );
+        files.extend(["table2.md", "table2.csv", "report.html"].map(PathBuf::from));
+        files
+    }
+
+    /// Opens `root` as the campaign's output directory
+    /// ([`OutDir::open`] with [`OutLayout::outputs`]): every path checked
+    /// before anything is created, the directory locked for the run (a
+    /// second run into it is refused), what a dead run left finished or
+    /// undone, the files of an earlier run checked against its manifest (a
+    /// file that is not ema's in an output's place is refused), and the
+    /// `data/<case>/` and `figures/` directories created and checked
+    /// writable. Nothing of an earlier run is removed: the commit replaces
+    /// the set. Call it before any simulation, so an unwritable directory,
+    /// or a directory where a file is to be written, is reported first.
     ///
     /// `inputs` are the run's input files (flag and path, e.g. the
     /// `--config`): an output path that is one of them is refused.
-    pub fn prepare(root: &Path, inputs: &[(&str, &Path)]) -> Result<Self, ReproduceError> {
-        let layout = OutLayout {
-            root: root.to_path_buf(),
-        };
-        let dirs: Vec<PathBuf> = [root.to_path_buf(), layout.figures_dir()]
-            .into_iter()
-            .chain(Case::ALL.map(|c| layout.case_dir(c)))
-            .collect();
-        let mut stale = vec![
-            layout.table2_path(),
-            layout.table2_md_path(),
-            layout.report_path(),
-            layout.table1_path(),
-        ];
-        stale.extend(
-            FigureSpec::all()
-                .into_iter()
-                .map(|f| layout.figures_dir().join(f.file_name())),
-        );
-        for case in Case::ALL {
-            stale.extend(output::run_files(&layout.case_dir(case)));
-        }
-        // Every path checked before the first directory is created or the
-        // first stale file removed.
-        for d in &dirs {
-            check_dir_path(d)?;
-        }
-        for f in &stale {
-            check_file_path(f)?;
-        }
-        check_not_inputs(&stale, inputs)?;
-        for d in &dirs {
-            ensure_writable_dir(d)?;
-        }
-        remove_stale(&stale)?;
-        Ok(layout)
+    pub fn prepare(
+        root: &Path,
+        inputs: &[(&str, &Path)],
+    ) -> Result<(Self, OutDir), ReproduceError> {
+        let out = OutDir::open(root, &Self::outputs(), inputs)?;
+        Ok((Self::new(root), out))
+    }
+
+    /// `data/<case>`, relative to the directory.
+    pub fn case_rel_dir(case: Case) -> PathBuf {
+        Path::new("data").join(case.as_str())
     }
 
     /// `data/<case>/`: what `ema simulate --case <case>` writes.
@@ -166,14 +171,17 @@ pub struct CampaignOutcome {
 }
 
 /// Runs the five cases of the paper on `profile` (its whole length), one
-/// per core, and writes everything into `layout` (see the module doc for
-/// the order). `runner` runs one case: it is given the case, its fault
+/// per core, stages everything into `out` (the directory of `layout`, as
+/// [`OutLayout::prepare`] gives them) and commits it (see the module doc
+/// for the order). `runner` runs one case: it is given the case, its fault
 /// schedule and a progress callback (fraction done, 0..=1). `progress` is
-/// told each case's progress.
+/// told each case's progress. On an error nothing of this run is put in
+/// place.
 pub fn run_campaign<R, E>(
     info: &CampaignInfo,
     profile: &CommandProfile,
     layout: &OutLayout,
+    out: OutDir,
     runner: R,
     progress: &(dyn Fn(Case, f64) + Sync),
 ) -> Result<CampaignOutcome, ReproduceError>
@@ -185,10 +193,15 @@ where
     let finished = run_cases(
         &info.cases,
         profile,
-        &|case| layout.case_dir(case),
+        &out,
+        &OutLayout::case_rel_dir,
         runner,
         progress,
     )?;
+    let write_text = |path: &Path, text: &str| -> Result<(), FileError> {
+        let rel = path.strip_prefix(&layout.root).unwrap_or(path);
+        out.stage(rel, |w| w.write_all(text.as_bytes()))
+    };
     let cases_wall_s = start.elapsed().as_secs_f64();
 
     // Every case has finished: now the campaign's own files.
@@ -263,6 +276,7 @@ where
         campaign_wall_s: wall_s,
     });
     write_text(&layout.report_path(), &html)?;
+    out.commit()?;
     Ok(CampaignOutcome {
         rows,
         runs,
@@ -271,10 +285,6 @@ where
         table2_path: layout.table2_path(),
         report_path: layout.report_path(),
     })
-}
-
-fn write_text(path: &Path, text: &str) -> Result<(), FileError> {
-    write_atomic(path, |w| w.write_all(text.as_bytes()))
 }
 
 #[cfg(test)]
@@ -383,18 +393,13 @@ mod tests {
     fn campaign_writes_everything_table2_and_report_last() {
         let dir = tempfile::tempdir().unwrap();
         let root = dir.path().join("report");
-        // A stale table2.csv from an earlier run must not survive.
-        std::fs::create_dir_all(&root).unwrap();
-        std::fs::write(root.join("table2.csv"), "stale").unwrap();
-        std::fs::write(root.join("table2.md"), "stale").unwrap();
-        let layout = OutLayout::prepare(&root, &[]).unwrap();
-        assert!(!root.join("table2.csv").exists());
-        assert!(!root.join("table2.md").exists());
+        let (layout, out) = OutLayout::prepare(&root, &[]).unwrap();
         let seen = Mutex::new(Vec::new());
         let outcome = run_campaign(
             &info(),
             &profile(),
             &layout,
+            out,
             |case, schedule, tick| {
                 tick(0.5);
                 Ok::<_, std::io::Error>(synthetic(case, schedule, 7801))
@@ -444,23 +449,97 @@ mod tests {
         }
         let html = std::fs::read_to_string(layout.report_path()).unwrap();
         assert_eq!(html.matches("<figure><svg").count(), 9);
-        // No temporary files left behind.
-        let leftovers: Vec<_> = std::fs::read_dir(&root)
+        // No temporary or staged file left behind: beside the outputs, the
+        // lock and the manifest only.
+        let mut names: Vec<String> = std::fs::read_dir(&root)
             .unwrap()
-            .filter_map(|e| e.ok())
-            .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
             .collect();
-        assert!(leftovers.is_empty());
+        names.sort();
+        assert_eq!(
+            names,
+            [
+                ".ema-lock",
+                ".ema-manifest",
+                "data",
+                "figures",
+                "report.html",
+                "table1.csv",
+                "table2.csv",
+                "table2.md"
+            ]
+        );
+        for case in Case::ALL {
+            assert_eq!(std::fs::read_dir(layout.case_dir(case)).unwrap().count(), 2);
+        }
+    }
+
+    /// A second campaign into the directory replaces the first's set as a
+    /// whole; a failed one leaves it as it was; a file of the user's in an
+    /// output's place is refused before anything runs.
+    #[test]
+    fn a_second_campaign_replaces_the_set_and_a_failed_one_leaves_it() {
+        let dir = tempfile::tempdir().unwrap();
+        let root = dir.path().join("report");
+        let campaign = |n: usize, fail: Option<Case>| {
+            let (layout, out) = OutLayout::prepare(&root, &[])?;
+            run_campaign(
+                &info(),
+                &profile(),
+                &layout,
+                out,
+                |case, schedule, _| {
+                    if Some(case) == fail {
+                        Err(std::io::Error::other("diverged"))
+                    } else {
+                        Ok(synthetic(case, schedule, n))
+                    }
+                },
+                &|_, _| {},
+            )
+        };
+        campaign(100, None).unwrap();
+        let layout = OutLayout::new(&root);
+        let parquet =
+            |case: Case| std::fs::read(layout.case_dir(case).join("timeseries.parquet")).unwrap();
+        let first: Vec<Vec<u8>> = Case::ALL.iter().map(|&c| parquet(c)).collect();
+        let table2 = std::fs::read_to_string(layout.table2_path()).unwrap();
+        // Fails in its last case: every case's data, and the tables, are
+        // the first run's.
+        let e = campaign(200, Some(Case::Fm4)).unwrap_err();
+        assert_eq!(e.to_string(), "case fm4");
+        let after: Vec<Vec<u8>> = Case::ALL.iter().map(|&c| parquet(c)).collect();
+        assert_eq!(after, first);
+        assert_eq!(
+            std::fs::read_to_string(layout.table2_path()).unwrap(),
+            table2
+        );
+        campaign(200, None).unwrap();
+        let second: Vec<Vec<u8>> = Case::ALL.iter().map(|&c| parquet(c)).collect();
+        assert!(second.iter().zip(&first).all(|(a, b)| a != b));
+        // The user's own file in a case's data directory.
+        std::fs::remove_file(layout.case_dir(Case::Fm1).join("summary.json")).unwrap();
+        std::fs::write(layout.case_dir(Case::Fm1).join("summary.json"), "{}").unwrap();
+        let e = OutLayout::prepare(&root, &[]).unwrap_err();
+        let ReproduceError::File(e) = e else {
+            panic!("{e}")
+        };
+        assert_eq!(e.path, layout.case_dir(Case::Fm1).join("summary.json"));
+        assert_eq!(
+            std::fs::read_to_string(layout.case_dir(Case::Fm1).join("summary.json")).unwrap(),
+            "{}"
+        );
     }
 
     #[test]
     fn a_failed_case_writes_no_table2() {
         let dir = tempfile::tempdir().unwrap();
-        let layout = OutLayout::prepare(dir.path(), &[]).unwrap();
+        let (layout, out) = OutLayout::prepare(dir.path(), &[]).unwrap();
         let err = run_campaign(
             &info(),
             &profile(),
             &layout,
+            out,
             |case, schedule, _| {
                 if case == Case::Fm3 {
                     Err(std::io::Error::other("diverged"))
@@ -478,6 +557,10 @@ mod tests {
         assert_eq!(source.to_string(), "diverged");
         assert!(!layout.table2_path().exists());
         assert!(!layout.report_path().exists());
+        // Nor any case's data.
+        for case in Case::ALL {
+            assert_eq!(std::fs::read_dir(layout.case_dir(case)).unwrap().count(), 0);
+        }
     }
 
     #[test]

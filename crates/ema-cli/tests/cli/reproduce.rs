@@ -59,3 +59,47 @@ fn bad_flags_exit_2() {
     assert!(run.stderr.contains("--fidelity"));
     assert!(dir.files().is_empty());
 }
+
+/// `ema reproduce` replaces only what an earlier ema run wrote: a user's
+/// own `table2.csv` in its place is refused before anything is simulated
+/// (and nothing is created beside it), and a user's
+/// `data/fm1/timeseries.csv`, which the campaign does not write, stays as
+/// it is through a run. A directory that another run holds is refused at
+/// once.
+#[test]
+fn reproduce_replaces_only_its_own_files_and_one_run_at_a_time() {
+    let dir = Dir::new();
+    std::fs::create_dir_all(dir.join("r/data/fm1")).unwrap();
+    dir.write("r/data/fm1/timeseries.csv", "mine");
+    dir.write("r/table2.csv", "mine too");
+    let args = ["reproduce", "--fidelity", "averaged", "--out", "r"];
+    let e = dir.ema(args).error();
+    assert!(
+        e.contains("--out: r/table2.csv: is not a file of an earlier ema run into r")
+            && e.contains("move it away"),
+        "{e}"
+    );
+    assert_eq!(dir.read("r/table2.csv"), "mine too");
+    assert!(!dir.join("r/figures").exists() && !dir.join("r/data/fm2").exists());
+    std::fs::remove_file(dir.join("r/table2.csv")).unwrap();
+
+    let lock = std::fs::File::open(dir.join("r/.ema-lock")).unwrap();
+    lock.lock().unwrap();
+    let e = dir.ema(args).error();
+    assert!(
+        e.starts_with("ema: error: --out: r: is in use by another ema run"),
+        "{e}"
+    );
+    drop(lock);
+
+    dir.ema(args).ok();
+    assert_eq!(dir.read("r/data/fm1/timeseries.csv"), "mine");
+    assert!(dir.join("r/data/fm1/timeseries.parquet").is_file());
+    assert!(dir.join("r/table2.csv").is_file() && dir.join("r/report.html").is_file());
+    let manifest = dir.read("r/.ema-manifest");
+    assert!(
+        manifest.contains("\"data/fm1/timeseries.parquet\""),
+        "{manifest}"
+    );
+    assert!(!manifest.contains("timeseries.csv"), "{manifest}");
+}

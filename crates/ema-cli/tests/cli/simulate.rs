@@ -181,19 +181,232 @@ fn a_fault_after_the_end_of_the_run_is_listed_not_injected_and_warned_of() {
     assert_eq!(summary.matches("\"injected\": false").count(), 2);
 }
 
+/// The names in the directory `o` of `dir`, sorted.
+fn names(dir: &Dir, o: &str) -> Vec<String> {
+    let mut left: Vec<String> = std::fs::read_dir(dir.join(o))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    left.sort();
+    left
+}
+
 /// A run into a directory that holds an earlier run's files replaces them
-/// all: the other format's time series does not stay behind.
+/// all: the other format's time series does not stay behind. Beside them,
+/// the directory's lock and its manifest (the files of the last run).
 #[test]
 fn an_earlier_runs_files_do_not_stay_behind() {
     let dir = Dir::new();
     simulate(&dir, &["--out", "o"]).ok();
     simulate(&dir, &["--out", "o", "--format", "csv"]).ok();
-    let mut left: Vec<String> = std::fs::read_dir(dir.join("o"))
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+    assert_eq!(
+        names(&dir, "o"),
+        [
+            ".ema-lock",
+            ".ema-manifest",
+            "summary.json",
+            "timeseries.csv"
+        ]
+    );
+    let manifest = dir.read("o/.ema-manifest");
+    assert!(
+        manifest.contains("\"timeseries.csv\"") && !manifest.contains("parquet"),
+        "{manifest}"
+    );
+}
+
+/// A user's own `summary.json` or `timeseries.parquet` in `--out` (not
+/// written by ema: not in the directory's manifest) is never removed or
+/// replaced: the run is refused before it simulates, naming the file and
+/// what to do. A file of the user's that is not an output stays as it is.
+#[test]
+fn a_users_own_files_in_out_are_never_replaced() {
+    let dir = Dir::new();
+    std::fs::create_dir(dir.join("o")).unwrap();
+    dir.write("o/summary.json", "my notes");
+    let e = simulate(&dir, &["--out", "o"]).error();
+    assert!(
+        e.contains("--out: o/summary.json: is not a file of an earlier ema run into o")
+            && e.contains("move it away, or choose another output directory"),
+        "{e}"
+    );
+    assert_eq!(e.lines().count(), 1, "{e}");
+    assert_eq!(dir.read("o/summary.json"), "my notes");
+    std::fs::remove_file(dir.join("o/summary.json")).unwrap();
+    dir.write("o/timeseries.parquet", "my data");
+    let e = simulate(&dir, &["--out", "o"]).error();
+    assert!(
+        e.contains("o/timeseries.parquet: is not a file of an earlier ema run"),
+        "{e}"
+    );
+    // Not an output of a CSV run: left alone.
+    simulate(&dir, &["--out", "o", "--format", "csv"]).ok();
+    assert_eq!(dir.read("o/timeseries.parquet"), "my data");
+    // Edited since ema wrote it: refused as well.
+    dir.write("o/summary.json", "{}");
+    let e = simulate(&dir, &["--out", "o", "--format", "csv"]).error();
+    assert!(
+        e.contains("o/summary.json: is not a file of an earlier ema run"),
+        "{e}"
+    );
+    assert_eq!(dir.read("o/summary.json"), "{}");
+}
+
+/// A run into a directory that another run holds is refused at once,
+/// naming the directory; nothing in it changes.
+#[test]
+fn a_second_run_into_the_same_out_is_refused() {
+    let dir = Dir::new();
+    simulate(&dir, &["--out", "o"]).ok();
+    let before = dir.read("o/summary.json");
+    // Another run's lock, as a running `ema` holds it.
+    let lock = std::fs::File::open(dir.join("o/.ema-lock")).unwrap();
+    lock.lock().unwrap();
+    let start = std::time::Instant::now();
+    let e = simulate(&dir, &["--out", "o", "--format", "csv", "--seed", "1"]).error();
+    assert!(
+        e.starts_with("ema: error: --out: o: is in use by another ema run"),
+        "{e}"
+    );
+    assert!(start.elapsed().as_secs_f64() < 5.0, "not refused at once");
+    assert_eq!(dir.read("o/summary.json"), before);
+    assert_eq!(
+        names(&dir, "o"),
+        [
+            ".ema-lock",
+            ".ema-manifest",
+            "summary.json",
+            "timeseries.parquet"
+        ]
+    );
+    drop(lock);
+    simulate(&dir, &["--out", "o", "--format", "csv", "--seed", "1"]).ok();
+}
+
+/// Two runs started at once into the same `--out` (a CSV run with seed 0
+/// and a Parquet run with seed 1): the directory then holds one run's
+/// complete set, never files of both.
+#[test]
+fn two_runs_at_once_leave_one_runs_set() {
+    let dir = Dir::new();
+    for _ in 0..3 {
+        let spawn = |args: &[&str]| {
+            std::process::Command::new(env!("CARGO_BIN_EXE_ema"))
+                .args([
+                    "simulate",
+                    "--duration",
+                    "2",
+                    "--fidelity",
+                    "averaged",
+                    "--out",
+                    "o",
+                ])
+                .args(args)
+                .current_dir(dir.path())
+                .output()
+                .unwrap()
+        };
+        let (a, b) = std::thread::scope(|s| {
+            let a = s.spawn(|| spawn(&["--format", "csv", "--seed", "0"]));
+            let b = s.spawn(|| spawn(&["--format", "parquet", "--seed", "1"]));
+            (a.join().unwrap(), b.join().unwrap())
+        });
+        for r in [&a, &b] {
+            let code = r.status.code();
+            let stderr = String::from_utf8_lossy(&r.stderr);
+            assert!(
+                code == Some(0)
+                    || (code == Some(2) && stderr.contains("is in use by another ema run")),
+                "{code:?}: {stderr}"
+            );
+        }
+        assert!(a.status.success() || b.status.success());
+        let files: Vec<String> = names(&dir, "o")
+            .into_iter()
+            .filter(|n| !n.starts_with(".ema-"))
+            .collect();
+        let summary = dir.read("o/summary.json");
+        let seed = json_value(&summary, "seed");
+        match seed {
+            Some("0") => assert_eq!(files, ["summary.json", "timeseries.csv"]),
+            Some("1") => assert_eq!(files, ["summary.json", "timeseries.parquet"]),
+            other => panic!("seed {other:?}"),
+        }
+        assert_eq!(
+            names(&dir, "o")
+                .iter()
+                .filter(|n| n.starts_with(".ema-"))
+                .collect::<Vec<_>>(),
+            [".ema-lock", ".ema-manifest"]
+        );
+    }
+}
+
+/// Stopped by `SIGTERM` while it simulates, a run leaves the earlier
+/// run's set as it was, and nothing of its own (exit status 130). Killed
+/// outright (`SIGKILL`), it leaves its journal, which the next run into the
+/// directory clears.
+#[cfg(unix)]
+#[test]
+fn an_interrupted_run_leaves_the_previous_set_whole() {
+    use std::process::{Command, Stdio};
+    let dir = Dir::new();
+    simulate(&dir, &["--out", "o", "--format", "csv"]).ok();
+    let before: Vec<(String, String)> = ["summary.json", "timeseries.csv", ".ema-manifest"]
+        .iter()
+        .map(|f| (f.to_string(), dir.read(&format!("o/{f}"))))
         .collect();
-    left.sort();
-    assert_eq!(left, ["summary.json", "timeseries.csv"]);
+    for signal in ["-TERM", "-KILL"] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_ema"))
+            .args(["simulate", "--duration", "600", "--out", "o", "--seed", "5"])
+            .current_dir(dir.path())
+            .stderr(Stdio::null())
+            .stdout(Stdio::null())
+            .spawn()
+            .unwrap();
+        // The run holds the directory (its journal is written) and simulates.
+        let started = (0..500).any(|_| {
+            std::thread::sleep(std::time::Duration::from_millis(10));
+            dir.join("o/.ema-journal").exists()
+        });
+        assert!(started, "the run never opened its directory");
+        std::thread::sleep(std::time::Duration::from_millis(200));
+        let killed = Command::new("kill")
+            .args([signal, &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(killed.success());
+        let status = child.wait().unwrap();
+        if signal == "-TERM" {
+            assert_eq!(status.code(), Some(130));
+            assert_eq!(
+                names(&dir, "o"),
+                [
+                    ".ema-lock",
+                    ".ema-manifest",
+                    "summary.json",
+                    "timeseries.csv"
+                ]
+            );
+        }
+        for (f, text) in &before {
+            assert_eq!(&dir.read(&format!("o/{f}")), text, "{signal}: {f}");
+        }
+    }
+    assert!(
+        dir.join("o/.ema-journal").exists(),
+        "SIGKILL runs no handler"
+    );
+    simulate(&dir, &["--out", "o", "--format", "csv"]).ok();
+    assert_eq!(
+        names(&dir, "o"),
+        [
+            ".ema-lock",
+            ".ema-manifest",
+            "summary.json",
+            "timeseries.csv"
+        ]
+    );
 }
 
 /// The summary records the `--config` file's text as read, so the run can
@@ -334,6 +547,12 @@ fn unwritable_out_is_refused() {
     dir.write("f", "a file");
     let e = simulate(&dir, &["--out", "f/sub"]).error();
     assert!(e.contains("--out") && e.contains("f/sub"), "{e}");
+    // A directory where no file can be made: named, not a temporary file.
+    if std::path::Path::new("/proc/self").is_dir() {
+        let e = simulate(&dir, &["--out", "/proc/self"]).error();
+        assert!(e.contains("--out: /proc/self: "), "{e}");
+        assert!(!e.contains(".ema-"), "{e}");
+    }
 }
 
 /// A profile with a quote that is never closed is refused at the line

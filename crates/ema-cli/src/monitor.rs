@@ -73,7 +73,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.input.display(),
             summary.bad_samples,
             summary.samples,
-            monitors.supply_min_v()
+            ema_num::Num(monitors.supply_min_v())
         );
     }
     eprintln!("OLM: {}", summary.olm);

@@ -211,7 +211,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         eprintln!(
             "ema: warning: the fault {} is at or after the end of the run ({} s): \
              it is not injected",
-            f,
+            f.message(),
             ema_num::Num(duration_s)
         );
     }
@@ -261,11 +261,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
     let flag =
         |t: Option<f64>| t.map_or_else(|| "no flag".to_string(), |t| format!("flag at {t:.3} s"));
-    let n = schedule.faults().len() - late.len();
+    // A fault after the end, or one that repeats an earlier one (it
+    // changes nothing: warned of above), is not injected.
+    let n = summary.faults.iter().filter(|f| f.injected).count();
+    let rows = result.timeseries.len();
     let text = format!(
-        "simulated {duration_s} s ({}, seed {}, {n} fault{} injected): OLM {}, ILM {}\n\
+        "simulated {} s ({}, seed {}, {n} fault{} injected): OLM {}, ILM {}\n\
 wall time {:.2} s ({:.1} x real time); energy from the supply {:.3} J, balance residual {:.3e} J\n\
-wrote {} ({} rows) and {}\n",
+wrote {} ({rows} row{}) and {}\n",
+        ema_num::Num(duration_s),
         fidelity.as_str(),
         args.seed,
         if n == 1 { "" } else { "s" },
@@ -276,7 +280,7 @@ wrote {} ({} rows) and {}\n",
         result.energy.supply_j,
         result.energy.residual_j,
         ts_path.display(),
-        result.timeseries.len(),
+        if rows == 1 { "" } else { "s" },
         summary_path.display()
     );
     print_stdout(&text)

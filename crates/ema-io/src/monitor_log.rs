@@ -21,6 +21,7 @@ use std::io::{self, Read, Write};
 use std::path::{Path, PathBuf};
 
 use ema_monitor::{PtmOutput, PtmState};
+use ema_num::Num;
 
 use crate::config::Monitors;
 use crate::fsio::{FileError, csv_error_message, open_input, write_atomic};
@@ -137,7 +138,11 @@ pub enum LogError {
         value: String,
     },
     /// A time stamp is NaN or infinite.
-    #[error("{}, line {line}, column {index} (`time_s`): time must be finite, got `{value}`", path.display())]
+    #[error(
+        "{}, line {line}, column {index} (`time_s`): time must be finite, got `{}`",
+        path.display(),
+        Num(*value)
+    )]
     NonFiniteTime {
         /// The input file.
         path: PathBuf,
@@ -150,8 +155,10 @@ pub enum LogError {
     },
     /// Time does not increase.
     #[error(
-        "{}, line {line}, column {index} (`time_s`): time does not increase ({previous_s} s, then {time_s} s)",
-        path.display()
+        "{}, line {line}, column {index} (`time_s`): time does not increase ({} s, then {} s)",
+        path.display(),
+        Num(*previous_s),
+        Num(*time_s)
     )]
     NotIncreasing {
         /// The input file.
@@ -168,10 +175,13 @@ pub enum LogError {
     /// The sample spacing is not `t_m` within 1 %: a gap in the log, or a
     /// log recorded at another rate.
     #[error(
-        "{}, line {line}, column {index} (`time_s`): sample spacing {} s ({previous_s} s to {time_s} s) \
-         is not the monitor sample time t_m = {t_m_s} s within 1 %",
+        "{}, line {line}, column {index} (`time_s`): sample spacing {} s ({} s to {} s) \
+         is not the monitor sample time t_m = {} s within 1 %",
         path.display(),
-        significant(*spacing_s)
+        Num(significant(*spacing_s)),
+        Num(*previous_s),
+        Num(*time_s),
+        Num(*t_m_s)
     )]
     Spacing {
         /// The input file.
@@ -206,13 +216,10 @@ pub enum LogError {
     WriteFile(#[source] FileError),
 }
 
-/// `x` to six significant digits, in its shortest form: a difference of
-/// two time stamps without its rounding noise (0.0001, not
-/// 0.00010000000000000026).
-fn significant(x: f64) -> String {
-    format!("{x:.5e}")
-        .parse::<f64>()
-        .map_or_else(|_| x.to_string(), |r| r.to_string())
+/// `x` to six significant digits: a difference of two time stamps without
+/// its rounding noise (0.0001, not 0.00010000000000000026).
+fn significant(x: f64) -> f64 {
+    format!("{x:.5e}").parse::<f64>().unwrap_or(x)
 }
 
 /// `path, line N: what` for a malformed CSV, in the words of the profile
@@ -253,7 +260,9 @@ impl std::fmt::Display for MonitorSummary {
             Some(e) => write!(
                 f,
                 "fault detected at time_s = {} (line {}, sample {})",
-                e.time_s, e.line, e.sample
+                Num(e.time_s),
+                e.line,
+                e.sample
             ),
             None => write!(
                 f,
@@ -1038,6 +1047,43 @@ mod tests {
         assert_eq!(run(both).unwrap().0.samples, 1);
         let once = "time_s,theta_demand_rad,theta_rvdt2_rad,supply_voltage_v\n0,0,0,28\n";
         assert_eq!(run(once).unwrap().0.samples, 1);
+    }
+
+    /// Numbers of the log in a message are written short: `1e300`, not
+    /// 301 digits.
+    #[test]
+    fn long_numbers_of_the_log_are_written_short() {
+        let h = "time_s,theta_demand_rad,theta_feedback_rad,supply_voltage_v\n";
+        let big = format!("1{}", "0".repeat(300));
+        let e = run(&format!("{h}{big},0,0,28\n0,0,0,28\n"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.ends_with("time does not increase (1e300 s, then 0 s)"),
+            "{e}"
+        );
+        let tiny = format!("0.{}1", "0".repeat(299));
+        let e = run(&format!("{h}0,0,0,28\n{tiny},0,0,28\n"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("sample spacing 1e-300 s (0 s to 1e-300 s)"),
+            "{e}"
+        );
+        assert!(e.len() < 200, "{e}");
+        let s = MonitorSummary {
+            first_flag: Some(FlagEvent {
+                time_s: 1e300,
+                line: 2,
+                sample: 0,
+            }),
+            peak_count: 40,
+            lat: 40,
+        };
+        assert_eq!(
+            s.to_string(),
+            "fault detected at time_s = 1e300 (line 2, sample 0)"
+        );
     }
 
     #[test]

@@ -288,8 +288,9 @@ pub struct FaultEntry {
     /// The fault.
     #[serde(flatten)]
     pub fault: Fault,
-    /// Whether it fell within the run (a fault scheduled at or after the
-    /// end of the run is listed, and not injected).
+    /// Whether it fell within the run and changed something (a fault
+    /// scheduled at or after the end of the run, or one that repeats an
+    /// earlier one and so changes nothing, is listed, and not injected).
     pub injected: bool,
 }
 
@@ -380,10 +381,11 @@ impl Summary {
                 .faults
                 .faults()
                 .iter()
-                .map(|f| FaultEntry {
+                .enumerate()
+                .map(|(i, f)| FaultEntry {
                     spec: f.to_string(),
                     fault: *f,
-                    injected: f.time_s < run.duration_s,
+                    injected: f.time_s < run.duration_s && !run.faults.is_repeat(i),
                 })
                 .collect(),
             first_flag: FirstFlags {

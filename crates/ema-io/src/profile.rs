@@ -408,14 +408,18 @@ pub fn parse_csv<R: std::io::Read>(path: &Path, reader: R) -> Result<CommandProf
                 return Err(value_err(
                     i_time,
                     COL_TIME,
-                    format!("the first time must be 0, found {t}"),
+                    format!("the first time must be 0, found {}", ema_num::Num(t)),
                 ));
             }
             Some(&prev) if t <= prev => {
                 return Err(value_err(
                     i_time,
                     COL_TIME,
-                    format!("time must increase strictly: {t} after {prev}"),
+                    format!(
+                        "time must increase strictly: {} after {}",
+                        ema_num::Num(t),
+                        ema_num::Num(prev)
+                    ),
                 ));
             }
             _ => {}
@@ -707,6 +711,16 @@ manoeuvre peak {smax:.4} rad/s, peak accel {amax:.3} rad/s^2, theta in [{lo:.4},
                 "9".repeat(400)
             ))
             .ends_with(&format!("`{}…` is not a number", "9".repeat(40)))
+        );
+        // The file's numbers are written short.
+        let big = format!("1{}", "0".repeat(300));
+        assert_eq!(
+            msg(&format!("time_s,theta_demand_rad\n{big},0\n")),
+            "p.csv: line 2, column 1 (`time_s`): the first time must be 0, found 1e300"
+        );
+        assert_eq!(
+            msg(&format!("time_s,theta_demand_rad\n0,0\n{big},0\n1,0\n")),
+            "p.csv: line 4, column 1 (`time_s`): time must increase strictly: 1 after 1e300"
         );
         let utf16: Vec<u8> = "\u{feff}time_s,theta_demand_rad\n0,0\n1,0\n"
             .encode_utf16()

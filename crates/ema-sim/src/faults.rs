@@ -28,6 +28,11 @@ trait FaultArg {
     fn parse(text: &str) -> Result<Self::Value, String>;
     /// `value` as [`FaultArg::parse`] reads it back.
     fn write(value: &Self::Value, f: &mut fmt::Formatter<'_>) -> fmt::Result;
+    /// `value` in a message: as [`FaultArg::write`] but for a number, which
+    /// is written as [`ema_num::Num`] writes it (`1e-300`, not 300 digits).
+    fn write_message(value: &Self::Value, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        Self::write(value, f)
+    }
     /// Why a value built in code is refused, if it is.
     fn check(value: &Self::Value) -> Result<(), String>;
 }
@@ -89,12 +94,16 @@ impl FaultArg for FractionArg {
     fn write(value: &f64, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "{value}")
     }
+    fn write_message(value: &f64, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", ema_num::Num(*value))
+    }
     fn check(value: &f64) -> Result<(), String> {
         if *value > 0.0 && *value <= 1.0 {
             Ok(())
         } else {
             Err(format!(
-                "the remaining fraction must be in (0, 1], found {value}"
+                "the remaining fraction must be in (0, 1], found {}",
+                ema_num::Num(*value)
             ))
         }
     }
@@ -117,11 +126,17 @@ impl FaultArg for BiasArg {
     fn write(value: &f64, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "{value}")
     }
+    fn write_message(value: &f64, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", ema_num::Num(*value))
+    }
     fn check(value: &f64) -> Result<(), String> {
         if value.is_finite() {
             Ok(())
         } else {
-            Err(format!("the sensor bias must be finite, found {value}"))
+            Err(format!(
+                "the sensor bias must be finite, found {}",
+                ema_num::Num(*value)
+            ))
         }
     }
 }
@@ -230,6 +245,23 @@ macro_rules! fault_kinds {
                         $($(
                             f.write_str(":")?;
                             <$arg as FaultArg>::write($field, f)?;
+                        )+)?
+                        Ok(())
+                    } )+
+                }
+            }
+        }
+
+        impl FaultKind {
+            /// The kind as `Display` writes it, its numbers as
+            /// [`ema_num::Num`] writes them.
+            fn fmt_message(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                match self {
+                    $( FaultKind::$variant $({ $($field),+ })? => {
+                        f.write_str($name)?;
+                        $($(
+                            f.write_str(":")?;
+                            <$arg as FaultArg>::write_message($field, f)?;
                         )+)?
                         Ok(())
                     } )+
@@ -415,6 +447,26 @@ impl fmt::Display for Fault {
     }
 }
 
+impl Fault {
+    /// The fault for a message: as `Display` writes it, but every number
+    /// as [`ema_num::Num`] writes it (`jam@1e-300`, not 300 digits).
+    /// `Display` keeps the exact form, which the parser reads back.
+    pub fn message(&self) -> FaultMessage<'_> {
+        FaultMessage(self)
+    }
+}
+
+/// A fault as a message writes it ([`Fault::message`]).
+#[derive(Debug, Clone, Copy)]
+pub struct FaultMessage<'a>(&'a Fault);
+
+impl fmt::Display for FaultMessage<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.0.kind.fmt_message(f)?;
+        write!(f, "@{}", ema_num::Num(self.0.time_s))
+    }
+}
+
 /// The faults of a run, in order of injection time.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(transparent)]
@@ -470,7 +522,10 @@ impl FaultSchedule {
                 } else {
                     "the biases add up"
                 };
-                lines.push(format!("the fault {f} is given more than once: {effect}"));
+                lines.push(format!(
+                    "the fault {} is given more than once: {effect}",
+                    f.message()
+                ));
             }
         }
         for f in faults {
@@ -480,8 +535,9 @@ impl FaultSchedule {
                     .any(|g| g.kind == FaultKind::OpenCoil { phase })
             {
                 lines.push(format!(
-                    "{f} and an open coil on the same phase: from the open coil's injection the \
-                     coil is open (it carries no current, shorted or not)"
+                    "{} and an open coil on the same phase: from the open coil's injection the \
+                     coil is open (it carries no current, shorted or not)",
+                    f.message()
                 ));
             }
         }
@@ -609,7 +665,31 @@ mod tests {
             assert_eq!(fault.to_string(), s);
             assert_eq!(f(&fault.to_string()), fault);
             assert_eq!(fault.kind.to_string().parse::<FaultKind>(), Ok(fault.kind));
+            // Short numbers: a message writes them as they are.
+            assert_eq!(fault.message().to_string(), s);
         }
+    }
+
+    /// A message writes a fault's numbers in exponent form where the exact
+    /// form runs to hundreds of digits; `Display` keeps the exact form.
+    #[test]
+    fn a_message_writes_long_numbers_short() {
+        let fault = f("sensor_bias:rvdt2:1e-300@1e300");
+        assert_eq!(
+            fault.message().to_string(),
+            "sensor_bias:rvdt2:1e-300@1e300"
+        );
+        assert!(fault.to_string().len() > 600);
+        assert_eq!(f(&fault.to_string()), fault);
+        assert_eq!(
+            f("magnet:1e-7@0.000001").message().to_string(),
+            "magnet:1e-7@1e-6"
+        );
+        let twice: FaultSchedule = [f("jam@1e-300"), f("jam@1e-300")].into_iter().collect();
+        assert_eq!(
+            twice.overlaps(),
+            ["the fault jam@1e-300 is given more than once: the repeat changes nothing"]
+        );
     }
 
     #[test]

@@ -20,7 +20,9 @@ mod sensors;
 
 pub use config::{MonitorSetup, SimConfig, SimError};
 pub use ema_plant::EnergyLedger;
-pub use faults::{Fault, FaultKind, FaultSchedule, FaultSpecError, KindInfo, Phase, SensorId};
+pub use faults::{
+    Fault, FaultKind, FaultMessage, FaultSchedule, FaultSpecError, KindInfo, Phase, SensorId,
+};
 pub use profile::CommandProfile;
 pub use result::{RunStats, SimResult, Timeseries};
 pub use run::{MAX_RECORDED_ROWS, run_periods, simulate};

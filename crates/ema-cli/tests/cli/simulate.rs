@@ -585,3 +585,81 @@ fn a_profile_with_an_unclosed_quote_or_in_utf16_is_refused() {
     );
     assert!(!dir.join("o").exists());
 }
+
+/// A fault given twice that changes nothing the second time is warned of
+/// and is not counted as injected (in the output or in `summary.json`);
+/// a repeated bias adds up, so both are injected.
+#[test]
+fn a_repeated_fault_that_changes_nothing_is_not_injected() {
+    let dir = Dir::new();
+    let run = simulate(
+        &dir,
+        &["--fault", "jam@0.1", "--fault", "jam@0.1", "--out", "o"],
+    )
+    .ok();
+    assert!(
+        run.stderr.contains(
+            "ema: warning: the fault jam@0.1 is given more than once: the repeat changes nothing"
+        ),
+        "{}",
+        run.stderr
+    );
+    assert!(run.stdout.contains("1 fault injected"), "{}", run.stdout);
+    let summary = dir.read("o/summary.json");
+    assert_eq!(
+        summary.matches("\"injected\": true").count(),
+        1,
+        "{summary}"
+    );
+    assert_eq!(
+        summary.matches("\"injected\": false").count(),
+        1,
+        "{summary}"
+    );
+    let bias = "sensor_bias:rvdt2:0.01@0.05";
+    let run = simulate(&dir, &["--fault", bias, "--fault", bias, "--out", "b"]).ok();
+    assert!(run.stdout.contains("2 faults injected"), "{}", run.stdout);
+    assert_eq!(
+        dir.read("b/summary.json")
+            .matches("\"injected\": true")
+            .count(),
+        2
+    );
+}
+
+/// A user's number in a message is written short (`1e300`, not 301
+/// digits), and one row is one row.
+#[test]
+fn messages_write_long_numbers_short_and_count_rows_in_words() {
+    let dir = Dir::new();
+    let far = format!("jam@1{}", "0".repeat(300));
+    let run = simulate(&dir, &["--fault", &far, "--out", "o"]).ok();
+    assert!(
+        run.stderr.contains(
+            "ema: warning: the fault jam@1e300 is at or after the end of the run (0.2 s): it is \
+             not injected"
+        ),
+        "{}",
+        run.stderr
+    );
+    assert!(run.stderr.len() < 200, "{}", run.stderr);
+    // The summary keeps the exact form, which reads back.
+    assert!(dir.read("o/summary.json").contains(&far[..20]));
+    let run = dir
+        .ema([
+            "simulate",
+            "--duration",
+            "0.001",
+            "--fidelity",
+            "averaged",
+            "--out",
+            "one",
+        ])
+        .ok();
+    assert!(run.stdout.contains("(1 row) and"), "{}", run.stdout);
+    assert!(
+        run.stdout.starts_with("simulated 0.001 s"),
+        "{}",
+        run.stdout
+    );
+}

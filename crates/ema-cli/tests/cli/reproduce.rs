@@ -83,7 +83,12 @@ fn reproduce_replaces_only_its_own_files_and_one_run_at_a_time() {
     assert!(!dir.join("r/figures").exists() && !dir.join("r/data/fm2").exists());
     std::fs::remove_file(dir.join("r/table2.csv")).unwrap();
 
-    let lock = std::fs::File::open(dir.join("r/.ema-lock")).unwrap();
+    let lock = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(dir.join("r/.ema-lock"))
+        .unwrap();
     lock.lock().unwrap();
     let e = dir.ema(args).error();
     assert!(

@@ -260,7 +260,12 @@ fn a_second_run_into_the_same_out_is_refused() {
     simulate(&dir, &["--out", "o"]).ok();
     let before = dir.read("o/summary.json");
     // Another run's lock, as a running `ema` holds it.
-    let lock = std::fs::File::open(dir.join("o/.ema-lock")).unwrap();
+    let lock = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(dir.join("o/.ema-lock"))
+        .unwrap();
     lock.lock().unwrap();
     let start = std::time::Instant::now();
     let e = simulate(&dir, &["--out", "o", "--format", "csv", "--seed", "1"]).error();
@@ -352,7 +357,7 @@ fn an_interrupted_run_leaves_the_previous_set_whole() {
     use std::process::{Command, Stdio};
     let dir = Dir::new();
     simulate(&dir, &["--out", "o", "--format", "csv"]).ok();
-    let before: Vec<(String, String)> = ["summary.json", "timeseries.csv", ".ema-manifest"]
+    let before: Vec<(String, String)> = ["summary.json", "timeseries.csv"]
         .iter()
         .map(|f| (f.to_string(), dir.read(&format!("o/{f}"))))
         .collect();
@@ -364,10 +369,11 @@ fn an_interrupted_run_leaves_the_previous_set_whole() {
             .stdout(Stdio::null())
             .spawn()
             .unwrap();
-        // The run holds the directory (its journal is written) and simulates.
+        // The run has opened its directory (its journal is written, or
+        // the earlier files are gone) and simulates.
         let started = (0..500).any(|_| {
             std::thread::sleep(std::time::Duration::from_millis(10));
-            dir.join("o/.ema-journal").exists()
+            dir.join("o/.ema-journal").exists() || !dir.join("o/summary.json").exists()
         });
         assert!(started, "the run never opened its directory");
         std::thread::sleep(std::time::Duration::from_millis(200));

@@ -1,5 +1,5 @@
 //! The paper's test campaign, case by case: the five cases in parallel, each
-//! case's data written as soon as it finishes, then Table 2 and the margins.
+//! case's data staged as soon as it finishes, then Table 2 and the margins.
 //! The figures, tables and report made of them are `ema-report`'s.
 
 use std::error::Error;
@@ -9,7 +9,9 @@ use crate::batch::{BatchError, run_batch_collect};
 use crate::cases::Case;
 use crate::metrics::{Margin, Table2Row, margins, table2_rows};
 use ema_io::fsio::FileError;
-use ema_io::output::{self, Format, OutputError, RunDescription, Summary};
+use ema_io::outdir::OutDir;
+use ema_io::output::{Format, OutputError, RunDescription, Summary};
+use ema_io::rundir;
 use ema_sim::{CommandProfile, FaultSchedule, Fidelity, SimResult};
 
 /// What every case's `summary.json` says of the campaign besides the run.
@@ -61,15 +63,19 @@ pub struct CaseResult {
 }
 
 /// Runs the five cases of the paper on `profile` (its whole length) on
-/// the batch runner, one per core. `runner` runs one case: it is given the
-/// case, its fault schedule and a progress callback (fraction done,
-/// 0..=1). As each case finishes, its time series (Parquet) and
-/// `summary.json` are written (atomically) into `case_dir(case)`, while the
-/// other cases still run. `progress` is told each case's progress. The
-/// results come in the order of [`Case::ALL`].
+/// the batch runner, one per core. `runner` runs one case: it is given the case, its fault
+/// schedule and a progress callback (fraction done, 0..=1). As each case
+/// finishes, its time series (Parquet) and `summary.json` are staged into
+/// `case_dir(case)` of `out` (a directory relative to it, whose
+/// [`rundir::run_outputs`] in Parquet were given to [`OutDir::open`];
+/// the same files as `ema simulate` writes, by the same function), while
+/// the other cases still run; they are in place once `out` is committed.
+/// `progress` is told each case's progress. The results come in the order
+/// of [`Case::ALL`].
 pub fn run_cases<R, E>(
     context: &CaseContext,
     profile: &CommandProfile,
+    out: &OutDir,
     case_dir: &(dyn Fn(Case) -> PathBuf + Sync),
     runner: R,
     progress: &(dyn Fn(Case, f64) + Sync),
@@ -92,12 +98,6 @@ where
             })
         },
         |_, done: &CaseResult| {
-            let dir = case_dir(done.case);
-            output::write_timeseries(
-                &dir.join(Format::Parquet.file_name()),
-                &done.result.record,
-                Format::Parquet,
-            )?;
             let summary = Summary::new(
                 &RunDescription {
                     case: Some(done.case.as_str()),
@@ -112,7 +112,13 @@ where
                 },
                 &done.result,
             );
-            output::write_summary(&dir.join(output::SUMMARY_FILE), &summary)?;
+            rundir::stage_run(
+                out,
+                &case_dir(done.case),
+                &done.result.record,
+                Format::Parquet,
+                &summary,
+            )?;
             progress(done.case, 1.0);
             Ok::<_, CampaignError>(())
         },

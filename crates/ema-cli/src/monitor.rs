@@ -32,15 +32,20 @@ pub struct Args {
 /// Runs `ema monitor`: one output row per input row, then one summary line
 /// per monitor on standard error.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let monitors: ema_sim::MonitorSetup = match &args.config {
+    run_with::<ema_monitor::StandardLane<f64>>(args)
+}
+
+/// Runs `ema monitor` with the MON lane of the monitors `L`.
+pub(crate) fn run_with<L: ema_monitor::MonitorList<f64>>(args: Args) -> anyhow::Result<()> {
+    let monitors: ema_sim::MonitorSetup<L> = match &args.config {
         Some(path) => {
-            EmaConfig::load(path)
+            EmaConfig::<L>::load(path)
                 .context("--config")?
                 .resolve()
                 .with_context(|| format!("--config: {}", path.display()))?
                 .monitor
         }
-        None => EmaConfig::default().resolve()?.monitor,
+        None => EmaConfig::<L>::default().resolve()?.monitor,
     };
     let summary = match &args.output {
         Some(output) => {
@@ -73,7 +78,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.input.display(),
             summary.bad_samples,
             summary.samples,
-            monitors.lane().predictor.supply_min_v
+            ema_num::Num(monitors.lane().predictor.supply_min_v)
         );
     }
     for m in &summary.monitors {

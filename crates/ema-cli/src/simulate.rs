@@ -2,13 +2,14 @@
 //! on its MON lane, written to a directory.
 
 use std::io::{IsTerminal, Write};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use ema_campaign::cases::Case;
-use ema_io::fsio::{check_not_inputs, ensure_writable_dir, remove_stale};
+use ema_io::outdir::OutDir;
 use ema_io::output::{self, Format, RunDescription, Summary};
-use ema_io::{load, profile};
+use ema_io::{load, profile, rundir};
+use ema_monitor::{MonitorList, StandardLane};
 use ema_sim::{Fault, FaultSchedule, Fidelity};
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -148,8 +149,13 @@ pub fn print_stdout(text: &str) -> anyhow::Result<()> {
     }
 }
 
-/// Runs `ema simulate`.
+/// Runs `ema simulate` on the project's MON lane.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    run_with::<StandardLane<f64>>(args)
+}
+
+/// Runs `ema simulate` on the MON lane of the monitors `L`.
+pub(crate) fn run_with<L: MonitorList<f64>>(args: Args) -> anyhow::Result<()> {
     let fidelity = Fidelity::from(args.fidelity);
     // Everything is validated before the simulation starts.
     let extra: Vec<Fault> = args
@@ -164,8 +170,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .map(duration_arg)
         .transpose()
         .context("--duration")?;
-    let (cfg, config_toml) = load::config_or_reference(args.config.as_deref(), fidelity, args.seed)
-        .context("--config")?;
+    let (cfg, config_toml) =
+        load::config_or_reference_for::<L>(args.config.as_deref(), fidelity, args.seed)
+            .context("--config")?;
     let (profile, profile_name) = if args.profile == "trainer" {
         (profile::trainer(), "trainer".to_string())
     } else {
@@ -211,26 +218,26 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         eprintln!(
             "ema: warning: the fault {} is at or after the end of the run ({} s): \
              it is not injected",
-            f,
+            f.message(),
             ema_num::Num(duration_s)
         );
     }
-    ensure_writable_dir(&args.out).context("--out")?;
     let format = Format::from(args.format);
-    // The outputs of an earlier run in the same directory go first (the
-    // other format's time series too), so an old file never stands beside
-    // this run's as if it were one of them.
-    // Nor may an output replace an input the run read.
-    let outputs = output::run_files(&args.out);
+    // The output directory, locked for this run, checked against what an
+    // earlier run wrote there (nothing of the user's is replaced), before
+    // the simulation; its files appear together at the commit, replacing
+    // the earlier run's set (the other format's time series too). Nor may
+    // an output replace an input the run read.
+    let here = Path::new("");
     let profile_path = (args.profile != "trainer").then(|| PathBuf::from(&args.profile));
-    let inputs: Vec<(&str, &std::path::Path)> = args
+    let inputs: Vec<(&str, &Path)> = args
         .config
         .iter()
         .map(|c| ("--config", c.as_path()))
         .chain(profile_path.iter().map(|p| ("--profile", p.as_path())))
         .collect();
-    check_not_inputs(&outputs, &inputs).context("--out")?;
-    remove_stale(&outputs).context("--out")?;
+    let out =
+        OutDir::open(&args.out, &rundir::run_outputs(here, format), &inputs).context("--out")?;
 
     let bar = progress_bar("simulating");
     let result = ema_sim::simulate(&cfg, &profile, &schedule, duration_s, &mut |f| {
@@ -254,14 +261,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         },
         &result,
     );
+    rundir::stage_run(&out, here, &result.record, format, &summary)?;
+    out.commit()?;
     let ts_path = args.out.join(format.file_name());
-    output::write_timeseries(&ts_path, &result.record, format)?;
     let summary_path = args.out.join(output::SUMMARY_FILE);
-    output::write_summary(&summary_path, &summary)?;
 
     let flag =
         |t: Option<f64>| t.map_or_else(|| "no flag".to_string(), |t| format!("flag at {t:.3} s"));
-    let n = schedule.faults().len() - late.len();
+    // A fault after the end, or one that repeats an earlier one (it
+    // changes nothing: warned of above), is not injected.
+    let n = summary.faults.iter().filter(|f| f.injected).count();
+    let rows = result.record.len();
     let flags = result
         .first_flags
         .iter()
@@ -269,9 +279,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .collect::<Vec<_>>()
         .join(", ");
     let text = format!(
-        "simulated {duration_s} s ({}, seed {}, {n} fault{} injected): {flags}\n\
+        "simulated {} s ({}, seed {}, {n} fault{} injected): {flags}\n\
 wall time {:.2} s ({:.1} x real time); energy from the supply {:.3} J, balance residual {:.3e} J\n\
-wrote {} ({} rows) and {}\n",
+wrote {} ({rows} row{}) and {}\n",
+        ema_num::Num(duration_s),
         fidelity.as_str(),
         args.seed,
         if n == 1 { "" } else { "s" },
@@ -280,7 +291,7 @@ wrote {} ({} rows) and {}\n",
         result.energy.supply_j,
         result.energy.residual_j,
         ts_path.display(),
-        result.record.len(),
+        if rows == 1 { "" } else { "s" },
         summary_path.display()
     );
     print_stdout(&text)

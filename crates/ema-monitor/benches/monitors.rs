@@ -1,13 +1,17 @@
 //! Speed of the monitors: one PTM step (predictor and FDL update) of the
 //! OLM and the ILM, in f64 and f32, on a smooth log and (f64) on an erratic
-//! one, and both PTMs over a one-hour log at 250 Hz (900,000 samples).
+//! one, and both PTMs over a one-hour log at 250 Hz (900,000 samples), by
+//! hand and through the generic MON lane.
 //!
 //! `cargo bench -p ema-monitor --bench monitors -- --warm-up-time 1 --measurement-time 3`
 
 use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use ema_monitor::{Float, IlmPtm, OlmPtm, Predictor, Ptm, PtmState};
+use ema_monitor::{
+    Float, IlmPtm, LaneParams, MonInputs, MonLane, MonitorList, OlmPtm, Predictor, Ptm, PtmState,
+    StandardLane,
+};
 
 /// One hour at 250 Hz.
 const ONE_HOUR_SAMPLES: usize = 900_000;
@@ -122,9 +126,35 @@ fn one_hour<F: Float>(c: &mut Criterion, name: &str) {
     group.finish();
 }
 
+/// The same hour through the generic MON lane (`MonLane` of
+/// `StandardLane`), as the simulation loop and `ema monitor` run it: the
+/// list costs nothing over the two monitors called by hand.
+fn one_hour_lane<F: Float>(c: &mut Criterion, name: &str) {
+    let inputs = log::<F>(ONE_HOUR_SAMPLES);
+    let lane = StandardLane::<F>::new(&LaneParams::table1(), &StandardLane::<F>::default_params())
+        .expect("Table 1 is valid");
+    let mut group = c.benchmark_group("one_hour_log");
+    group.throughput(Throughput::Elements(ONE_HOUR_SAMPLES as u64));
+    group.sample_size(10);
+    group.bench_function(name, |b| {
+        b.iter(|| {
+            let mut mon = MonLane::new(black_box(lane));
+            let mut peak = (0, 0);
+            for &(d, fb, v) in black_box(&inputs) {
+                let [o, i] = mon.step(&MonInputs::ptm(d, fb, v));
+                peak = (peak.0.max(o.count), peak.1.max(i.count));
+            }
+            black_box(peak)
+        })
+    });
+    group.finish();
+}
+
 fn logs(c: &mut Criterion) {
     one_hour::<f64>(c, "olm_and_ilm_f64");
     one_hour::<f32>(c, "olm_and_ilm_f32");
+    one_hour_lane::<f64>(c, "lane_f64");
+    one_hour_lane::<f32>(c, "lane_f32");
 }
 
 criterion_group!(benches, steps, logs);

@@ -91,7 +91,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ProgressDrawTarget::hidden()
     });
     let style = ProgressStyle::with_template(
-        "{msg:>8} [{bar:40.cyan/blue}] {percent:>3}% {elapsed_precise}",
+        "{msg:>8} [{bar:40.cyan/blue}] {percent:>3}% {elapsed_precise} (eta {eta})",
     )
     .map(|s| s.progress_chars("=> "))
     .unwrap_or_else(|_| ProgressStyle::default_bar());

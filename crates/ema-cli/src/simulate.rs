@@ -131,7 +131,7 @@ pub fn progress_bar(message: &str) -> ProgressBar {
     }
     let bar = ProgressBar::new(1000);
     if let Ok(style) = ProgressStyle::with_template(
-        "{msg:>12} [{bar:40.cyan/blue}] {percent:>3}% {elapsed_precise}",
+        "{msg:>12} [{bar:40.cyan/blue}] {percent:>3}% {elapsed_precise} (eta {eta})",
     ) {
         bar.set_style(style.progress_chars("=> "));
     }

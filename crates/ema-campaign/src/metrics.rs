@@ -19,33 +19,33 @@ const SAME_INSTANT_S: f64 = ema_sim::record::SAME_INSTANT_S;
 
 /// A monitor of the lane, by its name and its name as the paper writes it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub struct Monitor {
+pub struct MonitorId {
     /// Its name (`olm`): the `monitor` column of `table2.csv`.
     pub name: &'static str,
     /// As the paper writes it (`OLM`).
     pub label: &'static str,
 }
 
-impl serde::Serialize for Monitor {
+impl serde::Serialize for MonitorId {
     fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         s.serialize_str(self.name)
     }
 }
 
-impl Monitor {
+impl MonitorId {
     /// The outer loop monitor (first-order predictor, eq. 9-12).
-    pub const OLM: Monitor = Monitor {
+    pub const OLM: MonitorId = MonitorId {
         name: "olm",
         label: "OLM",
     };
     /// The inner loop monitor (second-order predictor, eq. 18-23).
-    pub const ILM: Monitor = Monitor {
+    pub const ILM: MonitorId = MonitorId {
         name: "ilm",
         label: "ILM",
     };
     /// The paper's two monitors, in its order: the ones its Table 2 and
     /// its result pattern speak of.
-    pub const PAPER: [Monitor; 2] = [Monitor::OLM, Monitor::ILM];
+    pub const PAPER: [MonitorId; 2] = [MonitorId::OLM, MonitorId::ILM];
 
     /// `olm` or `ilm`.
     pub fn as_str(self) -> &'static str {
@@ -55,6 +55,11 @@ impl Monitor {
     /// `OLM` or `ILM`, as the paper writes it.
     pub fn label(self) -> &'static str {
         self.label
+    }
+
+    /// Whether the paper has this monitor (the OLM and the ILM).
+    pub fn in_paper(self) -> bool {
+        MonitorId::PAPER.contains(&self)
     }
 
     /// The paper's bound on the counter peak in normal operation, as a
@@ -152,7 +157,7 @@ impl Table2Case {
     /// The paper's latency (Table 2), s; `None` for "n.d." (not detected),
     /// for normal operation (no alarm) and for a monitor the paper does not
     /// have.
-    pub fn paper_latency_s(self, monitor: Monitor) -> Option<f64> {
+    pub fn paper_latency_s(self, monitor: MonitorId) -> Option<f64> {
         match (self, monitor.name) {
             (Table2Case::Fm1Second, "olm") => Some(1.04),
             (Table2Case::Fm1Second, "ilm") => Some(1.0),
@@ -183,7 +188,7 @@ pub struct Table2Row {
     /// Which case and fault.
     pub case: Table2Case,
     /// Which monitor.
-    pub monitor: Monitor,
+    pub monitor: MonitorId,
     /// Whether the monitor's flag rose in the row's window (for normal
     /// operation: a false alarm anywhere in the run).
     pub detected: bool,
@@ -218,6 +223,8 @@ pub enum Agreement {
     /// Detected as in the paper, but the latency is more than twice, or
     /// less than half, the paper's.
     LatencyOutsideFactorTwo,
+    /// The paper has no such monitor: nothing to compare with.
+    NotInPaper,
 }
 
 impl Table2Row {
@@ -239,6 +246,9 @@ impl Table2Row {
 
     /// How this row compares with the paper's.
     pub fn agreement(&self) -> Agreement {
+        if !self.monitor.in_paper() {
+            return Agreement::NotInPaper;
+        }
         match (self.latency_s, self.paper_latency_s) {
             (None, None) if !self.detected => Agreement::Agrees,
             (Some(ours), Some(paper)) if self.detected => {
@@ -282,23 +292,23 @@ pub const MUCH_FASTER: f64 = 0.5;
 ///
 /// A criterion whose rows are missing fails.
 pub fn pattern_checks(rows: &[Table2Row]) -> Vec<PatternCheck> {
-    let get = |c: Table2Case, m: Monitor| rows.iter().find(|r| r.case == c && r.monitor == m);
-    let det = |c: Table2Case, m: Monitor| get(c, m).is_some_and(|r| r.detected);
-    let lat = |c: Table2Case, m: Monitor| get(c, m).and_then(|r| r.latency_s);
+    let get = |c: Table2Case, m: MonitorId| rows.iter().find(|r| r.case == c && r.monitor == m);
+    let det = |c: Table2Case, m: MonitorId| get(c, m).is_some_and(|r| r.detected);
+    let lat = |c: Table2Case, m: MonitorId| get(c, m).and_then(|r| r.latency_s);
     let all_present = |cases: &[Table2Case]| {
         cases
             .iter()
-            .all(|&c| Monitor::PAPER.iter().all(|&m| get(c, m).is_some()))
+            .all(|&c| MonitorId::PAPER.iter().all(|&m| get(c, m).is_some()))
     };
-    let show = |c: Table2Case, m: Monitor| match get(c, m) {
+    let show = |c: Table2Case, m: MonitorId| match get(c, m) {
         None => "missing".to_string(),
         Some(r) => r.latency_text(),
     };
     let mut out = Vec::new();
 
     let (o, i) = (
-        get(Table2Case::Normal, Monitor::OLM),
-        get(Table2Case::Normal, Monitor::ILM),
+        get(Table2Case::Normal, MonitorId::OLM),
+        get(Table2Case::Normal, MonitorId::ILM),
     );
     out.push(PatternCheck {
         criterion: "normal operation: no false alarm; counter peaks below 40 % (OLM) and 30 % (ILM) of lat",
@@ -322,7 +332,7 @@ pub fn pattern_checks(rows: &[Table2Row]) -> Vec<PatternCheck> {
         (Table2Case::Fm2First, Table2Case::Fm2Second, "FM2"),
     ] {
         let passed = all_present(&[first, second])
-            && Monitor::PAPER
+            && MonitorId::PAPER
                 .iter()
                 .all(|&m| !det(first, m) && det(second, m));
         out.push(PatternCheck {
@@ -334,14 +344,14 @@ pub fn pattern_checks(rows: &[Table2Row]) -> Vec<PatternCheck> {
             passed,
             detail: format!(
                 "1st: OLM {}, ILM {}; 2nd: OLM {}, ILM {}",
-                show(first, Monitor::OLM),
-                show(first, Monitor::ILM),
-                show(second, Monitor::OLM),
-                show(second, Monitor::ILM)
+                show(first, MonitorId::OLM),
+                show(first, MonitorId::ILM),
+                show(second, MonitorId::OLM),
+                show(second, MonitorId::ILM)
             ),
         });
     }
-    let faster = Monitor::PAPER.iter().all(|&m| {
+    let faster = MonitorId::PAPER.iter().all(|&m| {
         matches!(
             (lat(Table2Case::Fm2Second, m), lat(Table2Case::Fm1Second, m)),
             (Some(short), Some(open)) if short <= MUCH_FASTER * open
@@ -352,34 +362,34 @@ pub fn pattern_checks(rows: &[Table2Row]) -> Vec<PatternCheck> {
         passed: faster,
         detail: format!(
             "short: OLM {}, ILM {}; open: OLM {}, ILM {}",
-            show(Table2Case::Fm2Second, Monitor::OLM),
-            show(Table2Case::Fm2Second, Monitor::ILM),
-            show(Table2Case::Fm1Second, Monitor::OLM),
-            show(Table2Case::Fm1Second, Monitor::ILM)
+            show(Table2Case::Fm2Second, MonitorId::OLM),
+            show(Table2Case::Fm2Second, MonitorId::ILM),
+            show(Table2Case::Fm1Second, MonitorId::OLM),
+            show(Table2Case::Fm1Second, MonitorId::ILM)
         ),
     });
     out.push(PatternCheck {
         criterion: "FM3: detected by the ILM only",
         passed: all_present(&[Table2Case::Fm3])
-            && !det(Table2Case::Fm3, Monitor::OLM)
-            && det(Table2Case::Fm3, Monitor::ILM),
+            && !det(Table2Case::Fm3, MonitorId::OLM)
+            && det(Table2Case::Fm3, MonitorId::ILM),
         detail: format!(
             "OLM {}, ILM {}",
-            show(Table2Case::Fm3, Monitor::OLM),
-            show(Table2Case::Fm3, Monitor::ILM)
+            show(Table2Case::Fm3, MonitorId::OLM),
+            show(Table2Case::Fm3, MonitorId::ILM)
         ),
     });
     out.push(PatternCheck {
         criterion: "FM4: detected by both, the ILM no later than the OLM",
         passed: matches!(
-            (lat(Table2Case::Fm4, Monitor::OLM), lat(Table2Case::Fm4, Monitor::ILM)),
+            (lat(Table2Case::Fm4, MonitorId::OLM), lat(Table2Case::Fm4, MonitorId::ILM)),
             (Some(o), Some(i)) if i <= o + SAME_INSTANT_S
-        ) && det(Table2Case::Fm4, Monitor::OLM)
-            && det(Table2Case::Fm4, Monitor::ILM),
+        ) && det(Table2Case::Fm4, MonitorId::OLM)
+            && det(Table2Case::Fm4, MonitorId::ILM),
         detail: format!(
             "OLM {}, ILM {}",
-            show(Table2Case::Fm4, Monitor::OLM),
-            show(Table2Case::Fm4, Monitor::ILM)
+            show(Table2Case::Fm4, MonitorId::OLM),
+            show(Table2Case::Fm4, MonitorId::ILM)
         ),
     });
     out
@@ -392,7 +402,7 @@ pub struct Margin {
     /// Which case and fault.
     pub case: Table2Case,
     /// Which monitor.
-    pub monitor: Monitor,
+    pub monitor: MonitorId,
     /// Largest residual `u` divided by the monitor's `u_th` before the
     /// case's first fault (over the whole run in normal operation).
     pub residual_before_ratio: f64,
@@ -461,7 +471,7 @@ pub fn table2_rows_from_peaks(
         let from_s = window_start_s(peaks, w);
         let reference_s = latency_reference_s(profile, from_s);
         for m in &peaks.monitors {
-            let monitor = Monitor {
+            let monitor = MonitorId {
                 name: m.name,
                 label: m.label,
             };
@@ -508,7 +518,7 @@ pub fn margins_from_peaks(case: Case, peaks: &PeakRecord) -> Vec<Margin> {
             let p = window(&m.windows, w);
             out.push(Margin {
                 case: which,
-                monitor: Monitor {
+                monitor: MonitorId {
                     name: m.name,
                     label: m.label,
                 },
@@ -543,7 +553,7 @@ mod tests {
         ilm: (Vec<f64>, Vec<u32>, Vec<bool>),
     ) -> Timeseries {
         let n = time_s.len();
-        let mut ts = Timeseries::zeros(n, T_M, &ema_sim::MonitorSetup::table1().info());
+        let mut ts = Timeseries::zeros(n, T_M, &ema_sim::MonitorSetup::paper().info());
         ts.samples.time_s = time_s;
         for (m, (u, count, flag)) in ts.monitors.iter_mut().zip([olm, ilm]) {
             if !u.is_empty() {
@@ -628,20 +638,20 @@ mod tests {
         );
         let m = margins(Case::Fm2, &ts, &faults);
         assert_eq!(m.len(), 4);
-        let get = |c: Table2Case, mon: Monitor| {
+        let get = |c: Table2Case, mon: MonitorId| {
             *m.iter().find(|x| x.case == c && x.monitor == mon).unwrap()
         };
-        let first = get(Table2Case::Fm2First, Monitor::OLM);
+        let first = get(Table2Case::Fm2First, MonitorId::OLM);
         assert!((first.residual_before_ratio - 0.75).abs() < 1e-12);
         assert!(
             (first.residual_window_ratio - 1.3).abs() < 1e-12,
             "NaN left out"
         );
         assert!((first.count_window_ratio - 0.3).abs() < 1e-12);
-        let second = get(Table2Case::Fm2Second, Monitor::OLM);
+        let second = get(Table2Case::Fm2Second, MonitorId::OLM);
         assert!((second.residual_window_ratio - 5.0).abs() < 1e-12);
         assert_eq!(second.count_window_ratio, 0.0);
-        let ilm = get(Table2Case::Fm2First, Monitor::ILM);
+        let ilm = get(Table2Case::Fm2First, MonitorId::ILM);
         assert!((ilm.residual_before_ratio - 0.5).abs() < 1e-12);
         assert!((ilm.residual_window_ratio - 0.5).abs() < 1e-12);
     }
@@ -704,7 +714,7 @@ mod tests {
             // The bump at 2 s, before the first fault.
             assert_eq!(r.max_count_ratio, 0.25);
         }
-        assert_eq!(second[0].monitor, Monitor::OLM);
+        assert_eq!(second[0].monitor, MonitorId::OLM);
         assert!(second[0].detected);
         assert!(close(second[0].latency_s, 1.04));
         assert!(close(second[0].latency_from_injection_s, 1.04));
@@ -758,11 +768,11 @@ mod tests {
     }
 
     /// Rows with the given latencies (None: n.d.) and counter ratio.
-    fn rows_with(lat: impl Fn(Table2Case, Monitor) -> Option<f64>, ratio: f64) -> Vec<Table2Row> {
+    fn rows_with(lat: impl Fn(Table2Case, MonitorId) -> Option<f64>, ratio: f64) -> Vec<Table2Row> {
         Table2Case::ALL
             .iter()
             .flat_map(|&c| {
-                Monitor::PAPER.map(|m| Table2Row {
+                MonitorId::PAPER.map(|m| Table2Row {
                     case: c,
                     monitor: m,
                     detected: lat(c, m).is_some(),
@@ -814,8 +824,8 @@ mod tests {
             |c, m| match (c, m) {
                 (Table2Case::Fm2First, _) => Some(0.2),
                 (Table2Case::Fm3, _) => Some(0.5),
-                (Table2Case::Fm4, Monitor::OLM) => Some(0.2),
-                (Table2Case::Fm4, Monitor::ILM) => Some(0.3),
+                (Table2Case::Fm4, MonitorId::OLM) => Some(0.2),
+                (Table2Case::Fm4, MonitorId::ILM) => Some(0.3),
                 _ => c.paper_latency_s(m),
             },
             0.35,

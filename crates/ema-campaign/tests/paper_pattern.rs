@@ -9,7 +9,9 @@
 //! documentation must follow.
 
 use ema_campaign::cases::Case;
-use ema_campaign::metrics::{Monitor, Table2Case, Table2Row, margins, pattern_checks, table2_rows};
+use ema_campaign::metrics::{
+    MonitorId, Table2Case, Table2Row, margins, pattern_checks, table2_rows,
+};
 use ema_io::profile::trainer;
 use ema_sim::{Fidelity, SimConfig};
 
@@ -60,7 +62,7 @@ fn pattern_of(rows: &[Table2Row]) -> impl Fn(&str) -> bool {
     }
 }
 
-fn row(rows: &[Table2Row], case: Table2Case, monitor: Monitor) -> Table2Row {
+fn row(rows: &[Table2Row], case: Table2Case, monitor: MonitorId) -> Table2Row {
     *rows
         .iter()
         .find(|r| r.case == case && r.monitor == monitor)
@@ -74,45 +76,45 @@ fn the_campaign_reproduces_normal_operation_fm1_and_fm3_and_documents_fm2_and_fm
 
     // Reproduced: no false alarm, counter peaks below 40 % / 30 % of lat.
     assert!(met("normal operation"));
-    let olm = row(&rows, Table2Case::Normal, Monitor::OLM);
-    let ilm = row(&rows, Table2Case::Normal, Monitor::ILM);
+    let olm = row(&rows, Table2Case::Normal, MonitorId::OLM);
+    let ilm = row(&rows, Table2Case::Normal, MonitorId::ILM);
     assert!(!olm.detected && olm.max_count_ratio < 0.4);
     assert!(!ilm.detected && ilm.max_count_ratio < 0.3);
     // Reproduced: FM1, the first open coil seen by neither, the second by both.
     assert!(met("FM1"));
     // Reproduced: FM3 seen by the ILM only, within a factor of two of 0.41 s.
     assert!(met("FM3"));
-    let fm3 = row(&rows, Table2Case::Fm3, Monitor::ILM);
+    let fm3 = row(&rows, Table2Case::Fm3, MonitorId::ILM);
     let l = fm3.latency_s.expect("the ILM detects FM3");
     assert!((0.205..=0.82).contains(&l), "FM3 ILM latency {l}");
 
     // Documented deviation: the first shorted coil's drag is caught by the
     // ILM (the paper: n.d.); the OLM, with twice the threshold, misses it.
-    assert!(row(&rows, Table2Case::Fm2First, Monitor::ILM).detected);
-    assert!(!row(&rows, Table2Case::Fm2First, Monitor::OLM).detected);
+    assert!(row(&rows, Table2Case::Fm2First, MonitorId::ILM).detected);
+    assert!(!row(&rows, Table2Case::Fm2First, MonitorId::OLM).detected);
     // So the ILM's flag is latched through the second short.
-    let second = row(&rows, Table2Case::Fm2Second, Monitor::ILM);
+    let second = row(&rows, Table2Case::Fm2Second, MonitorId::ILM);
     assert!(second.latched_before && !second.detected);
-    assert!(!row(&rows, Table2Case::Fm2Second, Monitor::OLM).latched_before);
+    assert!(!row(&rows, Table2Case::Fm2Second, MonitorId::OLM).latched_before);
     // Documented deviation: the second coil faults are caught within 0.2 s of
     // the manoeuvre start for opens and shorts alike (the paper: ~1 s for the
     // opens).
-    for m in Monitor::PAPER {
+    for m in MonitorId::PAPER {
         let l = row(&rows, Table2Case::Fm1Second, m)
             .latency_s
             .expect("2nd open coil detected");
         assert!(l < 0.25, "{m:?} FM1 2nd latency {l}");
     }
     // Documented deviation: FM4 is seen late by the ILM and not by the OLM.
-    assert!(!row(&rows, Table2Case::Fm4, Monitor::OLM).detected);
-    assert!(row(&rows, Table2Case::Fm4, Monitor::ILM).detected);
+    assert!(!row(&rows, Table2Case::Fm4, MonitorId::OLM).detected);
+    assert!(row(&rows, Table2Case::Fm4, MonitorId::ILM).detected);
 }
 
 #[test]
 fn fm3_in_switching_fidelity_is_seen_by_the_ilm_only() {
     let rows = rows_of(Case::Fm3, Fidelity::Switching);
-    let ilm = row(&rows, Table2Case::Fm3, Monitor::ILM);
-    let olm = row(&rows, Table2Case::Fm3, Monitor::OLM);
+    let ilm = row(&rows, Table2Case::Fm3, MonitorId::ILM);
+    let olm = row(&rows, Table2Case::Fm3, MonitorId::OLM);
     println!(
         "FM3 switching: ILM {:?} s, OLM detected {}",
         ilm.latency_s, olm.detected
@@ -136,7 +138,7 @@ fn the_speed_loop_integral_variant_trades_fm3_for_fm2_and_fm4() {
     let met = pattern_of(&rows);
     assert!(met("normal operation") && met("FM1") && met("FM2") && met("FM4"));
     assert!(!met("FM3") && !met("much faster"));
-    assert!(!row(&rows, Table2Case::Fm3, Monitor::ILM).detected);
+    assert!(!row(&rows, Table2Case::Fm3, MonitorId::ILM).detected);
 }
 
 /// The variant shipped as `examples/high-reactance-winding.toml` (16 pole
@@ -153,8 +155,8 @@ fn the_high_reactance_variant_adds_fm4_and_narrows_fm1() {
     assert_eq!(cfg.plant.motor.pole_pairs, 16);
 
     let fm4 = rows_with(&cfg, Case::Fm4);
-    let olm = row(&fm4, Table2Case::Fm4, Monitor::OLM).latency_s;
-    let ilm = row(&fm4, Table2Case::Fm4, Monitor::ILM).latency_s;
+    let olm = row(&fm4, Table2Case::Fm4, MonitorId::OLM).latency_s;
+    let ilm = row(&fm4, Table2Case::Fm4, MonitorId::ILM).latency_s;
     println!("FM4: OLM {olm:?} s, ILM {ilm:?} s");
     let (olm, ilm) = (olm.expect("OLM sees FM4"), ilm.expect("ILM sees FM4"));
     assert!(ilm <= olm);
@@ -165,14 +167,14 @@ fn the_high_reactance_variant_adds_fm4_and_narrows_fm1() {
     let r = run(&cfg, Case::Fm1);
     let fm1 = table2_rows(Case::Fm1, &r.record, &faults, &trainer());
     let margins = margins(Case::Fm1, &r.record, &faults);
-    for m in Monitor::PAPER {
+    for m in MonitorId::PAPER {
         assert!(
             !row(&fm1, Table2Case::Fm1First, m).detected,
             "{m:?} sees the first open coil"
         );
         assert!(row(&fm1, Table2Case::Fm1Second, m).detected);
     }
-    let peak = |m: Monitor| {
+    let peak = |m: MonitorId| {
         margins
             .iter()
             .find(|g| g.case == Table2Case::Fm1First && g.monitor == m)
@@ -181,14 +183,14 @@ fn the_high_reactance_variant_adds_fm4_and_narrows_fm1() {
     };
     println!(
         "FM1 1st counter peaks: OLM {:.2}, ILM {:.2} of lat",
-        peak(Monitor::OLM),
-        peak(Monitor::ILM)
+        peak(MonitorId::OLM),
+        peak(MonitorId::ILM)
     );
     // Unseen, but by a margin far narrower than the default's (0 and 0).
-    assert!(peak(Monitor::ILM) > 0.4);
+    assert!(peak(MonitorId::ILM) > 0.4);
 
     let fm2 = rows_with(&cfg, Case::Fm2);
-    assert!(row(&fm2, Table2Case::Fm2First, Monitor::ILM).detected);
+    assert!(row(&fm2, Table2Case::Fm2First, MonitorId::ILM).detected);
 }
 
 /// Flight software runs the monitors in `f32` (`ema-monitor-target`); the
@@ -199,7 +201,7 @@ fn the_high_reactance_variant_adds_fm4_and_narrows_fm1() {
 /// samples and the same counters, sample for sample, in all five cases.)
 #[test]
 fn the_f32_monitors_flag_where_the_campaign_s_f64_monitors_do() {
-    use ema_monitor::{LaneParams, MonInputs, MonLane, MonitorList, MonitorOutput, StandardLane};
+    use ema_monitor::{LaneParams, MonInputs, MonLane, MonitorList, StandardLane};
     let lane = StandardLane::<f32>::new(
         &LaneParams::table1(),
         &StandardLane::<f32>::default_params(),
@@ -211,7 +213,7 @@ fn the_f32_monitors_flag_where_the_campaign_s_f64_monitors_do() {
         let ts = &r.record;
         let s = &ts.samples;
         let mut flight = MonLane::new(lane);
-        let outputs: Vec<[MonitorOutput<f32>; 2]> = (0..ts.len())
+        let outputs: Vec<<StandardLane<f32> as MonitorList<f32>>::Outputs> = (0..ts.len())
             .map(|k| {
                 flight.step(&MonInputs::ptm(
                     s.theta_demand_rad[k] as f32,
@@ -220,13 +222,13 @@ fn the_f32_monitors_flag_where_the_campaign_s_f64_monitors_do() {
                 ))
             })
             .collect();
-        assert_eq!(ts.monitors.len(), 2);
+        assert_eq!(ts.monitors.len(), StandardLane::<f32>::LEN);
         for (i, m) in ts.monitors.iter().enumerate() {
-            let first = outputs.iter().position(|o| o[i].flag);
+            let first = outputs.iter().position(|o| o.as_ref()[i].flag);
             let worst = outputs
                 .iter()
                 .zip(&m.count)
-                .map(|(o, &c)| u32::from(o[i].count).abs_diff(c))
+                .map(|(o, &c)| u32::from(o.as_ref()[i].count).abs_diff(c))
                 .max()
                 .unwrap_or(0);
             let expected = m.flag.iter().position(|&f| f);

@@ -42,8 +42,14 @@ fn the_rule_on_the_default_actuator() {
         .iter()
         .position(|&t| t >= injection)
         .expect("the first fault is in the run");
-    assert_eq!(normal.monitors.len(), 2);
-    for (m, faulty) in normal.monitors.iter().zip(&fm1.monitors) {
+    // The rule's claim is the paper's two monitors'.
+    for name in ["olm", "ilm"] {
+        let m = normal
+            .monitor(name)
+            .expect("the OLM and the ILM are in the lane");
+        let faulty = fm1
+            .monitor(name)
+            .expect("the OLM and the ILM are in the lane");
         let (table1, lat) = (m.u_th, m.lat);
         let rule = smallest_quiet_threshold(&m.u, lat).expect("a quiet threshold");
         println!("{}: {rule:.7} (Table 1: {table1})", m.label);
@@ -70,7 +76,8 @@ fn table_1_catches_a_jam_within_100_ms_in_every_move() {
         let ts = jam_run(&cfg, &profile, t_jam, 0.5)
             .expect("a jam run")
             .record;
-        for m in &ts.monitors {
+        for name in ["olm", "ilm"] {
+            let m = ts.monitor(name).expect("the PTMs are in the lane");
             let k = m.flag.iter().position(|&f| f).expect("the jam is flagged");
             let latency = ts.time_s()[k] - t_jam;
             println!(

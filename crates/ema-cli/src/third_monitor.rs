@@ -104,10 +104,7 @@ impl<F: Float> Monitor<F> for Dem<F> {
     }
 
     fn latch(&self, state: &mut FdlState) {
-        // Forty exceedances: the flag rises (and latches) whatever `lat`.
-        for _ in 0..=self.fdl.lat() {
-            self.fdl.update(state, F::NAN);
-        }
+        *state = FdlState::latched(self.fdl.lat());
     }
 }
 

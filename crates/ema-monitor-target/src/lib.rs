@@ -1,5 +1,6 @@
-//! The MON lane as flight software instantiates the monitor library: both
-//! PTMs in `f32` at Table 1, one concrete step per 4 ms sample.
+//! The MON lane as flight software instantiates the monitor library: the
+//! project's lane (`StandardLane`: today the OLM and the ILM) in `f32` at
+//! Table 1, one concrete step per 4 ms sample.
 //!
 //! `ema-monitor` is generic, so building it alone for the target compiles
 //! none of its step code; the code is generated where the types become
@@ -13,84 +14,76 @@
 
 #![no_std]
 
-use ema_monitor::{
-    LaneParams, MonInputs, MonLane as Lane, MonitorList, MonitorOutput, StandardLane,
-};
+use ema_monitor::{LaneError, LaneParams, MonInputs, MonLane as Lane, MonitorList, StandardLane};
 
-/// Both monitors and their states, as a MON lane holds them: the
-/// library's generic lane on the project's list of monitors, in `f32`.
+/// The project's lane in `f32`, as flight software flies it.
+type Monitors = StandardLane<f32>;
+
+/// What one sample of the lane gives: one output per monitor.
+pub type Outputs = <Monitors as MonitorList<f32>>::Outputs;
+
+/// The monitors of the project's lane and their states, as a MON lane
+/// holds them: the library's generic lane in `f32`.
 #[derive(Debug, Clone, Copy)]
 pub struct MonLane {
-    lane: Lane<f32, StandardLane<f32>>,
-}
-
-impl Default for MonLane {
-    fn default() -> Self {
-        Self::table1()
-    }
+    lane: Lane<f32, Monitors>,
 }
 
 impl MonLane {
-    /// Both monitors at Table 1, not yet initialised (the first valid
-    /// sample, taken with the actuator at rest, initialises them).
-    pub fn table1() -> Self {
-        let monitors = StandardLane::<f32>::new(
-            &LaneParams::table1(),
-            &StandardLane::<f32>::default_params(),
-        );
-        Self {
-            // Table 1 is valid (a test of the library checks it); the
-            // fallback is the same lane built without the checks.
-            lane: Lane::new(
-                monitors.unwrap_or((ema_monitor::OlmPtm::table1(), ema_monitor::IlmPtm::table1())),
-            ),
-        }
+    /// The lane at Table 1 and each monitor's defaults, not yet
+    /// initialised (the first valid sample, taken with the actuator at
+    /// rest, initialises it). Flight software builds it once, at start-up,
+    /// and stops there on an error (the defaults are valid: a test checks
+    /// it).
+    pub fn table1() -> Result<Self, LaneError> {
+        let monitors = Monitors::new(&LaneParams::table1(), &Monitors::default_params())?;
+        Ok(Self {
+            lane: Lane::new(monitors),
+        })
     }
 
-    /// One MON-lane sample: demand and RVDT2 feedback in rad, supply in V;
-    /// the OLM's and the ILM's outputs, in the lane's order.
+    /// One MON-lane sample: every monitor's output, in the lane's order.
     #[inline(never)]
-    pub fn step(
-        &mut self,
-        theta_demand: f32,
-        theta_feedback: f32,
-        supply_v: f32,
-    ) -> [MonitorOutput<f32>; 2] {
-        self.lane
-            .step(&MonInputs::ptm(theta_demand, theta_feedback, supply_v))
+    pub fn step(&mut self, inputs: &MonInputs<f32>) -> Outputs {
+        self.lane.step(inputs)
     }
 
-    /// Whether either monitor's flag is raised (latched).
+    /// Whether any monitor's flag is raised (latched).
     pub fn fault(&self) -> bool {
         self.lane.fault()
     }
 
-    /// Raises and latches both flags: a detected fault restored from
+    /// Raises and latches every flag: a detected fault restored from
     /// non-volatile memory after a restart ([`ema_monitor::Ptm::latch`]).
     pub fn latch(&mut self) {
         self.lane.latch();
     }
 
-    /// Clears both monitors (with the actuator at rest: see
+    /// Clears every monitor (with the actuator at rest: see
     /// [`ema_monitor::Ptm::step`]).
     #[inline(never)]
     pub fn reset(&mut self) {
         self.lane.reset();
     }
 
-    /// Clears both monitors and starts them on the moving actuator (a warm
-    /// restart in flight): position `theta_feedback`, rad, and supply
-    /// `supply_v`, V, of the last sample taken, and the speed from the last
-    /// two feedback samples, rad/s; [`MonLane::step`] then takes the
-    /// samples after it ([`ema_monitor::Ptm::start_moving`]). `false` if an
-    /// input is bad (the next valid sample then starts them at rest).
+    /// Clears every monitor and starts the two PTMs (the lane's first two
+    /// monitors) on the moving actuator, a warm restart in flight: position
+    /// `theta_feedback`, rad, and supply `supply_v`, V, of the last sample
+    /// taken, and the speed from the last two feedback samples, rad/s;
+    /// [`MonLane::step`] then takes the samples after it
+    /// ([`ema_monitor::Ptm::start_moving`]). `false` if an input is bad
+    /// (the next valid sample then starts them at rest).
     #[inline(never)]
     pub fn restart_moving(&mut self, theta_feedback: f32, omega_rad_s: f32, supply_v: f32) -> bool {
         self.reset();
-        let (olm, ilm) = *self.lane.monitors();
+        let monitors = *self.lane.monitors();
         let states = self.lane.states_mut();
-        let o = olm.start_moving(&mut states.0, theta_feedback, omega_rad_s, supply_v);
-        let i = ilm.start_moving(&mut states.1, theta_feedback, omega_rad_s, supply_v);
+        let o = monitors
+            .0
+            .start_moving(&mut states.0, theta_feedback, omega_rad_s, supply_v);
+        let i = monitors
+            .1
+            .start_moving(&mut states.1, theta_feedback, omega_rad_s, supply_v);
         o && i
     }
 }
@@ -101,17 +94,17 @@ mod tests {
 
     #[test]
     fn a_jam_under_a_moving_demand_raises_the_fault() {
-        let mut lane = MonLane::table1();
-        lane.step(0.0, 0.0, 28.0);
+        let mut lane = MonLane::table1().expect("Table 1 is valid");
+        lane.step(&MonInputs::ptm(0.0, 0.0, 28.0));
         assert!(!lane.fault());
         for _ in 0..40 {
-            lane.step(0.1, 0.0, 28.0);
+            lane.step(&MonInputs::ptm(0.1, 0.0, 28.0));
         }
         assert!(lane.fault());
         lane.reset();
         assert!(!lane.fault());
         lane.latch();
-        lane.step(0.0, 0.0, 28.0);
+        lane.step(&MonInputs::ptm(0.0, 0.0, 28.0));
         assert!(lane.fault());
     }
 }

@@ -42,8 +42,10 @@ impl FdlState {
         self.flag
     }
 
-    /// The state of a raised flag: the counter at `lat`, the flag latched.
-    pub(crate) fn latched(lat: u16) -> Self {
+    /// The state of a raised flag: the counter at `lat`, the flag latched
+    /// (what a monitor's [`crate::Monitor::latch`] sets).
+    #[must_use]
+    pub fn latched(lat: u16) -> Self {
         Self {
             count: lat,
             flag: true,

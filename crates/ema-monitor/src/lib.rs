@@ -23,4 +23,4 @@ pub use olm::{Olm, OlmState};
 pub use params::{DEFAULT_SUPPLY_MIN_V, ParamError, PredictorParams, table1};
 pub use predictor::Predictor;
 pub use ptm::{Ptm, PtmOutput, PtmParams, PtmState};
-pub use standard::{IlmPtm, OlmPtm, StandardLane};
+pub use standard::{IlmPtm, OlmPtm, PaperLane, StandardLane};

@@ -36,6 +36,12 @@ impl<F: Float> IlmPtm<F> {
     }
 }
 
-/// The project's MON lane: the paper's two position-tracking monitors, the
-/// OLM and the ILM. A monitor joins the lane by joining this list.
-pub type StandardLane<F> = (OlmPtm<F>, IlmPtm<F>);
+/// The paper's two position-tracking monitors, the OLM and the ILM: the
+/// lane its Table 2 speaks of (tests and campaigns about the paper's
+/// results use it, whatever else the project's lane holds).
+pub type PaperLane<F> = (OlmPtm<F>, IlmPtm<F>);
+
+/// The project's MON lane: the monitors the simulation, `ema simulate`,
+/// `ema monitor`, `ema reproduce` and the flight build run. A monitor
+/// joins the lane by joining this list (today the paper's two PTMs).
+pub type StandardLane<F> = PaperLane<F>;

@@ -633,7 +633,7 @@ mod tests {
         let time_s: Vec<f64> = (0..n).map(|k| k as f64 * 0.004).collect();
         let wave =
             |a: f64, f: f64| -> Vec<f64> { time_s.iter().map(|&t| a * (f * t).sin()).collect() };
-        let mut ts = Timeseries::zeros(n, 0.004, &ema_sim::MonitorSetup::table1().info());
+        let mut ts = Timeseries::zeros(n, 0.004, &ema_sim::MonitorSetup::paper().info());
         let samples = &mut ts.samples;
         samples.theta_demand_rad = wave(0.15, 1.0);
         samples.theta_surface_rad = wave(0.149, 1.0);

@@ -2,7 +2,7 @@
 //! actuator's key data and the figures' normalisation.
 
 use ema_campaign::campaign::CaseContext;
-use ema_campaign::metrics::Monitor;
+use ema_campaign::metrics::MonitorId;
 use ema_monitor::MonitorList;
 use ema_sim::SimConfig;
 
@@ -189,7 +189,7 @@ pub fn table1<L: MonitorList<f64>>(cfg: &SimConfig<L>) -> Table1 {
     Table1 {
         monitors: infos
             .iter()
-            .map(|m| Monitor {
+            .map(|m| MonitorId {
                 name: m.name,
                 label: m.label,
             })
@@ -319,7 +319,7 @@ mod tests {
         let cfg = reference(Fidelity::Switching, 0);
         let info = campaign_info(&cfg, "v".into(), "ema reproduce".into());
         let t = &info.table1;
-        assert_eq!(t.monitors, Monitor::PAPER);
+        assert_eq!(t.monitors, MonitorId::PAPER);
         assert_eq!(t.rows.len(), 10);
         assert_eq!(t.rows[9].values[0].as_deref(), Some("7"));
         assert_eq!(t.rows[8].parameter, "u_th");

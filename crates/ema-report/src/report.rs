@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 
 use crate::figures::Normalisation;
 use ema_campaign::metrics::{
-    Agreement, Margin, Monitor, PatternCheck, Table2Case, Table2Row, pattern_checks,
+    Agreement, Margin, MonitorId, PatternCheck, Table2Case, Table2Row, pattern_checks,
 };
 
 /// One row of Table 1 (a monitor parameter as used).
@@ -27,7 +27,7 @@ pub struct ParamRow {
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Table1 {
     /// The monitors, in the lane's order.
-    pub monitors: Vec<Monitor>,
+    pub monitors: Vec<MonitorId>,
     /// The rows.
     pub rows: Vec<ParamRow>,
 }
@@ -104,8 +104,8 @@ pub fn table1_csv(t: &Table1) -> String {
 }
 
 /// The monitors of `rows`, in the order they first appear (the lane's).
-fn monitors_of(rows: &[Table2Row]) -> Vec<Monitor> {
-    let mut out: Vec<Monitor> = Vec::new();
+fn monitors_of(rows: &[Table2Row]) -> Vec<MonitorId> {
+    let mut out: Vec<MonitorId> = Vec::new();
     for r in rows {
         if !out.contains(&r.monitor) {
             out.push(r.monitor);
@@ -115,12 +115,15 @@ fn monitors_of(rows: &[Table2Row]) -> Vec<Monitor> {
 }
 
 /// The row of `rows` for a case and monitor.
-fn find(rows: &[Table2Row], case: Table2Case, monitor: Monitor) -> Option<&Table2Row> {
+fn find(rows: &[Table2Row], case: Table2Case, monitor: MonitorId) -> Option<&Table2Row> {
     rows.iter().find(|r| r.case == case && r.monitor == monitor)
 }
 
 /// The paper's cell for a row.
 fn paper_text(r: &Table2Row) -> String {
+    if !r.monitor.in_paper() {
+        return "—".to_string();
+    }
     r.paper_latency_s
         .map_or_else(|| "n.d.".to_string(), |l| format!("{l} s"))
 }
@@ -129,7 +132,7 @@ fn paper_text(r: &Table2Row) -> String {
 /// ours where it differs from the paper (detection pattern, or latency
 /// outside a factor of two); and whether it has that `*`.
 fn table2_cell(r: &Table2Row) -> (String, bool) {
-    let differs = r.agreement() != Agreement::Agrees;
+    let differs = !matches!(r.agreement(), Agreement::Agrees | Agreement::NotInPaper);
     let flag = if differs { "*" } else { "" };
     (
         format!("{}{flag} ({})", r.latency_text(), paper_text(r)),
@@ -397,10 +400,10 @@ outside a factor of two of the paper's.</p>"
         for &c in cases {
             match find(r.table2, c, m) {
                 Some(row) => {
-                    let class = if row.agreement() == Agreement::Agrees {
-                        "ok"
-                    } else {
-                        "bad"
+                    let class = match row.agreement() {
+                        Agreement::Agrees => "ok",
+                        Agreement::NotInPaper => "na",
+                        _ => "bad",
                     };
                     let ours = match (row.detected, row.latency_s, row.latency_from_injection_s) {
                         (true, Some(l), Some(li)) => {
@@ -564,7 +567,7 @@ fault injections. Residuals are clipped at three times the larger threshold.</p>
 mod tests {
     use super::*;
 
-    fn row(case: Table2Case, monitor: Monitor, latency: Option<f64>, ratio: f64) -> Table2Row {
+    fn row(case: Table2Case, monitor: MonitorId, latency: Option<f64>, ratio: f64) -> Table2Row {
         Table2Row {
             case,
             monitor,
@@ -579,16 +582,16 @@ mod tests {
     }
 
     fn rows() -> Vec<Table2Row> {
-        let lat = |c: Table2Case, m: Monitor| match (c, m) {
+        let lat = |c: Table2Case, m: MonitorId| match (c, m) {
             (Table2Case::Fm1Second, _) => Some(1.2),
             (Table2Case::Fm2Second, _) => Some(0.096),
-            (Table2Case::Fm3, Monitor::ILM) => Some(1.0),
+            (Table2Case::Fm3, MonitorId::ILM) => Some(1.0),
             (Table2Case::Fm4, _) => Some(0.25),
             _ => None,
         };
         Table2Case::ALL
             .iter()
-            .flat_map(|&c| Monitor::PAPER.map(|m| row(c, m, lat(c, m), 0.15)))
+            .flat_map(|&c| MonitorId::PAPER.map(|m| row(c, m, lat(c, m), 0.15)))
             .collect()
     }
 
@@ -610,7 +613,7 @@ mod tests {
     #[test]
     fn table1_csv_quotes_commas() {
         let s = table1_csv(&Table1 {
-            monitors: Monitor::PAPER.to_vec(),
+            monitors: MonitorId::PAPER.to_vec(),
             rows: vec![ParamRow {
                 parameter: "alpha_sat".into(),
                 unit: "rad/s^2".into(),
@@ -647,11 +650,32 @@ mod tests {
         assert!(t.contains("the paper's pattern: 5 of 6 criteria met\n  not met: FM3: detected by the ILM only (OLM missing, ILM missing)"), "{t}");
     }
 
+    /// A monitor the paper does not have gets its own row, compared with
+    /// nothing: "(—)", and no `*`.
+    #[test]
+    fn a_monitor_not_in_the_paper_is_compared_with_nothing() {
+        let dem = MonitorId {
+            name: "dem",
+            label: "DEM",
+        };
+        let mut rows = rows();
+        rows.push(row(Table2Case::Fm4, dem, Some(0.3), 0.1));
+        rows.push(row(Table2Case::Fm3, dem, None, 0.1));
+        let t = table2_terminal(&rows);
+        let line = t.lines().find(|l| l.starts_with("DEM")).expect("a DEM row");
+        assert!(
+            line.contains("0.30 s (—)") && line.contains("n.d. (—)"),
+            "{line}"
+        );
+        assert!(!line.contains('*'), "{line}");
+        assert!(table2_markdown(&rows).contains("| DEM |"));
+    }
+
     #[test]
     fn a_flag_latched_at_the_first_fault_shows_as_latched() {
         let mut rs = rows();
         for r in rs.iter_mut() {
-            if r.monitor == Monitor::ILM {
+            if r.monitor == MonitorId::ILM {
                 match r.case {
                     Table2Case::Fm2First => {
                         r.detected = true;
@@ -711,7 +735,7 @@ mod tests {
             fidelity: "switching",
             seed: 0,
             table1: &Table1 {
-                monitors: Monitor::PAPER.to_vec(),
+                monitors: MonitorId::PAPER.to_vec(),
                 rows: vec![],
             },
             table2: &rows,

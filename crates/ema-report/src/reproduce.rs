@@ -307,7 +307,7 @@ mod tests {
             Case::Fm3 => (None, Some(0.5)),
             Case::Fm4 => (Some(0.3), Some(0.2)),
         };
-        let mut ts = Timeseries::zeros(n, 0.004, &ema_sim::MonitorSetup::table1().info());
+        let mut ts = Timeseries::zeros(n, 0.004, &ema_sim::MonitorSetup::paper().info());
         for (m, (delay, base)) in ts.monitors.iter_mut().zip([(olm, 3), (ilm, 1)]) {
             m.flag = flag_at(delay);
             m.count = m.flag.iter().map(|&f| if f { 40 } else { base }).collect();
@@ -338,7 +338,7 @@ mod tests {
                 hinge_moment_ref_short: "H(theta_sat)",
             },
             table1: crate::report::Table1 {
-                monitors: ema_campaign::metrics::Monitor::PAPER.to_vec(),
+                monitors: ema_campaign::metrics::MonitorId::PAPER.to_vec(),
                 rows: vec![],
             },
             key_data: vec![],

@@ -139,6 +139,14 @@ impl MonitorSetup {
     }
 }
 
+impl MonitorSetup<ema_monitor::PaperLane<f64>> {
+    /// The paper's two monitors at Table 1: what tests and campaigns about
+    /// the paper's results describe, whatever the project's lane holds.
+    pub fn paper() -> Self {
+        Self::default()
+    }
+}
+
 impl<L: MonitorList<f64>> Default for MonitorSetup<L> {
     /// Table 1, and each monitor's own defaults.
     fn default() -> Self {

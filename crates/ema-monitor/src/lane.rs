@@ -164,7 +164,11 @@ impl<F: Float> LaneParams<F> {
         }
     }
 
-    /// The keys of `[monitor]`, in the order of Table 1.
+    /// The keys of `[monitor]`, in the order of Table 1: every field of
+    /// [`PredictorParams`], and `lat`. [`LaneParams::get`] and
+    /// [`LaneParams::set`] read and write them by name, so the
+    /// configuration file, `summary.json` and Table 1 need no list of
+    /// their own.
     pub const KEYS: [&'static str; 8] = [
         "theta_sat",
         "omega_sat_per_volt",
@@ -175,6 +179,49 @@ impl<F: Float> LaneParams<F> {
         "lat",
         "supply_min_v",
     ];
+
+    /// The key that holds an integer: `lat` (the others are real numbers).
+    pub const INTEGER_KEY: &'static str = "lat";
+
+    /// The field of a real-valued key.
+    fn field_mut(&mut self, key: &str) -> Option<&mut F> {
+        let p = &mut self.predictor;
+        Some(match key {
+            "theta_sat" => &mut p.theta_sat,
+            "omega_sat_per_volt" => &mut p.omega_sat_per_volt,
+            "alpha_sat" => &mut p.alpha_sat,
+            "p_a" => &mut p.p_a,
+            "p_v" => &mut p.p_v,
+            "t_m" => &mut p.t_m,
+            "supply_min_v" => &mut p.supply_min_v,
+            _ => return None,
+        })
+    }
+
+    /// The value of the key `key` of [`LaneParams::KEYS`] (`lat` as a
+    /// number), `None` for another key.
+    #[must_use]
+    pub fn get(&self, key: &str) -> Option<F> {
+        if key == Self::INTEGER_KEY {
+            return Some(F::from_f64(f64::from(self.lat)));
+        }
+        let mut copy = *self;
+        copy.field_mut(key).map(|v| *v)
+    }
+
+    /// Sets the real-valued key `key` of [`LaneParams::KEYS`] to `value`;
+    /// `false` (and nothing set) for `lat` ([`LaneParams::lat`] is an
+    /// integer: set the field) and for another key. Not validated: the
+    /// monitors' builders do that.
+    pub fn set(&mut self, key: &str, value: F) -> bool {
+        match self.field_mut(key) {
+            Some(v) => {
+                *v = value;
+                true
+            }
+            None => false,
+        }
+    }
 }
 
 /// A MON-lane monitor: validated, immutable parameters, a plain-data state,
@@ -498,6 +545,20 @@ mod tests {
         assert_eq!(olm.signals[0].suffix, "theta_rad");
         assert_eq!(lane.info(1).unwrap().u_th, 0.002);
         assert!(lane.info(2).is_none());
+    }
+
+    #[test]
+    fn the_lane_s_keys_by_name() {
+        let mut lane = LaneParams::<f64>::table1();
+        for key in LaneParams::<f64>::KEYS {
+            assert!(lane.get(key).is_some(), "{key}");
+            assert_eq!(lane.set(key, 1.5), key != "lat", "{key}");
+        }
+        assert_eq!(lane.get("p_v"), Some(1.5));
+        assert_eq!(lane.predictor.t_m, 1.5);
+        assert_eq!(lane.get("lat"), Some(40.0));
+        assert_eq!(lane.get("u_th"), None);
+        assert!(!lane.set("u_th", 1.0));
     }
 
     #[test]

@@ -72,7 +72,9 @@ impl FigureKind {
         match self {
             FigureKind::PositionSpeed => "actuator position and motor speed",
             FigureKind::CurrentLoad => "motor current and aerodynamic load",
-            FigureKind::Monitors => "PTM residuals and fault-state counters",
+            FigureKind::Monitors => {
+                "PTM residuals and fault-state counters (a flag latches at lat)"
+            }
         }
     }
 }
@@ -193,6 +195,8 @@ struct Series {
     label: String,
     color: RGBColor,
     dashed: bool,
+    /// Stroke width of a solid line, px (dashed lines are 2).
+    width: u32,
     points: Vec<(f64, f64)>,
 }
 
@@ -248,6 +252,7 @@ fn line(label: &str, color: RGBColor, dashed: bool, points: Vec<(f64, f64)>) -> 
         label: label.to_string(),
         color,
         dashed,
+        width: 1,
         points,
     }
 }
@@ -572,7 +577,7 @@ fn draw_panel<DB: DrawingBackend>(
         ))?;
     }
     for s in &panel.series {
-        let style = s.color.stroke_width(if s.dashed { 2 } else { 1 });
+        let style = s.color.stroke_width(if s.dashed { 2 } else { s.width });
         if s.dashed {
             chart.draw_series(DashedLineSeries::new(s.points.iter().copied(), 8, 5, style))?;
         } else {

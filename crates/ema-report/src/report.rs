@@ -458,7 +458,11 @@ counter peak below 100 % is a near miss.</p>\
 <td>{}</td><td>{}</td><td>{}</td></tr>",
             row.case.as_str(),
             row.monitor.as_str(),
-            row.detected,
+            if row.latched_before {
+                "latched".to_string()
+            } else {
+                row.detected.to_string()
+            },
             if bad { "bad" } else { "ok" },
             100.0 * row.max_count_ratio,
             pct(m.map(|m| m.residual_before_ratio)),

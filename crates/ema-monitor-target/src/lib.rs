@@ -13,6 +13,15 @@
 //! FPU uses `f32`.
 
 #![no_std]
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::indexing_slicing,
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::panic
+    )
+)]
 
 use ema_monitor::{LaneError, LaneParams, MonInputs, MonLane as Lane, MonitorList, StandardLane};
 
@@ -66,25 +75,29 @@ impl MonLane {
         self.lane.reset();
     }
 
-    /// Clears every monitor and starts the two PTMs (the lane's first two
-    /// monitors) on the moving actuator, a warm restart in flight: position
-    /// `theta_feedback`, rad, and supply `supply_v`, V, of the last sample
-    /// taken, and the speed from the last two feedback samples, rad/s;
+    /// A warm restart in flight: starts the two PTMs (the lane's first two
+    /// monitors) on the moving actuator at position `theta_feedback`, rad,
+    /// and supply `supply_v`, V, of the last sample taken, and the speed
+    /// from the last two consecutive, valid feedback samples, rad/s;
     /// [`MonLane::step`] then takes the samples after it
-    /// ([`ema_monitor::Ptm::start_moving`]). `false` if an input is bad
-    /// (the next valid sample then starts them at rest).
+    /// ([`ema_monitor::Ptm::start_moving`]). Counters and flags are kept:
+    /// a flag latched before (restored with [`MonLane::latch`]) stays
+    /// raised. `false` if an input is bad: nothing changes, and the next
+    /// valid sample starts the PTMs at rest.
     #[inline(never)]
     pub fn restart_moving(&mut self, theta_feedback: f32, omega_rad_s: f32, supply_v: f32) -> bool {
-        self.reset();
         let monitors = *self.lane.monitors();
-        let states = self.lane.states_mut();
-        let o = monitors
+        let mut states = *self.lane.states();
+        let ok = monitors
             .0
-            .start_moving(&mut states.0, theta_feedback, omega_rad_s, supply_v);
-        let i = monitors
-            .1
-            .start_moving(&mut states.1, theta_feedback, omega_rad_s, supply_v);
-        o && i
+            .start_moving(&mut states.0, theta_feedback, omega_rad_s, supply_v)
+            && monitors
+                .1
+                .start_moving(&mut states.1, theta_feedback, omega_rad_s, supply_v);
+        if ok {
+            *self.lane.states_mut() = states;
+        }
+        ok
     }
 }
 
@@ -106,5 +119,12 @@ mod tests {
         lane.latch();
         lane.step(&MonInputs::ptm(0.0, 0.0, 28.0));
         assert!(lane.fault());
+        // A warm restart keeps a restored latch.
+        assert!(lane.restart_moving(0.1, 0.5, 28.0));
+        assert!(lane.fault());
+        // A bad input changes nothing.
+        lane.reset();
+        assert!(!lane.restart_moving(f32::NAN, 0.5, 28.0));
+        assert!(!lane.fault());
     }
 }

@@ -373,6 +373,8 @@ pub trait MonitorList<F: Float>: Copy + Debug {
     fn any_flag(states: &Self::States) -> bool;
     /// Raises and latches every flag.
     fn latch(&self, states: &mut Self::States);
+    /// Clears every monitor's state through its own [`Monitor::reset`].
+    fn reset(&self, states: &mut Self::States);
 }
 
 macro_rules! monitor_list {
@@ -445,6 +447,10 @@ macro_rules! monitor_list {
             fn latch(&self, states: &mut Self::States) {
                 $( self.$i.latch(&mut states.$i); )+
             }
+
+            fn reset(&self, states: &mut Self::States) {
+                $( self.$i.reset(&mut states.$i); )+
+            }
         }
     };
 }
@@ -505,10 +511,10 @@ impl<F: Float, L: MonitorList<F>> MonLane<F, L> {
         self.monitors.latch(&mut self.states);
     }
 
-    /// Clears every monitor (with the actuator at rest: see
-    /// [`crate::Ptm::step`]).
+    /// Clears every monitor, each through its own [`Monitor::reset`] (with
+    /// the actuator at rest: see [`crate::Ptm::step`]).
     pub fn reset(&mut self) {
-        self.states = L::States::default();
+        self.monitors.reset(&mut self.states);
     }
 
     /// The states, to change them (a warm restart:

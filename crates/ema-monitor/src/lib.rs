@@ -1,6 +1,17 @@
 #![doc = include_str!("../README.md")]
 #![no_std]
 #![forbid(unsafe_code)]
+// The flight code has no panic path: no indexing that can fail, no unwrap,
+// no expect, no panic (the target check confirms it in the emitted code).
+#![cfg_attr(
+    not(test),
+    deny(
+        clippy::indexing_slicing,
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::panic
+    )
+)]
 
 mod fdl;
 mod float;
@@ -22,5 +33,5 @@ pub use lane::{
 pub use olm::{Olm, OlmState};
 pub use params::{DEFAULT_SUPPLY_MIN_V, ParamError, PredictorParams, table1};
 pub use predictor::Predictor;
-pub use ptm::{Ptm, PtmOutput, PtmParams, PtmState};
+pub use ptm::{DEMAND_RANGE_FACTOR, Ptm, PtmOutput, PtmParams, PtmState};
 pub use standard::{IlmPtm, OlmPtm, PaperLane, StandardLane};

@@ -8,6 +8,12 @@ use crate::lane::{
 use crate::params::ParamError;
 use crate::predictor::Predictor;
 
+/// How many end strokes a valid demand may reach: a demand beyond
+/// `DEMAND_RANGE_FACTOR * theta_sat` is a bad sample ([`Ptm::step`]). Twice
+/// the stroke leaves room for a command law that drives into the stops; a
+/// corrupt word lies far outside it.
+pub const DEMAND_RANGE_FACTOR: f64 = 2.0;
+
 /// A position-tracking monitor: one predictor plus the fault detection
 /// logic. Immutable; its state is a [`PtmState`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -106,7 +112,8 @@ impl<F: Float, P: Predictor<F>> Ptm<F, P> {
     /// - Eq. (1): `u = |theta_PTM - theta_ML| / theta_SAT`, then the FDL.
     /// - Note 9: a sample with a non-finite input (NaN, ±inf) counts as an
     ///   exceedance (`+2`) and reports a NaN residual, so a NaN can never
-    ///   hide a fault.
+    ///   hide a fault. So does a demand beyond [`DEMAND_RANGE_FACTOR`] end
+    ///   strokes (a corrupt word, not a deflection).
     /// - Through such a sample the prediction runs on, on the last valid
     ///   demand and supply (the feedback is not an input of the
     ///   predictors): one deliberate departure from note 9, which holds the
@@ -147,7 +154,7 @@ impl<F: Float, P: Predictor<F>> Ptm<F, P> {
         theta_feedback: F,
         supply_v: F,
     ) -> PtmOutput<F> {
-        let demand_ok = theta_demand.is_finite();
+        let demand_ok = self.demand_is_valid(theta_demand);
         let feedback_ok = theta_feedback.is_finite();
         let supply_ok = self.supply_is_valid(supply_v);
         let valid = demand_ok & feedback_ok & supply_ok;
@@ -203,7 +210,20 @@ impl<F: Float, P: Predictor<F>> Ptm<F, P> {
     #[inline]
     #[must_use]
     pub fn sample_is_valid(&self, theta_demand: F, theta_feedback: F, supply_v: F) -> bool {
-        theta_demand.is_finite() & theta_feedback.is_finite() & self.supply_is_valid(supply_v)
+        self.demand_is_valid(theta_demand)
+            & theta_feedback.is_finite()
+            & self.supply_is_valid(supply_v)
+    }
+
+    /// A demand within [`DEMAND_RANGE_FACTOR`] end strokes. A demand
+    /// beyond is no deflection demand but a corrupt word of the cross-lane
+    /// link: fed to the predictors, it would wind the ILM's unsaturated
+    /// speed up for as long as it lasted, and pin the prediction at the end
+    /// stroke as long again after it.
+    #[inline(always)]
+    fn demand_is_valid(&self, theta_demand: F) -> bool {
+        theta_demand.is_finite()
+            & (theta_demand.abs() <= F::from_f64(DEMAND_RANGE_FACTOR) * self.predictor.theta_sat())
     }
 
     /// A supply reading finite and above the floor.
@@ -225,7 +245,14 @@ impl<F: Float, P: Predictor<F>> Ptm<F, P> {
     /// valid sample initialises it again (note 6), at rest. This is the only
     /// way the flag falls.
     pub fn reset(&self, state: &mut PtmState<F, P::State>) {
-        *state = PtmState::default();
+        // Field by field rather than `*state = Default::default()`, which
+        // the compiler may turn into a call of its `memcpy` on a target.
+        state.predictor = P::State::default();
+        state.fdl = FdlState::default();
+        state.initialised = false;
+        state.bad_samples = 0;
+        state.held_demand = F::ZERO;
+        state.held_supply = F::ZERO;
     }
 
     /// Starts the prediction on a moving actuator, for a warm restart of
@@ -362,6 +389,10 @@ impl<F: Float, P: Predictor<F>> Monitor<F> for Ptm<F, P> {
 
     fn latch(&self, state: &mut Self::State) {
         Ptm::latch(self, state);
+    }
+
+    fn reset(&self, state: &mut Self::State) {
+        Ptm::reset(self, state);
     }
 }
 
@@ -522,6 +553,37 @@ mod tests {
         assert_eq!(s.bad_samples(), 2);
         ptm.reset(&mut s);
         assert_eq!(s.bad_samples(), 0);
+    }
+
+    /// A demand far outside the stroke (a corrupt link word) is a bad
+    /// sample: counted, and the prediction runs on the last valid demand, so
+    /// the ILM's unsaturated speed does not wind up (fed to it, 250 samples
+    /// of 1e6 rad left the prediction pinned at the end stroke for 258
+    /// more).
+    #[test]
+    fn a_demand_far_outside_the_stroke_is_a_bad_sample() {
+        let ilm = IlmPtm::<f32>::table1();
+        let mut s = PtmState::default();
+        ilm.step(&mut s, 0.0, 0.0, 28.0);
+        for _ in 0..250 {
+            let out = ilm.step(&mut s, 1e6, 0.0, 28.0);
+            assert!(out.u.is_nan());
+        }
+        assert_eq!(s.bad_samples(), 250);
+        assert!(
+            s.predictor().omega0_rad_s.abs() < 1e-3,
+            "{:?}",
+            s.predictor()
+        );
+        let mut s = PtmState::default();
+        assert!(
+            ilm.sample_is_valid(1.0, 0.0, 28.0),
+            "twice the stroke is a demand"
+        );
+        assert!(!ilm.sample_is_valid(1.05, 0.0, 28.0));
+        assert!(!ilm.sample_is_valid(-1e38, 0.0, 28.0));
+        let out = ilm.step(&mut s, 0.3, 0.0, 28.0);
+        assert!(out.u.is_finite());
     }
 
     #[test]

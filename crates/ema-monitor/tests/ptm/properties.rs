@@ -80,8 +80,13 @@ fn olm_invariants<F: Float>(s: Setup, xs: &[(f64, f64, f64)]) -> Result<(), Test
         );
         prop_assert_eq!(out.theta_rad, state.predictor().theta_rad);
         prop_assert_eq!((out.count, out.flag), (state.count(), state.flag()));
-        // A bad sample: a non-finite input, or a supply at or below the floor.
-        let valid = d.is_finite() && fb.is_finite() && v.is_finite() && v > params.supply_min_v;
+        // A bad sample: a non-finite input, a demand beyond twice the stroke,
+        // or a supply at or below the floor.
+        let valid = d.is_finite()
+            && d.abs() <= F::from_f64(ema_monitor::DEMAND_RANGE_FACTOR) * params.theta_sat
+            && fb.is_finite()
+            && v.is_finite()
+            && v > params.supply_min_v;
         prop_assert_eq!(out.u.is_finite(), valid);
         if valid {
             let omega_max = params.omega_sat_per_volt * v;
@@ -116,8 +121,13 @@ fn ilm_invariants<F: Float>(s: Setup, xs: &[(f64, f64, f64)]) -> Result<(), Test
         prop_assert_eq!((out.count, out.flag), (state.count(), state.flag()));
         prop_assert!(p.alpha_rad_s2.abs() <= params.alpha_sat);
         prop_assert!(p.omega0_rad_s.is_finite());
-        // A bad sample: a non-finite input, or a supply at or below the floor.
-        let valid = d.is_finite() && fb.is_finite() && v.is_finite() && v > params.supply_min_v;
+        // A bad sample: a non-finite input, a demand beyond twice the stroke,
+        // or a supply at or below the floor.
+        let valid = d.is_finite()
+            && d.abs() <= F::from_f64(ema_monitor::DEMAND_RANGE_FACTOR) * params.theta_sat
+            && fb.is_finite()
+            && v.is_finite()
+            && v > params.supply_min_v;
         prop_assert_eq!(out.u.is_finite(), valid);
         if valid {
             let omega_max = params.omega_sat_per_volt * v;

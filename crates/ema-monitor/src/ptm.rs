@@ -222,8 +222,9 @@ impl<F: Float, P: Predictor<F>> Ptm<F, P> {
     /// stroke as long again after it.
     #[inline(always)]
     fn demand_is_valid(&self, theta_demand: F) -> bool {
-        theta_demand.is_finite()
-            & (theta_demand.abs() <= F::from_f64(DEMAND_RANGE_FACTOR) * self.predictor.theta_sat())
+        // One comparison: false for NaN (every comparison is) and for an
+        // infinite demand (beyond any limit), so no finiteness test first.
+        theta_demand.abs() <= F::from_f64(DEMAND_RANGE_FACTOR) * self.predictor.theta_sat()
     }
 
     /// A supply reading finite and above the floor.

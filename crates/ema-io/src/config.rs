@@ -183,9 +183,11 @@ impl<L: MonitorList<f64>> EmaConfig<L> {
         })
     }
 
-    /// Reads and parses a configuration file.
+    /// Reads and parses a configuration file (its links followed as
+    /// [`crate::fsio::open_input`] allows, at most
+    /// [`crate::fsio::MAX_TEXT_INPUT_BYTES`]).
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|cause| ConfigError::Read {
+        let text = read_config_text(path).map_err(|cause| ConfigError::Read {
             path: path.to_path_buf(),
             cause,
         })?;
@@ -257,6 +259,11 @@ impl<L: MonitorList<f64>> MonitorConfig<L> {
         }
         params
     }
+}
+
+/// Reads the configuration file `path` whole: [`crate::fsio::read_text_input`].
+pub(crate) fn read_config_text(path: &Path) -> std::io::Result<String> {
+    crate::fsio::read_text_input(path, "a TOML configuration file")
 }
 
 /// The configuration key of a parameter a monitor refused.

@@ -60,8 +60,9 @@ pub fn is_utf16(header: &csv::ByteRecord) -> bool {
         || header.as_slice().contains(&0)
 }
 
-/// What a message says of a UTF-16 file.
-pub const UTF16: &str = "the file is UTF-16 text (a UTF-16 byte-order mark, or NUL bytes \
+/// What a message says of a UTF-16 file (or a UTF-32 one: its marks are
+/// those of UTF-16 and more NUL bytes, and it is told the same way).
+pub const UTF16: &str = "the file is UTF-16 or UTF-32 text (a byte-order mark, or NUL bytes \
                          in the header); save it as UTF-8";
 
 #[cfg(test)]

@@ -10,7 +10,13 @@
 //! name the output, never a temporary file. A replaced file keeps its
 //! permission bits (and owner and group, where the process may set them).
 //! Symbolic links are followed as the kernel's `fs.protected_symlinks`
-//! allows ([`may_follow_link`]), and a loop is an error.
+//! allows ([`may_follow_link`], every link on the way: [`resolve_links`]),
+//! for outputs and inputs ([`open_input`]) alike, and a loop is an error.
+//! An output is told from an input by its metadata, never by opening it
+//! ([`check_not_inputs`]). The CSV readers bound the length of a line
+//! ([`LineIndexed`], [`MAX_LINE_BYTES`]), and a text input read whole is
+//! bounded too ([`read_text_input`]), so no input grows memory without
+//! bound.
 
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -62,39 +68,147 @@ fn plan(path: &Path) -> io::Result<Plan> {
     // file to create, relative to the link's directory), each as the
     // kernel's `fs.protected_symlinks` would allow it, and no more of them
     // than the kernel follows.
-    let mut target = path.to_path_buf();
-    let mut hops = 0;
-    loop {
-        check_protected_symlinks(&target)?;
-        match std::fs::symlink_metadata(&target) {
-            Ok(m) if m.file_type().is_symlink() => {
-                if hops == MAX_LINK_HOPS {
-                    return Err(link_loop());
-                }
-                hops += 1;
-                let link = std::fs::read_link(&target)?;
-                target = match target.parent() {
-                    Some(parent) if link.is_relative() => parent.join(link),
-                    _ => link,
-                };
-            }
-            Ok(m) if m.is_dir() => {
-                return Err(io::Error::new(
-                    io::ErrorKind::IsADirectory,
-                    "is a directory, not a file",
-                ));
-            }
-            Ok(m) if !m.is_file() => return Ok(Plan::InPlace(target)),
-            Ok(_) => break,
-            Err(e) if e.kind() == io::ErrorKind::NotFound => break,
-            Err(e) => return Err(e),
-        }
+    let target = resolve_links(path)?;
+    match std::fs::symlink_metadata(&target) {
+        // Resolved, yet a link: one swapped in meanwhile. Not followed.
+        Ok(m) if m.file_type().is_symlink() => Err(link_loop()),
+        Ok(m) if m.is_dir() => Err(io::Error::new(
+            io::ErrorKind::IsADirectory,
+            "is a directory, not a file",
+        )),
+        Ok(m) if !m.is_file() => Ok(Plan::InPlace(target)),
+        Ok(_) => Ok(atomic(target)),
+        Err(e) if e.kind() == io::ErrorKind::NotFound => Ok(atomic(target)),
+        Err(e) => Err(e),
     }
+}
+
+fn atomic(target: PathBuf) -> Plan {
     let dir = match target.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    Ok(Plan::Atomic { target, dir })
+    Plan::Atomic { target, dir }
+}
+
+/// `path` with its symbolic links followed as the kernel follows them,
+/// each only if [`may_follow_link`] allows it to this process: every link,
+/// in any component and in the targets of links, is checked in the
+/// directory it is in. A dangling link gives the path it names; where a
+/// component cannot be looked at (it does not exist, or is not a
+/// directory), the rest is kept as written. A refused link is an error
+/// naming it (as "is a symbolic link" when it is `path` itself), and a loop
+/// of links the system's "Too many levels of symbolic links".
+pub fn resolve_links(path: &Path) -> io::Result<PathBuf> {
+    use std::collections::VecDeque;
+    use std::ffi::OsString;
+    use std::path::Component;
+    enum Part {
+        Root,
+        Parent,
+        Name(OsString),
+    }
+    fn parts(p: &Path) -> Vec<Part> {
+        p.components()
+            .filter_map(|c| match c {
+                Component::RootDir => Some(Part::Root),
+                Component::ParentDir => Some(Part::Parent),
+                Component::Normal(n) => Some(Part::Name(n.to_os_string())),
+                Component::CurDir | Component::Prefix(_) => None,
+            })
+            .collect()
+    }
+    let mut pending: VecDeque<Part> = parts(path).into();
+    let mut resolved = PathBuf::new();
+    let mut hops = 0;
+    while let Some(part) = pending.pop_front() {
+        let name = match part {
+            Part::Root => {
+                resolved = PathBuf::from("/");
+                continue;
+            }
+            Part::Parent => {
+                // `resolved` holds no link: its parent is the real one.
+                if resolved.as_os_str().is_empty() || resolved.ends_with("..") {
+                    resolved.push("..");
+                } else if resolved.parent().is_some() {
+                    resolved.pop();
+                }
+                continue;
+            }
+            Part::Name(name) => name,
+        };
+        let candidate = resolved.join(&name);
+        let link = match std::fs::symlink_metadata(&candidate) {
+            Ok(m) if m.file_type().is_symlink() => m,
+            Ok(_) => {
+                resolved = candidate;
+                continue;
+            }
+            Err(_) => {
+                // Nothing further to follow: the rest as written.
+                resolved = candidate;
+                for part in pending {
+                    match part {
+                        Part::Root => resolved = PathBuf::from("/"),
+                        Part::Parent => resolved.push(".."),
+                        Part::Name(n) => resolved.push(n),
+                    }
+                }
+                return Ok(resolved);
+            }
+        };
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::MetadataExt;
+            let dir = if resolved.as_os_str().is_empty() {
+                Path::new(".")
+            } else {
+                resolved.as_path()
+            };
+            let d = std::fs::metadata(dir)?;
+            if !may_follow_link(d.mode(), d.uid(), link.uid(), euid()) {
+                return Err(refused_link(path, &candidate));
+            }
+        }
+        #[cfg(not(unix))]
+        let _ = link;
+        if hops == MAX_LINK_HOPS {
+            return Err(link_loop());
+        }
+        hops += 1;
+        let target = std::fs::read_link(&candidate)?;
+        for part in parts(&target).into_iter().rev() {
+            pending.push_front(part);
+        }
+    }
+    if resolved.as_os_str().is_empty() {
+        resolved.push(".");
+    }
+    Ok(resolved)
+}
+
+/// The error of a link that [`may_follow_link`] refuses, for the path
+/// `named` that leads to it.
+fn refused_link(named: &Path, link: &Path) -> io::Error {
+    let plain = |p: &Path| -> Vec<std::path::PathBuf> {
+        p.components()
+            .filter(|c| !matches!(c, std::path::Component::CurDir))
+            .map(|c| PathBuf::from(c.as_os_str()))
+            .collect()
+    };
+    let which = if plain(named) == plain(link) {
+        "is a symbolic link".to_string()
+    } else {
+        format!("leads through the symbolic link {}", link.display())
+    };
+    io::Error::new(
+        io::ErrorKind::PermissionDenied,
+        format!(
+            "{which} in a sticky, world-writable directory, owned by neither you nor the \
+             directory's owner: not followed (the rule of the kernel's fs.protected_symlinks)"
+        ),
+    )
 }
 
 /// Whether a process of the user `follower_uid` may follow a symbolic link
@@ -117,50 +231,12 @@ fn euid() -> u32 {
     rustix::process::geteuid().as_raw()
 }
 
-/// Fails if a component of `path` is a symbolic link that
-/// [`may_follow_link`] refuses to this process: the path (or the link in
-/// it) is named, and nothing is followed.
+/// Fails if following the symbolic links of `path` (in any component, and
+/// in the links' targets) would follow one that [`may_follow_link`]
+/// refuses to this process: the link is named, and nothing is followed
+/// ([`resolve_links`]).
 pub fn check_protected_symlinks(path: &Path) -> io::Result<()> {
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::MetadataExt;
-        let mut prefix = PathBuf::new();
-        for c in path.components() {
-            prefix.push(c);
-            if !matches!(c, std::path::Component::Normal(_)) {
-                continue;
-            }
-            let Ok(link) = std::fs::symlink_metadata(&prefix) else {
-                break; // nothing further exists
-            };
-            if !link.file_type().is_symlink() {
-                continue;
-            }
-            let parent = match prefix.parent() {
-                Some(p) if !p.as_os_str().is_empty() => p,
-                _ => Path::new("."),
-            };
-            let dir = std::fs::metadata(parent)?;
-            if !may_follow_link(dir.mode(), dir.uid(), link.uid(), euid()) {
-                let which = if prefix == path {
-                    "is a symbolic link".to_string()
-                } else {
-                    format!("leads through the symbolic link {}", prefix.display())
-                };
-                return Err(io::Error::new(
-                    io::ErrorKind::PermissionDenied,
-                    format!(
-                        "{which} in a sticky, world-writable directory, owned by neither you nor \
-                         the directory's owner: not followed (the rule of the kernel's \
-                         fs.protected_symlinks)"
-                    ),
-                ));
-            }
-        }
-    }
-    #[cfg(not(unix))]
-    let _ = path;
-    Ok(())
+    resolve_links(path).map(drop)
 }
 
 /// Writes `path` atomically: `write` fills a buffered temporary file in the
@@ -537,14 +613,105 @@ pub fn ensure_writable_dir(dir: &Path) -> Result<(), FileError> {
     TempFile::create_in(dir, None).map(drop).map_err(err)
 }
 
-/// Opens the input file `path` for reading. A directory is refused at once
-/// ("is a directory, expected `what`"): on some systems it opens, and fails
-/// only at the first read with a less helpful message.
+/// Opens the input file `path` for reading. Its symbolic links are
+/// followed as [`resolve_links`] allows (not a stranger's link in a sticky,
+/// world-writable directory). A directory is refused at once ("is a
+/// directory, expected `what`"): on some systems it opens, and fails only
+/// at the first read with a less helpful message.
 pub fn open_input(path: &Path, what: &str) -> io::Result<std::fs::File> {
+    check_protected_symlinks(path)?;
     if path.is_dir() {
         return Err(io::Error::other(format!("is a directory, expected {what}")));
     }
     std::fs::File::open(path)
+}
+
+/// The most bytes of a text input read whole (a configuration file).
+pub const MAX_TEXT_INPUT_BYTES: u64 = 16 << 20;
+
+/// Reads the text input `path` whole ([`open_input`]; `what` says what it
+/// should be): at most [`MAX_TEXT_INPUT_BYTES`], so that `/dev/zero` or a
+/// runaway file is refused rather than read into memory.
+pub fn read_text_input(path: &Path, what: &str) -> io::Result<String> {
+    use std::io::Read;
+    let file = open_input(path, what)?;
+    let mut bytes = Vec::new();
+    file.take(MAX_TEXT_INPUT_BYTES + 1)
+        .read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > MAX_TEXT_INPUT_BYTES {
+        return Err(io::Error::new(
+            io::ErrorKind::InvalidData,
+            format!(
+                "is larger than {} MiB: not {what}",
+                MAX_TEXT_INPUT_BYTES >> 20
+            ),
+        ));
+    }
+    String::from_utf8(bytes).map_err(|_| {
+        io::Error::new(
+            io::ErrorKind::InvalidData,
+            format!("is not UTF-8 text: {what} is"),
+        )
+    })
+}
+
+/// The longest line (or record: a quoted field may run over line ends) a
+/// CSV reader of the toolkit reads, bytes: beyond it the input is refused
+/// ([`LineTooLong`]), so a file with no line end (`/dev/zero`) cannot grow
+/// the reader's memory without bound.
+pub const MAX_LINE_BYTES: u64 = 1 << 20;
+
+/// A line of a CSV input longer than [`MAX_LINE_BYTES`]: the error of a
+/// [`LineIndexed`] reader (its I/O error's inner error).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LineTooLong {
+    /// The line where the record starts, from 1.
+    pub line: u64,
+    /// Whether a quoted field (a quote not closed) runs on.
+    pub quoted: bool,
+}
+
+impl std::fmt::Display for LineTooLong {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mib = MAX_LINE_BYTES >> 20;
+        if self.quoted {
+            write!(
+                f,
+                "line {}: a quote opens a field and is not closed within {mib} MiB (a field \
+                 may not run over several lines)",
+                self.line
+            )
+        } else {
+            write!(f, "line {} is longer than {mib} MiB", self.line)
+        }
+    }
+}
+
+impl std::error::Error for LineTooLong {}
+
+impl LineTooLong {
+    /// The [`LineTooLong`] a CSV reader's error carries, if it is one.
+    pub fn of(e: &csv::Error) -> Option<LineTooLong> {
+        match e.kind() {
+            csv::ErrorKind::Io(io) => io.get_ref()?.downcast_ref::<LineTooLong>().copied(),
+            _ => None,
+        }
+    }
+}
+
+/// Where a CSV reader (the csv crate's, with its default quoting: a quote
+/// opens a field only at its start, `""` within is a quote) stands in a
+/// record, as far as its end is concerned.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Quoting {
+    /// At the start of a field.
+    FieldStart,
+    /// In a field that opened without a quote (a line end ends it).
+    Plain,
+    /// In a quoted field (a line end is part of it).
+    Quoted,
+    /// A quote within a quoted field: closes it, or is doubled.
+    QuoteInQuoted,
 }
 
 /// A reader that notes where each line with content starts, so that a CSV
@@ -570,6 +737,12 @@ pub struct LineIndexed<R> {
     /// `(byte offset, line)` of each line with content read but not yet
     /// asked for.
     starts: std::cell::RefCell<std::collections::VecDeque<(u64, u64)>>,
+    /// Where the CSV reader stands in the current record.
+    quoting: Quoting,
+    /// Bytes of the current record so far.
+    record_len: u64,
+    /// The line where the current record starts.
+    record_line: u64,
 }
 
 impl<R> LineIndexed<R> {
@@ -582,6 +755,9 @@ impl<R> LineIndexed<R> {
             at_line_start: true,
             after_cr: false,
             starts: Default::default(),
+            quoting: Quoting::FieldStart,
+            record_len: 0,
+            record_line: 1,
         }
     }
 
@@ -608,6 +784,37 @@ impl<R: io::Read> io::Read for LineIndexed<R> {
         let n = self.inner.read(buf)?;
         let starts = self.starts.get_mut();
         for (i, &b) in buf[..n].iter().enumerate() {
+            // The record's end, as the csv reader finds it (LF, CR, CRLF
+            // outside a quoted field), and its length.
+            let line_end = b == b'\n' || b == b'\r';
+            self.quoting = match (self.quoting, b) {
+                (Quoting::FieldStart, b'"') | (Quoting::QuoteInQuoted, b'"') => Quoting::Quoted,
+                (Quoting::Quoted, b'"') => Quoting::QuoteInQuoted,
+                (Quoting::Quoted, _) => Quoting::Quoted,
+                (_, b',') => Quoting::FieldStart,
+                (_, _) if line_end => Quoting::FieldStart,
+                _ => Quoting::Plain,
+            };
+            if line_end && self.quoting == Quoting::FieldStart {
+                self.record_len = 0;
+            } else {
+                if self.record_len == 0 {
+                    self.record_line = self.line;
+                }
+                self.record_len += 1;
+                if self.record_len > MAX_LINE_BYTES {
+                    return Err(io::Error::new(
+                        io::ErrorKind::InvalidData,
+                        LineTooLong {
+                            line: self.record_line,
+                            quoted: matches!(
+                                self.quoting,
+                                Quoting::Quoted | Quoting::QuoteInQuoted
+                            ),
+                        },
+                    ));
+                }
+            }
             match b {
                 // LF, CR and CRLF each end a line, as for the csv reader.
                 b'\n' if self.after_cr => self.after_cr = false,
@@ -664,15 +871,20 @@ pub fn check_dir_path(dir: &Path) -> Result<(), FileError> {
     match std::fs::metadata(dir) {
         Ok(m) if !m.is_dir() => fail("exists and is not a directory".into()),
         Ok(_) => Ok(()),
-        // A link to nothing: no directory can be created there.
-        Err(e) if std::fs::symlink_metadata(dir).is_ok() => match std::fs::read_link(dir) {
-            Ok(to) if e.kind() == io::ErrorKind::NotFound => fail(format!(
-                "is a symbolic link to {}, which does not exist",
-                to.display()
-            )),
-            _ => fail(format!("cannot be followed to a directory: {e}")),
+        Err(e) => match std::fs::symlink_metadata(dir) {
+            // A link to nothing: no directory can be created there.
+            Ok(l) if l.file_type().is_symlink() => match std::fs::read_link(dir) {
+                Ok(to) if e.kind() == io::ErrorKind::NotFound => fail(format!(
+                    "is a symbolic link to {}, which does not exist",
+                    to.display()
+                )),
+                _ => fail(format!("cannot be followed to a directory: {e}")),
+            },
+            // Made meanwhile (by another run into it).
+            Ok(l) if l.is_dir() => Ok(()),
+            Ok(_) => fail("exists and is not a directory".into()),
+            Err(_) => Ok(()),
         },
-        Err(_) => Ok(()),
     }
 }
 
@@ -697,9 +909,12 @@ fn directory_in_place(path: &Path) -> FileError {
 /// (a link, `./`): the run would replace what it reads. An output that
 /// does not exist yet is no input. Call it before anything is replaced.
 pub fn check_not_inputs(outputs: &[PathBuf], inputs: &[(&str, &Path)]) -> Result<(), FileError> {
-    for out in outputs {
-        for (flag, input) in inputs {
-            if same_file::is_same_file(out, input).unwrap_or(false) {
+    for (flag, input) in inputs {
+        let Ok(id) = file_id(input) else {
+            continue;
+        };
+        for out in outputs {
+            if file_id(out).is_ok_and(|o| o == id) {
                 return Err(FileError {
                     path: out.clone(),
                     source: io::Error::other(format!(
@@ -711,6 +926,37 @@ pub fn check_not_inputs(outputs: &[PathBuf], inputs: &[(&str, &Path)]) -> Result
         }
     }
     Ok(())
+}
+
+/// Which file a path names (its links followed), told by its metadata
+/// alone: the file is never opened, so a named pipe (which would block an
+/// open until a writer comes) or a device is compared as safely as a file.
+#[cfg(unix)]
+type FileId = (u64, u64);
+#[cfg(not(unix))]
+type FileId = PathBuf;
+
+fn file_id(path: &Path) -> io::Result<FileId> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        let m = std::fs::metadata(path)?;
+        Ok((m.dev(), m.ino()))
+    }
+    #[cfg(not(unix))]
+    {
+        std::fs::canonicalize(path)
+    }
+}
+
+/// Whether the paths `a` and `b` name the same existing file (under any
+/// name: a link, `./`), told by their metadata (device and inode) without
+/// opening either: a named pipe would block the open.
+pub fn is_same_file(a: &Path, b: &Path) -> bool {
+    match (file_id(a), file_id(b)) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    }
 }
 
 #[cfg(test)]
@@ -1073,5 +1319,150 @@ mod tests {
         std::fs::write(&path, b"old").unwrap();
         write_atomic(&path, |w| w.write_all(b"new")).unwrap();
         assert_eq!(std::fs::read(&path).unwrap(), b"new");
+    }
+
+    /// Reads `input` through a CSV reader over [`LineIndexed`] to its end
+    /// or its first error.
+    fn read_all(input: impl io::Read) -> Result<usize, csv::Error> {
+        let mut rdr = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .flexible(true)
+            .from_reader(LineIndexed::new(input));
+        let mut record = csv::ByteRecord::new();
+        let mut n = 0;
+        while rdr.read_byte_record(&mut record)? {
+            n += 1;
+        }
+        Ok(n)
+    }
+
+    /// A line (a record) longer than 1 MiB is refused as soon as it is:
+    /// an endless input with no line end (`/dev/zero`), a long line after
+    /// short ones, a quote that is never closed over many short lines. A
+    /// line of just under 1 MiB, and a quoted field with line ends that
+    /// closes, are read.
+    #[test]
+    fn a_line_longer_than_1_mib_is_refused() {
+        let e = read_all(io::repeat(b'0')).unwrap_err();
+        assert_eq!(
+            LineTooLong::of(&e),
+            Some(LineTooLong {
+                line: 1,
+                quoted: false
+            })
+        );
+        assert_eq!(
+            csv_error_message(&e),
+            "line 1 is longer than 1 MiB",
+            "the words of a message"
+        );
+        let long = format!(
+            "a,b\n1,2\r\n\n{}\n",
+            "x".repeat(MAX_LINE_BYTES as usize + 1)
+        );
+        let e = read_all(long.as_bytes()).unwrap_err();
+        assert_eq!(LineTooLong::of(&e).map(|l| l.line), Some(4));
+        let open = io::Read::chain(&b"a,b\n1,\"2\n"[..], io::repeat(b'\n'));
+        let e = read_all(open).unwrap_err();
+        assert_eq!(
+            LineTooLong::of(&e),
+            Some(LineTooLong {
+                line: 2,
+                quoted: true
+            })
+        );
+        let fits = format!("a,b\n{},2\n3,4\n", "y".repeat(MAX_LINE_BYTES as usize - 3));
+        assert_eq!(read_all(fits.as_bytes()).unwrap(), 3);
+        let quoted = format!("a,\"b\n\"\"{}\"\"\",c\n1,2,3\n", "z".repeat(1000));
+        assert_eq!(read_all(quoted.as_bytes()).unwrap(), 2);
+        // Many lines of a total far beyond the bound are fine.
+        let many = "1,2\n".repeat(MAX_LINE_BYTES as usize);
+        assert_eq!(read_all(many.as_bytes()).unwrap(), MAX_LINE_BYTES as usize);
+    }
+
+    /// An output is told from an input by their metadata: a named pipe
+    /// (which an open would block on, waiting for a writer) is compared
+    /// without being opened.
+    #[cfg(unix)]
+    #[test]
+    fn inputs_are_compared_without_opening_them() {
+        let dir = tempfile::tempdir().unwrap();
+        let fifo = dir.path().join("ff");
+        let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+        if !made.is_ok_and(|s| s.success()) {
+            eprintln!("no mkfifo here: test skipped");
+            return;
+        }
+        let config = dir.path().join("c.toml");
+        std::fs::write(&config, "").unwrap();
+        let (tx, rx) = std::sync::mpsc::channel();
+        let (f, c) = (fifo.clone(), config.clone());
+        std::thread::spawn(move || {
+            let other = check_not_inputs(std::slice::from_ref(&f), &[("--config", &c)]).is_ok();
+            let same = check_not_inputs(std::slice::from_ref(&f), &[("--input", &f)]).is_err();
+            let _ = tx.send((other, same, is_same_file(&f, &c), is_same_file(&f, &f)));
+        });
+        let got = rx
+            .recv_timeout(std::time::Duration::from_secs(10))
+            .expect("blocked on the named pipe");
+        assert_eq!(got, (true, true, false, true));
+    }
+
+    /// A link that leads to a stranger's link in a sticky directory names
+    /// that link (not the path given, which is not in such a directory),
+    /// for an output and for an input alike.
+    #[cfg(unix)]
+    #[test]
+    fn a_link_to_a_strangers_link_names_it() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = tempfile::tempdir().unwrap();
+        let sticky = dir.path().join("tmp");
+        std::fs::create_dir(&sticky).unwrap();
+        std::fs::set_permissions(&sticky, std::fs::Permissions::from_mode(0o1777)).unwrap();
+        let real = dir.path().join("real.csv");
+        std::fs::write(&real, "time_s,theta_demand_rad\n0,0\n").unwrap();
+        let theirs = sticky.join("theirs");
+        std::os::unix::fs::symlink(&real, &theirs).unwrap();
+        let mine = dir.path().join("mylink");
+        std::os::unix::fs::symlink(&theirs, &mine).unwrap();
+        // Followed while it is this user's.
+        assert_eq!(resolve_links(&mine).unwrap(), real);
+        open_input(&mine, "a CSV file").unwrap();
+        if std::os::unix::fs::lchown(&theirs, Some(4321), Some(4321)).is_err() {
+            eprintln!("not root: a link of another user cannot be made; that half is skipped");
+            return;
+        }
+        let e = write_atomic(&mine, |w| w.write_all(b"x")).unwrap_err();
+        assert_eq!(e.path, mine);
+        let m = e.source.to_string();
+        assert!(
+            m.starts_with(&format!(
+                "leads through the symbolic link {} in a sticky",
+                theirs.display()
+            )),
+            "{m}"
+        );
+        for path in [&mine, &theirs] {
+            let e = open_input(path, "a CSV file").unwrap_err();
+            assert_eq!(e.kind(), io::ErrorKind::PermissionDenied, "{e}");
+            let e = read_text_input(path, "a TOML configuration file").unwrap_err();
+            assert!(e.to_string().contains("fs.protected_symlinks"), "{e}");
+        }
+        assert_eq!(
+            std::fs::read_to_string(&real).unwrap(),
+            "time_s,theta_demand_rad\n0,0\n"
+        );
+    }
+
+    /// A text input is read whole only up to 16 MiB: `/dev/zero` is
+    /// refused, not read into memory.
+    #[cfg(unix)]
+    #[test]
+    fn a_text_input_is_bounded() {
+        let e = read_text_input(Path::new("/dev/zero"), "a TOML configuration file").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "is larger than 16 MiB: not a TOML configuration file"
+        );
     }
 }

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use ema_monitor::{LaneParams, MonitorList};
 use ema_sim::{Fidelity, MonitorSetup, SimConfig};
 
-use crate::config::EmaConfig;
+use crate::config::{EmaConfig, read_config_text};
 
 /// A configuration file that cannot be used; the message names the file
 /// and the key.
@@ -72,7 +72,7 @@ pub fn read_config_for<L: MonitorList<f64>>(
     fidelity: Fidelity,
     seed: u64,
 ) -> Result<(SimConfig<L>, String), SetupError> {
-    let text = std::fs::read_to_string(path).map_err(|source| SetupError::Read {
+    let text = read_config_text(path).map_err(|source| SetupError::Read {
         path: path.to_path_buf(),
         source,
     })?;

@@ -362,7 +362,7 @@ pub fn run_to_file<L: MonitorList<f64>>(
     let file = open(input)?;
     // The same file under another name (a link, `./log.csv`) too; a path
     // that does not exist yet is not the input.
-    if same_file::is_same_file(input, output).unwrap_or(false) {
+    if crate::fsio::is_same_file(input, output) {
         return Err(LogError::OutputIsInput {
             path: output.to_path_buf(),
         });

@@ -9,7 +9,7 @@
 //! at the CON-lane position-loop rate. Every number that defines it is in
 //! [`TRAINER`], so it can be tuned in one place.
 
-use crate::fsio::{LineIndexed, csv_error_line};
+use crate::fsio::{LineIndexed, LineTooLong, csv_error_line};
 use std::path::{Path, PathBuf};
 
 use ema_sim::CommandProfile;
@@ -291,10 +291,17 @@ pub fn load_csv(path: &Path) -> Result<CommandProfile, ProfileError> {
 /// [`load_csv`] on any reader; `path` names the source in errors.
 pub fn parse_csv<R: std::io::Read>(path: &Path, reader: R) -> Result<CommandProfile, ProfileError> {
     let p = || path.to_path_buf();
-    let csv_err = |e: csv::Error, input: &LineIndexed<R>| ProfileError::Csv {
-        path: p(),
-        line: csv_error_line(&e, input).unwrap_or(0),
-        message: crate::fsio::csv_error_message(&e),
+    let csv_err = |e: csv::Error, input: &LineIndexed<R>| match LineTooLong::of(&e) {
+        // Its message gives its line.
+        Some(long) => ProfileError::Profile {
+            path: p(),
+            message: long.to_string(),
+        },
+        None => ProfileError::Csv {
+            path: p(),
+            line: csv_error_line(&e, input).unwrap_or(0),
+            message: crate::fsio::csv_error_message(&e),
+        },
     };
     // Untrimmed (each field is trimmed below) and flexible: a field over a
     // line end (an unclosed quote) and a row of another length are told

@@ -5,4 +5,5 @@ mod monitor;
 mod readme;
 mod reproduce;
 mod simulate;
+mod untrusted;
 mod util;

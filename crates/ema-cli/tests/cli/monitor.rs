@@ -686,8 +686,28 @@ fn a_utf16_log_says_it_is_utf16() {
         std::fs::write(dir.join(name), bytes).unwrap();
         let e = dir.ema(["monitor", "--input", name]).error();
         assert!(
-            e.contains(&format!("{name}, line 1: the file is UTF-16 text"))
-                && e.contains("save it as UTF-8"),
+            e.contains(&format!(
+                "{name}, line 1: the file is UTF-16 or UTF-32 text"
+            )) && e.contains("save it as UTF-8"),
+            "{e}"
+        );
+    }
+    // UTF-32, with its byte-order mark, little- and big-endian.
+    for (name, le) in [("le32.csv", true), ("be32.csv", false)] {
+        let bytes: Vec<u8> = "\u{feff}"
+            .chars()
+            .chain(text.chars())
+            .flat_map(|c| {
+                let c = u32::from(c);
+                if le { c.to_le_bytes() } else { c.to_be_bytes() }
+            })
+            .collect();
+        std::fs::write(dir.join(name), bytes).unwrap();
+        let e = dir.ema(["monitor", "--input", name]).error();
+        assert!(
+            e.contains(&format!(
+                "{name}, line 1: the file is UTF-16 or UTF-32 text"
+            )),
             "{e}"
         );
     }

@@ -586,7 +586,8 @@ fn a_profile_with_an_unclosed_quote_or_in_utf16_is_refused() {
     std::fs::write(dir.join("u.csv"), utf16).unwrap();
     let e = simulate(&dir, &["--profile", "u.csv", "--out", "o"]).error();
     assert!(
-        e.contains("u.csv: line 1: the file is UTF-16 text") && e.contains("save it as UTF-8"),
+        e.contains("u.csv: line 1: the file is UTF-16 or UTF-32 text")
+            && e.contains("save it as UTF-8"),
         "{e}"
     );
     assert!(!dir.join("o").exists());

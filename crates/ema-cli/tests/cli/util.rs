@@ -121,6 +121,83 @@ where
     }
 }
 
+/// Runs `ema` with `args` in the directory `dir`, and fails the test
+/// (killing the run) if it has not ended within `secs` seconds: a run that
+/// blocks or spins is a defect, not a hung test.
+pub fn ema_within<I, S>(dir: &Path, secs: u64, args: I) -> Run
+where
+    I: IntoIterator<Item = S>,
+    S: AsRef<OsStr>,
+{
+    use std::io::Read;
+    use std::process::Stdio;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_ema"))
+        .args(args)
+        .current_dir(dir)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run the ema binary");
+    let (mut out, mut err) = (child.stdout.take().unwrap(), child.stderr.take().unwrap());
+    let readers = (
+        std::thread::spawn(move || {
+            let mut s = Vec::new();
+            let _ = out.read_to_end(&mut s);
+            s
+        }),
+        std::thread::spawn(move || {
+            let mut s = Vec::new();
+            let _ = err.read_to_end(&mut s);
+            s
+        }),
+    );
+    let start = std::time::Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().expect("wait for ema") {
+            break status;
+        }
+        if start.elapsed().as_secs() >= secs {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("ema did not end within {secs} s (blocked, or unbounded)");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    };
+    Run {
+        status: status.code(),
+        stdout: String::from_utf8_lossy(&readers.0.join().unwrap()).into_owned(),
+        stderr: String::from_utf8_lossy(&readers.1.join().unwrap()).into_owned(),
+    }
+}
+
+/// Whether the tests run as root (who can make files and links of another
+/// user, as an attacker of another uid would have them).
+#[cfg(unix)]
+pub fn as_root() -> bool {
+    use std::os::unix::fs::MetadataExt;
+    let dir = Dir::new();
+    let probe = dir.write("probe", "");
+    std::fs::metadata(probe).is_ok_and(|m| m.uid() == 0)
+}
+
+/// Makes the named pipe `path`; false where there is no `mkfifo`.
+#[cfg(unix)]
+pub fn mkfifo(path: &Path) -> bool {
+    Command::new("mkfifo")
+        .arg(path)
+        .status()
+        .is_ok_and(|s| s.success())
+}
+
+/// Makes `dir` sticky and writable by all, as `/tmp`.
+#[cfg(unix)]
+pub fn make_sticky(dir: &Path) {
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::create_dir_all(dir).unwrap();
+    std::fs::set_permissions(dir, std::fs::Permissions::from_mode(0o1777)).unwrap();
+}
+
 /// A file of the project, by its path from the workspace root.
 pub fn project_file(path: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))

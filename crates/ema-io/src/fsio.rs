@@ -227,7 +227,7 @@ pub fn may_follow_link(dir_mode: u32, dir_uid: u32, link_uid: u32, follower_uid:
 
 /// The effective user of this process.
 #[cfg(unix)]
-fn euid() -> u32 {
+pub(crate) fn euid() -> u32 {
     rustix::process::geteuid().as_raw()
 }
 
@@ -304,6 +304,34 @@ fn no_follow(options: &mut std::fs::OpenOptions) {
     }
     #[cfg(not(unix))]
     let _ = options;
+}
+
+/// [`no_follow`], and without blocking on the open: a named pipe in the
+/// file's place (which a plain open would wait on for a writer) opens at
+/// once, and is then told by its metadata.
+pub(crate) fn no_follow_nonblocking(options: &mut std::fs::OpenOptions) {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        let flags = rustix::fs::OFlags::NOFOLLOW | rustix::fs::OFlags::NONBLOCK;
+        options.custom_flags(flags.bits() as i32);
+    }
+    #[cfg(not(unix))]
+    let _ = options;
+}
+
+/// Whether `e` is the error of an open that refused to follow a symbolic
+/// link ([`no_follow`]).
+pub(crate) fn is_link_refused(e: &io::Error) -> bool {
+    #[cfg(unix)]
+    {
+        e.raw_os_error() == Some(rustix::io::Errno::LOOP.raw_os_error())
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = e;
+        false
+    }
 }
 
 /// How the toolkit's temporary files are named: `.ema-` and `.tmp` around
@@ -510,6 +538,8 @@ fn same_file_at(file: &std::fs::File, path: &Path) -> bool {
 /// a power cut) leaves such files; the next write into the directory
 /// removes them.
 pub fn remove_dead_temporary_files(dir: &Path) {
+    #[cfg(test)]
+    DIRECTORY_SCANS.with(|n| n.set(n.get() + 1));
     let Ok(entries) = std::fs::read_dir(dir) else {
         return;
     };
@@ -543,6 +573,13 @@ pub fn remove_dead_temporary_files(dir: &Path) {
             let _ = std::fs::remove_file(&path);
         }
     }
+}
+
+#[cfg(test)]
+thread_local! {
+    /// The directories [`remove_dead_temporary_files`] has scanned in this
+    /// thread: a test's count of its passes.
+    pub(crate) static DIRECTORY_SCANS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
 }
 
 /// The temporary files of the writes in progress, in every thread.

@@ -16,8 +16,9 @@
 //!    `.ema-stage-TOKEN-NAME` (TOKEN is the run's), synced.
 //! 3. [`OutDir::commit`] writes the commit record (`DIR/.ema-journal`,
 //!    atomically: a rename), then renames every staged file into its
-//!    place, removes the earlier run's files that this run does not write,
-//!    writes the new manifest, and removes the record.
+//!    place, removes the earlier run's files that this run does not write
+//!    (and the directories ema made that are left empty), writes the new
+//!    manifest, and removes the record.
 //!
 //! What holds, and why:
 //!
@@ -45,18 +46,37 @@
 //!   file, before anything runs. A directory with no manifest and none of
 //!   the outputs' names is fine. Files that are not outputs and not in the
 //!   manifest are never touched.
+//! - **The control files are untrusted input.** Anyone who can write into
+//!   the directory can put a lock, a manifest or a journal there, or a
+//!   link, a named pipe or a device in their place. So each is used only
+//!   if it is a regular file of this user, opened without following a
+//!   link and without blocking, of at most [`MAX_CONTROL_BYTES`]; anything
+//!   else refuses the run, naming the file. What they record is checked
+//!   too: a recorded path is a plain relative one that names no control
+//!   file (nor a staged or temporary one); a file is replaced or removed
+//!   only where every directory of its path below the directory is a real
+//!   one (no symbolic link: the renames and removals go through directory
+//!   handles opened without following links, so none can lead out of the
+//!   directory); a roll-forward renames only the staged files of its own
+//!   token, each into the place its name gives, and never over a file that
+//!   is not the earlier run's as the manifest records it (it is then
+//!   abandoned, and the run refused, naming the file).
 //! - **A dead run's leftovers are cleaned.** The journal names the run's
 //!   token and directories before the first file is staged, so the next
 //!   run removes exactly that run's staged files (no other process stages
 //!   files with that token); plain temporary files (`.ema-*.tmp`) whose
 //!   writer's lock is free are removed from the directories too
-//!   ([`crate::fsio::remove_dead_temporary_files`]).
+//!   ([`crate::fsio::remove_dead_temporary_files`]), in one pass over each.
+//! - **Directories ema made go when they are empty.** The manifest records
+//!   the directories below the output directory that ema created; one that
+//!   no file of the new set is in, and that is empty after the commit, is
+//!   removed (a directory holding anything else stays).
 //!
 //! A replaced file keeps its permission bits (and owner and group where
 //! the process may set them), as in [`crate::fsio::write_atomic`].
 
-use std::collections::HashSet;
-use std::io::{self, BufWriter, Write};
+use std::collections::{BTreeSet, HashMap};
+use std::io::{self, BufWriter, Read, Write};
 use std::path::{Component, Path, PathBuf};
 use std::sync::Mutex;
 
@@ -64,8 +84,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::fsio::{
     FileError, Registered, check_dir_path, check_file_path, check_not_inputs,
-    check_protected_symlinks, create_new_file, ensure_writable_dir, random_token, registry,
-    remove_dead_temporary_files, sync_dir, write_file_unregistered,
+    check_protected_symlinks, create_new_file, ensure_writable_dir, is_link_refused,
+    is_temporary_name, no_follow_nonblocking, random_token, registry, remove_dead_temporary_files,
+    sync_dir, write_file_unregistered,
 };
 
 /// The lock file of an output directory.
@@ -78,6 +99,20 @@ pub const JOURNAL_FILE: &str = ".ema-journal";
 /// How a staged file's name starts (then the run's token, `-`, the name of
 /// the file it will become).
 pub const STAGE_PREFIX: &str = ".ema-stage-";
+/// The most bytes a manifest or a journal may have (some 100,000 files,
+/// where a run writes dozens): a larger one is not ema's, and is not read.
+pub const MAX_CONTROL_BYTES: u64 = 16 << 20;
+
+/// Whether `name` (one component of a path) is that of a control file of
+/// an output directory: its lock, manifest or journal, a staged file, or a
+/// temporary file. None of them is ever an output, or recorded as one.
+pub fn is_control_name(name: &str) -> bool {
+    name == LOCK_FILE
+        || name == MANIFEST_FILE
+        || name == JOURNAL_FILE
+        || name.starts_with(STAGE_PREFIX)
+        || is_temporary_name(std::ffi::OsStr::new(name))
+}
 
 /// A file as the manifest records it: its path relative to the directory
 /// (`/`-separated), its size and its modification time.
@@ -105,10 +140,12 @@ impl FileStamp {
     }
 
     /// Whether the file at `root/self.path` is the file recorded: a regular
-    /// file (not a link) of the same size and modification time.
+    /// file (not a link), reached through real directories only, of the
+    /// same size and modification time.
     fn matches(&self, root: &Path) -> bool {
-        std::fs::symlink_metadata(root.join(&self.path))
-            .is_ok_and(|m| m.is_file() && FileStamp::of(&self.path, &m) == *self)
+        dirs_are_real(root, &self.path)
+            && std::fs::symlink_metadata(root.join(&self.path))
+                .is_ok_and(|m| m.is_file() && FileStamp::of(&self.path, &m) == *self)
     }
 }
 
@@ -131,12 +168,16 @@ fn mtime(m: &std::fs::Metadata) -> (i64, u32) {
 }
 
 /// The manifest's content.
-#[derive(Debug, Serialize, Deserialize)]
+#[derive(Debug, Default, Clone, PartialEq, Eq, Serialize, Deserialize)]
 struct Manifest {
     /// Its format.
     ema_manifest: u32,
     /// The files of the last committed run.
     files: Vec<FileStamp>,
+    /// The directories below the output directory that ema created (and
+    /// removes when a later run leaves them empty), relative.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    dirs: Vec<String>,
 }
 
 /// A staged file's rename at the commit.
@@ -158,6 +199,9 @@ enum Record {
         token: String,
         /// The directories it stages into, relative.
         dirs: Vec<String>,
+        /// The directories it created, relative (removed if empty).
+        #[serde(default)]
+        made: Vec<String>,
     },
     /// Committed: finished by the next run.
     Commit {
@@ -171,6 +215,11 @@ enum Record {
         remove: Vec<FileStamp>,
         /// The new manifest.
         manifest: Vec<FileStamp>,
+        /// The directories ema created (the earlier manifest's and this
+        /// run's), relative: removed if empty after the commit, recorded
+        /// in the new manifest otherwise.
+        #[serde(default)]
+        made: Vec<String>,
     },
 }
 
@@ -207,8 +256,10 @@ pub struct OutDir {
     outputs: Vec<String>,
     /// The directories of the outputs, relative ("" is the root).
     dirs: Vec<String>,
-    /// The earlier run's files (its manifest).
-    old: Vec<FileStamp>,
+    /// The earlier run's manifest.
+    old: Manifest,
+    /// The directories this run created, relative, outermost first.
+    made: Vec<String>,
     /// The earlier run's files that this run does not write.
     remove: Vec<FileStamp>,
     staged: Mutex<Vec<Staged>>,
@@ -236,11 +287,144 @@ fn dir_of(path: &str) -> &str {
     path.rsplit_once('/').map_or("", |(d, _)| d)
 }
 
+/// The last component of a manifest path.
+fn name_of(path: &str) -> &str {
+    path.rsplit_once('/').map_or(path, |(_, n)| n)
+}
+
+/// `root/rel`, or `root` itself for "" (not `root/`, whose trailing slash
+/// makes a file in its place look like nothing at all).
+fn at(root: &Path, rel: &str) -> PathBuf {
+    if rel.is_empty() {
+        root.to_path_buf()
+    } else {
+        root.join(rel)
+    }
+}
+
+/// The staged name of the output `to` in the run `token`, beside it.
+fn staged_name(token: &str, to: &str) -> String {
+    match dir_of(to) {
+        "" => format!("{STAGE_PREFIX}{token}-{to}"),
+        d => format!("{d}/{STAGE_PREFIX}{token}-{}", name_of(to)),
+    }
+}
+
+/// Whether `token` is one [`random_token`] makes: 13 of `[0-9a-z]`.
+fn is_token(token: &str) -> bool {
+    token.len() == 13
+        && token
+            .bytes()
+            .all(|b| b.is_ascii_digit() || b.is_ascii_lowercase())
+}
+
 fn fail(path: PathBuf, why: impl Into<String>) -> FileError {
     FileError {
         path,
         source: io::Error::other(why.into()),
     }
+}
+
+/// Whether every directory of the recorded path `rel` (all its components
+/// but the last) is, below `root`, a real directory: there, and not a
+/// symbolic link.
+fn dirs_are_real(root: &Path, rel: &str) -> bool {
+    let mut p = root.to_path_buf();
+    let dir = dir_of(rel);
+    if dir.is_empty() {
+        return true;
+    }
+    dir.split('/').all(|c| {
+        p.push(c);
+        std::fs::symlink_metadata(&p).is_ok_and(|m| m.is_dir())
+    })
+}
+
+/// A directory below the output directory, opened component by component
+/// without following a symbolic link (on Unix), and the renames and
+/// removals of names in it: none can lead out of it, whatever is swapped
+/// into the path meanwhile.
+struct DirAt {
+    #[cfg(unix)]
+    fd: std::os::fd::OwnedFd,
+    #[cfg(not(unix))]
+    path: PathBuf,
+}
+
+impl DirAt {
+    /// The directory `rel` ("" for the root) of `root`.
+    fn open(root: &Path, rel: &str) -> io::Result<DirAt> {
+        #[cfg(unix)]
+        {
+            use rustix::fs::{Mode, OFlags};
+            let flags = OFlags::RDONLY | OFlags::DIRECTORY | OFlags::CLOEXEC;
+            let mut fd = rustix::fs::open(root, flags, Mode::empty())?;
+            for c in rel.split('/').filter(|c| !c.is_empty()) {
+                fd = rustix::fs::openat(&fd, c, flags | OFlags::NOFOLLOW, Mode::empty())?;
+            }
+            Ok(DirAt { fd })
+        }
+        #[cfg(not(unix))]
+        {
+            if !dirs_are_real(root, &format!("{rel}/x")) {
+                return Err(io::Error::other("leads through a symbolic link"));
+            }
+            Ok(DirAt {
+                path: at(root, rel),
+            })
+        }
+    }
+
+    fn rename(&self, from: &str, to: &str) -> io::Result<()> {
+        #[cfg(unix)]
+        {
+            Ok(rustix::fs::renameat(&self.fd, from, &self.fd, to)?)
+        }
+        #[cfg(not(unix))]
+        {
+            std::fs::rename(self.path.join(from), self.path.join(to))
+        }
+    }
+
+    fn remove_file(&self, name: &str) -> io::Result<()> {
+        #[cfg(unix)]
+        {
+            Ok(rustix::fs::unlinkat(
+                &self.fd,
+                name,
+                rustix::fs::AtFlags::empty(),
+            )?)
+        }
+        #[cfg(not(unix))]
+        {
+            std::fs::remove_file(self.path.join(name))
+        }
+    }
+
+    fn remove_dir(&self, name: &str) -> io::Result<()> {
+        #[cfg(unix)]
+        {
+            Ok(rustix::fs::unlinkat(
+                &self.fd,
+                name,
+                rustix::fs::AtFlags::REMOVEDIR,
+            )?)
+        }
+        #[cfg(not(unix))]
+        {
+            std::fs::remove_dir(self.path.join(name))
+        }
+    }
+}
+
+/// Removes the file `rel` of `root` (through [`DirAt`]).
+fn remove_below(root: &Path, rel: &str) -> Result<(), FileError> {
+    DirAt::open(root, dir_of(rel))
+        .and_then(|d| d.remove_file(name_of(rel)))
+        .map_err(|source| FileError {
+            path: root.join(rel),
+            source,
+        })
 }
 
 impl OutDir {
@@ -260,12 +444,14 @@ impl OutDir {
     ) -> Result<Self, FileError> {
         let mut rel = Vec::with_capacity(outputs.len());
         for o in outputs {
-            let p = manifest_path(o).ok_or_else(|| {
-                fail(
-                    root.join(o),
-                    "is not a plain path within the output directory",
-                )
-            })?;
+            let p = manifest_path(o)
+                .filter(|p| is_recordable(p))
+                .ok_or_else(|| {
+                    fail(
+                        root.join(o),
+                        "is not a plain path within the output directory",
+                    )
+                })?;
             if rel.contains(&p) {
                 return Err(fail(root.join(o), "is listed twice among the outputs"));
             }
@@ -280,7 +466,7 @@ impl OutDir {
         }
         // Every path checked before the directory is created.
         for d in &dirs {
-            check_dir_path(&root.join(d))?;
+            check_dir_path(&at(root, d))?;
         }
         for p in &rel {
             check_file_path(&root.join(p))?;
@@ -294,25 +480,70 @@ impl OutDir {
         let lock = take_lock(root)?;
         recover(root)?;
         let old = read_manifest(root)?;
-        for d in dirs
+        // The outputs' directories below the root: real directories, or
+        // to be made (by this run, which records them).
+        let mut made: Vec<String> = Vec::new();
+        for d in dirs.iter().filter(|d| !d.is_empty()) {
+            let mut prefix = String::new();
+            for c in d.split('/') {
+                if !prefix.is_empty() {
+                    prefix.push('/');
+                }
+                prefix.push_str(c);
+                if made.contains(&prefix) {
+                    continue;
+                }
+                let path = root.join(&prefix);
+                match std::fs::symlink_metadata(&path) {
+                    Ok(m) if m.is_dir() => {}
+                    Ok(m) if m.file_type().is_symlink() => {
+                        return Err(fail(
+                            path,
+                            "is a symbolic link: ema follows no link below its output \
+                             directory; put a directory in its place, or choose another \
+                             output directory",
+                        ));
+                    }
+                    Ok(_) => return Err(fail(path, "exists and is not a directory")),
+                    Err(e) if e.kind() == io::ErrorKind::NotFound => made.push(prefix.clone()),
+                    Err(source) => return Err(FileError { path, source }),
+                }
+            }
+        }
+        // One pass over each directory of the outputs and of the earlier
+        // set (a manifest lists many files in few directories).
+        let scan: BTreeSet<&str> = dirs
             .iter()
             .map(String::as_str)
-            .chain(old.iter().map(|f| dir_of(&f.path)))
-        {
-            remove_dead_temporary_files(&root.join(d));
+            .chain(old.files.iter().map(|f| dir_of(&f.path)))
+            .collect();
+        for d in scan {
+            if dirs_are_real(root, &format!("{d}/x")) {
+                remove_dead_temporary_files(&at(root, d));
+            }
         }
-        let remove: Vec<FileStamp> = old
+        let outside: Vec<FileStamp> = old
+            .files
             .iter()
             .filter(|f| !rel.contains(&f.path))
             .cloned()
             .collect();
         let touched: Vec<PathBuf> = rel
             .iter()
-            .chain(remove.iter().map(|f| &f.path))
+            .chain(outside.iter().map(|f| &f.path))
             .map(|p| root.join(p))
             .collect();
         check_not_inputs(&touched, inputs)?;
-        check_against_manifest(root, &rel, &old, &remove)?;
+        let remove = check_against_manifest(root, &rel, &old.files, &outside)?;
+        for d in &made {
+            let path = root.join(d);
+            match std::fs::create_dir(&path) {
+                Err(e) if e.kind() != io::ErrorKind::AlreadyExists => {
+                    return Err(FileError { path, source: e });
+                }
+                _ => {}
+            }
+        }
         for d in dirs.iter().filter(|d| !d.is_empty()) {
             ensure_writable_dir(&root.join(d))?;
         }
@@ -323,6 +554,7 @@ impl OutDir {
             record: Record::Staging {
                 token: token.clone(),
                 dirs: dirs.clone(),
+                made: made.clone(),
             },
         };
         let text = serde_json::to_vec_pretty(&journal).map_err(|e| err(e.into()))?;
@@ -340,8 +572,9 @@ impl OutDir {
             token,
             outputs: rel,
             dirs,
-            remove: remove.into_iter().filter(|f| f.matches(root)).collect(),
+            remove,
             old,
+            made,
             staged: Mutex::new(Vec::new()),
             journal: Some(registered),
         })
@@ -372,11 +605,7 @@ impl OutDir {
         if self.staged_list().iter().any(|s| s.to == to) {
             return Err(fail(target.clone(), "is written twice in one run"));
         }
-        let name = to.rsplit('/').next().unwrap_or(&to);
-        let from = match dir_of(&to) {
-            "" => format!("{STAGE_PREFIX}{}-{name}", self.token),
-            d => format!("{d}/{STAGE_PREFIX}{}-{name}", self.token),
-        };
+        let from = staged_name(&self.token, &to);
         let staged_path = self.root.join(&from);
         let replacing = std::fs::symlink_metadata(&target)
             .ok()
@@ -417,11 +646,12 @@ impl OutDir {
     }
 
     /// Puts every staged file in its place, removes the earlier run's files
-    /// that this run did not write, and records the new set in the
-    /// manifest (see the module doc). Every output must have been staged.
-    /// A signal during the commit waits for it to finish. On an error after
-    /// the commit record is written, the record stays and the next run
-    /// into the directory finishes the commit.
+    /// that this run did not write (and the directories ema made that are
+    /// left empty), and records the new set in the manifest (see the
+    /// module doc). Every output must have been staged. A signal during
+    /// the commit waits for it to finish. On an error after the commit
+    /// record is written, the record stays and the next run into the
+    /// directory finishes the commit.
     pub fn commit(mut self) -> Result<(), FileError> {
         let root = self.root.clone();
         let mut staged = std::mem::take(&mut *self.staged_list());
@@ -437,9 +667,17 @@ impl OutDir {
         staged.sort_by_key(|s| self.outputs.iter().position(|o| *o == s.to));
         // A file put in an output's place while the run ran (or one of the
         // earlier set edited since) is not replaced: the run is undone.
-        if let Err(e) = check_against_manifest(&root, &self.outputs, &self.old, &self.remove) {
+        if let Err(e) =
+            check_against_manifest(&root, &self.outputs, &self.old.files, &self.remove).map(drop)
+        {
             *self.staged_list() = staged;
             return Err(e);
+        }
+        let mut made = self.old.dirs.clone();
+        for d in &self.made {
+            if !made.contains(d) {
+                made.push(d.clone());
+            }
         }
         let record = Record::Commit {
             token: self.token.clone(),
@@ -453,22 +691,27 @@ impl OutDir {
                 .collect(),
             remove: self.remove.clone(),
             manifest: staged.iter().map(|s| s.stamp.clone()).collect(),
+            made,
         };
         // From here to the end a signal waits (its handler needs the
         // registry), so it finds the whole set in place.
         let mut list = registry();
         let journal = self.journal.take();
-        let outcome = match write_journal(&root, &record) {
-            Ok(()) => finish(&root, &record),
+        let outcome = match write_journal(&root, &record)
+            .and_then(|()| check_commit(&root, &record, &self.old.files, false))
+        {
+            Ok(()) => finish(&root, &record, &self.old.files),
             Err(e) => {
-                // No commit record: undone now, as the next run would.
+                // Nothing renamed yet: undone now, as the next run would.
                 for s in &staged {
                     let _ = std::fs::remove_file(root.join(&s.from));
                 }
                 let _ = std::fs::remove_file(root.join(JOURNAL_FILE));
+                remove_empty_dirs(&root, &self.made);
                 Err(e)
             }
         };
+        self.made.clear();
         for s in staged {
             s.registered.release(&mut list);
         }
@@ -481,36 +724,201 @@ impl OutDir {
 }
 
 impl Drop for OutDir {
-    /// A run that ends without its commit: its staged files and its
-    /// staging record go; the previous set is as it was.
+    /// A run that ends without its commit: its staged files, the
+    /// directories it made (if empty) and its staging record go; the
+    /// previous set is as it was.
     fn drop(&mut self) {
         let staged = std::mem::take(&mut *self.staged_list());
         for s in staged {
             let _ = std::fs::remove_file(self.root.join(&s.from));
         }
         if self.journal.take().is_some() {
+            remove_empty_dirs(&self.root, &self.made);
             let _ = std::fs::remove_file(self.root.join(JOURNAL_FILE));
         }
     }
 }
 
-/// Takes the directory's lock, or says that another run holds it.
+/// Removes those of the directories `made` (relative to `root`) that are
+/// empty, innermost first, each through [`DirAt`]; returns the others
+/// that are still there (real directories).
+fn remove_empty_dirs(root: &Path, made: &[String]) -> Vec<String> {
+    let mut by_depth: Vec<&String> = made.iter().collect();
+    by_depth.sort_by_key(|d| std::cmp::Reverse(d.matches('/').count()));
+    let mut kept = Vec::new();
+    for d in by_depth {
+        let real = dirs_are_real(root, d)
+            && std::fs::symlink_metadata(root.join(d)).is_ok_and(|m| m.is_dir());
+        if !real {
+            continue;
+        }
+        // Fails, and keeps it, unless it is empty.
+        let removed = DirAt::open(root, dir_of(d)).and_then(|p| p.remove_dir(name_of(d)));
+        if removed.is_err() {
+            kept.push(d.clone());
+        }
+    }
+    kept.sort();
+    kept
+}
+
+/// What a control file (`what`: "lock file", "manifest", "journal") is
+/// when it cannot be ema's: anything but a regular file of this user, or
+/// (`bounded`) larger than [`MAX_CONTROL_BYTES`].
+fn control_problem(m: &std::fs::Metadata, bounded: bool) -> Option<String> {
+    let t = m.file_type();
+    if t.is_symlink() {
+        return Some("it is a symbolic link".into());
+    }
+    if t.is_dir() {
+        return Some("it is a directory".into());
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_fifo() {
+            return Some("it is a named pipe".into());
+        }
+        if t.is_char_device() || t.is_block_device() {
+            return Some("it is a device".into());
+        }
+        if t.is_socket() {
+            return Some("it is a socket".into());
+        }
+    }
+    if !t.is_file() {
+        return Some("it is not a regular file".into());
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        let me = crate::fsio::euid();
+        if m.uid() != me {
+            return Some(format!(
+                "it belongs to uid {}, not to you (uid {me})",
+                m.uid()
+            ));
+        }
+    }
+    if bounded && m.len() > MAX_CONTROL_BYTES {
+        return Some(format!("it is larger than {} MiB", MAX_CONTROL_BYTES >> 20));
+    }
+    None
+}
+
+/// The error of a control file that is not ema's.
+fn not_ema_file(path: PathBuf, what: &str, why: &str) -> FileError {
+    fail(
+        path,
+        format!(
+            "is not ema's {what}: {why}; ema uses only its own: remove it, or choose another \
+             output directory"
+        ),
+    )
+}
+
+/// Reads the control file `name` of `root` (`what` it is, for messages),
+/// if there is one: only a regular file of this user of at most
+/// [`MAX_CONTROL_BYTES`], opened without following a link and without
+/// blocking (a named pipe or a device is never opened for reading).
+fn read_control(root: &Path, name: &str, what: &str) -> Result<Option<Vec<u8>>, FileError> {
+    let path = root.join(name);
+    let io_err = |source| FileError {
+        path: path.clone(),
+        source,
+    };
+    match std::fs::symlink_metadata(&path) {
+        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(io_err(e)),
+        Ok(m) => {
+            if let Some(why) = control_problem(&m, true) {
+                return Err(not_ema_file(path, what, &why));
+            }
+        }
+    }
+    let mut options = std::fs::OpenOptions::new();
+    options.read(true);
+    no_follow_nonblocking(&mut options);
+    let file = match options.open(&path) {
+        Ok(f) => f,
+        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(None),
+        Err(e) if is_link_refused(&e) => {
+            return Err(not_ema_file(path, what, "it is a symbolic link"));
+        }
+        Err(e) => return Err(io_err(e)),
+    };
+    // What was opened, which may not be what was looked at.
+    let m = file.metadata().map_err(io_err)?;
+    if let Some(why) = control_problem(&m, true) {
+        return Err(not_ema_file(path, what, &why));
+    }
+    let mut bytes = Vec::new();
+    (&file)
+        .take(MAX_CONTROL_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(io_err)?;
+    if bytes.len() as u64 > MAX_CONTROL_BYTES {
+        let why = format!("it is larger than {} MiB", MAX_CONTROL_BYTES >> 20);
+        return Err(not_ema_file(path, what, &why));
+    }
+    Ok(Some(bytes))
+}
+
+/// Takes the directory's lock, or says that another run holds it. The
+/// lock file is made new (never through a link), or opened without
+/// following a link and without blocking; it must be a regular file of
+/// this user.
 fn take_lock(root: &Path) -> Result<std::fs::File, FileError> {
     let path = root.join(LOCK_FILE);
-    let err = |source| FileError {
+    // A failure to make or open it is the directory's (an unwritable one,
+    // say); a file in its place that is not ema's is named.
+    let io_err = |source| FileError {
         path: root.to_path_buf(),
         source,
     };
-    let mut options = std::fs::OpenOptions::new();
-    options.read(true).write(true).create(true).truncate(false);
-    let file = match options.open(&path) {
-        Err(e) if e.kind() == io::ErrorKind::PermissionDenied => {
-            // Another user's lock file in a shared directory: a lock
-            // needs no write access.
-            std::fs::File::open(&path).map_err(err)?
+    let mut tries = 0;
+    let file = loop {
+        tries += 1;
+        match std::fs::symlink_metadata(&path) {
+            Err(e) if e.kind() == io::ErrorKind::NotFound => {
+                let mut options = std::fs::OpenOptions::new();
+                options.read(true).write(true).create_new(true);
+                #[cfg(unix)]
+                {
+                    use std::os::unix::fs::OpenOptionsExt;
+                    options.mode(0o644);
+                }
+                match options.open(&path) {
+                    Ok(f) => break f,
+                    // Made meanwhile, by another run: looked at again.
+                    Err(e) if e.kind() == io::ErrorKind::AlreadyExists && tries < 10 => continue,
+                    Err(e) => return Err(io_err(e)),
+                }
+            }
+            Err(e) => return Err(io_err(e)),
+            Ok(m) => {
+                if let Some(why) = control_problem(&m, false) {
+                    return Err(not_ema_file(path, "lock file", &why));
+                }
+                let mut options = std::fs::OpenOptions::new();
+                // A lock needs no write access.
+                options.read(true);
+                no_follow_nonblocking(&mut options);
+                match options.open(&path) {
+                    Ok(f) => break f,
+                    Err(e) if e.kind() == io::ErrorKind::NotFound && tries < 10 => continue,
+                    Err(e) if is_link_refused(&e) => {
+                        return Err(not_ema_file(path, "lock file", "it is a symbolic link"));
+                    }
+                    Err(e) => return Err(io_err(e)),
+                }
+            }
         }
-        other => other.map_err(err)?,
     };
+    let m = file.metadata().map_err(io_err)?;
+    if let Some(why) = control_problem(&m, false) {
+        return Err(not_ema_file(path, "lock file", &why));
+    }
     match file.try_lock() {
         Ok(()) => Ok(file),
         Err(std::fs::TryLockError::WouldBlock) => Err(fail(
@@ -518,21 +926,26 @@ fn take_lock(root: &Path) -> Result<std::fs::File, FileError> {
             "is in use by another ema run (it holds the directory's lock): wait for that \
              run to end, or choose another output directory",
         )),
-        Err(std::fs::TryLockError::Error(e)) => Err(err(e)),
+        Err(std::fs::TryLockError::Error(e)) => Err(io_err(e)),
     }
 }
 
-fn read_manifest(root: &Path) -> Result<Vec<FileStamp>, FileError> {
+/// The manifest of `root` (empty if there is none), read as a control
+/// file ([`read_control`]) and checked: every path a plain one that names
+/// no control file.
+fn read_manifest(root: &Path) -> Result<Manifest, FileError> {
     let path = root.join(MANIFEST_FILE);
-    let text = match std::fs::read(&path) {
-        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(Vec::new()),
-        other => other.map_err(|source| FileError {
-            path: path.clone(),
-            source,
-        })?,
+    let Some(text) = read_control(root, MANIFEST_FILE, "manifest")? else {
+        return Ok(Manifest::default());
     };
     match serde_json::from_slice::<Manifest>(&text) {
-        Ok(m) if m.ema_manifest == 1 && m.files.iter().all(|f| is_plain(&f.path)) => Ok(m.files),
+        Ok(m)
+            if m.ema_manifest == 1
+                && m.files.iter().all(|f| is_recordable(&f.path))
+                && m.dirs.iter().all(|d| is_recordable(d)) =>
+        {
+            Ok(m)
+        }
         _ => Err(fail(
             path,
             "is not a manifest this ema can read: remove it if the directory holds no \
@@ -547,34 +960,51 @@ fn is_plain(path: &str) -> bool {
     manifest_path(Path::new(path)).as_deref() == Some(path)
 }
 
+/// Whether a recorded path may be an output: a plain one ([`is_plain`])
+/// none of whose components is a control file's name
+/// ([`is_control_name`]).
+fn is_recordable(path: &str) -> bool {
+    is_plain(path) && path.split('/').all(|c| !is_control_name(c))
+}
+
 /// Refuses the run if a file in an output's place, or one of the earlier
-/// set that the run would remove, is not in the manifest as it is.
+/// set that the run would remove, is not in the manifest as it is; gives
+/// those of `remove` that are in place as recorded (each looked at once).
 fn check_against_manifest(
     root: &Path,
     outputs: &[String],
     old: &[FileStamp],
     remove: &[FileStamp],
-) -> Result<(), FileError> {
+) -> Result<Vec<FileStamp>, FileError> {
+    let known: HashMap<&str, &FileStamp> = old.iter().map(|f| (f.path.as_str(), f)).collect();
     let mut refused: Vec<(String, &str)> = Vec::new();
     for o in outputs {
         let Ok(m) = std::fs::symlink_metadata(root.join(o)) else {
             continue;
         };
-        let known = old.iter().find(|f| f.path == *o);
-        if !known.is_some_and(|f| m.is_file() && FileStamp::of(o, &m) == *f) {
+        let known = known.get(o.as_str());
+        if !known.is_some_and(|f| m.is_file() && FileStamp::of(o, &m) == **f) {
             refused.push((o.clone(), "this run would replace it"));
         }
     }
+    let mut in_place = Vec::new();
     for f in remove {
-        if std::fs::symlink_metadata(root.join(&f.path)).is_ok() && !f.matches(root) {
-            refused.push((
+        // Reached through a link, it is not the file ema wrote there (and
+        // is never removed).
+        if !dirs_are_real(root, &f.path) {
+            continue;
+        }
+        match std::fs::symlink_metadata(root.join(&f.path)) {
+            Ok(m) if m.is_file() && FileStamp::of(&f.path, &m) == *f => in_place.push(f.clone()),
+            Ok(_) => refused.push((
                 f.path.clone(),
                 "this run would remove it, as a file of the earlier run",
-            ));
+            )),
+            Err(_) => {}
         }
     }
     let Some((first, what)) = refused.first() else {
-        return Ok(());
+        return Ok(in_place);
     };
     let others = match refused.len() - 1 {
         0 => String::new(),
@@ -606,32 +1036,46 @@ fn write_journal(root: &Path, record: &Record) -> Result<(), FileError> {
     write_file_unregistered(root, &path, &text).map_err(err)
 }
 
-/// Reads the journal a run left, if any.
-fn read_journal(root: &Path) -> Result<Option<Record>, FileError> {
-    let path = root.join(JOURNAL_FILE);
-    let text = match std::fs::read(&path) {
-        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(None),
-        other => other.map_err(|source| FileError {
-            path: path.clone(),
-            source,
-        })?,
-    };
-    let plain = |r: &Record| match r {
-        Record::Staging { dirs, .. } => dirs.iter().all(|d| d.is_empty() || is_plain(d)),
+/// Whether a journal's record is one ema writes: its token is a token,
+/// every path a recordable one ([`is_recordable`]), each rename from the
+/// staged name of its place in that token's run, and the new manifest the
+/// places of the renames.
+fn is_sound(record: &Record) -> bool {
+    let dirs_ok = |dirs: &[String]| dirs.iter().all(|d| d.is_empty() || is_recordable(d));
+    match record {
+        Record::Staging { token, dirs, made } => {
+            is_token(token) && dirs_ok(dirs) && made.iter().all(|d| is_recordable(d))
+        }
         Record::Commit {
+            token,
             dirs,
             renames,
             remove,
             manifest,
-            ..
+            made,
         } => {
-            dirs.iter().all(|d| d.is_empty() || is_plain(d))
-                && renames.iter().all(|r| is_plain(&r.from) && is_plain(&r.to))
-                && remove.iter().chain(manifest).all(|f| is_plain(&f.path))
+            is_token(token)
+                && dirs_ok(dirs)
+                && made.iter().all(|d| is_recordable(d))
+                && renames
+                    .iter()
+                    .all(|r| is_recordable(&r.to) && r.from == staged_name(token, &r.to))
+                && remove.iter().all(|f| is_recordable(&f.path))
+                && manifest
+                    .iter()
+                    .all(|f| renames.iter().any(|r| r.to == f.path))
         }
+    }
+}
+
+/// Reads the journal a run left, if any ([`read_control`], [`is_sound`]).
+fn read_journal(root: &Path) -> Result<Option<Record>, FileError> {
+    let path = root.join(JOURNAL_FILE);
+    let Some(text) = read_control(root, JOURNAL_FILE, "journal")? else {
+        return Ok(None);
     };
     match serde_json::from_slice::<Journal>(&text) {
-        Ok(j) if j.ema_journal == 1 && plain(&j.record) => Ok(Some(j.record)),
+        Ok(j) if j.ema_journal == 1 && is_sound(&j.record) => Ok(Some(j.record)),
         _ => Err(fail(
             path,
             "is not a journal this ema can read: an earlier run may have been stopped in \
@@ -642,53 +1086,150 @@ fn read_journal(root: &Path) -> Result<Option<Record>, FileError> {
 
 /// Finishes what a dead run left: its commit (roll forward) or its staged
 /// files (roll back). Called with the directory's lock held, so that run
-/// is dead.
+/// is dead. A roll-forward that would replace a file that is not the
+/// earlier run's is not begun: the run is refused, naming the file.
 fn recover(root: &Path) -> Result<(), FileError> {
     match read_journal(root)? {
         None => Ok(()),
-        Some(Record::Staging { token, dirs }) => {
+        Some(Record::Staging { token, dirs, made }) => {
             remove_staged(root, &token, &dirs);
+            remove_empty_dirs(root, &made);
             let path = root.join(JOURNAL_FILE);
             std::fs::remove_file(&path).map_err(|source| FileError { path, source })?;
             sync_dir(root);
             Ok(())
         }
-        Some(record) => finish(root, &record),
+        Some(record) => {
+            let old = read_manifest(root)?;
+            check_commit(root, &record, &old.files, true)?;
+            finish(root, &record, &old.files)
+        }
     }
 }
 
-/// The commit after its record: the renames (those not done yet), the
-/// removals, the manifest, and the record's removal.
-fn finish(root: &Path, record: &Record) -> Result<(), FileError> {
+/// Checks a commit's renames before any is made: each into a place whose
+/// directories below `root` are real ones, from a staged file that is a
+/// regular file (a rename already made has none), over nothing or over
+/// the earlier run's file as `old` records it. `killed`: the commit is a
+/// dead run's, rolled forward (it is then left for the user to sort out),
+/// or this run's (undone).
+fn check_commit(
+    root: &Path,
+    record: &Record,
+    old: &[FileStamp],
+    killed: bool,
+) -> Result<(), FileError> {
+    let Record::Commit { renames, .. } = record else {
+        return Ok(());
+    };
+    let known: HashMap<&str, &FileStamp> = old.iter().map(|f| (f.path.as_str(), f)).collect();
+    let io_err = |path: PathBuf| move |source| FileError { path, source };
+    let (who, abandoned) = if killed {
+        (
+            "the commit of a run that was killed",
+            format!(
+                "that commit is not finished: move the file away and run again (or remove {} \
+                 to give up that run's files)",
+                root.join(JOURNAL_FILE).display()
+            ),
+        )
+    } else {
+        (
+            "this run",
+            "the run is undone: move it away, or choose another output directory".to_string(),
+        )
+    };
+    for r in renames {
+        let (from, to) = (root.join(&r.from), root.join(&r.to));
+        if !dirs_are_real(root, &r.to) {
+            return Err(fail(
+                to,
+                format!(
+                    "is not reached through real directories (a symbolic link, or a \
+                     directory gone), and {who} would rename a file into it: {abandoned}"
+                ),
+            ));
+        }
+        match std::fs::symlink_metadata(&from) {
+            Ok(m) if m.is_file() => {}
+            // Renamed already.
+            Err(e) if e.kind() == io::ErrorKind::NotFound => continue,
+            Ok(_) => {
+                return Err(fail(
+                    from,
+                    format!("is not a staged file of ema: {abandoned}"),
+                ));
+            }
+            Err(e) => return Err(io_err(from)(e)),
+        }
+        match std::fs::symlink_metadata(&to) {
+            Err(e) if e.kind() == io::ErrorKind::NotFound => {}
+            Ok(m)
+                if m.is_file()
+                    && known
+                        .get(r.to.as_str())
+                        .is_some_and(|f| FileStamp::of(&r.to, &m) == **f) => {}
+            Ok(_) => {
+                return Err(fail(
+                    to,
+                    format!(
+                        "is not a file of an earlier ema run into {} (it is not in the \
+                         directory's manifest, or it has changed since ema wrote it), and \
+                         {who} would replace it: {abandoned}",
+                        root.display()
+                    ),
+                ));
+            }
+            Err(e) => return Err(io_err(to)(e)),
+        }
+    }
+    Ok(())
+}
+
+/// The commit after its record (and [`check_commit`]): the renames (those
+/// not done yet), the removals of the earlier run's files (those `old`
+/// records as they are), the staged files' and the empty directories'
+/// removal, the manifest, and the record's removal.
+fn finish(root: &Path, record: &Record, old: &[FileStamp]) -> Result<(), FileError> {
     let Record::Commit {
         token,
         dirs,
         renames,
         remove,
         manifest,
+        made,
     } = record
     else {
         return Ok(());
     };
-    let mut synced = HashSet::new();
+    let mut synced = BTreeSet::new();
     for r in renames {
-        let (from, to) = (root.join(&r.from), root.join(&r.to));
-        if std::fs::symlink_metadata(&from).is_ok() {
-            std::fs::rename(&from, &to).map_err(|source| FileError { path: to, source })?;
+        let from = root.join(&r.from);
+        if std::fs::symlink_metadata(&from).is_ok_and(|m| m.is_file()) {
+            DirAt::open(root, dir_of(&r.to))
+                .and_then(|d| d.rename(name_of(&r.from), name_of(&r.to)))
+                .map_err(|source| FileError {
+                    path: root.join(&r.to),
+                    source,
+                })?;
         }
         synced.insert(dir_of(&r.to).to_string());
     }
+    let known: HashMap<&str, &FileStamp> = old.iter().map(|f| (f.path.as_str(), f)).collect();
     for f in remove {
-        // A file changed since it was checked is no longer the earlier
-        // run's: it stays.
-        if f.matches(root) {
-            let path = root.join(&f.path);
-            std::fs::remove_file(&path).map_err(|source| FileError { path, source })?;
+        // Only the earlier run's file, as recorded and as it is: one
+        // changed since is no longer the earlier run's, and stays.
+        if known.get(f.path.as_str()).is_some_and(|k| *k == f) && f.matches(root) {
+            remove_below(root, &f.path)?;
             synced.insert(dir_of(&f.path).to_string());
         }
     }
+    remove_staged(root, token, dirs);
+    let kept = remove_empty_dirs(root, made);
     for d in &synced {
-        sync_dir(&root.join(d));
+        if dirs_are_real(root, &format!("{d}/x")) {
+            sync_dir(&at(root, d));
+        }
     }
     // Only what is in place as the run wrote it is recorded.
     let files: Vec<FileStamp> = manifest
@@ -699,6 +1240,7 @@ fn finish(root: &Path, record: &Record) -> Result<(), FileError> {
     let text = serde_json::to_vec_pretty(&Manifest {
         ema_manifest: 1,
         files,
+        dirs: kept,
     })
     .map_err(|e| fail(root.join(MANIFEST_FILE), e.to_string()))?;
     write_file_unregistered(root, &root.join(MANIFEST_FILE), &text).map_err(|source| {
@@ -707,26 +1249,30 @@ fn finish(root: &Path, record: &Record) -> Result<(), FileError> {
             source,
         }
     })?;
-    remove_staged(root, token, dirs);
     let path = root.join(JOURNAL_FILE);
     std::fs::remove_file(&path).map_err(|source| FileError { path, source })?;
     sync_dir(root);
     Ok(())
 }
 
-/// Removes the staged files of the run `token` from its directories.
+/// Removes the staged files of the run `token` from its directories:
+/// regular files of that name only, in real directories only.
 fn remove_staged(root: &Path, token: &str, dirs: &[String]) {
     let prefix = format!("{STAGE_PREFIX}{token}-");
     for d in dirs {
-        let Ok(entries) = std::fs::read_dir(root.join(d)) else {
+        let Ok(handle) = DirAt::open(root, d) else {
+            continue;
+        };
+        let Ok(entries) = std::fs::read_dir(at(root, d)) else {
             continue;
         };
         for e in entries.flatten() {
-            if e.file_name()
-                .to_str()
-                .is_some_and(|n| n.starts_with(&prefix))
-            {
-                let _ = std::fs::remove_file(e.path());
+            let name = e.file_name();
+            let Some(name) = name.to_str().filter(|n| n.starts_with(&prefix)) else {
+                continue;
+            };
+            if e.file_type().is_ok_and(|t| t.is_file()) {
+                let _ = handle.remove_file(name);
             }
         }
     }
@@ -777,7 +1323,7 @@ mod tests {
         );
         assert_eq!(names(&root), [LOCK_FILE, MANIFEST_FILE, "a.csv", "sub"]);
         assert_eq!(names(&root.join("sub")), ["b.json"]);
-        let m = read_manifest(&root).unwrap();
+        let m = read_manifest(&root).unwrap().files;
         assert_eq!(
             m.iter().map(|f| f.path.as_str()).collect::<Vec<_>>(),
             ["a.csv", "sub/b.json"]
@@ -793,13 +1339,13 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let root = dir.path();
         run(root, "1").commit().unwrap();
-        let before = read_manifest(root).unwrap();
+        let before = read_manifest(root).unwrap().files;
         drop(run(root, "2"));
         assert_eq!(read(root, "a.csv"), "a 1");
         assert_eq!(read(root, "sub/b.json"), "b 1");
         assert_eq!(names(root), [LOCK_FILE, MANIFEST_FILE, "a.csv", "sub"]);
         assert_eq!(names(&root.join("sub")), ["b.json"]);
-        assert_eq!(read_manifest(root).unwrap(), before);
+        assert_eq!(read_manifest(root).unwrap().files, before);
         // A run missing an output does not commit.
         let out = OutDir::open(root, &outputs(), &[]).unwrap();
         out.stage(Path::new("a.csv"), |w| w.write_all(b"a 3"))
@@ -880,6 +1426,7 @@ mod tests {
                 .collect(),
             remove: dead.remove.clone(),
             manifest: staged.iter().map(|s| s.stamp.clone()).collect(),
+            made: Vec::new(),
         };
         assert_eq!(dead.remove.len(), 1, "old.csv");
         write_journal(root, &record).unwrap();
@@ -896,7 +1443,7 @@ mod tests {
             !root.join("old.csv").exists(),
             "the earlier run's other file goes"
         );
-        let m = read_manifest(root).unwrap();
+        let m = read_manifest(root).unwrap().files;
         assert_eq!(m.len(), 2);
         assert!(m.iter().all(|f| f.matches(root)));
         drop(out);
@@ -996,5 +1543,354 @@ mod tests {
             .permissions()
             .mode();
         assert_eq!(b & 0o777, 0o644);
+    }
+
+    /// Runs `f` in a thread and fails the test if it takes more than 10 s
+    /// (a blocked open), instead of hanging it.
+    fn within_10_s<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> T {
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let _ = tx.send(f());
+        });
+        rx.recv_timeout(std::time::Duration::from_secs(10))
+            .expect("blocked: did not return within 10 s")
+    }
+
+    #[cfg(unix)]
+    fn mkfifo(path: &Path) -> bool {
+        std::process::Command::new("mkfifo")
+            .arg(path)
+            .status()
+            .is_ok_and(|s| s.success())
+    }
+
+    /// Whether this process may make files of another user (root).
+    #[cfg(unix)]
+    fn as_root() -> bool {
+        rustix::process::geteuid().is_root()
+    }
+
+    /// The message of `OutDir::open` into `root` for the default outputs.
+    fn refusal(root: &Path) -> FileError {
+        let root = root.to_path_buf();
+        within_10_s(move || OutDir::open(&root, &outputs(), &[]).map(drop).unwrap_err())
+    }
+
+    /// A lock, manifest or journal that is a symbolic link, a named pipe,
+    /// a directory, another user's file or (manifest and journal) larger
+    /// than 16 MiB is not ema's: the run is refused, naming it, at once
+    /// (nothing blocks, nothing is read through a link or created at its
+    /// target).
+    #[cfg(unix)]
+    #[test]
+    fn control_files_that_are_not_emas_are_refused() {
+        for (name, what) in [
+            (LOCK_FILE, "lock file"),
+            (MANIFEST_FILE, "manifest"),
+            (JOURNAL_FILE, "journal"),
+        ] {
+            let dir = tempfile::tempdir().unwrap();
+            let root = dir.path().join("out");
+            std::fs::create_dir(&root).unwrap();
+            let path = root.join(name);
+            let says = |e: &FileError, why: &str| {
+                assert_eq!(e.path, path, "{name}: {e:#}");
+                let m = e.source.to_string();
+                assert!(
+                    m.starts_with(&format!("is not ema's {what}: {why}")),
+                    "{name}: {m}"
+                );
+            };
+            // A link to a file outside, existing or not.
+            let victim = dir.path().join("victim");
+            std::os::unix::fs::symlink(&victim, &path).unwrap();
+            says(&refusal(&root), "it is a symbolic link");
+            assert!(!victim.exists(), "{name}: created through the link");
+            std::fs::write(&victim, "{}").unwrap();
+            says(&refusal(&root), "it is a symbolic link");
+            std::fs::remove_file(&path).unwrap();
+            std::os::unix::fs::symlink("/dev/zero", &path).unwrap();
+            says(&refusal(&root), "it is a symbolic link");
+            std::fs::remove_file(&path).unwrap();
+            if mkfifo(&path) {
+                says(&refusal(&root), "it is a named pipe");
+                std::fs::remove_file(&path).unwrap();
+            }
+            std::fs::create_dir(&path).unwrap();
+            says(&refusal(&root), "it is a directory");
+            std::fs::remove_dir(&path).unwrap();
+            if name != LOCK_FILE {
+                let big = std::fs::File::create(&path).unwrap();
+                big.set_len(MAX_CONTROL_BYTES + 1).unwrap();
+                says(&refusal(&root), "it is larger than 16 MiB");
+                std::fs::remove_file(&path).unwrap();
+            }
+            if as_root() {
+                std::fs::write(&path, "").unwrap();
+                std::os::unix::fs::chown(&path, Some(1234), Some(1234)).unwrap();
+                says(
+                    &refusal(&root),
+                    "it belongs to uid 1234, not to you (uid 0)",
+                );
+                std::fs::remove_file(&path).unwrap();
+            }
+            assert_eq!(std::fs::read(&victim).unwrap(), b"{}");
+            // And the directory is usable again.
+            run(&root, "1").commit().unwrap();
+        }
+    }
+
+    /// The journal of a run killed in its commit, with `renames` (from,
+    /// to) and the manifest's entries for them, as JSON.
+    fn journal_text(token: &str, dirs: &[&str], renames: &[(&str, &str)]) -> String {
+        serde_json::to_string(&serde_json::json!({
+            "ema_journal": 1,
+            "state": "commit",
+            "token": token,
+            "dirs": dirs,
+            "renames": renames
+                .iter()
+                .map(|(f, t)| serde_json::json!({"from": f, "to": t}))
+                .collect::<Vec<_>>(),
+            "remove": [],
+            "manifest": [],
+        }))
+        .unwrap()
+    }
+
+    /// A journal that is not ema's (forged, with this user's rights: the
+    /// ownership check is above) renames nothing outside the directory,
+    /// nothing that is not a staged file of its own token, nothing into a
+    /// control file's place, and nothing through a symbolic link.
+    #[cfg(unix)]
+    #[test]
+    fn a_forged_journal_renames_nothing_outside_or_unstaged() {
+        let dir = tempfile::tempdir().unwrap();
+        let root = dir.path().join("out");
+        run(&root, "1").commit().unwrap();
+        let victim = dir.path().join("victim");
+        std::fs::create_dir(&victim).unwrap();
+        std::fs::write(victim.join("p3.txt"), "the victim's").unwrap();
+        std::fs::write(root.join("payload"), "the attacker's").unwrap();
+        std::os::unix::fs::symlink("../victim", root.join("link")).unwrap();
+        let token = "0123456789abc";
+        let staged_in_victim = format!("{STAGE_PREFIX}{token}-p3.txt");
+        std::fs::write(victim.join(&staged_in_victim), "the attacker's").unwrap();
+        let staged_lock = format!("{STAGE_PREFIX}{token}-{LOCK_FILE}");
+        std::fs::write(root.join(&staged_lock), "x").unwrap();
+        let through_link = format!("link/{staged_in_victim}");
+        for (text, unreadable) in [
+            // Not a staged file.
+            (
+                journal_text(token, &[""], &[("payload", "link/p3.txt")]),
+                true,
+            ),
+            (journal_text(token, &[""], &[("payload", "a.csv")]), true),
+            // Out of the directory.
+            (
+                journal_text(token, &[""], &[("../x", "../victim/p3.txt")]),
+                true,
+            ),
+            // Into a control file's place.
+            (
+                journal_text(token, &[""], &[(&staged_lock, LOCK_FILE)]),
+                true,
+            ),
+            // Not a token of ema.
+            (journal_text("../../x", &[""], &[]), true),
+            // Staged, but through a link.
+            (
+                journal_text(token, &["", "link"], &[(&through_link, "link/p3.txt")]),
+                false,
+            ),
+        ] {
+            std::fs::write(root.join(JOURNAL_FILE), &text).unwrap();
+            let e = OutDir::open(&root, &outputs(), &[]).unwrap_err();
+            let m = e.source.to_string();
+            if unreadable {
+                assert_eq!(e.path, root.join(JOURNAL_FILE), "{text}: {m}");
+                assert!(m.starts_with("is not a journal this ema can read"), "{m}");
+            } else {
+                assert_eq!(e.path, root.join("link/p3.txt"), "{text}: {m}");
+                assert!(m.contains("not reached through real directories"), "{m}");
+            }
+            assert_eq!(
+                std::fs::read_to_string(victim.join("p3.txt")).unwrap(),
+                "the victim's"
+            );
+            assert!(victim.join(&staged_in_victim).exists());
+            assert_eq!(read(&root, "payload"), "the attacker's");
+            assert_eq!(read(&root, "a.csv"), "a 1");
+        }
+    }
+
+    /// A run killed in its commit, and a file the user put in the place of
+    /// one of its outputs meanwhile: the next run does not replace it (nor
+    /// finish that commit), says so, and finishes it once the file is moved
+    /// away.
+    #[test]
+    fn a_killed_commit_never_replaces_a_file_put_in_place_since() {
+        let dir = tempfile::tempdir().unwrap();
+        let root = dir.path();
+        run(root, "1").commit().unwrap();
+        let dead = run(root, "2");
+        let staged = std::mem::take(&mut *dead.staged_list());
+        let record = Record::Commit {
+            token: dead.token.clone(),
+            dirs: dead.dirs.clone(),
+            renames: staged
+                .iter()
+                .map(|s| Rename {
+                    from: s.from.clone(),
+                    to: s.to.clone(),
+                })
+                .collect(),
+            remove: Vec::new(),
+            manifest: staged.iter().map(|s| s.stamp.clone()).collect(),
+            made: Vec::new(),
+        };
+        write_journal(root, &record).unwrap();
+        drop(staged);
+        kill(dead);
+        std::fs::write(root.join("sub/b.json"), "the user's, put there since").unwrap();
+        let e = OutDir::open(root, &outputs(), &[]).unwrap_err();
+        assert_eq!(e.path, root.join("sub/b.json"));
+        let m = e.source.to_string();
+        assert!(
+            m.contains("the commit of a run that was killed would replace it")
+                && m.contains("move the file away and run again"),
+            "{m}"
+        );
+        assert_eq!(read(root, "sub/b.json"), "the user's, put there since");
+        assert_eq!(read(root, "a.csv"), "a 1", "nothing of that commit done");
+        assert!(root.join(JOURNAL_FILE).exists());
+        std::fs::rename(root.join("sub/b.json"), root.join("mine.json")).unwrap();
+        drop(OutDir::open(root, &outputs(), &[]).unwrap());
+        assert_eq!(
+            (read(root, "a.csv"), read(root, "sub/b.json")),
+            ("a 2".into(), "b 2".into())
+        );
+        assert_eq!(read(root, "mine.json"), "the user's, put there since");
+    }
+
+    /// The manifest is this user's (above); what it lists is checked too:
+    /// a file reached through a symbolic link is never removed (it is not
+    /// the file ema wrote there), and a manifest listing a control file is
+    /// not read.
+    #[cfg(unix)]
+    #[test]
+    fn a_forged_manifest_removes_nothing_ema_did_not_write() {
+        let dir = tempfile::tempdir().unwrap();
+        let root = dir.path().join("out");
+        run(&root, "1").commit().unwrap();
+        let victim = dir.path().join("victim");
+        std::fs::create_dir(&victim).unwrap();
+        std::fs::write(victim.join("v.txt"), "the victim's").unwrap();
+        std::os::unix::fs::symlink("../victim", root.join("link")).unwrap();
+        let m = std::fs::metadata(victim.join("v.txt")).unwrap();
+        let mut manifest = read_manifest(&root).unwrap();
+        manifest.files.push(FileStamp::of("link/v.txt", &m));
+        let forged = serde_json::to_vec(&manifest).unwrap();
+        std::fs::write(root.join(MANIFEST_FILE), &forged).unwrap();
+        run(&root, "2").commit().unwrap();
+        assert_eq!(
+            std::fs::read_to_string(victim.join("v.txt")).unwrap(),
+            "the victim's"
+        );
+        let listed = read_manifest(&root).unwrap();
+        assert!(listed.files.iter().all(|f| f.path != "link/v.txt"));
+        for name in [
+            LOCK_FILE,
+            JOURNAL_FILE,
+            ".ema-stage-0123456789abc-a.csv",
+            ".ema-x.tmp",
+        ] {
+            let mut forged = manifest.clone();
+            let lock = std::fs::metadata(root.join(LOCK_FILE)).unwrap();
+            forged.files.push(FileStamp::of(name, &lock));
+            std::fs::write(
+                root.join(MANIFEST_FILE),
+                serde_json::to_vec(&forged).unwrap(),
+            )
+            .unwrap();
+            let e = OutDir::open(&root, &outputs(), &[]).unwrap_err();
+            assert_eq!(e.path, root.join(MANIFEST_FILE), "{name}: {e:#}");
+            assert!(root.join(LOCK_FILE).exists());
+        }
+        // An output below a link is refused too: nothing is written or
+        // replaced through it.
+        std::fs::remove_file(root.join(MANIFEST_FILE)).unwrap();
+        let through = [PathBuf::from("link/out.csv")];
+        let e = OutDir::open(&root, &through, &[]).unwrap_err();
+        assert_eq!(e.path, root.join("link"));
+        assert!(
+            e.source.to_string().starts_with("is a symbolic link"),
+            "{e:#}"
+        );
+        assert_eq!(std::fs::read_dir(&victim).unwrap().count(), 1);
+    }
+
+    /// The directories ema made for a run go when a later run leaves them
+    /// empty; one the user made, or one holding a file of the user's, stays.
+    #[test]
+    fn directories_ema_made_go_when_left_empty() {
+        let dir = tempfile::tempdir().unwrap();
+        let root = dir.path();
+        std::fs::create_dir(root.join("mine")).unwrap();
+        let first = ["a.csv", "sub/deep/b.json", "mine/c.csv", "keep/d.csv"].map(PathBuf::from);
+        let out = OutDir::open(root, &first, &[]).unwrap();
+        for f in &first {
+            out.stage(f, |w| w.write_all(b"x")).unwrap();
+        }
+        out.commit().unwrap();
+        let m = read_manifest(root).unwrap();
+        assert_eq!(m.dirs, ["keep", "sub", "sub/deep"]);
+        std::fs::write(root.join("keep/notes.txt"), "the user's").unwrap();
+        let out = OutDir::open(root, &first[..1], &[]).unwrap();
+        out.stage(&first[0], |w| w.write_all(b"y")).unwrap();
+        out.commit().unwrap();
+        assert_eq!(
+            names(root),
+            [LOCK_FILE, MANIFEST_FILE, "a.csv", "keep", "mine"]
+        );
+        assert!(names(&root.join("mine")).is_empty());
+        assert_eq!(read_manifest(root).unwrap().dirs, ["keep"]);
+        // A run that fails removes the directories it made.
+        let out = OutDir::open(root, &[PathBuf::from("new/e.csv")], &[]).unwrap();
+        assert!(root.join("new").is_dir());
+        drop(out);
+        assert!(!root.join("new").exists());
+    }
+
+    /// The temporary files of dead writers are looked for once in each
+    /// directory, however many files the manifest lists there.
+    #[test]
+    fn each_directory_is_scanned_once() {
+        let dir = tempfile::tempdir().unwrap();
+        let root = dir.path();
+        run(root, "1").commit().unwrap();
+        let mut manifest = read_manifest(root).unwrap();
+        for k in 0..5000 {
+            manifest.files.push(FileStamp {
+                path: format!("gone{k}.csv"),
+                size: 1,
+                mtime_s: 0,
+                mtime_ns: 0,
+            });
+        }
+        std::fs::write(
+            root.join(MANIFEST_FILE),
+            serde_json::to_vec(&manifest).unwrap(),
+        )
+        .unwrap();
+        let before = crate::fsio::DIRECTORY_SCANS.with(|n| n.get());
+        let start = std::time::Instant::now();
+        let out = OutDir::open(root, &outputs(), &[]).unwrap();
+        let scans = crate::fsio::DIRECTORY_SCANS.with(|n| n.get()) - before;
+        // The root and sub (for the outputs and the manifest), and the
+        // writability checks of both.
+        assert!(scans <= 4, "{scans} scans");
+        assert!(start.elapsed().as_secs_f64() < 5.0);
+        drop(out);
     }
 }

@@ -521,10 +521,11 @@ mod tests {
         assert_eq!(source.to_string(), "diverged");
         assert!(!layout.table2_path().exists());
         assert!(!layout.report_path().exists());
-        // Nor any case's data.
+        // Nor any case's data, nor the directories the run made for it.
         for case in Case::ALL {
-            assert_eq!(std::fs::read_dir(layout.case_dir(case)).unwrap().count(), 0);
+            assert!(!layout.case_dir(case).exists(), "{case:?}");
         }
+        assert!(!layout.figures_dir().exists());
     }
 
     #[test]

@@ -670,3 +670,39 @@ fn messages_write_long_numbers_short_and_count_rows_in_words() {
         run.stdout
     );
 }
+
+/// `ema simulate` over the set of `ema reproduce` removes that set whole:
+/// the `data/CASE/` and `figures/` directories ema made for it go too,
+/// once they are empty; one holding a file of the user's stays, with it.
+#[test]
+fn a_run_over_a_campaign_leaves_no_empty_directories_of_it() {
+    let dir = Dir::new();
+    dir.ema(["reproduce", "--fidelity", "averaged", "--out", "r"])
+        .ok();
+    assert!(dir.join("r/data/fm1").is_dir() && dir.join("r/figures").is_dir());
+    dir.write("r/data/fm2/notes.txt", "mine");
+    simulate(&dir, &["--out", "r"]).ok();
+    assert_eq!(
+        names(&dir, "r"),
+        [
+            ".ema-lock",
+            ".ema-manifest",
+            "data",
+            "summary.json",
+            "timeseries.parquet"
+        ]
+    );
+    assert_eq!(names(&dir, "r/data"), ["fm2"]);
+    assert_eq!(dir.read("r/data/fm2/notes.txt"), "mine");
+    std::fs::remove_file(dir.join("r/data/fm2/notes.txt")).unwrap();
+    simulate(&dir, &["--out", "r", "--format", "csv"]).ok();
+    assert_eq!(
+        names(&dir, "r"),
+        [
+            ".ema-lock",
+            ".ema-manifest",
+            "summary.json",
+            "timeseries.csv"
+        ]
+    );
+}

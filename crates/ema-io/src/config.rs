@@ -145,12 +145,12 @@ pub enum ConfigError {
     },
     /// The file is not valid TOML, has an unknown key, or a value of the
     /// wrong type; the message gives the line, column and key.
-    #[error("{}: {cause}", path.display())]
+    #[error("{}", cause.at(path))]
     Parse {
         /// The file.
         path: PathBuf,
         /// Where and why.
-        cause: toml::de::Error,
+        cause: TomlError,
     },
     /// A monitor parameter is refused.
     #[error("key `{key}`: {cause}")]
@@ -177,9 +177,9 @@ pub enum ConfigError {
 impl<L: MonitorList<f64>> EmaConfig<L> {
     /// Parses the text of a configuration file; `path` names it in errors.
     pub fn parse(text: &str, path: &Path) -> Result<Self, ConfigError> {
-        toml::from_str(text).map_err(|cause| ConfigError::Parse {
+        toml::from_str(text).map_err(|e| ConfigError::Parse {
             path: path.to_path_buf(),
-            cause,
+            cause: TomlError::new(text, &e),
         })
     }
 
@@ -264,6 +264,140 @@ impl<L: MonitorList<f64>> MonitorConfig<L> {
 /// Reads the configuration file `path` whole: [`crate::fsio::read_text_input`].
 pub(crate) fn read_config_text(path: &Path) -> std::io::Result<String> {
     crate::fsio::read_text_input(path, "a TOML configuration file")
+}
+
+/// A TOML error in one line: where (line and column, from its span in the
+/// text) and what, without the snippet of the file and the caret that the
+/// toml crate's own message spreads over five lines. A quoted part of the
+/// message (the text of the file, echoed) is cut after
+/// [`crate::csvtext::QUOTE_MAX_CHARS`] characters, and control characters
+/// are escaped, so the message stays one short line.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TomlError {
+    /// Line and column, from 1 (the column in characters), if known.
+    pub position: Option<(usize, usize)>,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl TomlError {
+    /// The error `e` of parsing `text`.
+    pub fn new(text: &str, e: &toml::de::Error) -> Self {
+        let position = e.span().map(|span| {
+            let mut at = span.start.min(text.len());
+            while !text.is_char_boundary(at) {
+                at -= 1;
+            }
+            let before = &text[..at];
+            let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+            (
+                before.matches('\n').count() + 1,
+                before[line_start..].chars().count() + 1,
+            )
+        });
+        let message = one_line(e.message());
+        let message = match e.span().and_then(|span| key_at(text, span.start)) {
+            Some(key) => format!("key `{}`: {message}", one_line(&key)),
+            None => message,
+        };
+        TomlError { position, message }
+    }
+
+    /// `FILE, line L, column C: message` (`FILE: message` without a
+    /// position).
+    pub fn at(&self, path: &Path) -> String {
+        match self.position {
+            Some((line, column)) => format!(
+                "{}, line {line}, column {column}: {}",
+                path.display(),
+                self.message
+            ),
+            None => format!("{}: {}", path.display(), self.message),
+        }
+    }
+}
+
+/// The key whose value starts at the byte `at` of `text`, as a whole key
+/// (`monitor.lat`: the table header above it, then the key), when the
+/// value follows `key =` on its line: the key of a value of the wrong
+/// type, which the toml crate's message does not name.
+fn key_at(text: &str, at: usize) -> Option<String> {
+    let before = text.get(..at)?;
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    let (key, rest) = before[line_start..].split_once('=')?;
+    let key = key.trim();
+    let plain = |k: &str| {
+        !k.is_empty()
+            && k.split('.').all(|p| {
+                !p.trim().is_empty()
+                    && p.trim()
+                        .chars()
+                        .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+            })
+    };
+    if !rest.trim().is_empty() || !plain(key) {
+        return None;
+    }
+    let key: Vec<&str> = key.split('.').map(str::trim).collect();
+    let table = before[..line_start]
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('['))
+        .and_then(|l| {
+            let inner = l.trim_start_matches('[');
+            let inner = &inner[..inner.find(']')?];
+            plain(inner.trim()).then(|| inner.trim().to_string())
+        });
+    let key = key.join(".");
+    Some(match table {
+        Some(t) => format!(
+            "{}.{key}",
+            t.split('.').map(str::trim).collect::<Vec<_>>().join(".")
+        ),
+        None => key,
+    })
+}
+
+/// `message` as one short line: line ends and control characters escaped,
+/// every quoted part (in `"` or `` ` ``) cut after
+/// [`crate::csvtext::QUOTE_MAX_CHARS`] characters with an ellipsis.
+fn one_line(message: &str) -> String {
+    let message = message.trim();
+    let mut out = String::with_capacity(message.len().min(1024));
+    let mut quote: Option<char> = None;
+    let mut run = 0;
+    for c in message.chars() {
+        let inside = match quote {
+            Some(q) if c == q => {
+                quote = None;
+                false
+            }
+            Some(_) => true,
+            None => {
+                if c == '"' || c == '`' {
+                    quote = Some(c);
+                    run = 0;
+                }
+                false
+            }
+        };
+        if inside {
+            run += 1;
+            if run > crate::csvtext::QUOTE_MAX_CHARS {
+                if run == crate::csvtext::QUOTE_MAX_CHARS + 1 {
+                    out.push('…');
+                }
+                continue;
+            }
+        }
+        if c.is_control() {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    out
 }
 
 /// The configuration key of a parameter a monitor refused.
@@ -496,7 +630,8 @@ mod tests {
             ("[monitr]\n", "monitr"),
         ] {
             let e = parse(text).unwrap_err().to_string();
-            assert!(e.starts_with("test.toml: "), "{e}");
+            assert!(e.starts_with("test.toml, line "), "{e}");
+            assert!(!e.contains('\n'), "one line: {e}");
             assert!(e.contains(&format!("`{key}`")), "{e}");
             assert!(e.contains("line"), "{e}");
         }
@@ -564,10 +699,40 @@ mod tests {
         ));
     }
 
+    /// A TOML error is one line, `FILE, line L, column C: message`: no
+    /// snippet of the file, no caret, a long echoed string cut, control
+    /// characters escaped; the column counts characters.
+    #[test]
+    fn toml_errors_are_one_short_line() {
+        let long = "x".repeat(5000);
+        let text = format!("[monitor]\n# é\nlat = \"{long}\"\n");
+        let e = parse(&text).unwrap_err().to_string();
+        assert!(
+            e.starts_with("test.toml, line 3, column 7: key `monitor.lat`: invalid type: string"),
+            "{e}"
+        );
+        assert!(!e.contains('\n') && e.chars().count() < 200, "{e}");
+        let text = format!("[monitor]\n\"{long}\" = 1\n");
+        let e = parse(&text).unwrap_err().to_string();
+        assert!(
+            e.starts_with("test.toml, line 2, column 1: unknown field `xxx"),
+            "{e}"
+        );
+        assert!(!e.contains('\n') && e.chars().count() < 300, "{e}");
+        let e = parse("[monitor]\nlat = 1\n    ééé = 2\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("test.toml, line 3, column 5: "), "{e}");
+        assert_eq!(one_line("a\tb `cc`"), "a\\tb `cc`");
+    }
+
     #[test]
     fn wrong_types_are_parse_errors() {
         let e = parse("[monitor]\nlat = 40.5\n").unwrap_err().to_string();
-        assert!(e.contains("lat") && e.contains("line 2"), "{e}");
+        assert!(
+            e.contains("lat") && e.starts_with("test.toml, line 2, column 7: "),
+            "{e}"
+        );
         let e = parse("[monitor]\np_a = \"fast\"\n")
             .unwrap_err()
             .to_string();

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use ema_monitor::{LaneParams, MonitorList};
 use ema_sim::{Fidelity, MonitorSetup, SimConfig};
 
-use crate::config::{EmaConfig, read_config_text};
+use crate::config::{EmaConfig, TomlError, read_config_text};
 
 /// A configuration file that cannot be used; the message names the file
 /// and the key.
@@ -25,13 +25,14 @@ pub enum SetupError {
         source: std::io::Error,
     },
     /// Not valid TOML, an unknown key or a value of the wrong type (the
-    /// message gives the line, column and key).
-    #[error("{}: {message}", path.display())]
+    /// message gives the line, column and key): `FILE, line L, column C:
+    /// why`.
+    #[error("{}", cause.at(path))]
     Parse {
         /// The file.
         path: PathBuf,
         /// Where and why.
-        message: String,
+        cause: TomlError,
     },
     /// A value is refused (the message names the key).
     #[error("{}: {message}", path.display())]
@@ -124,7 +125,7 @@ pub fn parse_config_for<L: MonitorList<f64>>(
 ) -> Result<SimConfig<L>, SetupError> {
     let file: EmaConfig<L> = toml::from_str(text).map_err(|e| SetupError::Parse {
         path: path.to_path_buf(),
-        message: e.to_string().trim_end().to_string(),
+        cause: TomlError::new(text, &e),
     })?;
     let resolved = file.resolve().map_err(|e| SetupError::Invalid {
         path: path.to_path_buf(),
@@ -225,7 +226,11 @@ mod tests {
     fn errors_name_the_file_and_key() {
         let e = |t: &str| parse(t).unwrap_err().to_string();
         let m = e("[monitr]\nlat = 1\n");
-        assert!(m.starts_with("c.toml: ") && m.contains("monitr"), "{m}");
+        assert_eq!(
+            m,
+            "c.toml, line 1, column 2: unknown field `monitr`, expected one of `plant`, \
+             `control`, `monitor`"
+        );
         let m = e("[monitor]\np_a = -1.0\n");
         assert!(m.starts_with("c.toml: ") && m.contains("p_a"), "{m}");
         let m = e("[monitor]\nlat = 0\n");
@@ -235,7 +240,16 @@ mod tests {
         let m = e("[plant]\nmotr = 1\n");
         assert!(m.contains("motr"), "{m}");
         let m = e("[monitor\n");
-        assert!(m.starts_with("c.toml: "), "{m}");
+        assert!(m.starts_with("c.toml, line 1, column "), "{m}");
+        assert!(
+            !m.contains('\n') && !m.contains('^'),
+            "one line, no snippet: {m}"
+        );
+        let m = e("[monitor]\nlat = \"x\"\n");
+        assert_eq!(
+            m,
+            "c.toml, line 2, column 7: key `monitor.lat`: invalid type: string \"x\", expected i64"
+        );
         // Refused when the file is read, not when a run starts: a sample
         // time that is not a whole number of PWM periods, a threshold of a
         // whole stroke.

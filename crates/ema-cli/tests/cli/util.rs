@@ -44,6 +44,12 @@ impl Run {
             "stderr: {}",
             self.stderr
         );
+        assert_eq!(
+            self.stderr.trim_end().lines().count(),
+            1,
+            "not one line: {}",
+            self.stderr
+        );
         self.stderr
     }
 }

@@ -4,6 +4,7 @@
 //! targets of Table 1 ([`DesignTargets`]).
 
 use crate::pi::PiGains;
+use ema_num::Num;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
 
@@ -254,14 +255,18 @@ impl ControlParams {
         check_nonneg("l_phase_h", self.l_phase_h)?;
         check_nonneg("flux_linkage_wb", self.flux_linkage_wb)?;
         if !(self.m_max.is_finite() && self.m_max > 0.0 && self.m_max <= 1.0) {
-            return Err(ConfigError::new("m_max", "a value in (0, 1]", self.m_max));
+            return Err(ConfigError::new(
+                "m_max",
+                "a value in (0, 1]",
+                Num(self.m_max),
+            ));
         }
         let dc = self.delay_compensation_samples;
         if !(dc.is_finite() && (0.0..=3.0).contains(&dc)) {
             return Err(ConfigError::new(
                 "delay_compensation_samples",
                 "a value in [0, 3]",
-                dc,
+                Num(dc),
             ));
         }
         check_pos("v_bus_min_v", self.v_bus_min_v)?;
@@ -279,7 +284,11 @@ impl ControlParams {
                     return Err(ConfigError::new(
                         key,
                         "k_p * T_s / L below 1 (current loop stable with its one-sample delay)",
-                        format!("{} (k_p T_s / L = {k:.3})", g.k_p),
+                        format!(
+                            "{} (k_p T_s / L = {})",
+                            Num(g.k_p),
+                            Num((k * 1e3).round() / 1e3)
+                        ),
                     ));
                 }
             }
@@ -299,7 +308,7 @@ fn dividers(pwm_hz: f64, speed_hz: f64, pos_hz: f64) -> Result<(u32, u32), Confi
             return Err(ConfigError::new(
                 key,
                 &format!("an integer division of the {what}"),
-                format!("{den} Hz ({num} / {den} = {r})"),
+                format!("{} Hz ({} / {} = {})", Num(den), Num(num), Num(den), Num(r)),
             ));
         }
         Ok(n as u32)
@@ -313,7 +322,7 @@ fn check_finite(key: &str, v: f64) -> Result<(), ConfigError> {
     if v.is_finite() {
         Ok(())
     } else {
-        Err(ConfigError::new(key, "a finite value", v))
+        Err(ConfigError::new(key, "a finite value", Num(v)))
     }
 }
 
@@ -321,7 +330,7 @@ fn check_pos(key: &str, v: f64) -> Result<(), ConfigError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(ConfigError::new(key, "a finite value > 0", v))
+        Err(ConfigError::new(key, "a finite value > 0", Num(v)))
     }
 }
 
@@ -329,7 +338,7 @@ fn check_nonneg(key: &str, v: f64) -> Result<(), ConfigError> {
     if v.is_finite() && v >= 0.0 {
         Ok(())
     } else {
-        Err(ConfigError::new(key, "a finite value >= 0", v))
+        Err(ConfigError::new(key, "a finite value >= 0", Num(v)))
     }
 }
 
@@ -515,6 +524,47 @@ mod tests {
             ..Default::default()
         };
         assert_eq!(c.resolve(&d).unwrap_err().key, "control.m_max");
+    }
+
+    /// A value echoed in a message is written short (`-1e308`, not 309
+    /// digits), whatever key refuses it.
+    #[test]
+    fn echoed_values_are_short() {
+        let d = design();
+        for c in [
+            ControlConfig {
+                flux_linkage_wb: Some(-1e308),
+                ..Default::default()
+            },
+            ControlConfig {
+                k_w: Some(1e-300),
+                kp_dq_v_per_a: Some(1e300),
+                ..Default::default()
+            },
+            ControlConfig {
+                kp_dq_v_per_a: Some(1e300),
+                ..Default::default()
+            },
+            ControlConfig {
+                m_max: Some(1e300),
+                ..Default::default()
+            },
+            ControlConfig {
+                speed_loop_rate_hz: Some(1e-300),
+                ..Default::default()
+            },
+        ] {
+            let e = c.resolve(&d).unwrap_err().to_string();
+            assert!(e.len() < 200 && !e.contains("00000000"), "{e}");
+        }
+        let c = ControlConfig {
+            flux_linkage_wb: Some(-1e308),
+            ..Default::default()
+        };
+        assert_eq!(
+            c.resolve(&d).unwrap_err().to_string(),
+            "`control.flux_linkage_wb`: expected a finite value >= 0, found -1e308"
+        );
     }
 
     #[test]

@@ -263,6 +263,24 @@ mod tests {
             m.contains("monitor.olm.u_th") && m.contains("below 1"),
             "{m}"
         );
+        // A number echoed from the file is written short, from every
+        // section (not 330 digits for 1e-300, nor 309 for -1e308).
+        for (text, key) in [
+            ("[monitor]\nt_m = 1e-300\n", "monitor.t_m"),
+            (
+                "[control]\nflux_linkage_wb = -1e308\n",
+                "control.flux_linkage_wb",
+            ),
+            (
+                "[plant.supply]\nnominal_voltage_v = 1e-300\n",
+                "plant.supply.nominal_voltage_v",
+            ),
+            ("[plant.drive]\npwm_frequency_hz = 1e300\n", "plant.drive"),
+        ] {
+            let m = e(text);
+            assert!(m.contains(key), "{text}: {m}");
+            assert!(m.len() < 400 && !m.contains("00000000"), "{text}: {m}");
+        }
         let err = load_config(Path::new("no/such.toml"), Fidelity::Averaged, 0).unwrap_err();
         assert_eq!(err.to_string(), "no/such.toml");
         assert!(std::error::Error::source(&err).is_some(), "the I/O error");

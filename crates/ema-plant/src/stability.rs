@@ -150,7 +150,7 @@ impl PlantParams {
                     ema_num::Num(duration_s),
                     100.0 * MAX_FIRST_MODE_GROWTH
                 ),
-                format!("{:e}", self.solver.max_substep_s),
+                ema_num::Num(self.solver.max_substep_s).to_string(),
             ));
         }
         Ok(())

@@ -8,6 +8,7 @@
 use crate::error::{ConfigError, finite, in_range, non_negative, positive};
 use crate::params::PlantParams;
 use crate::stability::MAX_STABILITY_FRACTION;
+use ema_num::Num;
 
 impl PlantParams {
     /// Checks every value; the error names the key (`plant.motor.r_phase_ohm`)
@@ -55,15 +56,15 @@ impl PlantParams {
             "a value in [0, 5 % of the PWM period]",
         )?;
 
-        // Upper bounds far beyond any actuator, so that a slip of the
-        // exponent is named at its key rather than as an overflow of a
-        // derived bound.
+        // Bounds far beyond any actuator's, so that a slip of the exponent
+        // is named at its key rather than as a winding that cannot start
+        // the motor or an overflow of a derived bound.
         in_range(
             "plant.supply.nominal_voltage_v",
             self.supply.nominal_voltage_v,
-            f64::MIN_POSITIVE,
+            1.0,
             1e4,
-            "a value in (0, 10 kV]",
+            "a value in [1 V, 10 kV]",
         )?;
         non_negative(
             "plant.supply.source_resistance_ohm",
@@ -158,11 +159,12 @@ impl PlantParams {
             return Err(ConfigError::new(
                 "plant.motor.r_phase_ohm",
                 format!(
-                    "a winding that can start the motor: its stall torque at the nominal {v_nom} V, \
+                    "a winding that can start the motor: its stall torque at the nominal {} V, \
                      {stall:.3e} N m, must exceed the Coulomb friction, {t_c:.3e} N m \
-                     (lower the resistance or raise plant.motor.flux_linkage_wb)"
+                     (lower the resistance or raise plant.motor.flux_linkage_wb)",
+                    Num(v_nom)
                 ),
-                format!("{:e}", m.r_phase_ohm),
+                Num(m.r_phase_ohm).to_string(),
             ));
         }
 
@@ -183,7 +185,8 @@ impl PlantParams {
                 element_key(element),
                 format!(
                     "values of physical size: with these parameters {element} has no finite \
-                     stiffness (|lambda| = {bound} 1/s)"
+                     stiffness (|lambda| = {} 1/s)",
+                    Num(bound)
                 ),
                 "a value far outside its range".to_string(),
             ));
@@ -199,7 +202,7 @@ impl PlantParams {
                     max / bound,
                     self.solver.scheme
                 ),
-                format!("{h:e}"),
+                Num(h).to_string(),
             ));
         }
         Ok(())

@@ -3,6 +3,7 @@
 use ema_monitor::{LaneError, LaneParams, MonitorInfo, MonitorList, StandardLane};
 
 use crate::Fidelity;
+use ema_num::Num;
 
 /// Everything a run needs besides the profile and the faults. `L` is the
 /// MON lane's list of monitors (default: the project's,
@@ -60,9 +61,10 @@ impl<L: MonitorList<f64>> SimConfig<L> {
         if (self.control.sample_rate_hz - f_pwm).abs() > 1e-9 * f_pwm {
             return Err(SimError::Input(format!(
                 "the CON-lane sample rate ({} Hz) must equal the drive's PWM frequency \
-                 `plant.drive.pwm_frequency_hz` ({f_pwm} Hz): the current loop samples once per \
+                 `plant.drive.pwm_frequency_hz` ({} Hz): the current loop samples once per \
                  PWM period",
-                self.control.sample_rate_hz
+                Num(self.control.sample_rate_hz),
+                Num(f_pwm)
             )));
         }
         let t_pwm_s = 1.0 / f_pwm;
@@ -71,9 +73,12 @@ impl<L: MonitorList<f64>> SimConfig<L> {
         let mon = ratio.round();
         if !(t_m.is_finite() && mon >= 1.0 && (ratio - mon).abs() < 1e-6) {
             return Err(SimError::Monitor(format!(
-                "key `monitor.t_m`: {t_m} s must be a whole number of PWM periods ({t_pwm_s} s, \
-                 `plant.drive.pwm_frequency_hz` = {f_pwm} Hz): the MON lane samples at a PWM \
-                 period start"
+                "key `monitor.t_m`: {} s must be a whole number of PWM periods ({} s, \
+                 `plant.drive.pwm_frequency_hz` = {} Hz): the MON lane samples at a PWM \
+                 period start",
+                Num(t_m),
+                Num(t_pwm_s),
+                Num(f_pwm)
             )));
         }
         Ok(mon as u64)
@@ -172,9 +177,10 @@ pub enum SimError {
     /// The plant's state became non-finite: a configuration that passed
     /// validation still made the model unstable. Nothing is recorded.
     #[error(
-        "the plant model diverged (its state is not finite at t = {time_s} s): a parameter of \
+        "the plant model diverged (its state is not finite at t = {} s): a parameter of \
          the configuration makes it unstable; plant.solver.max_substep_s smaller, or the \
-         parameters changed from the reference, will tell which"
+         parameters changed from the reference, will tell which",
+        Num(*time_s)
     )]
     Diverged {
         /// The first monitor sample at which the state was not finite, s.

@@ -671,6 +671,68 @@ fn messages_write_long_numbers_short_and_count_rows_in_words() {
     );
 }
 
+/// The messages of the review, each one short line naming what is at
+/// fault: an `--out` that is a file, a dangling link or a link loop (not
+/// the bare "File exists" of the system); a TOML error (no snippet of the
+/// file, no caret); numbers from the file written short; a supply far
+/// below any actuator's named at its own key.
+#[test]
+fn messages_name_what_is_at_fault_in_one_short_line() {
+    let dir = Dir::new();
+    dir.write("afile", "mine");
+    #[cfg(unix)]
+    {
+        std::os::unix::fs::symlink("nowhere", dir.join("dangling")).unwrap();
+        std::os::unix::fs::symlink("loop", dir.join("loop")).unwrap();
+    }
+    let outs: &[(&str, &str)] = &[
+        ("afile", "--out: afile: exists and is not a directory"),
+        #[cfg(unix)]
+        (
+            "dangling",
+            "--out: dangling: is a symbolic link to nowhere, which does not exist",
+        ),
+        #[cfg(unix)]
+        (
+            "loop",
+            "--out: loop: cannot be followed to a directory: Too many levels of symbolic links",
+        ),
+    ];
+    for (out, says) in outs {
+        let e = simulate(&dir, &["--out", out]).error();
+        assert!(e.starts_with(&format!("ema: error: {says}")), "{e}");
+    }
+    assert_eq!(dir.read("afile"), "mine");
+    for (text, says) in [
+        (
+            "[monitor]\nlat = \"x\"\n",
+            "--config: c.toml, line 2, column 7: key `monitor.lat`: invalid type: string \"x\", \
+             expected i64",
+        ),
+        ("[monitor\n", "--config: c.toml, line 1, column "),
+        (
+            "[monitor]\nt_m = 1e-300\n",
+            "--config: c.toml: key `monitor.t_m`: 1e-300 s must be a whole number of PWM periods",
+        ),
+        (
+            "[control]\nflux_linkage_wb = -1e308\n",
+            "--config: c.toml: `control.flux_linkage_wb`: expected a finite value >= 0, found \
+             -1e308",
+        ),
+        (
+            "[plant.supply]\nnominal_voltage_v = 1e-300\n",
+            "--config: c.toml: invalid value for `plant.supply.nominal_voltage_v`: expected a \
+             value in [1 V, 10 kV], found 1e-300",
+        ),
+    ] {
+        dir.write("c.toml", text);
+        let e = simulate(&dir, &["--config", "c.toml", "--out", "o"]).error();
+        assert!(e.starts_with(&format!("ema: error: {says}")), "{text}: {e}");
+        assert!(e.len() < 300, "{text}: {e}");
+    }
+    assert!(!dir.join("o").exists());
+}
+
 /// `ema simulate` over the set of `ema reproduce` removes that set whole:
 /// the `data/CASE/` and `figures/` directories ema made for it go too,
 /// once they are empty; one holding a file of the user's stays, with it.

@@ -137,6 +137,30 @@ fn a_winding_that_cannot_start_the_motor_is_named() {
     assert!(resolve("[motor]\nr_phase_ohm = 1e3\n").is_ok());
 }
 
+/// A supply voltage far below any actuator's is named at its own key (not
+/// as a winding that cannot start the motor at that voltage), and no
+/// message writes a number in hundreds of digits.
+#[test]
+fn a_tiny_supply_is_named_and_numbers_stay_short() {
+    for v in ["1e-300", "0.5", "2e4"] {
+        let e = resolve(&format!("[supply]\nnominal_voltage_v = {v}\n")).unwrap_err();
+        assert_eq!(e.key, "plant.supply.nominal_voltage_v", "{e}");
+        assert!(e.expected.contains("[1 V, 10 kV]"), "{e}");
+    }
+    assert!(resolve("[supply]\nnominal_voltage_v = 1\n").is_ok());
+    for text in [
+        "[supply]\nnominal_voltage_v = 1e-300\n",
+        "[motor]\nr_phase_ohm = 1e300\n",
+        "[motor]\nflux_linkage_wb = -1e308\n",
+        "[structure]\nstop_stiffness_nm_per_rad = 1e308\n",
+        "[solver]\nmax_substep_s = 1e-300\n",
+    ] {
+        let e = resolve(text).unwrap_err().to_string();
+        assert!(e.len() < 400, "{text}: {} chars: {e}", e.len());
+        assert!(!e.contains("00000000"), "{text}: {e}");
+    }
+}
+
 #[test]
 fn wrong_types_are_rejected() {
     let e = parse("[motor]\npole_pairs = 4.5\n").unwrap_err();

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use ema_io::config::EmaConfig;
+use ema_io::load;
 use ema_io::monitor_log::{self, LogError};
 
 /// Arguments of `ema monitor`.
@@ -24,7 +25,8 @@ pub struct Args {
     pub output: Option<PathBuf>,
     /// Configuration (TOML) whose [monitor] section sets the monitors'
     /// parameters; missing keys take the defaults of Table 1. The same file
-    /// as for `ema simulate`: its [plant] and [control] sections are checked.
+    /// as for `ema simulate`, checked whole as it checks it ([plant] and
+    /// [control] too).
     #[arg(long, value_name = "FILE.toml")]
     pub config: Option<PathBuf>,
 }
@@ -37,12 +39,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
 /// Runs `ema monitor` with the MON lane of the monitors `L`.
 pub(crate) fn run_with<L: ema_monitor::MonitorList<f64>>(args: Args) -> anyhow::Result<()> {
+    // The file is checked whole, as `ema simulate` checks it (the monitor
+    // sample time against the PWM period, too): a file valid for one
+    // command is valid for all. Fidelity and seed change nothing of that.
     let monitors: ema_sim::MonitorSetup<L> = match &args.config {
         Some(path) => {
-            EmaConfig::<L>::load(path)
+            load::read_config_for::<L>(path, ema_sim::Fidelity::Averaged, 0)
                 .context("--config")?
-                .resolve()
-                .with_context(|| format!("--config: {}", path.display()))?
+                .0
                 .monitor
         }
         None => EmaConfig::<L>::default().resolve()?.monitor,

@@ -35,8 +35,9 @@
 //! fills the defaults and validates every section (the monitors through
 //! their builders), so an error names the key at fault (`monitor.p_a`).
 //! `ema monitor` uses the `[monitor]` section of the same file that
-//! `ema simulate` and `ema reproduce` read whole: a file valid for one
-//! command is valid for all.
+//! `ema simulate` and `ema reproduce` read, and checks it whole as they do
+//! ([`crate::load::parse_config_for`]): a file valid for one command is
+//! valid for all.
 
 use std::fmt;
 use std::marker::PhantomData;
@@ -195,8 +196,9 @@ impl<L: MonitorList<f64>> EmaConfig<L> {
     }
 
     /// Fills the defaults and validates every section, in file order
-    /// (plant, control, monitors): `ema simulate` and `ema reproduce` use
-    /// all three (`load::parse_config`), `ema monitor` the monitors.
+    /// (plant, control, monitors). The commands load a file through
+    /// `load::parse_config`, which checks the whole configuration beside
+    /// (the monitor sample time against the PWM period).
     pub fn resolve(&self) -> Result<ResolvedConfig<L>, ConfigError> {
         let plant = self.plant.resolve().map_err(ConfigError::Plant)?;
         let control = ema_sim::design::resolve_control(&self.control, &plant)

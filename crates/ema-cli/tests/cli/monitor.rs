@@ -713,6 +713,39 @@ fn a_utf16_log_says_it_is_utf16() {
     }
 }
 
+/// `ema monitor --config` checks the file whole, as `ema simulate` does:
+/// a monitor sample time that is no whole number of PWM periods is refused
+/// by both (a file valid for one command is valid for all).
+#[test]
+fn monitor_checks_the_config_as_simulate_does() {
+    let dir = Dir::new();
+    dir.write("log.csv", &log(5));
+    dir.write("c.toml", "[monitor]\nt_m = 0.00402\n");
+    let says = "c.toml: key `monitor.t_m`: 0.00402 s must be a whole number of PWM periods";
+    let e = dir
+        .ema(["monitor", "--input", "log.csv", "--config", "c.toml"])
+        .error();
+    assert!(
+        e.starts_with(&format!("ema: error: --config: {says}")),
+        "{e}"
+    );
+    let e = dir
+        .ema([
+            "simulate",
+            "--duration",
+            "0.1",
+            "--config",
+            "c.toml",
+            "--out",
+            "o",
+        ])
+        .error();
+    assert!(
+        e.starts_with(&format!("ema: error: --config: {says}")),
+        "{e}"
+    );
+}
+
 /// An `--output` in a sticky, world-writable directory (as `/tmp`): one's
 /// own symbolic link there is followed, as anywhere; a link owned by
 /// neither this user nor the directory's owner is refused (the kernel's

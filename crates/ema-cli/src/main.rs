@@ -34,6 +34,15 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    // Ctrl-C or a `kill` during a run: the atomic writes in progress leave
+    // no temporary or staged file behind (no result is complete before its
+    // rename; an output directory's commit, once begun, is finished first),
+    // and the status says the run was interrupted. Installed first, so a
+    // signal however early (while the arguments are parsed) exits 130.
+    let _ = ctrlc::set_handler(|| {
+        ema_io::fsio::remove_temporary_files();
+        std::process::exit(130);
+    });
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {
@@ -46,14 +55,6 @@ fn main() -> ExitCode {
             };
         }
     };
-    // Ctrl-C or a `kill` during a run: the atomic writes in progress leave
-    // no temporary or staged file behind (no result is complete before its
-    // rename; an output directory's commit, once begun, is finished first),
-    // and the status says the run was interrupted.
-    let _ = ctrlc::set_handler(|| {
-        ema_io::fsio::remove_temporary_files();
-        std::process::exit(130);
-    });
     let outcome = match cli.command {
         Command::Monitor(args) => monitor::run(args),
         Command::Simulate(args) => simulate::run(args),

@@ -768,3 +768,49 @@ fn a_run_over_a_campaign_leaves_no_empty_directories_of_it() {
         ]
     );
 }
+
+/// `SIGTERM` however early, while the arguments are still being parsed (a
+/// command line of 100,000 arguments keeps the parser busy for some
+/// 200 ms), exits with status 130: the handler is in place before anything
+/// else. The signal is sent as soon as the process catches it, or after
+/// 100 ms (a handler installed only after the parsing is not there yet).
+#[cfg(target_os = "linux")]
+#[test]
+fn an_early_sigterm_exits_130() {
+    use std::process::{Command, Stdio};
+    let mut args = vec!["simulate".to_string(), "--out".into(), "o".into()];
+    args.extend(std::iter::repeat_n("--fault=x".to_string(), 100_000));
+    let dir = Dir::new();
+    for _ in 0..3 {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_ema"))
+            .args(&args)
+            .current_dir(dir.path())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let status = format!("/proc/{}/status", child.id());
+        // SIGTERM (15) is bit 14 of the caught signals.
+        let caught = || {
+            std::fs::read_to_string(&status).ok().and_then(|s| {
+                s.lines()
+                    .find_map(|l| l.strip_prefix("SigCgt:"))
+                    .and_then(|m| u64::from_str_radix(m.trim(), 16).ok())
+            })
+        };
+        let start = std::time::Instant::now();
+        while caught().is_none_or(|m| m & (1 << 14) == 0)
+            && start.elapsed() < std::time::Duration::from_millis(100)
+        {
+            std::thread::yield_now();
+        }
+        let killed = Command::new("kill")
+            .args(["-TERM", &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(killed.success());
+        let code = child.wait().unwrap().code();
+        assert_eq!(code, Some(130), "killed by the signal, not exited 130");
+    }
+    assert!(!dir.join("o").exists());
+}

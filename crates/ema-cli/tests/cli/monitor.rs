@@ -686,11 +686,64 @@ fn a_utf16_log_says_it_is_utf16() {
         std::fs::write(dir.join(name), bytes).unwrap();
         let e = dir.ema(["monitor", "--input", name]).error();
         assert!(
-            e.contains(&format!("{name}, line 1: the file is UTF-16 text"))
-                && e.contains("save it as UTF-8"),
+            e.contains(&format!(
+                "{name}, line 1: the file is UTF-16 or UTF-32 text"
+            )) && e.contains("save it as UTF-8"),
             "{e}"
         );
     }
+    // UTF-32, with its byte-order mark, little- and big-endian.
+    for (name, le) in [("le32.csv", true), ("be32.csv", false)] {
+        let bytes: Vec<u8> = "\u{feff}"
+            .chars()
+            .chain(text.chars())
+            .flat_map(|c| {
+                let c = u32::from(c);
+                if le { c.to_le_bytes() } else { c.to_be_bytes() }
+            })
+            .collect();
+        std::fs::write(dir.join(name), bytes).unwrap();
+        let e = dir.ema(["monitor", "--input", name]).error();
+        assert!(
+            e.contains(&format!(
+                "{name}, line 1: the file is UTF-16 or UTF-32 text"
+            )),
+            "{e}"
+        );
+    }
+}
+
+/// `ema monitor --config` checks the file whole, as `ema simulate` does:
+/// a monitor sample time that is no whole number of PWM periods is refused
+/// by both (a file valid for one command is valid for all).
+#[test]
+fn monitor_checks_the_config_as_simulate_does() {
+    let dir = Dir::new();
+    dir.write("log.csv", &log(5));
+    dir.write("c.toml", "[monitor]\nt_m = 0.00402\n");
+    let says = "c.toml: key `monitor.t_m`: 0.00402 s must be a whole number of PWM periods";
+    let e = dir
+        .ema(["monitor", "--input", "log.csv", "--config", "c.toml"])
+        .error();
+    assert!(
+        e.starts_with(&format!("ema: error: --config: {says}")),
+        "{e}"
+    );
+    let e = dir
+        .ema([
+            "simulate",
+            "--duration",
+            "0.1",
+            "--config",
+            "c.toml",
+            "--out",
+            "o",
+        ])
+        .error();
+    assert!(
+        e.starts_with(&format!("ema: error: --config: {says}")),
+        "{e}"
+    );
 }
 
 /// An `--output` in a sticky, world-writable directory (as `/tmp`): one's

@@ -586,7 +586,8 @@ fn a_profile_with_an_unclosed_quote_or_in_utf16_is_refused() {
     std::fs::write(dir.join("u.csv"), utf16).unwrap();
     let e = simulate(&dir, &["--profile", "u.csv", "--out", "o"]).error();
     assert!(
-        e.contains("u.csv: line 1: the file is UTF-16 text") && e.contains("save it as UTF-8"),
+        e.contains("u.csv: line 1: the file is UTF-16 or UTF-32 text")
+            && e.contains("save it as UTF-8"),
         "{e}"
     );
     assert!(!dir.join("o").exists());
@@ -668,4 +669,148 @@ fn messages_write_long_numbers_short_and_count_rows_in_words() {
         "{}",
         run.stdout
     );
+}
+
+/// The messages of the review, each one short line naming what is at
+/// fault: an `--out` that is a file, a dangling link or a link loop (not
+/// the bare "File exists" of the system); a TOML error (no snippet of the
+/// file, no caret); numbers from the file written short; a supply far
+/// below any actuator's named at its own key.
+#[test]
+fn messages_name_what_is_at_fault_in_one_short_line() {
+    let dir = Dir::new();
+    dir.write("afile", "mine");
+    #[cfg(unix)]
+    {
+        std::os::unix::fs::symlink("nowhere", dir.join("dangling")).unwrap();
+        std::os::unix::fs::symlink("loop", dir.join("loop")).unwrap();
+    }
+    let outs: &[(&str, &str)] = &[
+        ("afile", "--out: afile: exists and is not a directory"),
+        #[cfg(unix)]
+        (
+            "dangling",
+            "--out: dangling: is a symbolic link to nowhere, which does not exist",
+        ),
+        #[cfg(unix)]
+        (
+            "loop",
+            "--out: loop: cannot be followed to a directory: Too many levels of symbolic links",
+        ),
+    ];
+    for (out, says) in outs {
+        let e = simulate(&dir, &["--out", out]).error();
+        assert!(e.starts_with(&format!("ema: error: {says}")), "{e}");
+    }
+    assert_eq!(dir.read("afile"), "mine");
+    for (text, says) in [
+        (
+            "[monitor]\nlat = \"x\"\n",
+            "--config: c.toml, line 2, column 7: key `monitor.lat`: invalid type: string \"x\", \
+             expected i64",
+        ),
+        ("[monitor\n", "--config: c.toml, line 1, column "),
+        (
+            "[monitor]\nt_m = 1e-300\n",
+            "--config: c.toml: key `monitor.t_m`: 1e-300 s must be a whole number of PWM periods",
+        ),
+        (
+            "[control]\nflux_linkage_wb = -1e308\n",
+            "--config: c.toml: `control.flux_linkage_wb`: expected a finite value >= 0, found \
+             -1e308",
+        ),
+        (
+            "[plant.supply]\nnominal_voltage_v = 1e-300\n",
+            "--config: c.toml: invalid value for `plant.supply.nominal_voltage_v`: expected a \
+             value in [1 V, 10 kV], found 1e-300",
+        ),
+    ] {
+        dir.write("c.toml", text);
+        let e = simulate(&dir, &["--config", "c.toml", "--out", "o"]).error();
+        assert!(e.starts_with(&format!("ema: error: {says}")), "{text}: {e}");
+        assert!(e.len() < 300, "{text}: {e}");
+    }
+    assert!(!dir.join("o").exists());
+}
+
+/// `ema simulate` over the set of `ema reproduce` removes that set whole:
+/// the `data/CASE/` and `figures/` directories ema made for it go too,
+/// once they are empty; one holding a file of the user's stays, with it.
+#[test]
+fn a_run_over_a_campaign_leaves_no_empty_directories_of_it() {
+    let dir = Dir::new();
+    dir.ema(["reproduce", "--fidelity", "averaged", "--out", "r"])
+        .ok();
+    assert!(dir.join("r/data/fm1").is_dir() && dir.join("r/figures").is_dir());
+    dir.write("r/data/fm2/notes.txt", "mine");
+    simulate(&dir, &["--out", "r"]).ok();
+    assert_eq!(
+        names(&dir, "r"),
+        [
+            ".ema-lock",
+            ".ema-manifest",
+            "data",
+            "summary.json",
+            "timeseries.parquet"
+        ]
+    );
+    assert_eq!(names(&dir, "r/data"), ["fm2"]);
+    assert_eq!(dir.read("r/data/fm2/notes.txt"), "mine");
+    std::fs::remove_file(dir.join("r/data/fm2/notes.txt")).unwrap();
+    simulate(&dir, &["--out", "r", "--format", "csv"]).ok();
+    assert_eq!(
+        names(&dir, "r"),
+        [
+            ".ema-lock",
+            ".ema-manifest",
+            "summary.json",
+            "timeseries.csv"
+        ]
+    );
+}
+
+/// `SIGTERM` however early, while the arguments are still being parsed (a
+/// command line of 100,000 arguments keeps the parser busy for some
+/// 200 ms), exits with status 130: the handler is in place before anything
+/// else. The signal is sent as soon as the process catches it, or after
+/// 100 ms (a handler installed only after the parsing is not there yet).
+#[cfg(target_os = "linux")]
+#[test]
+fn an_early_sigterm_exits_130() {
+    use std::process::{Command, Stdio};
+    let mut args = vec!["simulate".to_string(), "--out".into(), "o".into()];
+    args.extend(std::iter::repeat_n("--fault=x".to_string(), 100_000));
+    let dir = Dir::new();
+    for _ in 0..3 {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_ema"))
+            .args(&args)
+            .current_dir(dir.path())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let status = format!("/proc/{}/status", child.id());
+        // SIGTERM (15) is bit 14 of the caught signals.
+        let caught = || {
+            std::fs::read_to_string(&status).ok().and_then(|s| {
+                s.lines()
+                    .find_map(|l| l.strip_prefix("SigCgt:"))
+                    .and_then(|m| u64::from_str_radix(m.trim(), 16).ok())
+            })
+        };
+        let start = std::time::Instant::now();
+        while caught().is_none_or(|m| m & (1 << 14) == 0)
+            && start.elapsed() < std::time::Duration::from_millis(100)
+        {
+            std::thread::yield_now();
+        }
+        let killed = Command::new("kill")
+            .args(["-TERM", &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(killed.success());
+        let code = child.wait().unwrap().code();
+        assert_eq!(code, Some(130), "killed by the signal, not exited 130");
+    }
+    assert!(!dir.join("o").exists());
 }

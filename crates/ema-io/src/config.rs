@@ -78,22 +78,10 @@ impl<L: MonitorList<f64>> Default for EmaConfig<L> {
 /// keys from its `[monitor.<name>]` section.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MonitorConfig<L: MonitorList<f64> = StandardLane<f64>> {
-    /// End stroke `theta_aSAT`, rad.
-    pub theta_sat: Option<f64>,
-    /// Speed saturation per supply volt, rad/(s V) (eq. (11)).
-    pub omega_sat_per_volt: Option<f64>,
-    /// Acceleration saturation `alpha_aSAT`, rad/s² (ILM).
-    pub alpha_sat: Option<f64>,
-    /// Position-loop pole `p_a`, rad/s.
-    pub p_a: Option<f64>,
-    /// Speed-loop pole `p_v`, rad/s (ILM).
-    pub p_v: Option<f64>,
-    /// Monitor sample time `T_M`, s.
-    pub t_m: Option<f64>,
-    /// Supply readings at or below this are bad samples, V (default 7 V;
-    /// not in the paper: the input check that keeps a dead supply channel
-    /// from freezing the predictors).
-    pub supply_min_v: Option<f64>,
+    /// The real-valued keys of [`LaneParams::KEYS`] given (the Table 1
+    /// parameters, the sample time `t_m`, the supply floor `supply_min_v`),
+    /// in file order.
+    pub lane: Vec<(&'static str, f64)>,
     /// Counter threshold `lat_PTM` of the monitors, 1 to 65535.
     pub lat: Option<i64>,
     /// Each monitor's own keys as given: `(monitor, key, value)`, in file
@@ -102,16 +90,21 @@ pub struct MonitorConfig<L: MonitorList<f64> = StandardLane<f64>> {
     _lane: PhantomData<L>,
 }
 
+impl<L: MonitorList<f64>> MonitorConfig<L> {
+    /// The value given for the lane's key `key`, if any.
+    pub fn get(&self, key: &str) -> Option<f64> {
+        self.lane
+            .iter()
+            .rev()
+            .find(|(k, _)| *k == key)
+            .map(|&(_, v)| v)
+    }
+}
+
 impl<L: MonitorList<f64>> Default for MonitorConfig<L> {
     fn default() -> Self {
         Self {
-            theta_sat: None,
-            omega_sat_per_volt: None,
-            alpha_sat: None,
-            p_a: None,
-            p_v: None,
-            t_m: None,
-            supply_min_v: None,
+            lane: Vec::new(),
             lat: None,
             own: Vec::new(),
             _lane: PhantomData,
@@ -215,25 +208,14 @@ impl<L: MonitorList<f64>> MonitorConfig<L> {
     /// The lane's parameters, defaults (Table 1) where a key is absent.
     /// Not validated: the monitors' builders do that.
     pub fn lane<F: Float>(&self) -> Result<LaneParams<F>, ConfigError> {
-        let d = LaneParams::<f64>::table1();
-        let p = d.predictor;
-        let get = |x: Option<f64>, default: f64| F::from_f64(x.unwrap_or(default));
-        let lat = match self.lat {
-            None => d.lat,
-            Some(v) => u16::try_from(v).map_err(|_| ConfigError::LatOutOfRange { value: v })?,
-        };
-        Ok(LaneParams {
-            predictor: ema_monitor::PredictorParams {
-                theta_sat: get(self.theta_sat, p.theta_sat),
-                omega_sat_per_volt: get(self.omega_sat_per_volt, p.omega_sat_per_volt),
-                alpha_sat: get(self.alpha_sat, p.alpha_sat),
-                p_a: get(self.p_a, p.p_a),
-                p_v: get(self.p_v, p.p_v),
-                t_m: get(self.t_m, p.t_m),
-                supply_min_v: get(self.supply_min_v, p.supply_min_v),
-            },
-            lat,
-        })
+        let mut lane = LaneParams::<F>::table1();
+        for &(key, value) in &self.lane {
+            lane.set(key, F::from_f64(value));
+        }
+        if let Some(v) = self.lat {
+            lane.lat = u16::try_from(v).map_err(|_| ConfigError::LatOutOfRange { value: v })?;
+        }
+        Ok(lane)
     }
 
     /// The lane's monitors in double precision, built through their
@@ -518,18 +500,9 @@ impl<'de, L: MonitorList<f64>> Visitor<'de> for MonitorVisitor<L> {
             names: &names,
             what: "[monitor]",
         })? {
-            let slot = match key {
-                "theta_sat" => &mut c.theta_sat,
-                "omega_sat_per_volt" => &mut c.omega_sat_per_volt,
-                "alpha_sat" => &mut c.alpha_sat,
-                "p_a" => &mut c.p_a,
-                "p_v" => &mut c.p_v,
-                "t_m" => &mut c.t_m,
-                "supply_min_v" => &mut c.supply_min_v,
-                "lat" => {
-                    c.lat = Some(map.next_value()?);
-                    continue;
-                }
+            match key {
+                k if k == LaneParams::<f64>::INTEGER_KEY => c.lat = Some(map.next_value()?),
+                k if LaneParams::<f64>::KEYS.contains(&k) => c.lane.push((k, map.next_value()?)),
                 monitor => {
                     let keys: Vec<&'static str> = own_keys::<L>(monitor);
                     map.next_value_seed(OwnSection {
@@ -538,10 +511,8 @@ impl<'de, L: MonitorList<f64>> Visitor<'de> for MonitorVisitor<L> {
                         what: format!("[monitor.{monitor}]"),
                         own: &mut c.own,
                     })?;
-                    continue;
                 }
-            };
-            *slot = Some(map.next_value()?);
+            }
         }
         Ok(c)
     }

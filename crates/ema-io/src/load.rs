@@ -153,19 +153,13 @@ pub fn parse_config_for<L: MonitorList<f64>>(
 /// (the monitor library has no serde).
 pub fn monitor_json<L: MonitorList<f64>>(m: &MonitorSetup<L>) -> serde_json::Value {
     let lane = m.lane();
-    let p = &lane.predictor;
     let mut out = serde_json::Map::new();
     for key in LaneParams::<f64>::KEYS {
-        let value = match key {
-            "theta_sat" => serde_json::json!(p.theta_sat),
-            "omega_sat_per_volt" => serde_json::json!(p.omega_sat_per_volt),
-            "alpha_sat" => serde_json::json!(p.alpha_sat),
-            "p_a" => serde_json::json!(p.p_a),
-            "p_v" => serde_json::json!(p.p_v),
-            "t_m" => serde_json::json!(p.t_m),
-            "lat" => serde_json::json!(lane.lat),
-            "supply_min_v" => serde_json::json!(p.supply_min_v),
-            _ => serde_json::Value::Null,
+        // `lat` as the integer it is, the others as numbers.
+        let value = if key == LaneParams::<f64>::INTEGER_KEY {
+            serde_json::json!(lane.lat)
+        } else {
+            serde_json::json!(lane.get(key))
         };
         out.insert(key.to_string(), value);
     }

@@ -15,9 +15,13 @@ mod simulate;
 #[cfg(test)]
 mod third_monitor;
 
-/// Health monitoring of electromechanical flight-control actuators.
+/// Health monitoring of electromechanical flight-control actuators: simulate
+/// the actuator with faults, run the position-tracking monitors (OLM, ILM)
+/// on it or on a recorded log, and rerun the paper's campaign (Di Rito and
+/// Schettini, 2018). Every command's --help says more; the README and docs/
+/// of the project explain the model and the files.
 #[derive(Debug, Parser)]
-#[command(name = "ema", version, about, long_about = None)]
+#[command(name = "ema", version)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

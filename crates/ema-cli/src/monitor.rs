@@ -20,13 +20,16 @@ pub struct Args {
     #[arg(long, value_name = "LOG.csv")]
     pub input: PathBuf,
     /// Output CSV, written atomically; standard output when absent. Never the
-    /// input file.
+    /// input file. Columns: time_s, then per monitor its prediction, u,
+    /// count and flag (olm_theta_rad, olm_u, olm_count, olm_flag, then the
+    /// ILM's). A summary line per monitor goes to standard error.
     #[arg(long, value_name = "OUT.csv")]
     pub output: Option<PathBuf>,
-    /// Configuration (TOML) whose [monitor] section sets the monitors'
-    /// parameters; missing keys take the defaults of Table 1. The same file
-    /// as for `ema simulate`, checked whole as it checks it ([plant] and
-    /// [control] too).
+    /// Configuration (TOML): [monitor] sets what the monitors share (the
+    /// Table 1 parameters, t_m = 0.004 s, lat = 40), [monitor.olm] and
+    /// [monitor.ilm] each monitor's u_th; missing keys take Table 1's
+    /// values. The same file as for `ema simulate`, checked whole as it
+    /// checks it ([plant] and [control] too).
     #[arg(long, value_name = "FILE.toml")]
     pub config: Option<PathBuf>,
 }

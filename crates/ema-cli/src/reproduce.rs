@@ -32,7 +32,8 @@ pub struct Args {
     )]
     pub seed: u64,
     /// Configuration file (TOML) with [plant], [control] and [monitor]
-    /// sections; missing keys take the reference actuator's values.
+    /// sections ([monitor.olm] and [monitor.ilm] for each monitor's u_th);
+    /// missing keys take the reference actuator's values.
     #[arg(long, value_name = "FILE.toml")]
     pub config: Option<PathBuf>,
 }

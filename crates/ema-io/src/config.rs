@@ -279,7 +279,7 @@ impl TomlError {
                 before[line_start..].chars().count() + 1,
             )
         });
-        let message = one_line(e.message());
+        let message = plain_types(&one_line(e.message()));
         let message = match e.span().and_then(|span| key_at(text, span.start)) {
             Some(key) => format!("key `{}`: {message}", one_line(&key)),
             None => message,
@@ -340,6 +340,22 @@ fn key_at(text: &str, at: usize) -> Option<String> {
             t.split('.').map(str::trim).collect::<Vec<_>>().join(".")
         ),
         None => key,
+    })
+}
+
+/// The toml crate's type names as a user reads them: `expected i64` is
+/// `expected an integer`, `expected f64` `expected a number`.
+fn plain_types(message: &str) -> String {
+    [
+        ("expected i64", "expected an integer"),
+        ("expected u64", "expected an integer"),
+        ("expected u32", "expected an integer"),
+        ("expected u16", "expected an integer"),
+        ("expected f64", "expected a number"),
+    ]
+    .iter()
+    .fold(message.to_string(), |m, (rust, plain)| {
+        m.replace(rust, plain)
     })
 }
 
@@ -418,6 +434,8 @@ fn expected(names: &[&str]) -> String {
 struct KeyOf<'a> {
     names: &'a [&'static str],
     what: &'a str,
+    /// What the message adds for an unknown key (where it belongs).
+    hint: Option<&'a dyn Fn(&str) -> String>,
 }
 
 impl<'de> DeserializeSeed<'de> for KeyOf<'_> {
@@ -435,9 +453,10 @@ impl Visitor<'_> for KeyOf<'_> {
     fn visit_str<E: de::Error>(self, v: &str) -> Result<&'static str, E> {
         self.names.iter().copied().find(|n| *n == v).ok_or_else(|| {
             E::custom(format_args!(
-                "unknown field `{v}` in {}, expected {}",
+                "unknown field `{v}` in {}, expected {}{}",
                 self.what,
-                expected(self.names)
+                expected(self.names),
+                self.hint.map_or_else(String::new, |h| h(v))
             ))
         })
     }
@@ -467,6 +486,7 @@ impl<'de> Visitor<'de> for OwnSection<'_> {
         while let Some(key) = map.next_key_seed(KeyOf {
             names: self.keys,
             what: &self.what,
+            hint: None,
         })? {
             let value: f64 = map.next_value()?;
             self.own.push((self.monitor, key, value));
@@ -496,9 +516,23 @@ impl<'de, L: MonitorList<f64>> Visitor<'de> for MonitorVisitor<L> {
             .chain(monitors.iter().copied())
             .collect();
         let mut c = MonitorConfig::<L>::default();
+        // A monitor's own key given in [monitor]: say which sections have it.
+        let hint = |key: &str| {
+            let owners: Vec<String> = monitors
+                .iter()
+                .filter(|m| own_keys::<L>(m).contains(&key))
+                .map(|m| format!("[monitor.{m}]"))
+                .collect();
+            if owners.is_empty() {
+                String::new()
+            } else {
+                format!(" (`{key}` is a key of {})", owners.join(" and "))
+            }
+        };
         while let Some(key) = map.next_key_seed(KeyOf {
             names: &names,
             what: "[monitor]",
+            hint: Some(&hint),
         })? {
             match key {
                 k if k == LaneParams::<f64>::INTEGER_KEY => c.lat = Some(map.next_value()?),
@@ -675,6 +709,20 @@ mod tests {
     /// A TOML error is one line, `FILE, line L, column C: message`: no
     /// snippet of the file, no caret, a long echoed string cut, control
     /// characters escaped; the column counts characters.
+    #[test]
+    fn a_monitor_s_key_in_monitor_says_where_it_belongs() {
+        let e = parse("[monitor]\nu_th = 0.003\n").unwrap_err().to_string();
+        assert!(
+            e.contains("(`u_th` is a key of [monitor.olm] and [monitor.ilm])"),
+            "{e}"
+        );
+        let e = parse("[monitor]\nlat = 40.5\n").unwrap_err().to_string();
+        assert!(
+            e.contains("expected an integer") && !e.contains("i64"),
+            "{e}"
+        );
+    }
+
     #[test]
     fn toml_errors_are_one_short_line() {
         let long = "x".repeat(5000);

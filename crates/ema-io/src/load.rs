@@ -242,7 +242,7 @@ mod tests {
         let m = e("[monitor]\nlat = \"x\"\n");
         assert_eq!(
             m,
-            "c.toml, line 2, column 7: key `monitor.lat`: invalid type: string \"x\", expected i64"
+            "c.toml, line 2, column 7: key `monitor.lat`: invalid type: string \"x\", expected an integer"
         );
         // Refused when the file is read, not when a run starts: a sample
         // time that is not a whole number of PWM periods, a threshold of a

@@ -217,7 +217,7 @@ pub enum LogError {
     /// log recorded at another rate.
     #[error(
         "{}, line {line}, column {index} (`time_s`): sample spacing {} s ({} s to {} s) \
-         is not the monitor sample time t_m = {} s within 1 %",
+         is not t_m = {} s within 1 % (another rate: set `monitor.t_m`)",
         path.display(),
         Num(significant(*spacing_s)),
         Num(*previous_s),

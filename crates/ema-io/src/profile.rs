@@ -356,9 +356,15 @@ pub fn parse_csv<R: std::io::Read>(path: &Path, reader: R) -> Result<CommandProf
                 return Err(ProfileError::Header {
                     path: p(),
                     message: format!(
-                        "unknown column `{}` (column {}); expected `{COL_TIME}`, `{COL_THETA}` and optionally `{COL_START}`",
+                        "unknown column `{}` (column {}); expected `{COL_TIME}`, `{COL_THETA}` and optionally `{COL_START}`{}",
                         crate::csvtext::quote_field(other.as_bytes()),
-                        i + 1
+                        i + 1,
+                        // The names run together: a separator other than the comma.
+                        if other.contains([';', '\t']) {
+                            " (the columns must be separated by commas)"
+                        } else {
+                            ""
+                        }
                     ),
                 });
             }
@@ -680,6 +686,10 @@ manoeuvre peak {smax:.4} rad/s, peak accel {amax:.3} rad/s^2, theta in [{lo:.4},
         assert!(msg("time_s\n0\n1\n").contains("missing column `theta_demand_rad`"));
         assert!(
             msg("time_s,theta_demand_rad,x\n0,0,0\n").contains("unknown column `x` (column 3)")
+        );
+        assert!(
+            msg("time_s;theta_demand_rad\n0;0\n1;0\n")
+                .ends_with("(the columns must be separated by commas)")
         );
         assert!(msg("time_s,theta_demand_rad\n0,0\n").contains("at least 2 rows"));
         assert!(

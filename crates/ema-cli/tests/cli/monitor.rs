@@ -246,7 +246,7 @@ fn bad_logs_are_refused_with_file_line_and_column() {
             "gap",
             format!("{h}0,0,0,28\n0.004,0,0,28\n0.012,0,0,28\n"),
             "bad.csv, line 4, column 1 (`time_s`): sample spacing 0.008 s (0.004 s to 0.012 s) \
-             is not the monitor sample time t_m = 0.004 s within 1 %",
+             is not t_m = 0.004 s within 1 % (another rate: set `monitor.t_m`)",
         ),
         (
             "wrong rate",

@@ -707,7 +707,7 @@ fn messages_name_what_is_at_fault_in_one_short_line() {
         (
             "[monitor]\nlat = \"x\"\n",
             "--config: c.toml, line 2, column 7: key `monitor.lat`: invalid type: string \"x\", \
-             expected i64",
+             expected an integer",
         ),
         ("[monitor\n", "--config: c.toml, line 1, column "),
         (

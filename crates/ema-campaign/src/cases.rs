@@ -70,6 +70,16 @@ impl Case {
     }
 }
 
+/// Sets `cfg` up for the paper's Table 2: each detector (PTM) measured as
+/// if it alone watched the actuator, so a detector's flag does not engage
+/// the fail-safe mode (which would make the other detectors flag as a
+/// consequence). The isolation and the reconfiguration after a coil fault
+/// still act. A detector's own first flag is the same either way: the
+/// fail-safe mode acts only after it.
+pub fn for_table2<L: ema_monitor::MonitorList<f64>>(cfg: &mut ema_sim::SimConfig<L>) {
+    cfg.fail_safe_on_detection = false;
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

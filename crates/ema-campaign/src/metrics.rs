@@ -8,6 +8,7 @@
 //! [`PeakRecord::of_timeseries`] gives of a whole time series. One code
 //! path serves the paper's campaign and a campaign of thousands of runs.
 
+use ema_monitor::Role;
 use ema_sim::record::WindowPeak;
 use ema_sim::{CommandProfile, FaultSchedule, PeakRecord, Timeseries};
 
@@ -209,6 +210,12 @@ pub struct Table2Row {
     /// so it cannot rise again and the row is not detected. Not a column of
     /// `table2.csv`; the terminal and the report show "latched".
     pub latched_before: bool,
+    /// The flag rose only after another detector had engaged the fail-safe
+    /// mode (every coil shorted, the surface floating): the actuator no
+    /// longer tracked by design, so the flag is not a detection of the
+    /// fault and the row is not detected. The terminal and the report show
+    /// "fail-safe".
+    pub after_fail_safe: bool,
 }
 
 /// How a row compares with the paper.
@@ -240,6 +247,7 @@ impl Table2Row {
         match self.latency_s {
             Some(l) if self.detected => format!("{l:.2} s"),
             _ if self.latched_before => "latched".to_string(),
+            _ if self.after_fail_safe => "fail-safe".to_string(),
             _ => "n.d.".to_string(),
         }
     }
@@ -470,7 +478,8 @@ pub fn table2_rows_from_peaks(
         let w = which.window();
         let from_s = window_start_s(peaks, w);
         let reference_s = latency_reference_s(profile, from_s);
-        for m in &peaks.monitors {
+        let fail_safe_s = peaks.fail_safe_s();
+        for m in peaks.monitors.iter().filter(|m| m.role == Role::Detector) {
             let monitor = MonitorId {
                 name: m.name,
                 label: m.label,
@@ -478,10 +487,16 @@ pub fn table2_rows_from_peaks(
             // The flag latches: its first rise is in the first window that
             // saw it raised.
             let first = m.windows.iter().position(|p| p.flag_s.is_some());
-            let flag_time_s = first.filter(|&k| k == w).and_then(|k| m.windows[k].flag_s);
+            let raised_s = first.filter(|&k| k == w).and_then(|k| m.windows[k].flag_s);
+            // A flag after the fail-safe engagement (by another detector)
+            // is its consequence, not a detection.
+            let after_fail_safe =
+                matches!((raised_s, fail_safe_s), (Some(t), Some(f)) if t > f + SAME_INSTANT_S);
+            let flag_time_s = raised_s.filter(|_| !after_fail_safe);
             rows.push(Table2Row {
                 case: which,
                 monitor,
+                after_fail_safe,
                 detected: flag_time_s.is_some(),
                 flag_time_s,
                 latency_s: flag_time_s.map(|t| t - reference_s),
@@ -514,7 +529,7 @@ pub fn margins_from_peaks(case: Case, peaks: &PeakRecord) -> Vec<Margin> {
     let mut out = Vec::new();
     for &which in Table2Case::of_case(case) {
         let w = which.window();
-        for m in &peaks.monitors {
+        for m in peaks.monitors.iter().filter(|m| m.role == Role::Detector) {
             let p = window(&m.windows, w);
             out.push(Margin {
                 case: which,
@@ -782,6 +797,7 @@ mod tests {
                     paper_latency_s: c.paper_latency_s(m),
                     max_count_ratio: ratio,
                     latched_before: false,
+                    after_fail_safe: false,
                 })
             })
             .collect()

@@ -70,8 +70,13 @@ fn command_line() -> String {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let fidelity = Fidelity::from(args.fidelity);
     // A bad --config or an unwritable --out is reported before any simulation.
-    let (cfg, config_toml) = load::config_or_reference(args.config.as_deref(), fidelity, args.seed)
-        .context("--config")?;
+    let (mut cfg, config_toml) =
+        load::config_or_reference(args.config.as_deref(), fidelity, args.seed)
+            .context("--config")?;
+    // Table 2 measures each PTM as the paper does: one PTM's flag does not
+    // put the actuator the other watches into fail-safe (the isolation and
+    // the reconfiguration after a coil fault still act).
+    ema_campaign::cases::for_table2(&mut cfg);
     let inputs: Vec<(&str, &std::path::Path)> = args
         .config
         .iter()

@@ -152,7 +152,9 @@ fn ema_simulate_writes_its_columns_first_flag_and_section() {
     let text = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
     let header = text.lines().next().unwrap();
     assert!(
-        header.contains(",ilm_flag,dem_error_rad,dem_u,dem_count,dem_flag,theta_lever_rad,"),
+        header.contains(
+            ",ilm_flag,dem_error_rad,dem_u,dem_count,dem_flag,mode,isolation,theta_lever_rad,"
+        ),
         "{header}"
     );
     let summary = json(&out.join("summary.json"));

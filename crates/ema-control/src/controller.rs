@@ -14,6 +14,7 @@
 //! loop); the inverse Park transform advances the angle by
 //! `delay_compensation_samples * omega_e * T_s` to account for it.
 
+use crate::command::{BridgeCommand, LaneCommand};
 use crate::params::ControlParams;
 use crate::pi::limit;
 use crate::transforms::{clarke, inverse_clarke, inverse_park, park, wrap_pi};
@@ -53,8 +54,12 @@ pub struct ControlState {
     pub speed_integral_a: f64,
     /// q-axis current demand of the speed loop (eq. 5), A.
     pub i_q_ref_a: f64,
-    /// Current-regulator integrators `[d, q, 0]`, V.
+    /// Current-regulator integrators `[d, q, 0]`, V (per coil `[a, b, c]`
+    /// while the fault-aware loop runs).
     pub current_integral_v: [f64; 3],
+    /// The MON lane's command of the last sample (a change restarts the
+    /// current regulators).
+    pub command: LaneCommand,
 }
 
 /// What one CON-lane sample produces.
@@ -74,6 +79,11 @@ pub struct ConOutput {
     pub omega_md_rad_s: f64,
     /// Measured motor speed, rad/s.
     pub omega_m_meas_rad_s: f64,
+    /// Per-coil current demands, A (what the cross-lane link carries to
+    /// the MON lane's current monitor).
+    pub i_abc_ref_a: [f64; 3],
+    /// What each bridge does in the next period.
+    pub bridges: [BridgeCommand; 3],
     /// True when the voltage limit cut the regulators' demand this sample.
     pub voltage_limited: bool,
 }
@@ -88,6 +98,26 @@ impl ControlParams {
         m: &ConMeasurements,
         theta_demand_rad: f64,
     ) -> ConOutput {
+        self.step_commanded(s, m, theta_demand_rad, &LaneCommand::NORMAL)
+    }
+
+    /// [`ControlParams::step`] under the MON lane's command `cmd`: the
+    /// healthy FOC while every coil is enabled, the fault-aware current
+    /// loop of [`crate::reconfig`] once a coil is isolated, every coil
+    /// shorted in the fail-safe mode. A change of command restarts the
+    /// current regulators.
+    #[inline]
+    pub fn step_commanded(
+        &self,
+        s: &mut ControlState,
+        m: &ConMeasurements,
+        theta_demand_rad: f64,
+        cmd: &LaneCommand,
+    ) -> ConOutput {
+        if *cmd != s.command {
+            s.command = *cmd;
+            s.current_integral_v = [0.0; 3];
+        }
         let k = s.sample;
         // One integer division per sample where possible: the position
         // samples are a subset of the speed samples (validation keeps the
@@ -113,7 +143,11 @@ impl ControlParams {
             }
             s.i_q_ref_a = u_sat;
         }
-        let out = self.current_loop(s, m, [0.0, s.i_q_ref_a, 0.0]);
+        let out = if cmd.is_normal() {
+            self.current_loop(s, m, [0.0, s.i_q_ref_a, 0.0])
+        } else {
+            self.coil_loop(s, m, s.i_q_ref_a, cmd)
+        };
         s.sample = s.sample.wrapping_add(1);
         out
     }
@@ -255,6 +289,7 @@ impl ControlParams {
             ema_num::sin_cos(theta_e + delta)
         };
         let v_abc = inverse_clarke(inverse_park(v_sat, cos_a, sin_a));
+        let i_abc_ref = inverse_clarke(inverse_park(i_ref, cos_e, sin_e));
         let inv_v_bus = 1.0 / v_bus;
         let mut duty = v_abc.map(|v| limit(v * inv_v_bus, 1.0));
         if duty.iter().any(|d| !d.is_finite()) {
@@ -272,6 +307,8 @@ impl ControlParams {
             i_dq0_ref_a: i_ref,
             omega_md_rad_s: s.omega_md_rad_s,
             omega_m_meas_rad_s: s.omega_m_meas_rad_s,
+            i_abc_ref_a: i_abc_ref,
+            bridges: [BridgeCommand::Pwm; 3],
             voltage_limited,
         }
     }

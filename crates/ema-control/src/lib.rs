@@ -12,11 +12,14 @@
 //! ([`ControlState`]) is plain data; [`ControlParams::step`] is one
 //! current-loop sample and cannot fail.
 
+mod command;
 mod controller;
 mod params;
 pub mod pi;
+pub mod reconfig;
 pub mod transforms;
 
+pub use command::{BridgeCommand, LaneCommand};
 pub use controller::{ConMeasurements, ConOutput, ControlState};
 pub use params::{ConfigError, ControlConfig, ControlParams, DesignTargets, PlantDesign};
 pub use pi::PiGains;

@@ -75,6 +75,11 @@ pub struct DesignTargets {
     /// Speed-demand limit as a multiple of the nominal no-load motor speed
     /// (above 1, so the voltage, not this limit, bounds the speed).
     pub omega_cmd_margin: f64,
+    /// The actuator's rated output rate, rad/s (for example Table 1's
+    /// `omega_aSAT`, 1.047; default infinite: no cap): the CON lane caps the
+    /// motor speed demand at `rate_limit_rad_s * tau_g`, so an actuator with
+    /// voltage margin moves at its rated rate, not at what the bus allows.
+    pub rate_limit_rad_s: f64,
     /// Speed-loop rate, Hz (an integer division of the PWM rate).
     pub speed_loop_rate_hz: f64,
     /// Position-loop rate, Hz (an integer division of the speed-loop rate).
@@ -93,6 +98,7 @@ impl Default for DesignTargets {
             alpha_sat_rad_s2: 121.671,
             current_bandwidth_rad_s: TAU * 500.0,
             omega_cmd_margin: 1.2,
+            rate_limit_rad_s: f64::INFINITY,
             speed_loop_rate_hz: 5_000.0,
             position_loop_rate_hz: 1_000.0,
             m_max: 0.98,
@@ -161,7 +167,8 @@ impl ControlParams {
     /// - `K_theta = p_a tau_g` (eq. 8);
     /// - `K_w = p_v J_eq / (K_t tau_g^2)` (eq. 16);
     /// - `I_max = alpha_sat J_eq / (K_t tau_g)` (eq. 3 at the limit);
-    /// - `omega_m_cmd_max = omega_cmd_margin * omega_m0` (no-load motor speed);
+    /// - `omega_m_cmd_max = min(omega_cmd_margin * omega_m0, rate_limit * tau_g)`
+    ///   (the no-load motor speed with a margin, or the rated rate);
     /// - current PI: `k_p = omega_c L`, `k_i = omega_c R` (the PI zero
     ///   cancels the coil pole `R / L`, leaving a first-order loop at
     ///   `omega_c`), the same for d, q and the zero sequence;
@@ -172,6 +179,13 @@ impl ControlParams {
         check_pos("alpha_sat_rad_s2", t.alpha_sat_rad_s2)?;
         check_pos("current_bandwidth_rad_s", t.current_bandwidth_rad_s)?;
         check_pos("omega_cmd_margin", t.omega_cmd_margin)?;
+        if t.rate_limit_rad_s.is_nan() || t.rate_limit_rad_s <= 0.0 {
+            return Err(ConfigError::new(
+                "rate_limit_rad_s",
+                "a value > 0",
+                Num(t.rate_limit_rad_s),
+            ));
+        }
         let (speed_div, pos_div) = dividers(
             d.pwm_frequency_hz,
             t.speed_loop_rate_hz,
@@ -185,7 +199,8 @@ impl ControlParams {
             pole_pairs: d.pole_pairs,
             resolver_offset_rad: 0.0,
             k_theta: t.p_a_rad_s * d.gear_ratio,
-            omega_m_cmd_max_rad_s: t.omega_cmd_margin * d.no_load_motor_speed_rad_s,
+            omega_m_cmd_max_rad_s: (t.omega_cmd_margin * d.no_load_motor_speed_rad_s)
+                .min(t.rate_limit_rad_s * d.gear_ratio),
             k_w: t.p_v_rad_s * d.j_eq_kg_m2 / (kt_tau * d.gear_ratio),
             k_w_i: 0.0,
             i_max_a: t.alpha_sat_rad_s2 * d.j_eq_kg_m2 / kt_tau,
@@ -358,6 +373,8 @@ pub struct ControlConfig {
     pub current_bandwidth_rad_s: Option<f64>,
     /// Speed-demand limit over the no-load motor speed (default 1.2).
     pub omega_cmd_margin: Option<f64>,
+    /// Rated output rate: the speed demand's cap, rad/s (default: none).
+    pub rate_limit_rad_s: Option<f64>,
     /// Speed-loop rate, Hz (default 5000).
     pub speed_loop_rate_hz: Option<f64>,
     /// Position-loop rate, Hz (default 1000).
@@ -413,6 +430,7 @@ impl ControlConfig {
                 .current_bandwidth_rad_s
                 .unwrap_or(def.current_bandwidth_rad_s),
             omega_cmd_margin: self.omega_cmd_margin.unwrap_or(def.omega_cmd_margin),
+            rate_limit_rad_s: self.rate_limit_rad_s.unwrap_or(def.rate_limit_rad_s),
             speed_loop_rate_hz: self.speed_loop_rate_hz.unwrap_or(def.speed_loop_rate_hz),
             position_loop_rate_hz: self
                 .position_loop_rate_hz

@@ -137,6 +137,7 @@ pub fn parse_config_for<L: MonitorList<f64>>(
         monitor: resolved.monitor,
         fidelity,
         seed,
+        fail_safe_on_detection: true,
     };
     // What only the whole configuration can tell (the monitor sample time
     // against the PWM period, the CON-lane rate), before anything is run

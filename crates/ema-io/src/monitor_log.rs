@@ -25,7 +25,7 @@ use std::io::{self, Read, Write};
 use std::path::{Path, PathBuf};
 
 use crate::fsio::{FileError, csv_error_message, open_input, write_atomic};
-use ema_monitor::{Input, MonInputs, MonitorInfo, MonitorList, MonitorOutput};
+use ema_monitor::{Input, MonInputs, MonitorInfo, MonitorList, MonitorOutput, Role};
 use ema_num::Num;
 use ema_sim::MonitorSetup;
 
@@ -420,13 +420,28 @@ pub fn process<R: Read, W: Write + ?Sized, L: MonitorList<f64>>(
         .flexible(true)
         .buffer_capacity(OUT_CHUNK)
         .from_reader(LineIndexed::new(reader));
-    let infos = monitors.info();
-    let needed = input_columns(&infos);
-    let inputs = inputs_of(&infos);
-    let (columns, header_len) = match rdr.byte_headers() {
-        Ok(h) => (locate_columns(h, &needed, path)?, h.len()),
+    let all_infos = monitors.info();
+    let header = match rdr.byte_headers() {
+        Ok(h) => h.clone(),
         Err(e) => return Err(csv_err(e, rdr.get_ref())),
     };
+    // The detectors (the PTMs) run on every log; an isolator runs when the
+    // log holds every input it reads (a rig log of the PTMs' three signals
+    // runs the PTMs alone). The inputs of a monitor that does not run are
+    // zero: it sees no demand, and its columns are not written.
+    let enabled: Vec<bool> = all_infos
+        .iter()
+        .map(|m| m.role == Role::Detector || has_columns(&header, m))
+        .collect();
+    let infos: Vec<MonitorInfo<f64>> = all_infos
+        .iter()
+        .zip(&enabled)
+        .filter(|(_, e)| **e)
+        .map(|(m, _)| *m)
+        .collect();
+    let needed = input_columns(&infos);
+    let inputs = inputs_of(&infos);
+    let (columns, header_len) = (locate_columns(&header, &needed, path)?, header.len());
     let t_m = monitors.t_m();
     let lane = monitors.monitors();
     let mut states = L::States::default();
@@ -451,7 +466,13 @@ pub fn process<R: Read, W: Write + ?Sized, L: MonitorList<f64>>(
     buf.push(b'\n');
     let mut record = csv::ByteRecord::new();
     let mut previous_s: Option<f64> = None;
-    let mut x = MonInputs::ptm(f64::NAN, f64::NAN, f64::NAN);
+    let mut x = MonInputs::ptm(0.0, 0.0, 0.0);
+    x.i_abc_a = [0.0; 3];
+    x.v_abc_v = [0.0; 3];
+    x.i_demand_abc_a = [0.0; 3];
+    x.v_demand_abc_v = [0.0; 3];
+    x.psu_temp_c = 0.0;
+    let mut run_outputs = vec![MonitorOutput::<f64>::default(); infos.len()];
     loop {
         match rdr.read_byte_record(&mut record) {
             Ok(true) => {}
@@ -467,11 +488,19 @@ pub fn process<R: Read, W: Write + ?Sized, L: MonitorList<f64>>(
         for (k, input) in inputs.iter().enumerate() {
             input.set(&mut x, field(k + 1)?);
         }
-        let outputs = lane.step(&mut states, &x);
+        let all_outputs = lane.step(&mut states, &x);
+        let mut j = 0;
+        for (o, e) in all_outputs.as_ref().iter().zip(&enabled) {
+            if *e {
+                run_outputs[j] = *o;
+                j += 1;
+            }
+        }
+        let outputs = &run_outputs;
         let sample = summary.samples;
         summary.samples += 1;
         summary.bad_samples += u64::from(!lane.sample_is_valid(&x));
-        for (s, out) in summary.monitors.iter_mut().zip(outputs.as_ref()) {
+        for (s, out) in summary.monitors.iter_mut().zip(outputs.iter()) {
             s.peak_count = s.peak_count.max(out.count);
             if out.flag && s.first_flag.is_none() {
                 s.first_flag = Some(FlagEvent {
@@ -481,7 +510,7 @@ pub fn process<R: Read, W: Write + ?Sized, L: MonitorList<f64>>(
                 });
             }
         }
-        write_row(&mut buf, time_s, &infos, outputs.as_ref()).map_err(LogError::Write)?;
+        write_row(&mut buf, time_s, &infos, outputs).map_err(LogError::Write)?;
         if buf.len() >= OUT_CHUNK {
             out.write_all(&buf).map_err(LogError::Write)?;
             buf.clear();
@@ -489,6 +518,20 @@ pub fn process<R: Read, W: Write + ?Sized, L: MonitorList<f64>>(
     }
     out.write_all(&buf).map_err(LogError::Write)?;
     Ok(summary)
+}
+
+/// Whether the header names every input column of the monitor `m`.
+fn has_columns(header: &csv::ByteRecord, m: &MonitorInfo<f64>) -> bool {
+    m.inputs.iter().all(|i| {
+        header.iter().any(|name| {
+            let name = name.trim_ascii();
+            let name = name
+                .strip_prefix(b"\xEF\xBB\xBF")
+                .unwrap_or(name)
+                .trim_ascii();
+            name == i.column().as_bytes()
+        })
+    })
 }
 
 /// A record's shape: no field over a line end, as many fields as the
@@ -875,9 +918,49 @@ mod tests {
 
     #[test]
     fn the_standard_lane_s_columns_are_the_documented_ones() {
-        let infos = table1().info();
+        // The detectors' (the PTMs') inputs and columns: what every log has.
+        let infos: Vec<_> = table1()
+            .info()
+            .into_iter()
+            .filter(|m| m.role == Role::Detector)
+            .collect();
         assert_eq!(input_columns(&infos), INPUT_COLUMNS);
         assert_eq!(output_header(&infos), OUTPUT_HEADER);
+    }
+
+    #[test]
+    fn the_current_monitor_runs_when_the_log_has_its_columns() {
+        // A log of the PTMs' signals: the PTMs alone.
+        let (s, out) = run("time_s,theta_demand_rad,theta_feedback_rad,supply_voltage_v
+                            0,0,0,28
+0.004,0,0,28
+")
+        .unwrap();
+        assert_eq!(s.monitors.len(), 2);
+        assert_eq!(out.lines().next(), Some(OUTPUT_HEADER));
+        // With the currents, voltages and demands: the current monitor too,
+        // and an open coil b (demanded 1 A at 10 V, none flowing) is isolated.
+        let mut text = String::from(
+            "time_s,theta_demand_rad,theta_feedback_rad,supply_voltage_v,cs_a2_a,cs_b2_a,cs_c2_a,\
+             vs_a_v,vs_b_v,vs_c_v,i_a_demand_a,i_b_demand_a,i_c_demand_a,v_a_demand_v,\
+             v_b_demand_v,v_c_demand_v\n",
+        );
+        for k in 0..20 {
+            text.push_str(&format!(
+                "{},0,0,28,0.5,0,-0.5,5,10,-5,0.5,1,-0.5,5,10,-5\n",
+                k as f64 * 0.004
+            ));
+        }
+        let (s, out) = run(&text).unwrap();
+        assert_eq!(s.monitors.len(), 3);
+        assert!(
+            out.lines()
+                .next()
+                .unwrap()
+                .ends_with(",coil_u,coil_count,coil_flag")
+        );
+        let coil = s.monitor("coil").unwrap();
+        assert_eq!(coil.first_flag.map(|f| f.sample), Some(4));
     }
 
     fn run(text: &str) -> Result<(LogSummary, String), LogError> {
@@ -897,7 +980,7 @@ mod tests {
         // The first sample starts at the feedback: u = 0.
         assert_eq!(lines[1], "0,0.1,0,0,0,0.1,0,0,0");
         // Compare with the library on the same inputs.
-        let (olm, ilm) = *table1().monitors();
+        let (olm, ilm, _) = *table1().monitors();
         let (mut so, mut si) = (PtmState::default(), PtmState::default());
         olm.step(&mut so, 0.3, 0.1, 28.0);
         ilm.step(&mut si, 0.3, 0.1, 28.0);

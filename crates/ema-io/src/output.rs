@@ -5,7 +5,7 @@ use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use arrow_array::{ArrayRef, BooleanArray, Float64Array, RecordBatch, UInt32Array};
+use arrow_array::{ArrayRef, BooleanArray, Float64Array, RecordBatch, StringArray, UInt32Array};
 use arrow_schema::{DataType, Field, Schema};
 use ema_sim::{
     CommandProfile, EnergyLedger, Fault, FaultSchedule, Fidelity, FirstFlag, RunStats, SimResult,
@@ -77,8 +77,9 @@ pub fn run_files(dir: &Path) -> [PathBuf; 3] {
     ]
 }
 
-/// One column of a time series, borrowed.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// One column of a time series, borrowed (a text column is built for the
+/// file: few distinct values, each row an index into them).
+#[derive(Debug, Clone, PartialEq)]
 pub enum Column<'a> {
     /// A float column.
     F64(&'a [f64]),
@@ -86,6 +87,8 @@ pub enum Column<'a> {
     U32(&'a [u32]),
     /// A flag column.
     Bool(&'a [bool]),
+    /// A text column: the distinct values, and each row's index into them.
+    Text(Vec<String>, Vec<u32>),
 }
 
 impl Column<'_> {
@@ -95,6 +98,7 @@ impl Column<'_> {
             Column::F64(v) => v.len(),
             Column::U32(v) => v.len(),
             Column::Bool(v) => v.len(),
+            Column::Text(_, rows) => rows.len(),
         }
     }
 
@@ -124,6 +128,9 @@ pub fn columns(ts: &Timeseries) -> Vec<(String, Column<'_>)> {
         cols.push((format!("{}_count", m.name), Column::U32(&m.count)));
         cols.push((format!("{}_flag", m.name), Column::Bool(&m.flag)));
     }
+    let (modes, isolations) = mode_columns(ts);
+    cols.push(("mode".to_string(), modes));
+    cols.push(("isolation".to_string(), isolations));
     cols.extend(
         ts.samples
             .tail()
@@ -131,6 +138,42 @@ pub fn columns(ts: &Timeseries) -> Vec<(String, Column<'_>)> {
             .map(|(n, v)| (n.to_string(), Column::F64(v))),
     );
     cols
+}
+
+/// The `mode` and `isolation` columns of each row, from the series' mode
+/// changes ([`Timeseries::modes`]).
+fn mode_columns(ts: &Timeseries) -> (Column<'static>, Column<'static>) {
+    let mut mode_values: Vec<String> = Vec::new();
+    let mut iso_values: Vec<String> = Vec::new();
+    let index = |values: &mut Vec<String>, v: String| -> u32 {
+        match values.iter().position(|x| *x == v) {
+            Some(i) => i as u32,
+            None => {
+                values.push(v);
+                (values.len() - 1) as u32
+            }
+        }
+    };
+    let mut mode_rows = Vec::with_capacity(ts.len());
+    let mut iso_rows = Vec::with_capacity(ts.len());
+    let mut last: Option<(ema_monitor::Mode, ema_monitor::Isolation, u32, u32)> = None;
+    for (mode, iso) in ts.modes() {
+        let (m, i) = match last {
+            Some((lm, li, m, i)) if lm == mode && li == iso => (m, i),
+            _ => {
+                let m = index(&mut mode_values, mode.name().to_string());
+                let i = index(&mut iso_values, ema_sim::isolation_spec(&iso));
+                last = Some((mode, iso, m, i));
+                (m, i)
+            }
+        };
+        mode_rows.push(m);
+        iso_rows.push(i);
+    }
+    (
+        Column::Text(mode_values, mode_rows),
+        Column::Text(iso_values, iso_rows),
+    )
 }
 
 /// The columns, checked to have the same number of rows.
@@ -160,6 +203,12 @@ pub fn to_record_batch(ts: &Timeseries) -> Result<RecordBatch, OutputError> {
             Column::F64(v) => (DataType::Float64, Arc::new(Float64Array::from(v.to_vec()))),
             Column::U32(v) => (DataType::UInt32, Arc::new(UInt32Array::from(v.to_vec()))),
             Column::Bool(v) => (DataType::Boolean, Arc::new(BooleanArray::from(v.to_vec()))),
+            Column::Text(values, rows) => (
+                DataType::Utf8,
+                Arc::new(StringArray::from_iter_values(
+                    rows.iter().map(|&i| values[i as usize].as_str()),
+                )),
+            ),
         };
         fields.push(Field::new(name, ty, false));
         arrays.push(array);
@@ -202,6 +251,7 @@ fn csv_rows(w: &mut dyn Write, cols: &[(String, Column<'_>)], rows: usize) -> io
                 Column::F64(v) => write!(w, "{}", v[i])?,
                 Column::U32(v) => write!(w, "{}", v[i])?,
                 Column::Bool(v) => w.write_all(if v[i] { b"1" } else { b"0" })?,
+                Column::Text(values, rows) => w.write_all(values[rows[i] as usize].as_bytes())?,
             }
         }
         w.write_all(b"\n")?;
@@ -287,6 +337,10 @@ pub struct Summary {
     /// First flag time of each monitor, s: `<name>_s`, `null` when it did
     /// not rise ([`first_flags_json`]).
     pub first_flag: serde_json::Map<String, serde_json::Value>,
+    /// The MON lane's mode changes, in time order: `{time_s, mode,
+    /// isolation}`, the isolation in `--fault` syntax without times
+    /// (`open_coil:b`; several joined by `+`; empty while none).
+    pub mode_changes: Vec<ema_sim::ModeChange>,
     /// Wall time of the simulation, s.
     pub wall_s: f64,
     /// Simulated time over wall time.
@@ -345,6 +399,7 @@ impl Summary {
                 })
                 .collect(),
             first_flag: first_flags_json(&result.first_flags),
+            mode_changes: result.mode_changes.clone(),
             wall_s: result.stats.wall_s,
             real_time_factor: result.stats.real_time_factor,
             run: result.stats,
@@ -379,7 +434,9 @@ mod tests {
         let mut ts = Timeseries::zeros(n, 0.004, &ema_sim::MonitorSetup::table1().info());
         for (k, m) in ts.monitors.iter_mut().enumerate() {
             let k = k as f64;
-            m.signals[0].1 = f(1.1 + k * 0.2);
+            if let Some(signal) = m.signals.first_mut() {
+                signal.1 = f(1.1 + k * 0.2);
+            }
             m.u = f(1.2 + k * 0.2);
             m.count = (0..n as u32)
                 .map(|i| (i * (1 + 6 * k as u32)) % 41)
@@ -391,6 +448,24 @@ mod tests {
         for (k, name) in names.iter().enumerate().filter(|(_, n)| **n != "time_s") {
             *ts.samples.column_mut(name).expect("a column") = f(k as f64 * 0.1);
         }
+        ts.mode_changes = vec![
+            ema_sim::ModeChange {
+                time_s: 0.004,
+                mode: ema_monitor::Mode::FailOperative,
+                isolation: ema_monitor::Isolation {
+                    open_coil: [true, false, false],
+                    ..ema_monitor::Isolation::NONE
+                },
+            },
+            ema_sim::ModeChange {
+                time_s: 0.012,
+                mode: ema_monitor::Mode::FailSafe,
+                isolation: ema_monitor::Isolation {
+                    open_coil: [true, false, false],
+                    short_coil: [false, false, true],
+                },
+            },
+        ];
         // Values that must survive: a bad sample's residual, tiny and huge numbers.
         ts.monitors[0].u[1] = f64::NAN;
         ts.monitors[1].u[2] = f64::INFINITY;
@@ -402,7 +477,8 @@ mod tests {
 
     const EXPECTED_HEADER: &str = "time_s,theta_demand_rad,theta_surface_rad,theta_rvdt1_rad,theta_rvdt2_rad,\
 motor_speed_rad_s,i_a_a,i_b_a,i_c_a,supply_voltage_v,hinge_moment_nm,olm_theta_rad,olm_u,olm_count,olm_flag,\
-ilm_theta_rad,ilm_u,ilm_count,ilm_flag,theta_lever_rad,cs_a1_a,cs_b1_a,cs_c1_a,resolver_rad,cs_a2_a,cs_b2_a,cs_c2_a,vs_a_v,vs_b_v,vs_c_v,ts_c";
+ilm_theta_rad,ilm_u,ilm_count,ilm_flag,coil_u,coil_count,coil_flag,mode,isolation,theta_lever_rad,cs_a1_a,cs_b1_a,cs_c1_a,resolver_rad,\
+i_a_demand_a,i_b_demand_a,i_c_demand_a,v_a_demand_v,v_b_demand_v,v_c_demand_v,cs_a2_a,cs_b2_a,cs_c2_a,vs_a_v,vs_b_v,vs_c_v,ts_c";
 
     /// Bitwise equality of float columns (NaN included).
     fn same_bits(a: &[f64], b: &[f64]) -> bool {
@@ -447,6 +523,12 @@ ilm_theta_rad,ilm_u,ilm_count,ilm_flag,theta_lever_rad,cs_a1_a,cs_b1_a,cs_c1_a,r
                     let got: Vec<bool> = (0..a.len()).map(|i| a.value(i)).collect();
                     assert_eq!(got, v, "{name}");
                 }
+                Column::Text(values, rows) => {
+                    let a = array.as_any().downcast_ref::<StringArray>().unwrap();
+                    for (k, &r) in rows.iter().enumerate() {
+                        assert_eq!(a.value(k), values[r as usize], "{name}");
+                    }
+                }
             }
         }
     }
@@ -472,6 +554,14 @@ ilm_theta_rad,ilm_u,ilm_count,ilm_flag,theta_lever_rad,cs_a1_a,cs_b1_a,cs_c1_a,r
                         c.values().to_vec()
                     }),
                 )),
+                DataType::Utf8 => Arc::new(StringArray::from_iter_values(batches.iter().flat_map(
+                    |b| {
+                        let c = b.column(j).as_any().downcast_ref::<StringArray>().unwrap();
+                        (0..c.len())
+                            .map(|i| c.value(i).to_string())
+                            .collect::<Vec<_>>()
+                    },
+                ))),
                 _ => Arc::new(BooleanArray::from(
                     batches
                         .iter()
@@ -509,6 +599,7 @@ ilm_theta_rad,ilm_u,ilm_count,ilm_flag,theta_lever_rad,cs_a1_a,cs_b1_a,cs_c1_a,r
                     }
                     Column::U32(v) => assert_eq!(s.parse::<u32>().unwrap(), v[i]),
                     Column::Bool(v) => assert_eq!(*s, if v[i] { "1" } else { "0" }),
+                    Column::Text(values, rows) => assert_eq!(*s, values[rows[i] as usize]),
                 }
             }
             n += 1;
@@ -563,6 +654,14 @@ ilm_theta_rad,ilm_u,ilm_count,ilm_flag,theta_lever_rad,cs_a1_a,cs_b1_a,cs_c1_a,r
                     time_s: Some(21.8),
                 },
             ]),
+            mode_changes: vec![ema_sim::ModeChange {
+                time_s: 10.488,
+                mode: ema_monitor::Mode::FailOperative,
+                isolation: ema_monitor::Isolation {
+                    short_coil: [false, true, false],
+                    ..ema_monitor::Isolation::NONE
+                },
+            }],
             wall_s: 0.5,
             real_time_factor: 62.4,
             run: RunStats::default(),
@@ -584,6 +683,10 @@ ilm_theta_rad,ilm_u,ilm_count,ilm_flag,theta_lever_rad,cs_a1_a,cs_b1_a,cs_c1_a,r
         assert_eq!(v["faults"][0]["phase"], "a");
         assert_eq!(v["faults"][0]["time_s"], 10.4);
         assert!(v["first_flag"]["olm_s"].is_null());
+        assert_eq!(
+            v["mode_changes"][0],
+            serde_json::json!({"time_s": 10.488, "mode": "fail_operative", "isolation": "short_coil:b"})
+        );
         assert_eq!(v["first_flag"]["ilm_s"], 21.8);
         assert_eq!(v["energy_j"]["supply_j"], 10.0);
         assert_eq!(v["energy_j"]["residual_j"], 0.01);

@@ -19,6 +19,7 @@
 use core::fmt::Debug;
 
 use crate::float::Float;
+use crate::mode::{Isolation, Mode};
 use crate::params::{ParamError, PredictorParams, table1};
 
 /// What the MON lane reads at one sample: its own sensors, and the position
@@ -39,6 +40,12 @@ pub struct MonInputs<F> {
     pub v_abc_v: [F; 3],
     /// The PSU temperature sensor TS, degC.
     pub psu_temp_c: F,
+    /// The CON lane's per-coil current demands, received over the
+    /// cross-lane link, A.
+    pub i_demand_abc_a: [F; 3],
+    /// The CON lane's per-coil voltage demands, received over the
+    /// cross-lane link, V.
+    pub v_demand_abc_v: [F; 3],
 }
 
 impl<F: Float> MonInputs<F> {
@@ -52,6 +59,8 @@ impl<F: Float> MonInputs<F> {
             i_abc_a: [F::NAN; 3],
             v_abc_v: [F::NAN; 3],
             psu_temp_c: F::NAN,
+            i_demand_abc_a: [F::NAN; 3],
+            v_demand_abc_v: [F::NAN; 3],
         }
     }
 }
@@ -66,30 +75,107 @@ pub enum Input {
     Feedback,
     /// [`MonInputs::supply_v`].
     Supply,
+    /// [`MonInputs::i_abc_a`], phase a (CS_a2).
+    CurrentA,
+    /// Phase b (CS_b2).
+    CurrentB,
+    /// Phase c (CS_c2).
+    CurrentC,
+    /// [`MonInputs::v_abc_v`], phase a (VS_a).
+    VoltageA,
+    /// Phase b (VS_b).
+    VoltageB,
+    /// Phase c (VS_c).
+    VoltageC,
+    /// [`MonInputs::i_demand_abc_a`], phase a.
+    CurrentDemandA,
+    /// Phase b.
+    CurrentDemandB,
+    /// Phase c.
+    CurrentDemandC,
+    /// [`MonInputs::v_demand_abc_v`], phase a.
+    VoltageDemandA,
+    /// Phase b.
+    VoltageDemandB,
+    /// Phase c.
+    VoltageDemandC,
 }
 
 impl Input {
     /// Every input, in the order of a log's columns.
-    pub const ALL: [Input; 3] = [Input::Demand, Input::Feedback, Input::Supply];
+    pub const ALL: [Input; 15] = [
+        Input::Demand,
+        Input::Feedback,
+        Input::Supply,
+        Input::CurrentA,
+        Input::CurrentB,
+        Input::CurrentC,
+        Input::VoltageA,
+        Input::VoltageB,
+        Input::VoltageC,
+        Input::CurrentDemandA,
+        Input::CurrentDemandB,
+        Input::CurrentDemandC,
+        Input::VoltageDemandA,
+        Input::VoltageDemandB,
+        Input::VoltageDemandC,
+    ];
 
-    /// Its column in a monitor log (`theta_demand_rad`).
+    /// Its column in a monitor log (`theta_demand_rad`): the sensors'
+    /// columns are those `ema simulate` writes.
     #[must_use]
     pub const fn column(self) -> &'static str {
         match self {
             Input::Demand => "theta_demand_rad",
             Input::Feedback => "theta_feedback_rad",
             Input::Supply => "supply_voltage_v",
+            Input::CurrentA => "cs_a2_a",
+            Input::CurrentB => "cs_b2_a",
+            Input::CurrentC => "cs_c2_a",
+            Input::VoltageA => "vs_a_v",
+            Input::VoltageB => "vs_b_v",
+            Input::VoltageC => "vs_c_v",
+            Input::CurrentDemandA => "i_a_demand_a",
+            Input::CurrentDemandB => "i_b_demand_a",
+            Input::CurrentDemandC => "i_c_demand_a",
+            Input::VoltageDemandA => "v_a_demand_v",
+            Input::VoltageDemandB => "v_b_demand_v",
+            Input::VoltageDemandC => "v_c_demand_v",
         }
     }
 
     /// Sets this input of `inputs` to `value`.
     pub fn set<F>(self, inputs: &mut MonInputs<F>, value: F) {
-        match self {
-            Input::Demand => inputs.theta_demand_rad = value,
-            Input::Feedback => inputs.theta_feedback_rad = value,
-            Input::Supply => inputs.supply_v = value,
-        }
+        let x = inputs;
+        let slot = match self {
+            Input::Demand => &mut x.theta_demand_rad,
+            Input::Feedback => &mut x.theta_feedback_rad,
+            Input::Supply => &mut x.supply_v,
+            Input::CurrentA => &mut x.i_abc_a[0],
+            Input::CurrentB => &mut x.i_abc_a[1],
+            Input::CurrentC => &mut x.i_abc_a[2],
+            Input::VoltageA => &mut x.v_abc_v[0],
+            Input::VoltageB => &mut x.v_abc_v[1],
+            Input::VoltageC => &mut x.v_abc_v[2],
+            Input::CurrentDemandA => &mut x.i_demand_abc_a[0],
+            Input::CurrentDemandB => &mut x.i_demand_abc_a[1],
+            Input::CurrentDemandC => &mut x.i_demand_abc_a[2],
+            Input::VoltageDemandA => &mut x.v_demand_abc_v[0],
+            Input::VoltageDemandB => &mut x.v_demand_abc_v[1],
+            Input::VoltageDemandC => &mut x.v_demand_abc_v[2],
+        };
+        *slot = value;
     }
+}
+
+/// What a monitor's flag means to the lane's mode logic ([`crate::mode`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    /// A detector (a PTM): its flag engages the fail-safe mode.
+    Detector,
+    /// An isolator: it names the fault ([`Monitor::isolation`]); the mode
+    /// follows from what is lost.
+    Isolator,
 }
 
 /// A named signal a monitor reports besides its residual, counter and flag
@@ -274,6 +360,13 @@ pub trait Monitor<F: Float>: Copy + Debug {
     /// Raises and latches its flag (a detected fault restored after a
     /// restart).
     fn latch(&self, state: &mut Self::State);
+    /// What its flag means to the mode logic (default: a detector, as a PTM).
+    const ROLE: Role = Role::Detector;
+    /// What it has isolated in `state` (default: nothing; an isolator
+    /// names its faults).
+    fn isolation(_state: &Self::State) -> Isolation {
+        Isolation::NONE
+    }
     /// Clears its state: the only way the flag falls.
     fn reset(&self, state: &mut Self::State) {
         *state = Self::State::default();
@@ -299,6 +392,8 @@ pub struct MonitorInfo<F> {
     pub u_th: F,
     /// Its counter threshold.
     pub lat: u16,
+    /// What its flag means to the mode logic.
+    pub role: Role,
 }
 
 impl<F: Float> MonitorInfo<F> {
@@ -314,6 +409,7 @@ impl<F: Float> MonitorInfo<F> {
             lane_keys: M::LANE_KEYS,
             u_th: m.u_th(),
             lat: m.lat(),
+            role: M::ROLE,
         }
     }
 }
@@ -371,6 +467,11 @@ pub trait MonitorList<F: Float>: Copy + Debug {
     fn sample_is_valid(&self, inputs: &MonInputs<F>) -> bool;
     /// Whether any monitor's flag is raised.
     fn any_flag(states: &Self::States) -> bool;
+    /// True when a detector's flag is raised (a PTM: it engages the
+    /// fail-safe mode).
+    fn detected(states: &Self::States) -> bool;
+    /// What the isolators have isolated, together.
+    fn isolation(states: &Self::States) -> Isolation;
     /// Raises and latches every flag.
     fn latch(&self, states: &mut Self::States);
     /// Clears every monitor's state through its own [`Monitor::reset`].
@@ -444,6 +545,16 @@ macro_rules! monitor_list {
                 false $( | $m::flag(&states.$i) )+
             }
 
+            #[inline(always)]
+            fn detected(states: &Self::States) -> bool {
+                false $( | (matches!($m::ROLE, Role::Detector) & $m::flag(&states.$i)) )+
+            }
+
+            #[inline(always)]
+            fn isolation(states: &Self::States) -> Isolation {
+                Isolation::NONE $( .union(&$m::isolation(&states.$i)) )+
+            }
+
             fn latch(&self, states: &mut Self::States) {
                 $( self.$i.latch(&mut states.$i); )+
             }
@@ -469,6 +580,7 @@ monitor_list!(8; 0 A, 1 B, 2 C, 3 D, 4 E, 5 G, 6 H, 7 I);
 pub struct MonLane<F: Float, L: MonitorList<F>> {
     monitors: L,
     states: L::States,
+    mode: Mode,
 }
 
 impl<F: Float, L: MonitorList<F>> MonLane<F, L> {
@@ -478,6 +590,7 @@ impl<F: Float, L: MonitorList<F>> MonLane<F, L> {
         Self {
             monitors,
             states: L::States::default(),
+            mode: Mode::Normal,
         }
     }
 
@@ -493,10 +606,27 @@ impl<F: Float, L: MonitorList<F>> MonLane<F, L> {
         &self.states
     }
 
-    /// One sample of every monitor.
+    /// One sample of every monitor, then of the mode logic
+    /// ([`Mode::next`]).
     #[inline(always)]
     pub fn step(&mut self, inputs: &MonInputs<F>) -> L::Outputs {
-        self.monitors.step(&mut self.states, inputs)
+        let out = self.monitors.step(&mut self.states, inputs);
+        self.mode = self
+            .mode
+            .next(L::detected(&self.states), &L::isolation(&self.states));
+        out
+    }
+
+    /// The mode after the last sample.
+    #[must_use]
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    /// What the isolators have isolated (latched).
+    #[must_use]
+    pub fn isolation(&self) -> Isolation {
+        L::isolation(&self.states)
     }
 
     /// Whether any monitor's flag is raised (latched).
@@ -515,6 +645,7 @@ impl<F: Float, L: MonitorList<F>> MonLane<F, L> {
     /// the actuator at rest: see [`crate::Ptm::step`]).
     pub fn reset(&mut self) {
         self.monitors.reset(&mut self.states);
+        self.mode = Mode::Normal;
     }
 
     /// The states, to change them (a warm restart:
@@ -530,7 +661,7 @@ mod tests {
     use crate::{Fdl, Olm, OlmPtm, Ptm, PtmState, StandardLane};
 
     #[test]
-    fn the_standard_lane_is_the_paper_s_two_monitors() {
+    fn the_standard_lane_is_the_paper_s_two_monitors_and_the_current_monitor() {
         let lane = StandardLane::<f64>::new(
             &LaneParams::table1(),
             &StandardLane::<f64>::default_params(),
@@ -538,10 +669,10 @@ mod tests {
         .unwrap();
         assert_eq!(lane.0, OlmPtm::<f64>::table1());
         assert_eq!(lane.1, crate::IlmPtm::<f64>::table1());
-        assert_eq!(StandardLane::<f64>::LEN, 2);
+        assert_eq!(StandardLane::<f64>::LEN, 3);
         assert_eq!(
-            [0, 1, 2].map(StandardLane::<f64>::name),
-            [Some("olm"), Some("ilm"), None]
+            [0, 1, 2, 3].map(StandardLane::<f64>::name),
+            [Some("olm"), Some("ilm"), Some("coil"), None]
         );
         let olm = lane.info(0).unwrap();
         assert_eq!(
@@ -550,7 +681,50 @@ mod tests {
         );
         assert_eq!(olm.signals[0].suffix, "theta_rad");
         assert_eq!(lane.info(1).unwrap().u_th, 0.002);
-        assert!(lane.info(2).is_none());
+        assert_eq!(lane.info(1).unwrap().role, Role::Detector);
+        assert_eq!(lane.info(2).unwrap().role, Role::Isolator);
+        assert!(lane.info(3).is_none());
+    }
+
+    #[test]
+    fn the_lane_s_mode_follows_its_detectors_and_isolators() {
+        let lane = StandardLane::<f64>::new(
+            &LaneParams::table1(),
+            &StandardLane::<f64>::default_params(),
+        )
+        .unwrap();
+        let mut l = MonLane::new(lane);
+        // At rest with no current demand: nothing seen.
+        let mut x = MonInputs::ptm(0.0, 0.0, 28.0);
+        x.i_abc_a = [0.0; 3];
+        x.v_abc_v = [0.0; 3];
+        x.i_demand_abc_a = [0.0; 3];
+        x.v_demand_abc_v = [0.0; 3];
+        for _ in 0..10 {
+            l.step(&x);
+        }
+        assert_eq!(l.mode(), Mode::Normal);
+        // Coil b demanded 1 A at 10 V and carrying nothing, its terminals
+        // at the bridge's voltage, while coil a carries its 0.5 A: open,
+        // fail-operative.
+        x.i_demand_abc_a = [0.5, 1.0, -0.5];
+        x.v_demand_abc_v = [5.0, 10.0, -5.0];
+        x.v_abc_v = [5.0, 10.0, -5.0];
+        x.i_abc_a = [0.5, 0.0, -0.5];
+        for _ in 0..10 {
+            l.step(&x);
+        }
+        assert_eq!(l.mode(), Mode::FailOperative);
+        assert_eq!(l.isolation().open_coil, [false, true, false]);
+        // Then the feedback leaves the demand: the PTMs engage fail-safe.
+        x.theta_feedback_rad = 0.1;
+        for _ in 0..40 {
+            l.step(&x);
+        }
+        assert_eq!(l.mode(), Mode::FailSafe);
+        l.reset();
+        assert_eq!(l.mode(), Mode::Normal);
+        assert!(l.isolation().is_none());
     }
 
     #[test]

@@ -13,23 +13,27 @@
     )
 )]
 
+mod coil;
 mod fdl;
 mod float;
 mod ilm;
 mod lane;
+pub mod mode;
 mod olm;
 mod params;
 mod predictor;
 mod ptm;
 pub mod standard;
 
+pub use coil::{CoilMonitor, CoilParams, CoilState};
 pub use fdl::{Fdl, FdlState};
 pub use float::Float;
 pub use ilm::{Ilm, IlmState};
 pub use lane::{
     Input, LaneError, LaneParams, MAX_SIGNALS, MonInputs, MonLane, Monitor, MonitorInfo,
-    MonitorList, MonitorOutput, ParamInfo, Signal,
+    MonitorList, MonitorOutput, ParamInfo, Role, Signal,
 };
+pub use mode::{Isolation, Mode};
 pub use olm::{Olm, OlmState};
 pub use params::{DEFAULT_SUPPLY_MIN_V, ParamError, PredictorParams, table1};
 pub use predictor::Predictor;

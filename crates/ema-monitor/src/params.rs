@@ -194,6 +194,9 @@ pub enum ParamError {
     UnstableIlmPositionLoop,
     /// `lat == 0`: the fault detection logic would flag before any sample.
     ZeroLatency,
+    /// The named parameter is outside the range the second field states
+    /// (`"below 1"`, `"an integer from 1 to 1000"`).
+    Range(&'static str, &'static str),
 }
 
 impl ParamError {
@@ -206,7 +209,8 @@ impl ParamError {
             | ParamError::NonPositive(f)
             | ParamError::Negative(f)
             | ParamError::TooLarge(f)
-            | ParamError::Unstable(f) => f,
+            | ParamError::Unstable(f)
+            | ParamError::Range(f, _) => f,
             ParamError::UnstableIlmPositionLoop => "p_a",
             ParamError::ZeroLatency => "lat",
         }
@@ -237,6 +241,7 @@ impl fmt::Display for ParamError {
                 "p_a * t_m must be below 1 for the ILM (its discrete position loop is unstable otherwise)",
             ),
             ParamError::ZeroLatency => f.write_str("parameter `lat` must be at least 1"),
+            ParamError::Range(name, range) => write!(f, "parameter `{name}` must be {range}"),
         }
     }
 }

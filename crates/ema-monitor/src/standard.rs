@@ -2,6 +2,7 @@
 //! the project's MON lane, [`StandardLane`]. A monitor joins the lane by
 //! joining its list.
 
+use crate::coil::CoilMonitor;
 use crate::fdl::Fdl;
 use crate::float::Float;
 use crate::ilm::Ilm;
@@ -43,5 +44,7 @@ pub type PaperLane<F> = (OlmPtm<F>, IlmPtm<F>);
 
 /// The project's MON lane: the monitors the simulation, `ema simulate`,
 /// `ema monitor`, `ema reproduce` and the flight build run. A monitor
-/// joins the lane by joining this list (today the paper's two PTMs).
-pub type StandardLane<F> = PaperLane<F>;
+/// joins the lane by joining this list: the paper's two PTMs, which
+/// detect, and the current monitor, which isolates a coil fault
+/// ([`CoilMonitor`]).
+pub type StandardLane<F> = (OlmPtm<F>, IlmPtm<F>, CoilMonitor<F>);

@@ -120,7 +120,13 @@ pub fn table1<L: MonitorList<f64>>(cfg: &SimConfig<L>) -> Table1 {
     let lane = setup.lane();
     let p = &lane.predictor;
     let v_nom = cfg.plant.supply.nominal_voltage_v;
-    let infos = setup.info();
+    // Table 1 is the PTMs' (the detectors'): the current monitor's own
+    // parameters are in the configuration and `summary.json`.
+    let infos: Vec<_> = setup
+        .info()
+        .into_iter()
+        .filter(|m| m.role == ema_monitor::Role::Detector)
+        .collect();
     let value = |parameter: &str, key: &str| -> String {
         match (parameter, key) {
             ("omega_sat", _) => format!("{:.3}", p.omega_sat_per_volt * v_nom),

@@ -582,6 +582,7 @@ mod tests {
             paper_latency_s: case.paper_latency_s(monitor),
             max_count_ratio: ratio,
             latched_before: false,
+            after_fail_safe: false,
         }
     }
 

@@ -20,6 +20,12 @@ pub struct SimConfig<L: MonitorList<f64> = StandardLane<f64>> {
     pub fidelity: Fidelity,
     /// Seeds every random draw (sensor noise); same seed => bit-identical result.
     pub seed: u64,
+    /// Whether a detector's flag (a PTM's) engages the fail-safe mode
+    /// (default true: the MON lane's architecture, [`ema_monitor::mode`]).
+    /// False measures each detector as the paper's Table 2 does, on an
+    /// actuator that keeps running after another detector's flag; the
+    /// isolation and the reconfiguration still act.
+    pub fail_safe_on_detection: bool,
 }
 
 impl SimConfig {
@@ -44,6 +50,7 @@ impl<L: MonitorList<f64>> SimConfig<L> {
             monitor,
             fidelity,
             seed,
+            fail_safe_on_detection: true,
         }
     }
 

@@ -26,8 +26,8 @@ pub use faults::{
 };
 pub use profile::CommandProfile;
 pub use record::{
-    FullSeries, MonitorSeries, PeakRecord, Recorder, SampleRow, SampleSeries, Timeseries,
-    WindowPeaks,
+    FullSeries, ModeChange, MonitorSeries, PeakRecord, Recorder, SampleRow, SampleSeries,
+    Timeseries, WindowPeaks, isolation_spec,
 };
 pub use result::{FirstFlag, RunStats, SimResult};
 pub use run::{MAX_RECORDED_ROWS, run_periods, simulate, simulate_with};

@@ -40,6 +40,10 @@ pub(crate) struct BridgeTiming {
 }
 
 impl BridgeTiming {
+    /// A bridge that does not switch: both legs low all period (the coil
+    /// shorted through the low-side switches, no edge).
+    pub const STILL: Self = Self { t_a: 0.0, t_b: 0.0 };
+
     /// Timing of duty `d` (clamped to [-1, 1]; NaN acts as 0) in a period `t_pwm`.
     pub fn new(d: f64, t_pwm: f64) -> Self {
         let d = if d.is_nan() { 0.0 } else { d.clamp(-1.0, 1.0) };

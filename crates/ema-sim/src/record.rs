@@ -17,6 +17,7 @@
 //! and inlined: no dynamic dispatch in the loop.
 
 use ema_monitor::{MAX_SIGNALS, MonitorInfo, MonitorOutput};
+use serde::Serialize;
 
 /// Generates [`SampleRow`] and [`SampleSeries`] from one list of columns:
 /// `head` comes before the monitors' columns in a file, `tail` after them.
@@ -137,6 +138,19 @@ sample_columns! {
         cs_c1_a,
         /// Resolver reading (motor shaft angle, wrapped to [-pi, pi)), rad.
         resolver_rad,
+        /// The CON lane's current demand for coil a, received by the MON
+        /// lane over the cross-lane link, A.
+        i_a_demand_a,
+        /// The CON lane's current demand for coil b, A.
+        i_b_demand_a,
+        /// The CON lane's current demand for coil c, A.
+        i_c_demand_a,
+        /// The CON lane's voltage demand for coil a, over the link, V.
+        v_a_demand_v,
+        /// The CON lane's voltage demand for coil b, V.
+        v_b_demand_v,
+        /// The CON lane's voltage demand for coil c, V.
+        v_c_demand_v,
         /// MON-lane current sensor CS_a2 (phase-line current), A.
         cs_a2_a,
         /// MON-lane current sensor CS_b2, A.
@@ -177,6 +191,8 @@ pub struct MonitorSeries {
     pub u_th: f64,
     /// Its counter threshold.
     pub lat: u16,
+    /// What its flag means to the mode logic (a PTM is a detector).
+    pub role: ema_monitor::Role,
     /// Its signals: column suffix and values (`theta_rad`).
     pub signals: Vec<(&'static str, Vec<f64>)>,
     /// Its normalised residual (NaN at a bad sample).
@@ -195,6 +211,7 @@ impl MonitorSeries {
             label: info.label,
             u_th: info.u_th,
             lat: info.lat,
+            role: info.role,
             signals: info
                 .signals
                 .iter()
@@ -247,6 +264,10 @@ pub struct Timeseries {
     pub samples: SampleSeries,
     /// Each monitor's columns, in the lane's order.
     pub monitors: Vec<MonitorSeries>,
+    /// The MON lane's mode changes, in time order (the mode is `normal`
+    /// with nothing isolated before the first): the `mode` and `isolation`
+    /// columns of a file ([`Timeseries::modes`]).
+    pub mode_changes: Vec<crate::ModeChange>,
 }
 
 impl Timeseries {
@@ -258,6 +279,21 @@ impl Timeseries {
     /// True when there are no rows.
     pub fn is_empty(&self) -> bool {
         self.samples.is_empty()
+    }
+
+    /// The mode and isolation of each row, from [`Timeseries::mode_changes`]:
+    /// a change at a row's time holds from that row on.
+    pub fn modes(&self) -> Vec<(ema_monitor::Mode, ema_monitor::Isolation)> {
+        let mut out = Vec::with_capacity(self.len());
+        let mut cur = (ema_monitor::Mode::Normal, ema_monitor::Isolation::NONE);
+        let mut next = self.mode_changes.iter().peekable();
+        for &t in &self.samples.time_s {
+            while let Some(c) = next.next_if(|c| c.time_s <= t) {
+                cur = (c.mode, c.isolation);
+            }
+            out.push(cur);
+        }
+        out
     }
 
     /// `n` rows of zeros (no flag) for the plant, the sensors and the
@@ -272,6 +308,7 @@ impl Timeseries {
                 .iter()
                 .map(|m| MonitorSeries::zeros(m, n))
                 .collect(),
+            mode_changes: Vec::new(),
         }
     }
 
@@ -301,6 +338,10 @@ pub trait Recorder {
     /// (in the order of `start`'s monitors).
     fn record(&mut self, row: &SampleRow, monitors: &[MonitorOutput<f64>]);
 
+    /// A change of the MON lane's mode or isolation (rare: at most a few
+    /// per run). Default: ignored.
+    fn mode_change(&mut self, _change: &crate::ModeChange) {}
+
     /// After the last sample.
     fn finish(self) -> Self::Output;
 }
@@ -326,6 +367,10 @@ impl<A: Recorder, B: Recorder> Recorder for (A, B) {
         self.0.record(row, monitors);
         self.1.record(row, monitors);
     }
+    fn mode_change(&mut self, change: &crate::ModeChange) {
+        self.0.mode_change(change);
+        self.1.mode_change(change);
+    }
     fn finish(self) -> Self::Output {
         (self.0.finish(), self.1.finish())
     }
@@ -347,7 +392,12 @@ impl Recorder for FullSeries {
                 .iter()
                 .map(|m| MonitorSeries::with_capacity(m, rows))
                 .collect(),
+            mode_changes: Vec::new(),
         };
+    }
+
+    fn mode_change(&mut self, change: &crate::ModeChange) {
+        self.ts.mode_changes.push(*change);
     }
 
     #[inline]
@@ -403,6 +453,8 @@ pub struct MonitorPeaks {
     pub u_th: f64,
     /// Its counter threshold.
     pub lat: u16,
+    /// What its flag means to the mode logic (a PTM is a detector).
+    pub role: ema_monitor::Role,
     /// One entry per window, in time order.
     pub windows: Vec<WindowPeak>,
 }
@@ -415,9 +467,19 @@ pub struct PeakRecord {
     pub boundaries_s: Vec<f64>,
     /// One entry per monitor, in the lane's order.
     pub monitors: Vec<MonitorPeaks>,
+    /// The MON lane's mode changes, in time order (a few per run).
+    pub mode_changes: Vec<crate::ModeChange>,
 }
 
 impl PeakRecord {
+    /// When the fail-safe mode engaged, s, if it did.
+    pub fn fail_safe_s(&self) -> Option<f64> {
+        self.mode_changes
+            .iter()
+            .find(|c| c.mode == ema_monitor::Mode::FailSafe)
+            .map(|c| c.time_s)
+    }
+
     /// The peaks of the monitor named `name`.
     pub fn monitor(&self, name: &str) -> Option<&MonitorPeaks> {
         self.monitors.iter().find(|m| m.name == name)
@@ -439,6 +501,7 @@ impl PeakRecord {
                 lane_keys: &[],
                 u_th: m.u_th,
                 lat: m.lat,
+                role: m.role,
             })
             .collect();
         w.start(&infos, ts.len());
@@ -450,6 +513,9 @@ impl PeakRecord {
                 o.flag = m.flag[k];
             }
             w.record_at(t, &outs);
+        }
+        for c in &ts.mode_changes {
+            w.mode_change(c);
         }
         w.finish()
     }
@@ -472,6 +538,7 @@ impl WindowPeaks {
             record: PeakRecord {
                 boundaries_s,
                 monitors: Vec::new(),
+                mode_changes: Vec::new(),
             },
             window: 0,
         }
@@ -510,6 +577,7 @@ impl Recorder for WindowPeaks {
                 label: m.label,
                 u_th: m.u_th,
                 lat: m.lat,
+                role: m.role,
                 windows: vec![WindowPeak::default(); n],
             })
             .collect();
@@ -521,7 +589,58 @@ impl Recorder for WindowPeaks {
         self.record_at(row.time_s, monitors);
     }
 
+    fn mode_change(&mut self, change: &crate::ModeChange) {
+        self.record.mode_changes.push(*change);
+    }
+
     fn finish(self) -> PeakRecord {
         self.record
+    }
+}
+
+/// A change of the MON lane's mode or of what it has isolated.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModeChange {
+    /// The MON-lane sample at which it happened, s.
+    pub time_s: f64,
+    /// The mode from then on.
+    pub mode: ema_monitor::Mode,
+    /// What is isolated from then on.
+    pub isolation: ema_monitor::Isolation,
+}
+
+impl ModeChange {
+    /// The isolation in `--fault` syntax without times (`open_coil:b`,
+    /// several joined by `+`, empty while none).
+    pub fn isolation_spec(&self) -> String {
+        isolation_spec(&self.isolation)
+    }
+}
+
+/// An isolation in `--fault` syntax without times: each isolated fault as
+/// [`crate::FaultKind`] writes it (`open_coil:b`), phase by phase, joined by
+/// `+`; empty for none.
+pub fn isolation_spec(i: &ema_monitor::Isolation) -> String {
+    use crate::{FaultKind, Phase};
+    let mut parts = Vec::new();
+    for (k, phase) in Phase::ALL.into_iter().enumerate() {
+        if i.open_coil[k] {
+            parts.push(FaultKind::OpenCoil { phase }.to_string());
+        }
+        if i.short_coil[k] {
+            parts.push(FaultKind::ShortCoil { phase }.to_string());
+        }
+    }
+    parts.join("+")
+}
+
+impl Serialize for ModeChange {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        let mut st = s.serialize_struct("ModeChange", 3)?;
+        st.serialize_field("time_s", &self.time_s)?;
+        st.serialize_field("mode", self.mode.name())?;
+        st.serialize_field("isolation", &self.isolation_spec())?;
+        st.end()
     }
 }

@@ -40,6 +40,8 @@ pub struct SimResult<R = crate::Timeseries> {
     pub energy: EnergyLedger,
     /// Each monitor's first flag, in the lane's order.
     pub first_flags: Vec<FirstFlag>,
+    /// The MON lane's mode changes, in time order.
+    pub mode_changes: Vec<crate::ModeChange>,
     /// Run statistics.
     pub stats: RunStats,
 }

@@ -39,8 +39,8 @@ use crate::{
     CommandProfile, FaultKind, FaultSchedule, Fidelity, FirstFlag, RunStats, SensorId, SimResult,
     Timeseries,
 };
-use ema_control::{ConMeasurements, ControlState};
-use ema_monitor::{MonInputs, MonitorInfo, MonitorList};
+use ema_control::{BridgeCommand, ConMeasurements, ConOutput, ControlState, LaneCommand};
+use ema_monitor::{Isolation, Mode, MonInputs, MonitorInfo, MonitorList};
 use ema_plant::{Bridge, EnergyLedger, PlantFaults, PlantState, PreparedPlant};
 
 /// Runs one simulation of `duration_s` seconds of the profile with the
@@ -103,7 +103,7 @@ struct Setup {
 }
 
 /// The most monitor samples a run records after its first: 24 h at the
-/// 4 ms of Table 1, about 4.9 GB of time series (226 bytes a row), which is
+/// 4 ms of Table 1, about 6.2 GB of time series (287 bytes a row), which is
 /// held in memory until it is written.
 pub const MAX_RECORDED_ROWS: u64 = 21_600_000;
 
@@ -138,7 +138,7 @@ pub fn run_periods<L: MonitorList<f64>>(
     if rows > MAX_RECORDED_ROWS as f64 + 1.0 {
         return Err(SimError::Input(format!(
             "the run length {} s records {rows:.0} monitor samples, more than the {MAX_RECORDED_ROWS} \
-             (24 h at 4 ms, about 4.9 GB) a run holds in memory: split it into shorter runs",
+             (24 h at 4 ms, about 6.2 GB) a run holds in memory: split it into shorter runs",
             ema_num::Num(duration_s)
         )));
     }
@@ -256,6 +256,16 @@ struct Run<L: MonitorList<f64>> {
     plant_steps: u64,
     /// Each monitor's first flag, s.
     first_flag_s: Vec<Option<f64>>,
+    /// The MON lane's mode and isolation after its last sample.
+    mode: Mode,
+    isolation: Isolation,
+    mode_changes: Vec<crate::ModeChange>,
+    /// The MON lane's command the CON lane acts on in this period, and the
+    /// one it acts on from its next sample.
+    command: LaneCommand,
+    command_next: LaneCommand,
+    /// The CON lane's last output (its demands cross the link to the MON lane).
+    con_out: ConOutput,
 }
 
 impl<L: MonitorList<f64>> Run<L> {
@@ -278,6 +288,12 @@ impl<L: MonitorList<f64>> Run<L> {
             next_fault: 0,
             plant_steps: 0,
             first_flag_s: vec![None; setup.monitors.len()],
+            mode: Mode::Normal,
+            isolation: Isolation::NONE,
+            mode_changes: Vec::new(),
+            command: LaneCommand::NORMAL,
+            command_next: LaneCommand::NORMAL,
+            con_out: ConOutput::default(),
         }
     }
 
@@ -305,6 +321,33 @@ impl<L: MonitorList<f64>> Run<L> {
         }
     }
 
+    /// The MON lane's mode logic after its monitors' sample at `t_s`: the
+    /// mode from what the detectors flagged and the isolators named
+    /// ([`Mode::next`]), the command to the CON lane (the lost coils off,
+    /// every coil shorted in the fail-safe mode), and a record of a change.
+    fn mode_logic<R: Recorder>(&mut self, t_s: f64, engage: bool, recorder: &mut R) {
+        let isolation = L::isolation(&self.states);
+        let detected = engage && L::detected(&self.states);
+        let mode = self.mode.next(detected, &isolation);
+        if mode == self.mode && isolation == self.isolation {
+            return;
+        }
+        self.mode = mode;
+        self.isolation = isolation;
+        let lost = isolation.lost_coils();
+        self.command_next = LaneCommand {
+            coil_enabled: lost.map(|l| !l),
+            fail_safe: mode == Mode::FailSafe,
+        };
+        let change = crate::ModeChange {
+            time_s: t_s,
+            mode,
+            isolation,
+        };
+        recorder.mode_change(&change);
+        self.mode_changes.push(change);
+    }
+
     fn go<R: Recorder>(
         &mut self,
         cfg: &SimConfig<L>,
@@ -322,6 +365,7 @@ impl<L: MonitorList<f64>> Run<L> {
         let progress_every = (n / 100).max(1);
         // Duties applied in the current period (computed one period earlier).
         let mut duty_applied = [0.0f64; 3];
+        let mut bridges_applied = [BridgeCommand::Pwm; 3];
         let mut theta_demand = profile.sample(0.0);
         let mut rvdt1 = 0.0;
 
@@ -331,7 +375,11 @@ impl<L: MonitorList<f64>> Run<L> {
         for k in 0..=n {
             let t = k as f64 * t_pwm;
             self.apply_faults(p, setup, k);
-            let avg = duty_applied.map(Bridge::Averaged);
+            let avg: [Bridge; 3] = core::array::from_fn(|k| match bridges_applied[k] {
+                BridgeCommand::Pwm => Bridge::Averaged(duty_applied[k]),
+                BridgeCommand::Off => Bridge::Off,
+                BridgeCommand::Short => Bridge::Freewheel,
+            });
             let y = self.prepared.outputs(&self.plant, &avg);
 
             let mon_sample = to_mon == 0;
@@ -400,6 +448,8 @@ impl<L: MonitorList<f64>> Run<L> {
                     i_abc_a: cs2,
                     v_abc_v: vs,
                     psu_temp_c: ts_reading,
+                    i_demand_abc_a: self.con_out.i_abc_ref_a,
+                    v_demand_abc_v: self.con_out.v_abc_v,
                 };
                 let outputs = self.monitors.step(&mut self.states, &inputs);
                 // The recorded time is `k / f_pwm`, the double nearest the
@@ -429,6 +479,12 @@ impl<L: MonitorList<f64>> Run<L> {
                     cs_b1_a: m.i_abc_a[1],
                     cs_c1_a: m.i_abc_a[2],
                     resolver_rad: m.theta_resolver_rad,
+                    i_a_demand_a: inputs.i_demand_abc_a[0],
+                    i_b_demand_a: inputs.i_demand_abc_a[1],
+                    i_c_demand_a: inputs.i_demand_abc_a[2],
+                    v_a_demand_v: inputs.v_demand_abc_v[0],
+                    v_b_demand_v: inputs.v_demand_abc_v[1],
+                    v_c_demand_v: inputs.v_demand_abc_v[2],
                     cs_a2_a: cs2[0],
                     cs_b2_a: cs2[1],
                     cs_c2_a: cs2[2],
@@ -438,15 +494,21 @@ impl<L: MonitorList<f64>> Run<L> {
                     ts_c: ts_reading,
                 };
                 recorder.record(&row, outputs.as_ref());
+                self.mode_logic(t_rec, cfg.fail_safe_on_detection, recorder);
             }
 
             if k == n {
                 break;
             }
-            let out = cfg.control.step(&mut self.con, &m, theta_demand);
+            let out = cfg
+                .control
+                .step_commanded(&mut self.con, &m, theta_demand, &self.command);
+            // The MON lane's command of this sample acts from the CON
+            // lane's next sample.
+            self.command = self.command_next;
 
             match cfg.fidelity {
-                Fidelity::Averaged => {
+                Fidelity::Averaged if bridges_applied == [BridgeCommand::Pwm; 3] => {
                     self.prepared.step_averaged_flows(
                         &mut self.plant,
                         &duty_applied,
@@ -455,11 +517,30 @@ impl<L: MonitorList<f64>> Run<L> {
                     );
                     self.plant_steps += 1;
                 }
+                Fidelity::Averaged => {
+                    let bridges: [Bridge; 3] = core::array::from_fn(|k| match bridges_applied[k] {
+                        BridgeCommand::Pwm => Bridge::Averaged(duty_applied[k]),
+                        BridgeCommand::Off => Bridge::Off,
+                        BridgeCommand::Short => Bridge::Freewheel,
+                    });
+                    self.prepared
+                        .step_flows(&mut self.plant, &bridges, t_pwm, &mut self.ledger);
+                    self.plant_steps += 1;
+                }
                 Fidelity::Switching => {
-                    self.switching_period(p, &duty_applied, t_pwm, t_dead, y.v_bus_v);
+                    self.switching_period(
+                        p,
+                        &duty_applied,
+                        &bridges_applied,
+                        t_pwm,
+                        t_dead,
+                        y.v_bus_v,
+                    );
                 }
             }
             duty_applied = out.duty_abc;
+            bridges_applied = out.bridges;
+            self.con_out = out;
 
             if to_progress == 0 {
                 progress(k as f64 / n as f64);
@@ -477,11 +558,17 @@ impl<L: MonitorList<f64>> Run<L> {
         &mut self,
         p: &ema_plant::PlantParams,
         duty: &[f64; 3],
+        commands: &[BridgeCommand; 3],
         t_pwm: f64,
         t_dead: f64,
         v_bus_v: f64,
     ) {
-        let timings = duty.map(|d| BridgeTiming::new(d, t_pwm));
+        // A bridge that is off or shorting its coil does not switch: both
+        // legs low all period (no edge), and off overrides the state.
+        let timings: [BridgeTiming; 3] = core::array::from_fn(|k| match commands[k] {
+            BridgeCommand::Pwm => BridgeTiming::new(duty[k], t_pwm),
+            BridgeCommand::Off | BridgeCommand::Short => BridgeTiming::STILL,
+        });
         let events = Events::new(&timings, t_pwm, t_dead);
         let mut t0 = 0.0;
         for e in events.as_slice() {
@@ -489,8 +576,10 @@ impl<L: MonitorList<f64>> Run<L> {
             if dt > 0.0 {
                 let mid = t0 + 0.5 * dt;
                 let i = self.plant.i_abc_a;
-                let bridges =
-                    [0, 1, 2].map(|k| bridge_state(&timings[k], mid, t_pwm, t_dead, i[k]));
+                let bridges = [0, 1, 2].map(|k| match commands[k] {
+                    BridgeCommand::Off => Bridge::Off,
+                    _ => bridge_state(&timings[k], mid, t_pwm, t_dead, i[k]),
+                });
                 self.prepared
                     .step_flows(&mut self.plant, &bridges, dt, &mut self.ledger);
                 self.plant_steps += 1;
@@ -519,6 +608,7 @@ impl<L: MonitorList<f64>> Run<L> {
         l.close();
         let simulated_s = setup.n_periods as f64 / cfg.plant.drive.pwm_frequency_hz;
         SimResult {
+            mode_changes: std::mem::take(&mut self.mode_changes),
             record: recorder.finish(),
             energy: self.ledger,
             first_flags: setup

@@ -30,7 +30,9 @@ fn columns(ts: &Timeseries) -> Vec<(String, Vec<u64>)> {
             m.flag.iter().map(|&x| u64::from(x)).collect(),
         ));
     }
-    assert_eq!(out.len(), 31, "every column");
+    // The plant and sensor columns, the link's demands, and per monitor u,
+    // count, flag (and the PTMs' prediction).
+    assert_eq!(out.len(), 40, "every column");
     out
 }
 

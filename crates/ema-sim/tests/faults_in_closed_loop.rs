@@ -93,8 +93,16 @@ fn shorted_coil_carries_current_and_brakes() {
         i_short > 0.8 * i_sc,
         "the shorted coil carries its back-EMF-driven current: {i_short} vs {i_sc}"
     );
-    assert!(w_s < w_o - 0.2, "the short brakes the motor");
-    assert!(w_s < w_h, "the short brakes the motor");
+    // Against the open coil (the same two coils left, reconfigured by the
+    // same drive): the difference is the short's braking torque. (Against
+    // the healthy drive no longer: the per-coil regulation of two coils
+    // cruises faster than the three-phase FOC at i_d = 0, as its voltage-
+    // limited currents shift towards field weakening.)
+    assert!(
+        w_s < w_o - 0.2,
+        "the short brakes the motor: {w_s} vs {w_o}"
+    );
+    assert!(w_h > 0.0);
 }
 
 #[test]

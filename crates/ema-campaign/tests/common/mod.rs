@@ -7,8 +7,10 @@ use ema_sim::{Fidelity, SimConfig, SimResult, simulate};
 /// One case of the campaign on `cfg`, over the whole trainer profile.
 pub fn run(cfg: &SimConfig, case: Case) -> SimResult {
     let profile = trainer();
+    let mut cfg = cfg.clone();
+    ema_campaign::cases::for_table2(&mut cfg);
     simulate(
-        cfg,
+        &cfg,
         &profile,
         &case.schedule(),
         profile.duration_s(),

@@ -463,10 +463,19 @@ fn a_simulated_run_monitored_offline_gives_its_own_ptm_columns() {
     let names: Vec<&str> = header.split(',').collect();
     let out = dir.read("mon.csv");
     let mut out_lines = out.lines();
-    assert_eq!(out_lines.next(), Some(OUT_HEADER));
-    let pick: Vec<usize> = OUT_HEADER
+    // The simulated CSV holds the current monitor's inputs (the MON-lane
+    // sensors and the link's demands), so it runs too, and gives its own
+    // columns back as well.
+    let header = format!("{OUT_HEADER},coil_u,coil_count,coil_flag");
+    assert_eq!(out_lines.next(), Some(header.as_str()));
+    let pick: Vec<usize> = header
         .split(',')
-        .map(|c| names.iter().position(|&n| n == c).expect("a PTM column"))
+        .map(|c| {
+            names
+                .iter()
+                .position(|&n| n == c)
+                .expect("a monitor column")
+        })
         .collect();
     let mut rows = 0;
     for (sim_line, out_line) in body.lines().zip(out_lines) {

@@ -139,7 +139,10 @@ fn reproduce_writes_every_promised_file() {
     }
 
     let table1 = std::fs::read_to_string(out.join("table1.csv")).expect("table1.csv");
-    assert!(table1.starts_with("parameter,unit,olm,ilm,derivation\n"));
+    assert!(
+        table1.starts_with("parameter,unit,olm,ilm,derivation\n"),
+        "{table1}"
+    );
     assert!(table1.contains("u_th"), "{table1}");
 
     let mut figures: Vec<String> = std::fs::read_dir(out.join("figures"))

@@ -55,9 +55,15 @@ pub fn step_profile(theta0: f64, theta1: f64, t_step: f64, t_end: f64) -> Comman
     }
 }
 
-/// Reference configuration of the given fidelity with seed 1.
+/// Reference configuration of the given fidelity with seed 1, the PTMs'
+/// flags not engaging the fail-safe mode: these tests characterise the
+/// plant and the CON lane (large steps the PTMs flag, on purpose), so the
+/// actuator must keep running after a flag (`tests/modes.rs` tests the
+/// engagement).
 pub fn config(fidelity: Fidelity) -> SimConfig {
-    SimConfig::reference(fidelity, 1)
+    let mut c = SimConfig::reference(fidelity, 1);
+    c.fail_safe_on_detection = false;
+    c
 }
 
 /// Runs without faults.

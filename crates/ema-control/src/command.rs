@@ -1,0 +1,46 @@
+//! What the MON lane commands the CON lane over the cross-lane link, and
+//! what the CON lane commands each bridge: the interface of the
+//! fault-tolerant drive ([`crate::reconfig`]).
+
+/// What one bridge does in the next PWM period.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum BridgeCommand {
+    /// Pulse-width modulated at its duty.
+    #[default]
+    Pwm,
+    /// All four switches off: the coil is disconnected (its current, if
+    /// any, decays through the body diodes).
+    Off,
+    /// Both low-side switches on: the coil is shorted through the bridge.
+    Short,
+}
+
+/// What the MON lane commands the CON lane over the cross-lane link.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LaneCommand {
+    /// Which coils the CON lane may drive (false: isolated, bridge off).
+    pub coil_enabled: [bool; 3],
+    /// The fail-safe mode: every bridge shorts its coil.
+    pub fail_safe: bool,
+}
+
+impl Default for LaneCommand {
+    fn default() -> Self {
+        Self::NORMAL
+    }
+}
+
+impl LaneCommand {
+    /// Normal operation: every coil driven.
+    pub const NORMAL: Self = Self {
+        coil_enabled: [true; 3],
+        fail_safe: false,
+    };
+
+    /// True when the healthy three-phase FOC runs (every coil enabled, not
+    /// fail-safe).
+    #[inline]
+    pub fn is_normal(&self) -> bool {
+        !self.fail_safe && self.coil_enabled == [true; 3]
+    }
+}

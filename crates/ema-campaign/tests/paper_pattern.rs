@@ -70,7 +70,7 @@ fn row(rows: &[Table2Row], case: Table2Case, monitor: MonitorId) -> Table2Row {
 }
 
 #[test]
-fn the_campaign_reproduces_normal_operation_fm1_and_fm3_and_documents_fm2_and_fm4() {
+fn the_campaign_reproduces_five_of_the_six_criteria() {
     let rows = campaign();
     let met = pattern_of(&rows);
 
@@ -80,61 +80,53 @@ fn the_campaign_reproduces_normal_operation_fm1_and_fm3_and_documents_fm2_and_fm
     let ilm = row(&rows, Table2Case::Normal, MonitorId::ILM);
     assert!(!olm.detected && olm.max_count_ratio < 0.4);
     assert!(!ilm.detected && ilm.max_count_ratio < 0.3);
-    // Reproduced: FM1, the first open coil seen by neither, the second by both.
-    assert!(met("FM1"));
-    // Reproduced: FM3 seen by the ILM only, within a factor of two of 0.41 s.
-    assert!(met("FM3"));
+    // Reproduced: the first open coil and the first short (the drive
+    // reconfigured on the two coils left) seen by neither, the second of
+    // each by both; FM3 by the ILM only, within a factor of two of 0.41 s;
+    // FM4 by both, the ILM no later than the OLM.
+    for c in ["FM1", "FM2", "FM3", "FM4"] {
+        assert!(met(c), "{c}");
+    }
     let fm3 = row(&rows, Table2Case::Fm3, MonitorId::ILM);
     let l = fm3.latency_s.expect("the ILM detects FM3");
     assert!((0.205..=0.82).contains(&l), "FM3 ILM latency {l}");
-
-    // Documented deviation: the first shorted coil's drag is caught by the
-    // ILM (the paper: n.d.); the OLM, with twice the threshold, misses it.
-    assert!(row(&rows, Table2Case::Fm2First, MonitorId::ILM).detected);
-    assert!(!row(&rows, Table2Case::Fm2First, MonitorId::OLM).detected);
-    // So the ILM's flag is latched through the second short.
-    let second = row(&rows, Table2Case::Fm2Second, MonitorId::ILM);
-    assert!(second.latched_before && !second.detected);
-    assert!(!row(&rows, Table2Case::Fm2Second, MonitorId::OLM).latched_before);
-    // Documented deviation: the second coil faults are caught within 0.2 s of
-    // the manoeuvre start for opens and shorts alike (the paper: ~1 s for the
-    // opens).
+    // The one deviation: the second open coil, with one coil left to drive,
+    // is caught within 0.25 s of the manoeuvre start, as the second short
+    // is (the paper: about 1 s for the opens).
+    assert!(!met("much faster"));
     for m in MonitorId::PAPER {
         let l = row(&rows, Table2Case::Fm1Second, m)
             .latency_s
             .expect("2nd open coil detected");
         assert!(l < 0.25, "{m:?} FM1 2nd latency {l}");
     }
-    // Documented deviation: FM4 is seen late by the ILM and not by the OLM.
-    assert!(!row(&rows, Table2Case::Fm4, MonitorId::OLM).detected);
-    assert!(row(&rows, Table2Case::Fm4, MonitorId::ILM).detected);
 }
 
-/// The fault-tolerant variant shipped as `examples/fault-tolerant.toml` (a
-/// winding with voltage margin, the rate capped in software, the drive
-/// reconfigured after a coil fault): 5 of the paper's 6 criteria at two
-/// seeds; the miss is the second open coil, caught at 0.16 s (the paper:
-/// ~1 s), when one coil is left to drive.
+/// The same five criteria at another seed (the sensor noise moves the near
+/// misses).
 #[test]
-fn the_fault_tolerant_variant_meets_five_of_six_criteria_at_two_seeds() {
-    for seed in [0, 3] {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../examples/fault-tolerant.toml");
-        let cfg =
-            ema_io::load::load_config(&path, Fidelity::Averaged, seed).expect("the example loads");
-        let rows = campaign_with(&cfg);
-        let met = pattern_of(&rows);
-        for c in ["normal operation", "FM1", "FM2", "FM3", "FM4"] {
-            assert!(met(c), "seed {seed}: {c}");
-        }
-        assert!(!met("much faster"), "seed {seed}");
-        for m in MonitorId::PAPER {
-            let l = row(&rows, Table2Case::Fm1Second, m)
-                .latency_s
-                .expect("2nd open");
-            assert!(l < 0.25, "seed {seed} {m:?}: {l}");
-        }
+fn five_of_six_at_another_seed() {
+    let rows = campaign_with(&SimConfig::reference(Fidelity::Averaged, 3));
+    let met = pattern_of(&rows);
+    for c in ["normal operation", "FM1", "FM2", "FM3", "FM4"] {
+        assert!(met(c), "seed 3: {c}");
     }
+}
+
+/// The earlier reference actuator, shipped as
+/// `examples/no-voltage-margin.toml` (no voltage margin, no rate cap, a
+/// winding whose shorted coil drags with 10 % of the torque at the current
+/// limit): 3 of the 6 criteria. The first short is caught by the ILM, FM4
+/// late by the ILM only.
+#[test]
+fn the_actuator_without_voltage_margin_meets_three() {
+    let cfg = example_config("no-voltage-margin.toml", Fidelity::Averaged);
+    let rows = campaign_with(&cfg);
+    let met = pattern_of(&rows);
+    assert!(met("normal operation") && met("FM1") && met("FM3"));
+    assert!(!met("FM2") && !met("FM4"));
+    assert!(row(&rows, Table2Case::Fm2First, MonitorId::ILM).detected);
+    assert!(!row(&rows, Table2Case::Fm4, MonitorId::OLM).detected);
 }
 
 #[test]
@@ -154,28 +146,26 @@ fn fm3_in_switching_fidelity_is_seen_by_the_ilm_only() {
 
 /// The variant shipped as `examples/speed-loop-integral.toml` (an integral
 /// term in the speed loop, zero at 10 rad/s), as `docs/campaign.md`
-/// reports it: the other half of the paper's pattern. The first short coil
-/// goes unseen and both monitors see the second and FM4; the ILM no longer
-/// sees the magnet fault.
+/// reports it: the integral takes up the weaker magnet's torque loss, so
+/// the ILM no longer sees FM3; the rest holds.
 #[test]
-fn the_speed_loop_integral_variant_trades_fm3_for_fm2_and_fm4() {
+fn the_speed_loop_integral_variant_loses_fm3() {
     let cfg = example_config("speed-loop-integral.toml", Fidelity::Averaged);
     assert!(cfg.control.k_w_i > 0.0);
     let rows = campaign_with(&cfg);
     let met = pattern_of(&rows);
-    assert!(met("normal operation") && met("FM2") && met("FM4"));
+    assert!(met("normal operation") && met("FM1") && met("FM2") && met("FM4"));
     assert!(!met("FM3") && !met("much faster"));
     assert!(!row(&rows, Table2Case::Fm3, MonitorId::ILM).detected);
 }
 
-/// The variant shipped as `examples/high-reactance-winding.toml` (16 pole
-/// pairs at the same `p lambda`), in switching fidelity, as
-/// `docs/campaign.md` reports it: the reactive drop under load takes the
-/// degraded actuator's speed below eq. 11's prediction, so both monitors see
-/// FM4, the ILM no later than the OLM; the first open coil stays unseen, but
-/// with the ILM's counter at about two thirds of `lat` (the same drop
-/// narrows the margin of the actuator that lost a coil); the first short is
-/// still caught by the ILM.
+/// The variant shipped as `examples/high-reactance-winding.toml` (the
+/// earlier actuator without voltage margin, 16 pole pairs at the same
+/// `p lambda`), in switching fidelity, as `docs/campaign.md` reports it:
+/// the reactive drop under load takes the degraded actuator's speed below
+/// eq. 11's prediction, so both monitors see FM4, the ILM no later than the
+/// OLM; the first open coil stays unseen (the drive reconfigured, the
+/// counters stay below `lat`); the first short is still caught by the ILM.
 #[test]
 fn the_high_reactance_variant_adds_fm4_and_narrows_fm1() {
     let cfg = example_config("high-reactance-winding.toml", Fidelity::Switching);

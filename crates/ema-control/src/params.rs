@@ -75,8 +75,8 @@ pub struct DesignTargets {
     /// Speed-demand limit as a multiple of the nominal no-load motor speed
     /// (above 1, so the voltage, not this limit, bounds the speed).
     pub omega_cmd_margin: f64,
-    /// The actuator's rated output rate, rad/s (for example Table 1's
-    /// `omega_aSAT`, 1.047; default infinite: no cap): the CON lane caps the
+    /// The actuator's rated output rate, rad/s (default Table 1's
+    /// `omega_aSAT`, 1.047; infinite for no cap): the CON lane caps the
     /// motor speed demand at `rate_limit_rad_s * tau_g`, so an actuator with
     /// voltage margin moves at its rated rate, not at what the bus allows.
     pub rate_limit_rad_s: f64,
@@ -98,7 +98,7 @@ impl Default for DesignTargets {
             alpha_sat_rad_s2: 121.671,
             current_bandwidth_rad_s: TAU * 500.0,
             omega_cmd_margin: 1.2,
-            rate_limit_rad_s: f64::INFINITY,
+            rate_limit_rad_s: 1.047,
             speed_loop_rate_hz: 5_000.0,
             position_loop_rate_hz: 1_000.0,
             m_max: 0.98,
@@ -373,7 +373,7 @@ pub struct ControlConfig {
     pub current_bandwidth_rad_s: Option<f64>,
     /// Speed-demand limit over the no-load motor speed (default 1.2).
     pub omega_cmd_margin: Option<f64>,
-    /// Rated output rate: the speed demand's cap, rad/s (default: none).
+    /// Rated output rate: the speed demand's cap, rad/s (default 1.047).
     pub rate_limit_rad_s: Option<f64>,
     /// Speed-loop rate, Hz (default 5000).
     pub speed_loop_rate_hz: Option<f64>,

@@ -58,21 +58,32 @@ impl PlantParams {
     }
 
     /// Steady no-load motor speed of the field-oriented drive at full
-    /// modulation, rad/s: the speed where the phase-voltage amplitude needed
-    /// with `i_d = 0`, `sqrt((p lambda omega + R_path i_q)^2 + (p omega L i_q)^2)`,
-    /// equals the bus voltage, with `i_q` the friction current `T_f(omega) / K_t`
-    /// and the bus sagging by `R_src * i_bus`, `i_bus = 1.5 u_q i_q / V_bus`.
-    /// `supply_voltage_v` is the source voltage (before its resistance).
+    /// modulation, rad/s: [`PlantParams::loaded_motor_speed_rad_s`] with no
+    /// load.
     pub fn no_load_motor_speed_rad_s(&self, supply_voltage_v: f64) -> f64 {
+        self.loaded_motor_speed_rad_s(supply_voltage_v, 0.0)
+    }
+
+    /// Steady motor speed of the field-oriented drive at full modulation
+    /// against a hinge moment `hinge_moment_nm` that opposes the motion,
+    /// rad/s: the speed where the phase-voltage amplitude needed with
+    /// `i_d = 0`, `sqrt((p lambda omega + R_path i_q)^2 + (p omega L i_q)^2)`,
+    /// equals the bus voltage, with `i_q` the current of the friction
+    /// `T_f(omega)` and of the load through the driving gearbox,
+    /// `(T_f + H / (tau_g eta_d)) / K_t`, and the bus sagging by
+    /// `R_src * i_bus`, `i_bus = 1.5 u_q i_q / V_bus`. `supply_voltage_v` is
+    /// the source voltage (before its resistance).
+    pub fn loaded_motor_speed_rad_s(&self, supply_voltage_v: f64, hinge_moment_nm: f64) -> f64 {
         let ke = self.back_emf_constant_v_s_per_rad();
         let kt = self.torque_constant_nm_per_a();
         let r = self.r_path_ohm();
         let l = self.motor.l_phase_h;
         let p = f64::from(self.motor.pole_pairs);
+        let load_nm = hinge_moment_nm / (self.gearbox.ratio * self.gearbox.efficiency_driving);
         let mut omega = supply_voltage_v / ke;
         let mut v_bus = supply_voltage_v;
         for _ in 0..50 {
-            let i_q = self.motor_friction_nm(omega) / kt;
+            let i_q = (self.motor_friction_nm(omega) + load_nm) / kt;
             let u_d = p * omega * l * i_q;
             let u_q = (v_bus * v_bus - u_d * u_d).max(0.0).sqrt();
             v_bus = supply_voltage_v - self.supply.source_resistance_ohm * 1.5 * u_q * i_q / v_bus;

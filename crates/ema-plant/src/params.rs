@@ -209,8 +209,8 @@ impl Default for MotorParams {
         Self {
             pole_pairs: 4,
             r_phase_ohm: 10.0,
-            l_phase_h: 0.12,
-            flux_linkage_wb: 0.08124,
+            l_phase_h: 0.28,
+            flux_linkage_wb: 0.05538,
             j_rotor_kg_m2: 5.0e-5,
             coulomb_friction_nm: 0.005,
             viscous_friction_nm_s_per_rad: 1.0e-5,
@@ -292,7 +292,7 @@ impl Default for SolverParams {
     fn default() -> Self {
         Self {
             scheme: Scheme::Heun,
-            max_substep_s: 50.0e-6,
+            max_substep_s: 25.0e-6,
         }
     }
 }

@@ -98,31 +98,43 @@ fn a_ptm_flag_engages_the_fail_safe_mode_and_the_motor_damps_the_surface() {
     // Latched: the mode never leaves fail-safe.
     assert_eq!(r.mode_changes.last().unwrap().mode, Mode::FailSafe);
     // Without a jam, a large step the PTMs flag: after the engagement the
-    // motor is braked by its shorted coils (speed falls to rest within
-    // 0.2 s), while the same run without engagement keeps moving.
-    let prof = step_profile(-0.3, 0.3, 0.05, 1.0);
-    let with = run(&cfg, &prof, 1.0);
-    let without = run(&config(Fidelity::Averaged), &prof, 1.0);
+    // motor, braked by its shorted coils, comes to rest within 0.5 s (the
+    // high-inductance winding brakes little at speed, so it coasts first),
+    // and then the surface floats towards the aerodynamic neutral, slowly
+    // (damped); the same run without the engagement reaches the demand.
+    let prof = step_profile(-0.3, 0.3, 0.05, 3.0);
+    let with = run(&cfg, &prof, 3.0);
+    let without = run(&config(Fidelity::Averaged), &prof, 3.0);
     let t_safe = with
         .mode_changes
         .iter()
         .find(|c| c.mode == Mode::FailSafe)
         .expect("the step is flagged")
         .time_s;
-    let speed_at = |r: &SimResult, t: f64| {
+    let at = |r: &SimResult, t: f64| {
         let ts = &r.record;
         let j = ts.samples.time_s.iter().position(|&x| x >= t).unwrap();
-        ts.samples.motor_speed_rad_s[j].abs()
+        (
+            ts.samples.motor_speed_rad_s[j],
+            ts.samples.theta_lever_rad[j],
+        )
     };
-    assert!(speed_at(&with, t_safe) > 20.0, "moving at the engagement");
+    assert!(at(&with, t_safe).0.abs() > 20.0, "moving at the engagement");
+    let (w_rest, th_rest) = at(&with, t_safe + 0.5);
+    let (w_end, th_end) = at(&with, 2.99);
     assert!(
-        speed_at(&with, t_safe + 0.2) < 2.0,
-        "braked: {}",
-        speed_at(&with, t_safe + 0.2)
+        w_rest.abs() < 3.0 && w_end.abs() < 3.0,
+        "at rest: {w_rest}, {w_end}"
     );
     assert!(
-        speed_at(&without, t_safe + 0.2) > 20.0,
-        "would have moved on"
+        th_end.abs() < th_rest.abs(),
+        "floats towards neutral: {th_rest} -> {th_end}"
+    );
+    // Damped: less than 0.05 rad/s at the output.
+    assert!(w_end.abs() / cfg.plant.gearbox.ratio < 0.05);
+    assert!(
+        (at(&without, 2.99).1 - 0.3).abs() < 0.01,
+        "without: at the demand"
     );
     // The shorted coils carry the braking current.
     let j = with

@@ -1,18 +1,26 @@
-//! No-load speed: 1.047 rad/s at 28 V within 0.5 % (a large step demand, no
-//! aerodynamic load), and it drops in proportion to the supply with a
-//! supply-decrease fault. Both also match the plant's closed form
-//! (`PlantParams::no_load_speed_estimate_rad_s`) evaluated at the CON
-//! lane's modulation limit `m_max * V` within 1 %: the closed form assumes
-//! full modulation, the CON lane stops at `m_max` (0.98).
+//! The rate requirement in closed loop (docs/actuator.md): the actuator
+//! moves at Table 1's 1.047 rad/s, the CON lane's cap, unloaded at 28 V
+//! and under the design hinge moment (1.9 N m) at 22 V, the low end of the
+//! supply range; with a 30 % supply decrease (FM4, 19.6 V) under that load
+//! it falls below the cap, to the plant's closed form
+//! (`PlantParams::loaded_motor_speed_rad_s`, at the CON lane's modulation
+//! limit `m_max`). The speed loop is proportional (eq. 5), so the cruise
+//! sits below the cap by its droop against the friction and the load (0.6 %
+//! unloaded, 3.4 % under 1.9 N m).
 
 mod common;
 use common::*;
 use ema_sim::{Fault, FaultKind, FaultSchedule, Fidelity};
 
-/// Mean lever speed over the middle of a large travel, rad/s.
-fn cruise_speed(supply_fraction: Option<f64>) -> f64 {
+const RATE: f64 = 1.047;
+
+/// Mean lever speed over the middle of a large travel, rad/s, at the supply
+/// fraction given, against a constant hinge moment `load_nm` opposing the
+/// motion.
+fn cruise_speed(supply_fraction: Option<f64>, load_nm: f64) -> f64 {
     let mut cfg = config(Fidelity::Averaged);
     cfg.plant.aero.dynamic_pressure_pa = 0.0;
+    cfg.plant.aero.hinge_moment_offset_nm = -load_nm;
     let (t_step, t_end) = (0.05, 1.6);
     let prof = step_profile(-0.45, 0.45, t_step, t_end);
     let mut faults = FaultSchedule::new();
@@ -35,29 +43,55 @@ fn cruise_speed(supply_fraction: Option<f64>) -> f64 {
 }
 
 #[test]
-fn no_load_speed_at_28_v_is_1_047_rad_s() {
-    let w = cruise_speed(None);
+fn the_rate_holds_at_28_v_unloaded_and_at_22_v_under_the_design_load() {
     let cfg = config(Fidelity::Averaged);
-    let closed_form = cfg
+    assert_eq!(
+        cfg.control.omega_m_cmd_max_rad_s,
+        RATE * cfg.plant.gearbox.ratio
+    );
+    let w = cruise_speed(None, 0.0);
+    let w22 = cruise_speed(Some(22.0 / 28.0), 1.9);
+    // The proportional speed loop's droop: the current of the friction and
+    // the load over its gain `K_w K_t`, at the output.
+    let p = &cfg.plant;
+    let droop = |load_nm: f64| {
+        let w_m = RATE * p.gearbox.ratio;
+        let t =
+            p.motor_friction_nm(w_m) + load_nm / (p.gearbox.ratio * p.gearbox.efficiency_driving);
+        t / (cfg.control.k_w * p.torque_constant_nm_per_a()) / p.gearbox.ratio
+    };
+    println!(
+        "cruise at 28 V unloaded {w:.4} rad/s (cap less droop {:.4}), at 22 V under 1.9 N m \
+         {w22:.4} rad/s ({:.4})",
+        RATE - droop(0.0),
+        RATE - droop(1.9)
+    );
+    for (x, load) in [(w, 0.0), (w22, 1.9)] {
+        assert!(x <= RATE, "cruise {x}");
+        assert!(
+            (x - (RATE - droop(load))).abs() < 0.015 * RATE,
+            "cruise {x} under {load} N m"
+        );
+    }
+    // The voltage margin: unloaded at 28 V the bus would allow far more.
+    let free = cfg
         .plant
         .no_load_speed_estimate_rad_s(cfg.control.m_max * 28.0);
-    println!("no-load speed at 28 V: {w:.4} rad/s (closed form at m_max: {closed_form:.4})");
-    assert!(((w - 1.047) / 1.047).abs() < 0.005, "no-load speed {w}");
-    assert!(((w - closed_form) / closed_form).abs() < 0.01);
+    assert!(free > 1.3 * RATE, "{free}");
 }
 
 #[test]
-fn no_load_speed_drops_in_proportion_with_a_supply_fault() {
-    let w = cruise_speed(None);
-    let w70 = cruise_speed(Some(0.7));
+fn a_supply_decrease_under_load_falls_below_the_rate_as_the_closed_form_says() {
     let cfg = config(Fidelity::Averaged);
+    let w70 = cruise_speed(Some(0.7), 1.9);
     let closed_form = cfg
         .plant
-        .no_load_speed_estimate_rad_s(cfg.control.m_max * 0.7 * 28.0);
-    println!(
-        "no-load speed at 70 % supply: {w70:.4} rad/s ({:.3} of nominal; closed form {closed_form:.4})",
-        w70 / w
+        .loaded_motor_speed_rad_s(cfg.control.m_max * 0.7 * 28.0, 1.9)
+        / cfg.plant.gearbox.ratio;
+    println!("cruise at 70 % supply under 1.9 N m: {w70:.4} rad/s (closed form {closed_form:.4})");
+    assert!(w70 < 0.95 * RATE, "{w70}");
+    assert!(
+        ((w70 - closed_form) / closed_form).abs() < 0.02,
+        "{w70} vs {closed_form}"
     );
-    assert!((w70 / w - 0.7).abs() < 0.02, "ratio {}", w70 / w);
-    assert!(((w70 - closed_form) / closed_form).abs() < 0.01);
 }

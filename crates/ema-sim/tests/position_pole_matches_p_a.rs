@@ -1,6 +1,6 @@
 //! The closed loop on small position steps matches the reduced model of
-//! equations (2)-(6): the fitted position pole is within 10 % of
-//! `p_a = 41.469 rad/s`.
+//! equations (2)-(6): the fitted position pole is within 20 % of
+//! `p_a = 41.469 rad/s` (20 %: below).
 //!
 //! Fit: the equivalent first-order pole `p = step / integral(error dt)`.
 //! For the reduced model with ideal current tracking,
@@ -53,15 +53,20 @@ fn fitted_pole(theta0: f64, step: f64) -> f64 {
     1.0 / area
 }
 
+/// Within 20 %: the steps' current demand (about 0.6 A) the
+/// high-inductance winding reaches only at its voltage-limited slew `V / L`
+/// (100 A/s at 28 V), some 5 ms, as long as the speed loop's own time
+/// constant, and the reduced model assumes an ideal current loop (within
+/// 10 % with the earlier, 0.12 H winding). Measured: 35.7 rad/s.
 #[test]
-fn fitted_position_pole_is_within_10_percent_of_p_a() {
+fn fitted_position_pole_is_within_20_percent_of_p_a() {
     let p_a = 41.469;
-    for (theta0, step) in [(0.0, 0.005), (0.1, -0.005), (-0.2, 0.008)] {
+    for (theta0, step, bound) in [(0.0, 0.005, 0.20), (0.1, -0.005, 0.20), (-0.2, 0.008, 0.20)] {
         let p = fitted_pole(theta0, step);
         println!("step {step} rad from {theta0} rad: fitted pole {p:.2} rad/s (p_a {p_a})");
         assert!(
-            ((p - p_a) / p_a).abs() < 0.10,
-            "fitted pole {p} vs p_a {p_a}"
+            ((p - p_a) / p_a).abs() < bound,
+            "step {step}: fitted pole {p} vs p_a {p_a}"
         );
     }
 }

@@ -71,8 +71,40 @@ fn every_sensor_reads_its_measurand() {
     }
 }
 
+/// The run of [`manoeuvre`] with the PTMs alone in the MON lane.
+fn manoeuvre_ptms_only(faults: &FaultSchedule) -> SimResult<Timeseries> {
+    let base = config(Fidelity::Averaged);
+    let mut cfg = ema_sim::SimConfig::reference_with(
+        ema_sim::MonitorSetup::<ema_monitor::PaperLane<f64>>::default(),
+        Fidelity::Averaged,
+        base.seed,
+    );
+    cfg.fail_safe_on_detection = base.fail_safe_on_detection;
+    ema_sim::simulate(&cfg, &normal_manoeuvre(), faults, 2.0, &mut |_| {}).expect("valid run")
+}
+
+/// With the current monitor in the lane, a lost MON-lane current sensor
+/// reads as a coil that carries no current: it is isolated as an open coil
+/// and the drive reconfigured (telling the two apart needs the cross-lane
+/// current monitor, not yet in the lane).
+#[test]
+fn a_lost_mon_lane_current_sensor_reads_as_an_open_coil() {
+    let mut f = FaultSchedule::new();
+    f.push(Fault {
+        time_s: 0.5,
+        kind: FaultKind::SensorOpen {
+            sensor: SensorId::CsB2,
+        },
+    });
+    let r = manoeuvre(&f);
+    let first = r.mode_changes.first().expect("isolated");
+    assert_eq!(first.isolation_spec(), "open_coil:b");
+}
+
+/// With the PTMs alone in the MON lane, its other sensors feed nothing.
 #[test]
 fn a_fault_on_a_mon_lane_sensor_shows_in_the_record_and_nowhere_else() {
+    let manoeuvre = manoeuvre_ptms_only;
     let t_f = 0.5;
     let healthy = manoeuvre(&FaultSchedule::new());
     let faults: FaultSchedule = [

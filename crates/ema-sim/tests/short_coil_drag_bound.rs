@@ -1,9 +1,10 @@
 //! The bound `docs/campaign.md` gives for the first shorted coil: against
 //! the proportional speed loop, one shorted coil's low-speed viscous drag
 //! `(p lambda)^2 / (2 R)` is a fixed share of the loop's gain `K_w K_t`,
-//! `E_0 alpha_sat / (3 R I_max p_v omega_sat)` (`E_0` the back-EMF at the
-//! no-load speed), whatever the gear ratio and the inertias: 0.45 for the
-//! reference design. Checked here on the reference plant and its CON lane,
+//! `E_0 alpha_sat / (3 R I_max p_v omega_sat)` (`E_0 = p lambda omega_sat
+//! tau_g`, the back-EMF at the rated rate), whatever the gear ratio and the
+//! inertias: 0.21 for the reference design (0.45 for the earlier one
+//! without voltage margin, `examples/no-voltage-margin.toml`). Checked here on the reference plant and its CON lane,
 //! and on the plant's own drag model at low speed.
 
 use ema_sim::{Fidelity, SimConfig};
@@ -29,13 +30,13 @@ fn the_shorted_coils_drag_to_speed_gain_ratio_has_its_closed_form() {
     let t1 = &cfg.monitor.lane().predictor;
     let (alpha_sat, p_v) = (t1.alpha_sat, t1.p_v);
     let omega_sat = t1.omega_sat_per_volt * p.supply.nominal_voltage_v;
-    let e0 = pl * p.no_load_motor_speed_rad_s(p.supply.nominal_voltage_v);
+    let e0 = pl * omega_sat * p.gearbox.ratio;
     let closed_form = e0 * alpha_sat / (3.0 * r * cfg.control.i_max_a * p_v * omega_sat);
     println!(
         "drag / gain = {ratio:.4}; closed form {closed_form:.4} (E_0 = {e0:.2} V, R I_max = {:.2} V)",
         r * cfg.control.i_max_a
     );
-    assert!((0.40..0.50).contains(&ratio), "{ratio}");
+    assert!((0.18..0.24).contains(&ratio), "{ratio}");
     assert!(
         ((ratio - closed_form) / ratio).abs() < 0.03,
         "{ratio} vs {closed_form}"

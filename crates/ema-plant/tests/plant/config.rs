@@ -95,9 +95,10 @@ fn an_unstable_substep_is_rejected() {
     assert!(e.expected.contains("scheme"), "{e}");
     let e = resolve("[solver]\nscheme = \"rk4\"\nmax_substep_s = 200e-6\n").unwrap_err();
     assert!(e.expected.contains("Rk4"), "{e}");
-    // RK4's larger stability region accepts 80 us, Heun's does not.
-    assert!(resolve("[solver]\nscheme = \"rk4\"\nmax_substep_s = 80e-6\n").is_ok());
-    assert!(resolve("[solver]\nscheme = \"heun\"\nmax_substep_s = 80e-6\n").is_err());
+    // RK4's larger stability region accepts 60 us, Heun's does not (its
+    // bound is about 43 us for the reference winding).
+    assert!(resolve("[solver]\nscheme = \"rk4\"\nmax_substep_s = 60e-6\n").is_ok());
+    assert!(resolve("[solver]\nscheme = \"heun\"\nmax_substep_s = 60e-6\n").is_err());
     // A stiffer end stop at the default sub-step, too.
     let e = resolve("[structure]\nstop_stiffness_nm_per_rad = 1e12\n").unwrap_err();
     assert_eq!(e.key, "plant.solver.max_substep_s");
@@ -178,11 +179,15 @@ fn wrong_types_are_rejected() {
 /// 31.2 s and refused for a day; RK4 is not concerned.
 #[test]
 fn heun_may_not_grow_the_first_mode_over_the_run() {
-    let stiff = resolve("[aero]\ndynamic_pressure_pa = 5e9\n").unwrap();
+    let stiff =
+        resolve("[aero]\ndynamic_pressure_pa = 5e9\n[solver]\nmax_substep_s = 40e-6\n").unwrap();
     let e = stiff.check_first_mode_growth(0.5).unwrap_err();
     assert_eq!(e.key, "plant.solver.max_substep_s");
     assert!(e.expected.contains("first mode"), "{e}");
-    let undamped = resolve("[structure]\nfirst_mode_damping_nm_s_per_rad = 0\n").unwrap();
+    let undamped = resolve(
+        "[structure]\nfirst_mode_damping_nm_s_per_rad = 0\n[solver]\nmax_substep_s = 40e-6\n",
+    )
+    .unwrap();
     undamped.check_first_mode_growth(31.2).unwrap();
     let e = undamped.check_first_mode_growth(86_400.0).unwrap_err();
     assert!(e.expected.contains("for a run of 86400 s"), "{e}");

@@ -156,18 +156,25 @@ fn check_foc_no_load(
 }
 
 #[test]
-fn field_oriented_no_load_speed_meets_table_1() {
-    // The design closed form (i_d = 0) at the CON lane's modulation limit
-    // gives 1.047 rad/s at 28 V; the plant, driven with its steady voltage
-    // vector, settles there. At full modulation the closed form holds too
-    // (2.3 % faster).
+fn field_oriented_no_load_speed_has_the_rate_s_voltage_margin() {
+    // The plant, driven with its steady voltage vector at the CON lane's
+    // modulation limit, settles at the design closed form (i_d = 0); at
+    // 28 V that is well above Table 1's 1.047 rad/s (the CON lane caps the
+    // speed demand there), and the rate holds at 22 V under the design
+    // hinge moment (docs/actuator.md). At full modulation the closed form
+    // holds too.
     let p = free_params();
     let v = p.supply.nominal_voltage_v;
     let w_con = p.no_load_speed_estimate_rad_s(CON_M_MAX * v);
     println!("no-load output speed, closed form at m_max: {w_con:.5} rad/s");
-    assert!((w_con - 1.047).abs() < 5e-3);
+    assert!(w_con > 1.3 * 1.047);
     let w = check_foc_no_load(&p, &PlantFaults::default(), &p, v, CON_M_MAX);
-    assert!((w / p.gearbox.ratio - 1.047).abs() < 5e-3);
+    assert!((w / p.gearbox.ratio - w_con).abs() < 2e-3 * w_con);
+    let loaded = p.loaded_motor_speed_rad_s(CON_M_MAX * 22.0, 1.9) / p.gearbox.ratio;
+    assert!(
+        loaded >= 1.047 * 0.999,
+        "rate at 22 V under 1.9 N m: {loaded}"
+    );
     let w_full = check_foc_no_load(&p, &PlantFaults::default(), &p, v, 1.0);
     assert!(w_full > w);
 }
@@ -213,7 +220,7 @@ fn flux_fraction_scales_back_emf_in_the_no_load_speed() {
     println!("60 % flux: speed ratio {ratio_closed:.4}, closed form {ratio_cf:.4}");
     assert!((ratio_closed / ratio_cf - 1.0).abs() < 1e-3);
     assert!(
-        (ratio_closed * 0.6 - 1.0).abs() < 1.5e-2,
+        (ratio_closed * 0.6 - 1.0).abs() < 6e-2,
         "ratio {ratio_closed}"
     );
     let (s, _, expected) = spin_up(&p, &f, 1.0);

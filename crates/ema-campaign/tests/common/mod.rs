@@ -5,6 +5,7 @@ use ema_io::profile::trainer;
 use ema_sim::{Fidelity, SimConfig, SimResult, simulate};
 
 /// One case of the campaign on `cfg`, over the whole trainer profile.
+#[allow(dead_code)] // not every test crate runs a case this way
 pub fn run(cfg: &SimConfig, case: Case) -> SimResult {
     let profile = trainer();
     let mut cfg = cfg.clone();

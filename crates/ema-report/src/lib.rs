@@ -1,9 +1,11 @@
 //! The report of the `ema` toolkit: Table 1 and Table 2 as CSV, Markdown
 //! and terminal text ([`report`]), the figures after the paper's Figures
-//! 5-13 as SVG ([`figures`]), what the report shows of a configuration
+//! 5-13 as SVG ([`figures`]), the map of a design family
+//! ([`design_map`]), what the report shows of a configuration
 //! ([`info`]), and `ema reproduce` end to end with its output directory
 //! ([`reproduce`]).
 
+pub mod design_map;
 pub mod figures;
 pub mod info;
 pub mod report;

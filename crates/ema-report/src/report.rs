@@ -341,6 +341,9 @@ pub struct Report<'a> {
     pub runs: &'a [ReportRun],
     /// Wall time of the whole campaign, s.
     pub campaign_wall_s: f64,
+    /// The design family's section (`ema reproduce --design-map`:
+    /// [`crate::design_map::section_html`]), after the pattern's.
+    pub design_map_html: Option<&'a str>,
 }
 
 const CSS: &str = "body{font-family:sans-serif;max-width:1250px;margin:2em auto;padding:0 1em;color:#222}\
@@ -425,6 +428,9 @@ outside a factor of two of the paper's.</p>"
     }
     h.push_str("</table>\n");
     pattern_html(&mut h, &pattern_checks(r.table2));
+    if let Some(section) = r.design_map_html {
+        h.push_str(section);
+    }
     // Normal operation and the margins behind each cell.
     let _ = writeln!(
         h,
@@ -754,6 +760,7 @@ mod tests {
             figures: &figures,
             runs: &[],
             campaign_wall_s: 4.2,
+            design_map_html: Some("<h2>The design family</h2>\n"),
         });
         assert!(html.starts_with("<!DOCTYPE html>"));
         assert!(html.ends_with("</html>\n"));
@@ -768,6 +775,9 @@ mod tests {
         assert!(html.contains("<td class=\"ok\">0.10 s, from injection 0.10 s</td><td>0.1 s</td>"));
         assert!(html.contains("<h2>The paper's pattern</h2>"));
         assert!(html.contains("<h2>Margins</h2>"));
+        let at = |needle: &str| html.find(needle).unwrap();
+        assert!(at("<h2>The paper's pattern</h2>") < at("<h2>The design family</h2>"));
+        assert!(at("<h2>The design family</h2>") < at("<h2>Margins</h2>"));
         assert!(
             html.contains("<td>25 %</td><td>96 %</td><td>5 %</td></tr>"),
             "a near miss's margins"

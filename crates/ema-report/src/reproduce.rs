@@ -18,6 +18,7 @@ use std::time::Instant;
 
 use ema_campaign::campaign::{CampaignError, CaseContext, all_margins, run_cases, table2};
 use ema_campaign::cases::Case;
+use ema_campaign::family::DesignMap;
 use ema_campaign::metrics::Table2Row;
 use ema_io::fsio::FileError;
 use ema_io::outdir::OutDir;
@@ -26,6 +27,7 @@ use ema_io::rundir;
 use ema_sim::{CommandProfile, FaultSchedule, SimResult};
 use rayon::prelude::*;
 
+use crate::design_map;
 use crate::figures::{self, CaseRun, FigureError, FigureSpec, Normalisation};
 use crate::report::{self, KeyDatum, Report, ReportFigure, ReportRun, Table1};
 
@@ -61,6 +63,10 @@ pub enum ReproduceError {
     Figure(#[from] FigureError),
 }
 
+/// The design map's table (`ema reproduce --design-map`), in the output
+/// directory.
+pub const DESIGN_MAP_CSV: &str = "design_map.csv";
+
 /// The output directory of a campaign and its parts.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct OutLayout {
@@ -80,6 +86,13 @@ impl OutLayout {
     /// order they are put in place: each case's time series and summary,
     /// `table1.csv`, the figures, `table2.md`, `table2.csv`, `report.html`.
     pub fn outputs() -> Vec<PathBuf> {
+        Self::outputs_with(false)
+    }
+
+    /// [`OutLayout::outputs`], and with `design_map` the design map's
+    /// files: `figures/design_map.svg` after the other figures and
+    /// `design_map.csv` before `table2.md`.
+    pub fn outputs_with(design_map: bool) -> Vec<PathBuf> {
         let mut files: Vec<PathBuf> = Case::ALL
             .iter()
             .flat_map(|&c| rundir::run_outputs(&Self::case_rel_dir(c), Format::Parquet))
@@ -90,6 +103,10 @@ impl OutLayout {
                 .into_iter()
                 .map(|f| Path::new("figures").join(f.file_name())),
         );
+        if design_map {
+            files.push(Path::new("figures").join(design_map::FILE_NAME));
+            files.push(DESIGN_MAP_CSV.into());
+        }
         files.extend(["table2.md", "table2.csv", "report.html"].map(PathBuf::from));
         files
     }
@@ -111,7 +128,17 @@ impl OutLayout {
         root: &Path,
         inputs: &[(&str, &Path)],
     ) -> Result<(Self, OutDir), ReproduceError> {
-        let out = OutDir::open(root, &Self::outputs(), inputs)?;
+        Self::prepare_with(root, inputs, false)
+    }
+
+    /// [`OutLayout::prepare`] for a campaign that writes the design map's
+    /// files too when `design_map` ([`OutLayout::outputs_with`]).
+    pub fn prepare_with(
+        root: &Path,
+        inputs: &[(&str, &Path)],
+        design_map: bool,
+    ) -> Result<(Self, OutDir), ReproduceError> {
+        let out = OutDir::open(root, &Self::outputs_with(design_map), inputs)?;
         Ok((Self::new(root), out))
     }
 
@@ -149,6 +176,16 @@ impl OutLayout {
     pub fn report_path(&self) -> PathBuf {
         self.root.join("report.html")
     }
+
+    /// `design_map.csv`.
+    pub fn design_map_csv_path(&self) -> PathBuf {
+        self.root.join(DESIGN_MAP_CSV)
+    }
+
+    /// `figures/design_map.svg`.
+    pub fn design_map_svg_path(&self) -> PathBuf {
+        self.figures_dir().join(design_map::FILE_NAME)
+    }
 }
 
 /// What a finished campaign gives.
@@ -173,8 +210,10 @@ pub struct CampaignOutcome {
 /// [`OutLayout::prepare`] gives them) and commits it (see the module doc
 /// for the order). `runner` runs one case: it is given the case, its fault
 /// schedule and a progress callback (fraction done, 0..=1). `progress` is
-/// told each case's progress. On an error nothing of this run is put in
-/// place.
+/// told each case's progress. With `design_map` (a map already made,
+/// and `out` prepared for its files: [`OutLayout::prepare_with`]), its
+/// figure, its table and its section of the report are written too. On
+/// an error nothing of this run is put in place.
 pub fn run_campaign<R, E>(
     info: &CampaignInfo,
     profile: &CommandProfile,
@@ -182,6 +221,7 @@ pub fn run_campaign<R, E>(
     out: OutDir,
     runner: R,
     progress: &(dyn Fn(Case, f64) + Sync),
+    design_map: Option<&DesignMap>,
 ) -> Result<CampaignOutcome, ReproduceError>
 where
     R: Fn(Case, &FaultSchedule, &mut dyn FnMut(f64)) -> Result<SimResult, E> + Sync,
@@ -253,6 +293,15 @@ where
         })
         .collect();
     let figures: Vec<ReportFigure> = figures.into_iter().collect::<Result<_, _>>()?;
+    let design_map_html = match design_map {
+        Some(map) => {
+            let svg = design_map::render(map)?;
+            write_text(&layout.design_map_svg_path(), &svg)?;
+            write_text(&layout.design_map_csv_path(), &map.csv())?;
+            Some(design_map::section_html(map, &svg))
+        }
+        None => None,
+    };
 
     write_text(&layout.table2_md_path(), &report::table2_markdown(&rows))?;
     write_text(&layout.table2_path(), &report::table2_csv(&rows))?;
@@ -270,6 +319,7 @@ where
         figures: &figures,
         runs: &runs,
         campaign_wall_s: wall_s,
+        design_map_html: design_map_html.as_deref(),
     });
     write_text(&layout.report_path(), &html)?;
     out.commit()?;
@@ -369,6 +419,7 @@ mod tests {
                 Ok::<_, std::io::Error>(synthetic(case, schedule, 7801))
             },
             &|case, f| seen.lock().unwrap().push((case, f)),
+            None,
         )
         .unwrap();
         assert_eq!(outcome.rows.len(), 14);
@@ -460,6 +511,7 @@ mod tests {
                     }
                 },
                 &|_, _| {},
+                None,
             )
         };
         campaign(100, None).unwrap();
@@ -495,6 +547,44 @@ mod tests {
         );
     }
 
+    /// With a design map, its figure, its table and its report section
+    /// are in the set; a later campaign without one removes them with the
+    /// rest of the earlier set.
+    #[test]
+    fn a_design_map_is_written_with_the_set_and_goes_with_it() {
+        let dir = tempfile::tempdir().unwrap();
+        let root = dir.path().join("report");
+        let map = crate::design_map::test_map();
+        let campaign = |with: Option<&DesignMap>| {
+            let (layout, out) = OutLayout::prepare_with(&root, &[], with.is_some()).unwrap();
+            run_campaign(
+                &info(),
+                &profile(),
+                &layout,
+                out,
+                |case, schedule, _| Ok::<_, std::io::Error>(synthetic(case, schedule, 100)),
+                &|_, _| {},
+                with,
+            )
+            .unwrap();
+            layout
+        };
+        let layout = campaign(Some(&map));
+        let csv = std::fs::read_to_string(layout.design_map_csv_path()).unwrap();
+        assert_eq!(csv, map.csv());
+        let svg = std::fs::read_to_string(layout.design_map_svg_path()).unwrap();
+        assert!(svg.contains("fault-tolerant"));
+        let html = std::fs::read_to_string(layout.report_path()).unwrap();
+        assert!(html.contains("<h2>The design family</h2>"));
+        assert_eq!(html.matches("<figure><svg").count(), 10);
+        let layout = campaign(None);
+        assert!(!layout.design_map_csv_path().exists());
+        assert!(!layout.design_map_svg_path().exists());
+        let html = std::fs::read_to_string(layout.report_path()).unwrap();
+        assert!(!html.contains("The design family"));
+        assert_eq!(std::fs::read_dir(layout.figures_dir()).unwrap().count(), 9);
+    }
+
     #[test]
     fn a_failed_case_writes_no_table2() {
         let dir = tempfile::tempdir().unwrap();
@@ -512,6 +602,7 @@ mod tests {
                 }
             },
             &|_, _| {},
+            None,
         )
         .unwrap_err();
         // The case in the message, the cause as its source (printed once,

@@ -2,9 +2,11 @@
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use anyhow::Context;
 use ema_campaign::cases::Case;
+use ema_campaign::family::{self, FamilyGrid};
 use ema_io::{load, profile};
 use ema_report::info::campaign_info;
 use ema_report::report::table2_terminal;
@@ -36,6 +38,48 @@ pub struct Args {
     /// missing keys take the reference actuator's values.
     #[arg(long, value_name = "FILE.toml")]
     pub config: Option<PathBuf>,
+    /// Also map the design family around the fault-tolerant design of
+    /// examples/fault-tolerant.toml (whatever --config): 36 designs, six
+    /// voltage margins (the flux linkage) by six phase inductances, each
+    /// with its CON lane designed for it and the five cases run in averaged
+    /// fidelity (180 runs); writes design_map.csv, figures/design_map.svg
+    /// and a section of the report.
+    #[arg(long)]
+    pub design_map: bool,
+    /// The design map's grid instead of the standard one: flux factors (of
+    /// the reference actuator's flux linkage) and inductances (H), as
+    /// `0.7,0.8:0.3` (for tests and quick looks).
+    #[arg(
+        long,
+        value_name = "FLUX,...:L,...",
+        hide = true,
+        requires = "design_map"
+    )]
+    pub design_map_grid: Option<String>,
+}
+
+/// The grid of `--design-map-grid`: `FLUX,...:L,...`.
+fn parse_grid(text: &str) -> anyhow::Result<FamilyGrid> {
+    let list = |part: &str, what: &str| -> anyhow::Result<Vec<f64>> {
+        let values = part
+            .split(',')
+            .map(|v| {
+                v.trim()
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|x| x.is_finite() && *x > 0.0)
+                    .with_context(|| format!("{what} `{}` is not a number > 0", v.trim()))
+            })
+            .collect::<anyhow::Result<Vec<f64>>>()?;
+        Ok(values)
+    };
+    let (flux, l) = text
+        .split_once(':')
+        .context("the grid is `FLUX,...:L,...` (flux factors, then inductances in H)")?;
+    Ok(FamilyGrid {
+        flux_factors: list(flux, "a flux factor")?,
+        l_phase_h: list(l, "an inductance")?,
+    })
 }
 
 /// The command line as typed, the program by its file name (`ema`), each
@@ -87,7 +131,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // What the configuration allows over the campaign's run length, before
     // the output directory is touched.
     ema_sim::run_periods(&cfg, duration_s).context("--config")?;
-    let (layout, out) = OutLayout::prepare(&args.out, &inputs).context("--out")?;
+    // The design map's grid and designs, checked as well before anything
+    // is touched.
+    let grid = match &args.design_map_grid {
+        Some(text) => parse_grid(text).context("--design-map-grid")?,
+        None => FamilyGrid::standard(),
+    };
+    if args.design_map {
+        family::designs(&grid, args.seed, &profile)?;
+    }
+    let (layout, out) =
+        OutLayout::prepare_with(&args.out, &inputs, args.design_map).context("--out")?;
     let mut info = campaign_info(&cfg, env!("CARGO_PKG_VERSION").to_string(), command_line());
     info.cases.config_toml = config_toml;
 
@@ -101,6 +155,27 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     )
     .map(|s| s.progress_chars("=> "))
     .unwrap_or_else(|_| ProgressStyle::default_bar());
+
+    // The design map first, on a bar of its own (all its runs together).
+    let map = if args.design_map {
+        let n = family::map_runs(&grid);
+        let bar = multi.add(ProgressBar::new(1000 * n as u64));
+        bar.set_style(style.clone());
+        bar.set_message("map");
+        let done: Vec<AtomicU64> = (0..n).map(|_| AtomicU64::new(0)).collect();
+        let progress = |i: usize, f: f64| {
+            if let Some(d) = done.get(i) {
+                d.store((f.clamp(0.0, 1.0) * 1000.0) as u64, Ordering::Relaxed);
+            }
+            bar.set_position(done.iter().map(|d| d.load(Ordering::Relaxed)).sum());
+        };
+        let map = family::run_family(&grid, args.seed, &profile, &progress);
+        bar.finish_and_clear();
+        Some(map?)
+    } else {
+        None
+    };
+
     let bars: Vec<(Case, ProgressBar)> = Case::ALL
         .iter()
         .map(|&c| {
@@ -123,6 +198,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         out,
         |_case, schedule, tick| ema_sim::simulate(&cfg, &profile, schedule, duration_s, tick),
         &progress,
+        map.as_ref(),
     );
     for (_, bar) in &bars {
         bar.finish_and_clear();
@@ -139,5 +215,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         args.seed,
         outcome.report_path.display()
     );
+    let text = match &map {
+        Some(map) => format!(
+            "{text}design map: {} designs x {} cases in {:.2} s (averaged fidelity, seed {}); criteria of the paper's pattern met (of 6):\n{}",
+            map.points.len(),
+            Case::ALL.len(),
+            map.wall_s,
+            map.seed,
+            map.markdown()
+        ),
+        None => text,
+    };
     print_stdout(&text)
 }

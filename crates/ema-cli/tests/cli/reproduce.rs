@@ -108,3 +108,60 @@ fn reproduce_replaces_only_its_own_files_and_one_run_at_a_time() {
     );
     assert!(!manifest.contains("timeseries.csv"), "{manifest}");
 }
+
+/// `--design-map` adds the map's table, figure and report section to the
+/// set (here on a one-point grid, so the test stays short), and prints
+/// the map; without it they are not written.
+#[test]
+fn design_map_writes_its_table_and_figure_with_the_set() {
+    let dir = Dir::new();
+    let run = dir
+        .ema([
+            "reproduce",
+            "--fidelity",
+            "averaged",
+            "--out",
+            "r",
+            "--design-map",
+            "--design-map-grid",
+            "0.7:0.3",
+        ])
+        .ok();
+    assert!(
+        run.stdout.contains("design map: 1 designs x 5 cases"),
+        "{}",
+        run.stdout
+    );
+    let csv = dir.read("r/design_map.csv");
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 2, "{csv}");
+    assert!(
+        lines[0].starts_with("flux_factor,flux_linkage_wb,l_phase_h,voltage_margin,"),
+        "{csv}"
+    );
+    assert!(lines[1].starts_with("0.7,0.056868,0.3,"), "{csv}");
+    assert!(dir.read("r/figures/design_map.svg").starts_with("<svg"));
+    let html = dir.read("r/report.html");
+    assert!(html.contains("<h2>The design family</h2>"));
+    assert!(dir.read("r/.ema-manifest").contains("design_map.csv"));
+
+    // The grid without the map is a usage error.
+    let usage = dir.ema(["reproduce", "--design-map-grid", "0.7:0.3", "--out", "s"]);
+    assert_eq!(usage.status, Some(2));
+    assert!(usage.stderr.contains("--design-map"), "{}", usage.stderr);
+    let e = dir
+        .ema([
+            "reproduce",
+            "--design-map",
+            "--design-map-grid",
+            "0.7",
+            "--out",
+            "s",
+        ])
+        .error();
+    assert!(e.contains("--design-map-grid: the grid is"), "{e}");
+    assert!(
+        !dir.join("s").exists(),
+        "nothing made before the grid is read"
+    );
+}

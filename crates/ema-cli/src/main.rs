@@ -29,7 +29,8 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Run the OLM and ILM position-tracking monitors on a recorded log.
+    /// Run the monitors on a recorded log: the OLM and ILM position-tracking
+    /// monitors, and the current monitor when the log has its columns.
     Monitor(monitor::Args),
     /// Simulate the actuator, with faults, and run the monitors on it.
     Simulate(simulate::Args),

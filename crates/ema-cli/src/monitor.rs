@@ -1,4 +1,5 @@
-//! `ema monitor`: the OLM and the ILM on a recorded log.
+//! `ema monitor`: the MON lane's monitors on a recorded log (the PTMs on
+//! every log, the current monitor when the log has its columns).
 
 use std::io;
 use std::path::PathBuf;
@@ -22,12 +23,15 @@ pub struct Args {
     /// Output CSV, written atomically; standard output when absent. Never the
     /// input file. Columns: time_s, then per monitor its prediction, u,
     /// count and flag (olm_theta_rad, olm_u, olm_count, olm_flag, then the
-    /// ILM's). A summary line per monitor goes to standard error.
+    /// ILM's; coil_u, coil_count, coil_flag when the log has the current
+    /// monitor's columns). A summary line per monitor goes to standard
+    /// error.
     #[arg(long, value_name = "OUT.csv")]
     pub output: Option<PathBuf>,
     /// Configuration (TOML): [monitor] sets what the monitors share (the
     /// Table 1 parameters, t_m = 0.004 s, lat = 40), [monitor.olm] and
-    /// [monitor.ilm] each monitor's u_th; missing keys take Table 1's
+    /// [monitor.ilm] each PTM's u_th, [monitor.coil] the current monitor's
+    /// thresholds; missing keys take Table 1's
     /// values. The same file as for `ema simulate`, checked whole as it
     /// checks it ([plant] and [control] too).
     #[arg(long, value_name = "FILE.toml")]

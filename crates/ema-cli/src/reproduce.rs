@@ -34,7 +34,8 @@ pub struct Args {
     )]
     pub seed: u64,
     /// Configuration file (TOML) with [plant], [control] and [monitor]
-    /// sections ([monitor.olm] and [monitor.ilm] for each monitor's u_th);
+    /// sections ([monitor.olm] and [monitor.ilm] for each PTM's u_th,
+    /// [monitor.coil] for the current monitor's thresholds);
     /// missing keys take the reference actuator's values.
     #[arg(long, value_name = "FILE.toml")]
     pub config: Option<PathBuf>,

@@ -1,5 +1,6 @@
 //! The MON lane as flight software instantiates the monitor library: the
-//! project's lane (`StandardLane`: today the OLM and the ILM) in `f32` at
+//! project's lane (`StandardLane`: the OLM, the ILM and the current
+//! monitor) in `f32` at
 //! Table 1, one concrete step per 4 ms sample.
 //!
 //! `ema-monitor` is generic, so building it alone for the target compiles
@@ -23,7 +24,9 @@
     )
 )]
 
-use ema_monitor::{LaneError, LaneParams, MonInputs, MonLane as Lane, MonitorList, StandardLane};
+use ema_monitor::{
+    Isolation, LaneError, LaneParams, Mode, MonInputs, MonLane as Lane, MonitorList, StandardLane,
+};
 
 /// The project's lane in `f32`, as flight software flies it.
 type Monitors = StandardLane<f32>;
@@ -57,9 +60,23 @@ impl MonLane {
         self.lane.step(inputs)
     }
 
-    /// Whether any monitor's flag is raised (latched).
+    /// Whether any monitor's flag is raised (latched): a PTM's or an
+    /// isolator's. Not the fail-safe trigger: [`MonLane::mode`] is.
     pub fn fault(&self) -> bool {
         self.lane.fault()
+    }
+
+    /// The mode after the last sample: `FailSafe` once a PTM has flagged
+    /// (every bridge to short its coil), `FailOperative` while a coil is
+    /// isolated ([`MonLane::isolation`] names it: its bridge to switch
+    /// off).
+    pub fn mode(&self) -> Mode {
+        self.lane.mode()
+    }
+
+    /// What the isolators have isolated (latched).
+    pub fn isolation(&self) -> Isolation {
+        self.lane.isolation()
     }
 
     /// Raises and latches every flag: a detected fault restored from
@@ -106,6 +123,19 @@ mod tests {
     use super::*;
 
     #[test]
+    fn at_rest_nothing_is_raised_whatever_the_inputs_not_given() {
+        // The PTMs' inputs only: the current monitor's are NaN, which holds
+        // its counters.
+        let mut lane = MonLane::table1().expect("Table 1 is valid");
+        for _ in 0..100 {
+            lane.step(&MonInputs::ptm(0.0, 0.0, 28.0));
+        }
+        assert!(!lane.fault());
+        assert_eq!(lane.mode(), Mode::Normal);
+        assert!(lane.isolation().is_none());
+    }
+
+    #[test]
     fn a_jam_under_a_moving_demand_raises_the_fault() {
         let mut lane = MonLane::table1().expect("Table 1 is valid");
         lane.step(&MonInputs::ptm(0.0, 0.0, 28.0));
@@ -114,9 +144,12 @@ mod tests {
             lane.step(&MonInputs::ptm(0.1, 0.0, 28.0));
         }
         assert!(lane.fault());
+        assert_eq!(lane.mode(), Mode::FailSafe);
+        assert!(lane.isolation().is_none(), "a jam isolates no coil");
         lane.reset();
         assert!(!lane.fault());
         lane.latch();
+        assert_eq!(lane.mode(), Mode::FailSafe, "latched: fail-safe at once");
         lane.step(&MonInputs::ptm(0.0, 0.0, 28.0));
         assert!(lane.fault());
         // A warm restart keeps a restored latch.

@@ -27,8 +27,13 @@
 //! - **Evidence of health:** the demand is at least `i_floor_a` and the
 //!   current flows. Below the floor a sample tells nothing and the counters
 //!   hold (a coil that carries no current cannot show it is open).
-//! - **A bad sample** (a non-finite current, voltage or demand) counts as
-//!   evidence of a lost coil: it never hides a fault.
+//! - **A bad sample** (a non-finite current, voltage or demand) holds the
+//!   counters and reports a NaN residual: it isolates nothing, since
+//!   naming a fault that is not there would switch a healthy coil off
+//!   (three NaN channels would switch all three off, the fail-safe mode in
+//!   20 ms). It hides nothing either: the PTMs count every bad sample of
+//!   their own inputs as an exceedance, and a lost coil shows again in the
+//!   next valid samples.
 //!
 //! Each coil has an open and a short counter, up by 2 on evidence, down by
 //! 1 on health, within `[0, count_th]` (the fault detection logic of the
@@ -158,7 +163,7 @@ impl<F: Float> CoilMonitor<F> {
             let bad = !(i.is_finite() & id.is_finite() & v.is_finite() & vd.is_finite());
             let evidence = if bad {
                 bad_any = true;
-                1
+                0
             } else if i.abs() > self.p.i_over_a {
                 2
             } else if id.abs() >= self.p.i_floor_a {
@@ -414,7 +419,7 @@ mod tests {
     }
 
     #[test]
-    fn an_over_current_is_a_short_and_a_nan_is_evidence() {
+    fn an_over_current_is_a_short_and_a_nan_isolates_nothing() {
         let m = monitor();
         let mut s = CoilState::default();
         let mut x = sample(0.3, None, 1.0);
@@ -423,15 +428,33 @@ mod tests {
             m.step(&mut s, &x);
         }
         assert_eq!(s.isolated.short_coil, [false, false, true]);
+        // A NaN on a channel, or on the link, holds the counters.
+        for bad in [0, 1] {
+            let mut s = CoilState::default();
+            let mut x = sample(0.3, None, 1.0);
+            if bad == 0 {
+                x.i_abc_a[0] = f64::NAN;
+            } else {
+                x.i_demand_abc_a = [f64::NAN; 3];
+            }
+            for _ in 0..100 {
+                let o = m.step(&mut s, &x);
+                assert!(o.u.is_nan());
+            }
+            assert!(s.isolated.is_none());
+            assert_eq!(s.open_count, [0; 3]);
+        }
+        // ... but not the evidence of a lost coil around it.
+        let (lost, _) = run(Some(1), 1.0, 100);
         let mut s = CoilState::default();
-        let mut x = sample(0.3, None, 1.0);
-        x.i_abc_a[0] = f64::NAN;
-        let o = m.step(&mut s, &x);
-        assert!(o.u.is_nan());
-        for _ in 0..4 {
+        for j in 0..100 {
+            let mut x = sample(0.37 * j as f64, Some(1), 1.0);
+            if j % 2 == 0 {
+                x.i_abc_a[1] = f64::NAN;
+            }
             m.step(&mut s, &x);
         }
-        assert_eq!(s.isolated.open_coil, [true, false, false]);
+        assert_eq!(s.isolated, lost.isolated);
     }
 
     #[test]

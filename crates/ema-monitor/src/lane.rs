@@ -639,6 +639,9 @@ impl<F: Float, L: MonitorList<F>> MonLane<F, L> {
     /// non-volatile memory after a restart ([`crate::Ptm::latch`]).
     pub fn latch(&mut self) {
         self.monitors.latch(&mut self.states);
+        self.mode = self
+            .mode
+            .next(L::detected(&self.states), &L::isolation(&self.states));
     }
 
     /// Clears every monitor, each through its own [`Monitor::reset`] (with

@@ -375,6 +375,9 @@ impl<L: MonitorList<f64>> Run<L> {
         for k in 0..=n {
             let t = k as f64 * t_pwm;
             self.apply_faults(p, setup, k);
+            // The period's averaged bridges: for the sensors' outputs and,
+            // in averaged fidelity, the plant step (the duties and the
+            // commands change only after it).
             let avg: [Bridge; 3] = core::array::from_fn(|k| match bridges_applied[k] {
                 BridgeCommand::Pwm => Bridge::Averaged(duty_applied[k]),
                 BridgeCommand::Off => Bridge::Off,
@@ -518,13 +521,8 @@ impl<L: MonitorList<f64>> Run<L> {
                     self.plant_steps += 1;
                 }
                 Fidelity::Averaged => {
-                    let bridges: [Bridge; 3] = core::array::from_fn(|k| match bridges_applied[k] {
-                        BridgeCommand::Pwm => Bridge::Averaged(duty_applied[k]),
-                        BridgeCommand::Off => Bridge::Off,
-                        BridgeCommand::Short => Bridge::Freewheel,
-                    });
                     self.prepared
-                        .step_flows(&mut self.plant, &bridges, t_pwm, &mut self.ledger);
+                        .step_flows(&mut self.plant, &avg, t_pwm, &mut self.ledger);
                     self.plant_steps += 1;
                 }
                 Fidelity::Switching => {

@@ -10,13 +10,15 @@
 //!
 //! ```toml
 //! [monitor]
-//! theta_sat = 0.524            # rad, end stroke
-//! omega_sat_per_volt = 0.037393 # rad/(s V), eq. (11)
-//! alpha_sat = 121.671          # rad/s^2
-//! p_a = 41.469                 # rad/s
-//! p_v = 207.345                # rad/s
-//! t_m = 0.004                  # s
-//! supply_min_v = 7.0           # V, supply readings at or below it are bad samples
+//! theta_sat = 0.524                # rad, end stroke
+//! k_v_omega = 0.037393             # rad/(s V), eq. (11)'s gain K_vw
+//! omega_a_sat = 1.047              # rad/s, eq. (11)'s omega_aSAT
+//! speed_limit_reading = "per_volt" # or "capped": how eq. (11) reads the two
+//! alpha_sat = 121.671              # rad/s^2
+//! p_a = 41.469                     # rad/s
+//! p_v = 207.345                    # rad/s
+//! t_m = 0.004                      # s
+//! supply_min_v = 7.0               # V, supply readings at or below it are bad samples
 //! lat = 40
 //!
 //! [monitor.olm]
@@ -29,6 +31,14 @@
 //! The monitor sections come from the lane's list ([`MonitorList`]): a
 //! monitor added to the list has its section, with its keys, and nothing
 //! here changes.
+//!
+//! `speed_limit_reading` says how eq. (11) is read
+//! ([`SpeedLimitReading`]): `per_volt` (the default), `omega_SAT =
+//! k_v_omega V_s`, or `capped`, `omega_SAT = min(omega_a_sat, k_v_omega
+//! V_s)`. Left unset, `k_v_omega` is that reading's default: `omega_a_sat /
+//! 28 V` per volt (so 1.047 / 28 = 0.037393, and an `omega_a_sat` given
+//! moves it), Table 1's printed 0.733 capped. A key an earlier version
+//! read (`omega_sat_per_volt`) is refused with what replaced it.
 //!
 //! Reading is in two steps, in the manner of a command line: [`EmaConfig`]
 //! is the file as written (all keys optional), and [`EmaConfig::resolve`]
@@ -43,7 +53,9 @@ use std::fmt;
 use std::marker::PhantomData;
 use std::path::{Path, PathBuf};
 
-use ema_monitor::{Float, LaneError, LaneParams, MonitorList, ParamError, StandardLane};
+use ema_monitor::{
+    Float, LaneError, LaneParams, MonitorList, ParamError, SpeedLimitReading, StandardLane, table1,
+};
 use ema_sim::MonitorSetup;
 use serde::de::{self, DeserializeSeed, MapAccess, Visitor};
 use serde::{Deserialize, Deserializer};
@@ -84,6 +96,9 @@ pub struct MonitorConfig<L: MonitorList<f64> = StandardLane<f64>> {
     pub lane: Vec<(&'static str, f64)>,
     /// Counter threshold `lat_PTM` of the monitors, 1 to 65535.
     pub lat: Option<i64>,
+    /// The reading of eq. (11), `speed_limit_reading` (default
+    /// [`SpeedLimitReading::PerVolt`]).
+    pub reading: Option<SpeedLimitReading>,
     /// Each monitor's own keys as given: `(monitor, key, value)`, in file
     /// order; names and keys checked against the lane when read.
     pub own: Vec<(&'static str, &'static str, f64)>,
@@ -106,6 +121,7 @@ impl<L: MonitorList<f64>> Default for MonitorConfig<L> {
         Self {
             lane: Vec::new(),
             lat: None,
+            reading: None,
             own: Vec::new(),
             _lane: PhantomData,
         }
@@ -205,10 +221,17 @@ impl<L: MonitorList<f64>> EmaConfig<L> {
 }
 
 impl<L: MonitorList<f64>> MonitorConfig<L> {
-    /// The lane's parameters, defaults (Table 1) where a key is absent.
-    /// Not validated: the monitors' builders do that.
+    /// The lane's parameters, defaults (Table 1) where a key is absent:
+    /// `k_v_omega` unset is the reading's default for the `omega_a_sat`
+    /// given ([`SpeedLimitReading::default_k_v_omega`], in `f64`, so that
+    /// `F` rounds it once, as it rounds a value given). Not validated: the
+    /// monitors' builders do that.
     pub fn lane<F: Float>(&self) -> Result<LaneParams<F>, ConfigError> {
         let mut lane = LaneParams::<F>::table1();
+        let reading = self.reading.unwrap_or_default();
+        let omega_a_sat = self.get("omega_a_sat").unwrap_or(table1::OMEGA_A_SAT_RAD_S);
+        lane.predictor.speed_limit_reading = reading;
+        lane.predictor.k_v_omega = F::from_f64(reading.default_k_v_omega(omega_a_sat));
         for &(key, value) in &self.lane {
             lane.set(key, F::from_f64(value));
         }
@@ -430,12 +453,23 @@ fn expected(names: &[&str]) -> String {
         .join(", ")
 }
 
+/// The keys of `[monitor]` an earlier version read, each with what
+/// replaced it: a file written for it is refused with what to write.
+pub const RETIRED_MONITOR_KEYS: [(&str, &str); 1] = [(
+    "omega_sat_per_volt",
+    "write `k_v_omega` (rad/(s V), eq. (11)'s gain K_vw) instead: the same value gives the \
+     same speed limit under the default `speed_limit_reading = \"per_volt\"`; \
+     `omega_a_sat` (rad/s) and `speed_limit_reading` (`per_volt` or `capped`) are new",
+)];
+
 /// A key that must be one of `names`; gives the one it is.
 struct KeyOf<'a> {
     names: &'a [&'static str],
     what: &'a str,
     /// What the message adds for an unknown key (where it belongs).
     hint: Option<&'a dyn Fn(&str) -> String>,
+    /// Keys no longer read, each with what replaced it.
+    retired: &'a [(&'a str, &'a str)],
 }
 
 impl<'de> DeserializeSeed<'de> for KeyOf<'_> {
@@ -451,6 +485,12 @@ impl Visitor<'_> for KeyOf<'_> {
         write!(f, "a key of {}", self.what)
     }
     fn visit_str<E: de::Error>(self, v: &str) -> Result<&'static str, E> {
+        if let Some((_, instead)) = self.retired.iter().find(|(old, _)| *old == v) {
+            return Err(E::custom(format_args!(
+                "`{v}` is no longer a key of {}: {instead}",
+                self.what
+            )));
+        }
         self.names.iter().copied().find(|n| *n == v).ok_or_else(|| {
             E::custom(format_args!(
                 "unknown field `{v}` in {}, expected {}{}",
@@ -487,6 +527,7 @@ impl<'de> Visitor<'de> for OwnSection<'_> {
             names: self.keys,
             what: &self.what,
             hint: None,
+            retired: &[],
         })? {
             let value: f64 = map.next_value()?;
             self.own.push((self.monitor, key, value));
@@ -533,9 +574,13 @@ impl<'de, L: MonitorList<f64>> Visitor<'de> for MonitorVisitor<L> {
             names: &names,
             what: "[monitor]",
             hint: Some(&hint),
+            retired: &RETIRED_MONITOR_KEYS,
         })? {
             match key {
                 k if k == LaneParams::<f64>::INTEGER_KEY => c.lat = Some(map.next_value()?),
+                k if k == LaneParams::<f64>::READING_KEY => {
+                    c.reading = Some(map.next_value::<Reading>()?.0);
+                }
                 k if LaneParams::<f64>::KEYS.contains(&k) => c.lane.push((k, map.next_value()?)),
                 monitor => {
                     let keys: Vec<&'static str> = own_keys::<L>(monitor);
@@ -552,6 +597,39 @@ impl<'de, L: MonitorList<f64>> Visitor<'de> for MonitorVisitor<L> {
     }
 }
 
+/// The value of `speed_limit_reading`: a reading's name.
+struct Reading(SpeedLimitReading);
+
+impl<'de> Deserialize<'de> for Reading {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_str(ReadingVisitor)
+    }
+}
+
+struct ReadingVisitor;
+
+impl Visitor<'_> for ReadingVisitor {
+    type Value = Reading;
+    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&readings())
+    }
+    fn visit_str<E: de::Error>(self, v: &str) -> Result<Reading, E> {
+        SpeedLimitReading::from_name(v).map(Reading).ok_or_else(|| {
+            E::custom(format_args!(
+                "unknown reading `{v}` of eq. (11), expected {}",
+                readings()
+            ))
+        })
+    }
+}
+
+/// The readings' names, for a message: "`per_volt` or `capped`".
+fn readings() -> String {
+    SpeedLimitReading::ALL
+        .map(|r| format!("`{}`", r.as_str()))
+        .join(" or ")
+}
+
 /// The own keys of the monitor named `monitor` in the list `L`.
 fn own_keys<L: MonitorList<f64>>(monitor: &str) -> Vec<&'static str> {
     (0..L::LEN)
@@ -564,7 +642,7 @@ fn own_keys<L: MonitorList<f64>>(monitor: &str) -> Vec<&'static str> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use ema_monitor::{IlmPtm, OlmPtm, PredictorParams};
+    use ema_monitor::{IlmPtm, OlmPtm, PredictorParams, SpeedLimitReading};
 
     fn parse(text: &str) -> Result<EmaConfig, ConfigError> {
         EmaConfig::parse(text, Path::new("test.toml"))
@@ -605,7 +683,8 @@ mod tests {
     #[test]
     fn every_key_is_read() {
         let c = parse(
-            "[monitor]\ntheta_sat = 0.5\nomega_sat_per_volt = 0.04\nalpha_sat = 100\n\
+            "[monitor]\ntheta_sat = 0.5\nk_v_omega = 0.04\nomega_a_sat = 0.9\n\
+             speed_limit_reading = \"capped\"\nalpha_sat = 100\n\
              p_a = 40.0\np_v = 200.0\nt_m = 0.002\nsupply_min_v = 5\nlat = 30\n\
              [monitor.olm]\nu_th = 0.005\n[monitor.ilm]\nu_th = 0.003\n",
         )
@@ -616,7 +695,9 @@ mod tests {
             *p,
             PredictorParams {
                 theta_sat: 0.5,
-                omega_sat_per_volt: 0.04,
+                k_v_omega: 0.04,
+                omega_a_sat: 0.9,
+                speed_limit_reading: SpeedLimitReading::Capped,
                 alpha_sat: 100.0,
                 p_a: 40.0,
                 p_v: 200.0,
@@ -627,6 +708,89 @@ mod tests {
         assert_eq!(m.0.predictor.params(), p);
         assert_eq!((m.0.fdl.u_th(), m.0.fdl.lat()), (0.005, 30));
         assert_eq!((m.1.fdl.u_th(), m.1.fdl.lat()), (0.003, 30));
+    }
+
+    /// Eq. (11)'s reading: per volt by default, `k_v_omega` unset at the
+    /// reading's default (per volt from the `omega_a_sat` given), set as
+    /// given under either; the defaults bit for bit those of Table 1.
+    #[test]
+    fn the_speed_limit_reading_and_its_defaults() {
+        let lane = |text: &str| {
+            parse(text)
+                .unwrap()
+                .monitor
+                .lane::<f64>()
+                .unwrap()
+                .predictor
+        };
+        let p = lane("");
+        assert_eq!(p, PredictorParams::table1());
+        assert_eq!(p.speed_limit_reading, SpeedLimitReading::PerVolt);
+        assert_eq!(p.k_v_omega.to_bits(), (1.047_f64 / 28.0).to_bits());
+        assert_eq!(lane("[monitor]\nspeed_limit_reading = \"per_volt\"\n"), p);
+        let c = lane("[monitor]\nspeed_limit_reading = \"capped\"\n");
+        assert_eq!(c, PredictorParams::table1_read(SpeedLimitReading::Capped));
+        assert_eq!((c.k_v_omega, c.omega_a_sat), (0.733, 1.047));
+        assert_eq!(c.omega_sat(19.6), 1.047);
+        assert_eq!(p.omega_sat(28.0), 1.047);
+        // omega_a_sat moves the default gain per volt, not capped.
+        let m = lane("[monitor]\nomega_a_sat = 1.4\n");
+        assert_eq!((m.k_v_omega, m.omega_a_sat), (1.4 / 28.0, 1.4));
+        let m = lane("[monitor]\nomega_a_sat = 1.4\nspeed_limit_reading = \"capped\"\n");
+        assert_eq!((m.k_v_omega, m.omega_a_sat), (0.733, 1.4));
+        // A gain given is the gain used, under either reading, wherever it
+        // stands in the file.
+        for reading in ["per_volt", "capped"] {
+            let m = lane(&format!(
+                "[monitor]\nk_v_omega = 0.04\nspeed_limit_reading = \"{reading}\"\n"
+            ));
+            assert_eq!(m.k_v_omega, 0.04);
+            assert_eq!(m.speed_limit_reading.as_str(), reading);
+        }
+        // In f32, as Table 1 in f32.
+        let f = parse("[monitor]\nspeed_limit_reading = \"capped\"\n")
+            .unwrap()
+            .monitor
+            .resolve_in::<f32, StandardLane<f32>>()
+            .unwrap();
+        assert_eq!(
+            *f.0.predictor.params(),
+            PredictorParams::<f32>::table1_read(SpeedLimitReading::Capped)
+        );
+    }
+
+    #[test]
+    fn a_bad_reading_and_a_retired_key_are_refused_with_what_to_write() {
+        let e = parse("[monitor]\nspeed_limit_reading = \"fast\"\n")
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "test.toml, line 2, column 23: key `monitor.speed_limit_reading`: unknown reading \
+             `fast` of eq. (11), expected `per_volt` or `capped`"
+        );
+        let e = parse("[monitor]\nspeed_limit_reading = 1\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("key `monitor.speed_limit_reading`: invalid type: integer `1`, expected `per_volt` or `capped`"),
+            "{e}"
+        );
+        let e = parse("[monitor]\np_a = 40.0\nomega_sat_per_volt = 0.037393\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with(
+                "test.toml, line 3, column 1: `omega_sat_per_volt` is no longer a key of \
+                 [monitor]: write `k_v_omega` (rad/(s V), eq. (11)'s gain K_vw) instead"
+            ),
+            "{e}"
+        );
+        assert!(
+            e.contains("`omega_a_sat` (rad/s) and `speed_limit_reading`"),
+            "{e}"
+        );
+        assert!(!e.contains('\n'), "{e}");
     }
 
     #[test]
@@ -675,8 +839,18 @@ mod tests {
             "key `monitor.theta_sat`: parameter `theta_sat` must be finite"
         );
         assert_eq!(
-            resolve_err("[monitor]\nomega_sat_per_volt = -0.1\n"),
-            "key `monitor.omega_sat_per_volt`: parameter `omega_sat_per_volt` must be positive"
+            resolve_err("[monitor]\nk_v_omega = -0.1\n"),
+            "key `monitor.k_v_omega`: parameter `k_v_omega` must be positive"
+        );
+        assert_eq!(
+            resolve_err("[monitor]\nomega_a_sat = 0\nspeed_limit_reading = \"capped\"\n"),
+            "key `monitor.omega_a_sat`: parameter `omega_a_sat` must be positive"
+        );
+        // Per volt, the default k_v_omega comes from omega_a_sat: the error
+        // names the key given.
+        assert_eq!(
+            resolve_err("[monitor]\nomega_a_sat = nan\n"),
+            "key `monitor.omega_a_sat`: parameter `omega_a_sat` must be finite"
         );
         assert_eq!(
             resolve_err("[monitor.ilm]\nu_th = 0\n"),

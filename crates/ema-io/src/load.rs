@@ -5,7 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
-use ema_monitor::{LaneParams, MonitorList};
+use ema_monitor::{LaneParams, MonitorList, SpeedLimitReading};
 use ema_sim::{Fidelity, MonitorSetup, SimConfig};
 
 use crate::config::{EmaConfig, TomlError, read_config_text};
@@ -123,10 +123,42 @@ pub fn parse_config_for<L: MonitorList<f64>>(
     fidelity: Fidelity,
     seed: u64,
 ) -> Result<SimConfig<L>, SetupError> {
-    let file: EmaConfig<L> = toml::from_str(text).map_err(|e| SetupError::Parse {
+    resolve_file(parse_file(text, path)?, path, fidelity, seed)
+}
+
+/// The configuration of `text`, a `--config` file's text as read (`None`:
+/// the reference actuator, as [`config_or_reference`] gives it), with
+/// eq. (11) read as `reading`, as if its `[monitor]` section said
+/// `speed_limit_reading = "<reading>"`: `k_v_omega`, unless the file sets
+/// it, then takes that reading's default. What `ema reproduce` runs its
+/// second Table 2 on. `path` names the file in errors.
+pub fn with_speed_limit_reading_for<L: MonitorList<f64>>(
+    text: Option<&str>,
+    path: &Path,
+    reading: SpeedLimitReading,
+    fidelity: Fidelity,
+    seed: u64,
+) -> Result<SimConfig<L>, SetupError> {
+    let mut file = parse_file::<L>(text.unwrap_or(""), path)?;
+    file.monitor.reading = Some(reading);
+    resolve_file(file, path, fidelity, seed)
+}
+
+/// The file as written.
+fn parse_file<L: MonitorList<f64>>(text: &str, path: &Path) -> Result<EmaConfig<L>, SetupError> {
+    toml::from_str(text).map_err(|e| SetupError::Parse {
         path: path.to_path_buf(),
         cause: TomlError::new(text, &e),
-    })?;
+    })
+}
+
+/// The file resolved and the whole configuration checked.
+fn resolve_file<L: MonitorList<f64>>(
+    file: EmaConfig<L>,
+    path: &Path,
+    fidelity: Fidelity,
+    seed: u64,
+) -> Result<SimConfig<L>, SetupError> {
     let resolved = file.resolve().map_err(|e| SetupError::Invalid {
         path: path.to_path_buf(),
         message: e.to_string(),
@@ -155,9 +187,12 @@ pub fn monitor_json<L: MonitorList<f64>>(m: &MonitorSetup<L>) -> serde_json::Val
     let lane = m.lane();
     let mut out = serde_json::Map::new();
     for key in LaneParams::<f64>::KEYS {
-        // `lat` as the integer it is, the others as numbers.
+        // `lat` as the integer it is, the reading as its name, the others
+        // as numbers.
         let value = if key == LaneParams::<f64>::INTEGER_KEY {
             serde_json::json!(lane.lat)
+        } else if let Some(name) = lane.text(key) {
+            serde_json::json!(name)
         } else {
             serde_json::json!(lane.get(key))
         };
@@ -206,6 +241,77 @@ mod tests {
         assert_eq!(cfg.control, r.control);
         assert_eq!(cfg.monitor, r.monitor);
         assert_eq!(cfg.seed, 3);
+    }
+
+    /// `summary.json`'s `monitor`: every key of `[monitor]`, eq. (11)'s
+    /// reading by its name.
+    #[test]
+    fn the_monitor_keys_as_json() {
+        let j = monitor_json(&parse("").unwrap().monitor);
+        assert_eq!(j["k_v_omega"], 1.047 / 28.0);
+        assert_eq!(j["omega_a_sat"], 1.047);
+        assert_eq!(j["speed_limit_reading"], "per_volt");
+        assert_eq!(j["lat"], 40);
+        assert!(j.get("omega_sat_per_volt").is_none());
+        let keys: Vec<&String> = j.as_object().unwrap().keys().collect();
+        assert_eq!(
+            keys[..10],
+            LaneParams::<f64>::KEYS
+                .map(String::from)
+                .iter()
+                .collect::<Vec<_>>()[..]
+        );
+        let j = monitor_json(
+            &parse("[monitor]\nspeed_limit_reading = \"capped\"\n")
+                .unwrap()
+                .monitor,
+        );
+        assert_eq!(j["speed_limit_reading"], "capped");
+        assert_eq!(j["k_v_omega"], 0.733);
+    }
+
+    /// The same file under the other reading: as if it said so; a gain it
+    /// sets is kept.
+    #[test]
+    fn a_file_under_the_other_reading() {
+        let under = |text: Option<&str>, r| {
+            with_speed_limit_reading_for::<ema_monitor::StandardLane<f64>>(
+                text,
+                Path::new("c.toml"),
+                r,
+                Fidelity::Averaged,
+                3,
+            )
+            .unwrap()
+        };
+        let capped = under(None, SpeedLimitReading::Capped);
+        let p = capped.monitor.lane().predictor;
+        assert_eq!(
+            p,
+            ema_monitor::PredictorParams::table1_read(SpeedLimitReading::Capped)
+        );
+        assert_eq!(capped.plant, reference(Fidelity::Averaged, 3).plant);
+        let text = "[monitor]\nlat = 30\nspeed_limit_reading = \"capped\"\n";
+        let back = under(Some(text), SpeedLimitReading::PerVolt);
+        assert_eq!(
+            back.monitor.lane().predictor,
+            ema_monitor::PredictorParams::table1()
+        );
+        assert_eq!(back.monitor.lane().lat, 30);
+        let kept = under(
+            Some("[monitor]\nk_v_omega = 0.05\n"),
+            SpeedLimitReading::Capped,
+        );
+        assert_eq!(kept.monitor.lane().predictor.k_v_omega, 0.05);
+        let e = with_speed_limit_reading_for::<ema_monitor::StandardLane<f64>>(
+            Some("[monitor]\nlat = 0\n"),
+            Path::new("c.toml"),
+            SpeedLimitReading::Capped,
+            Fidelity::Averaged,
+            3,
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("lat"), "{e}");
     }
 
     #[test]

@@ -33,6 +33,8 @@ pub trait Float:
     const ZERO: Self;
     /// A quiet NaN, reported as the residual of a bad sample.
     const NAN: Self;
+    /// +infinity: the cap of a limit that has none.
+    const INFINITY: Self;
 
     /// Converts from `f64`, rounding to nearest (and overflowing to ±inf)
     /// for `f32`.
@@ -70,6 +72,14 @@ pub trait Float:
         }
     }
 
+    /// `min(self, limit)`, by one comparison: `self` unless `limit` is
+    /// below it, so a NaN `self` stays NaN and `x.at_most(INFINITY)` is
+    /// `x`, bit for bit, for every `x`.
+    #[inline(always)]
+    fn at_most(self, limit: Self) -> Self {
+        if limit < self { limit } else { self }
+    }
+
     /// `max(self, 0)`; NaN maps to 0.
     #[inline(always)]
     fn max_zero(self) -> Self {
@@ -80,6 +90,7 @@ pub trait Float:
 impl Float for f32 {
     const ZERO: Self = 0.0;
     const NAN: Self = f32::NAN;
+    const INFINITY: Self = f32::INFINITY;
 
     #[inline(always)]
     fn from_f64(x: f64) -> Self {
@@ -100,6 +111,7 @@ impl Float for f32 {
 impl Float for f64 {
     const ZERO: Self = 0.0;
     const NAN: Self = f64::NAN;
+    const INFINITY: Self = f64::INFINITY;
 
     #[inline(always)]
     fn from_f64(x: f64) -> Self {
@@ -139,5 +151,11 @@ mod tests {
         assert_eq!(Float::max_zero(-1.0_f64), 0.0);
         assert_eq!(Float::max_zero(f64::NAN), 0.0);
         assert_eq!(Float::max_zero(2.0_f32), 2.0);
+        assert_eq!(Float::at_most(2.0_f64, 1.0), 1.0);
+        assert_eq!(Float::at_most(-2.0_f32, 1.0), -2.0);
+        assert!(Float::at_most(f64::NAN, 1.0).is_nan());
+        for x in [0.0_f64, -0.0, 1.5, f64::MAX, f64::INFINITY, -f64::INFINITY] {
+            assert_eq!(Float::at_most(x, f64::INFINITY).to_bits(), x.to_bits());
+        }
     }
 }

@@ -1,18 +1,21 @@
 //! Inner loop monitor (ILM): the second-order predictor of eqs. (18)-(23).
 
 use crate::float::Float;
-use crate::params::{ParamError, PredictorParams};
+use crate::params::{ParamError, PredictorParams, SpeedLimit};
 use crate::predictor::Predictor;
 
 /// The ILM predictor, eqs. (18)-(23): the current loop is assumed ideal and
 /// the load zero (eqs. (13), (14)), so the output acceleration follows the
 /// speed loop, eq. (16), saturated at `alpha_SAT`; speed and position are
-/// integrated from it with their own saturations.
+/// integrated from it with their own saturations (the speed at eq. (11)'s
+/// `omega_SAT`: [`crate::SpeedLimitReading`]).
 ///
 /// Holds validated parameters only; the state is an [`IlmState`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Ilm<F> {
     params: PredictorParams<F>,
+    /// Eq. (11) of `params`, ready for the step.
+    speed_limit: SpeedLimit<F>,
 }
 
 /// State of the ILM: the prediction of the last valid sample, which the
@@ -30,20 +33,26 @@ pub struct IlmState<F> {
 }
 
 impl<F: Float> Ilm<F> {
-    /// Builds an ILM, checking all six parameters finite and positive,
+    /// Builds an ILM, checking all seven parameters finite and positive,
     /// `p_a * t_m < 2`, `p_v * t_m < 2`, and `p_a * t_m < 1` (the stability
     /// of its discrete position loop; see [`PredictorParams`]).
     pub fn new(params: PredictorParams<F>) -> Result<Self, ParamError> {
         params.validate_ilm()?;
-        Ok(Self { params })
+        Ok(Self::of(params))
+    }
+
+    /// The predictor of `params`, validated or not.
+    fn of(params: PredictorParams<F>) -> Self {
+        Self {
+            params,
+            speed_limit: SpeedLimit::of(&params),
+        }
     }
 
     /// The ILM with the parameters of Table 1.
     #[must_use]
     pub fn table1() -> Self {
-        Self {
-            params: PredictorParams::table1(),
-        }
+        Self::of(PredictorParams::table1())
     }
 
     /// The validated parameters.
@@ -61,7 +70,9 @@ impl<F: Float> Predictor<F> for Ilm<F> {
     const TABLE1_U_TH: f64 = crate::table1::U_TH_ILM;
     const LANE_KEYS: &'static [&'static str] = &[
         "theta_sat",
-        "omega_sat_per_volt",
+        "k_v_omega",
+        "omega_a_sat",
+        "speed_limit_reading",
         "alpha_sat",
         "p_a",
         "p_v",
@@ -95,11 +106,11 @@ impl<F: Float> Predictor<F> for Ilm<F> {
     }
 
     /// A prediction started on a moving actuator: the saturated and the
-    /// unsaturated speed at `omega_rad_s` within eq. (11)'s `±k V_s`, no
-    /// acceleration.
+    /// unsaturated speed at `omega_rad_s` within eq. (11)'s `±omega_SAT` at
+    /// `supply_v`, no acceleration.
     #[inline(always)]
     fn moving_state(&self, theta_feedback: F, omega_rad_s: F, supply_v: F) -> IlmState<F> {
-        let omega_sat = (self.params.omega_sat_per_volt * supply_v).max_zero();
+        let omega_sat = self.speed_limit.at(supply_v);
         let omega = omega_rad_s.clamp_sym(omega_sat);
         IlmState {
             theta_rad: theta_feedback,
@@ -120,8 +131,9 @@ impl<F: Float> Predictor<F> for Ilm<F> {
     ///    `omega0 = omega0_prev + T_M alpha_prev`;
     /// 2. eq. (22), a *limited* integrator (note 2) of the *saturated*
     ///    speed: `theta = clamp(theta_prev + T_M omega_prev, ±theta_SAT)`;
-    /// 3. eqs. (21), (11): `omega = clamp(omega0, ±k V_s)` (a negative
-    ///    supply reading gives a zero limit);
+    /// 3. eqs. (21), (11): `omega = clamp(omega0, ±omega_SAT)`, `omega_SAT =
+    ///    K_vw V_s` (read capped, at most `omega_aSAT`; a negative supply
+    ///    reading gives a zero limit);
     /// 4. eq. (18): `omega_ad = p_a (theta_d - theta)`;
     /// 5. eq. (19), a plain clamp (note 3: its `omega_ai` is `omega_ad`)
     ///    that feeds back the *unsaturated* speed (note 4, the paper's
@@ -142,7 +154,7 @@ impl<F: Float> Predictor<F> for Ilm<F> {
         let p = &self.params;
         let omega0 = state.omega0_rad_s + p.t_m * state.alpha_rad_s2;
         let theta = (state.theta_rad + p.t_m * state.omega_rad_s).clamp_sym(p.theta_sat);
-        let omega_sat = (p.omega_sat_per_volt * supply_v).max_zero();
+        let omega_sat = self.speed_limit.at(supply_v);
         let omega = omega0.clamp_sym(omega_sat);
         let omega_ad = p.p_a * (theta_demand - theta);
         let alpha = (p.p_v * (omega_ad - omega0)).clamp_sym(p.alpha_sat);
@@ -165,7 +177,9 @@ mod tests {
     fn simple() -> Ilm<f64> {
         Ilm::new(PredictorParams {
             theta_sat: 1.0,
-            omega_sat_per_volt: 0.1,
+            k_v_omega: 0.1,
+            omega_a_sat: 1.0,
+            speed_limit_reading: crate::SpeedLimitReading::PerVolt,
             alpha_sat: 100.0,
             p_a: 10.0,
             p_v: 100.0,
@@ -258,6 +272,34 @@ mod tests {
         check(&s, 0.002, 0.2, 0.87, 11.0);
     }
 
+    /// Read capped at `omega_aSAT = 0.2` the speed saturates as at 2 V per
+    /// volt, at any supply above 2 V; at 28 V and 19.6 V, Table 1 gives
+    /// 1.047 rad/s capped, 1.047 and 0.7329 rad/s per volt.
+    #[test]
+    fn read_capped_the_speed_saturates_at_omega_a_sat() {
+        let ilm = Ilm::new(PredictorParams {
+            omega_a_sat: 0.2,
+            speed_limit_reading: crate::SpeedLimitReading::Capped,
+            ..*simple().params()
+        })
+        .unwrap();
+        let mut s = ilm.initial_state(0.0);
+        ilm.predict(&mut s, 0.1, 0.0, 28.0);
+        ilm.predict(&mut s, 0.1, 0.0, 10.0);
+        check(&s, 0.0, 0.2, 0.5, 50.0);
+        assert_eq!(ilm.moving_state(0.0, -3.0, 28.0).omega_rad_s, -0.2);
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
+        let limit = |reading, v: f64| {
+            let ilm = Ilm::new(PredictorParams::<f64>::table1_read(reading)).unwrap();
+            ilm.moving_state(0.0, 5.0, v).omega_rad_s
+        };
+        use crate::SpeedLimitReading::{Capped, PerVolt};
+        assert!(close(limit(PerVolt, 28.0), 1.047));
+        assert!(close(limit(PerVolt, 19.6), 0.7329));
+        assert_eq!(limit(Capped, 28.0), 1.047);
+        assert_eq!(limit(Capped, 19.6), 1.047);
+    }
+
     #[test]
     fn position_is_a_limited_integrator() {
         let ilm = Ilm::new(PredictorParams {
@@ -303,6 +345,21 @@ mod tests {
         assert_eq!(
             bad(PredictorParams { p_v: -0.0, ..p }),
             ParamError::NonPositive("p_v")
+        );
+        assert_eq!(
+            bad(PredictorParams {
+                k_v_omega: -0.1,
+                ..p
+            }),
+            ParamError::NonPositive("k_v_omega")
+        );
+        assert_eq!(
+            bad(PredictorParams {
+                omega_a_sat: f64::INFINITY,
+                speed_limit_reading: crate::SpeedLimitReading::Capped,
+                ..p
+            }),
+            ParamError::NonFinite("omega_a_sat")
         );
         assert_eq!(
             bad(PredictorParams {

@@ -165,30 +165,40 @@ impl<F: Float> LaneParams<F> {
     }
 
     /// The keys of `[monitor]`, in the order of Table 1: every field of
-    /// [`PredictorParams`], and `lat`. [`LaneParams::get`] and
-    /// [`LaneParams::set`] read and write them by name, so the
-    /// configuration file, `summary.json` and Table 1 need no list of
-    /// their own.
-    pub const KEYS: [&'static str; 8] = [
+    /// [`PredictorParams`] (the reading of eq. (11) after the two
+    /// parameters it reads), and `lat`. [`LaneParams::get`],
+    /// [`LaneParams::set`] and [`LaneParams::text`] read and write them by
+    /// name, so the configuration file, `summary.json` and Table 1 need no
+    /// list of their own.
+    pub const KEYS: [&'static str; 10] = [
         "theta_sat",
-        "omega_sat_per_volt",
+        "k_v_omega",
+        "omega_a_sat",
+        Self::READING_KEY,
         "alpha_sat",
         "p_a",
         "p_v",
         "t_m",
-        "lat",
+        Self::INTEGER_KEY,
         "supply_min_v",
     ];
 
-    /// The key that holds an integer: `lat` (the others are real numbers).
+    /// The key that holds an integer: `lat` (the others are real numbers,
+    /// but for [`LaneParams::READING_KEY`]).
     pub const INTEGER_KEY: &'static str = "lat";
+
+    /// The key that holds a name: `speed_limit_reading`, the reading of
+    /// eq. (11) ([`crate::SpeedLimitReading::as_str`]: `per_volt` or
+    /// `capped`).
+    pub const READING_KEY: &'static str = "speed_limit_reading";
 
     /// The field of a real-valued key.
     fn field_mut(&mut self, key: &str) -> Option<&mut F> {
         let p = &mut self.predictor;
         Some(match key {
             "theta_sat" => &mut p.theta_sat,
-            "omega_sat_per_volt" => &mut p.omega_sat_per_volt,
+            "k_v_omega" => &mut p.k_v_omega,
+            "omega_a_sat" => &mut p.omega_a_sat,
             "alpha_sat" => &mut p.alpha_sat,
             "p_a" => &mut p.p_a,
             "p_v" => &mut p.p_v,
@@ -199,7 +209,8 @@ impl<F: Float> LaneParams<F> {
     }
 
     /// The value of the key `key` of [`LaneParams::KEYS`] (`lat` as a
-    /// number), `None` for another key.
+    /// number); `None` for the reading ([`LaneParams::text`]) and for
+    /// another key.
     #[must_use]
     pub fn get(&self, key: &str) -> Option<F> {
         if key == Self::INTEGER_KEY {
@@ -209,10 +220,18 @@ impl<F: Float> LaneParams<F> {
         copy.field_mut(key).map(|v| *v)
     }
 
+    /// The value of the key that holds a name,
+    /// [`LaneParams::READING_KEY`] (`per_volt`); `None` for another key.
+    #[must_use]
+    pub fn text(&self, key: &str) -> Option<&'static str> {
+        (key == Self::READING_KEY).then(|| self.predictor.speed_limit_reading.as_str())
+    }
+
     /// Sets the real-valued key `key` of [`LaneParams::KEYS`] to `value`;
-    /// `false` (and nothing set) for `lat` ([`LaneParams::lat`] is an
-    /// integer: set the field) and for another key. Not validated: the
-    /// monitors' builders do that.
+    /// `false` (and nothing set) for `lat` and the reading (an integer and
+    /// a name: set [`LaneParams::lat`] and
+    /// [`PredictorParams::speed_limit_reading`]) and for another key. Not
+    /// validated: the monitors' builders do that.
     pub fn set(&mut self, key: &str, value: F) -> bool {
         match self.field_mut(key) {
             Some(v) => {
@@ -556,10 +575,17 @@ mod tests {
     #[test]
     fn the_lane_s_keys_by_name() {
         let mut lane = LaneParams::<f64>::table1();
+        let reading = LaneParams::<f64>::READING_KEY;
         for key in LaneParams::<f64>::KEYS {
-            assert!(lane.get(key).is_some(), "{key}");
-            assert_eq!(lane.set(key, 1.5), key != "lat", "{key}");
+            assert_eq!(lane.get(key).is_some(), key != reading, "{key}");
+            assert_eq!(lane.text(key).is_some(), key == reading, "{key}");
+            assert_eq!(lane.set(key, 1.5), key != "lat" && key != reading, "{key}");
         }
+        assert_eq!(lane.text(reading), Some("per_volt"));
+        lane.predictor.speed_limit_reading = crate::SpeedLimitReading::Capped;
+        assert_eq!(lane.text(reading), Some("capped"));
+        assert_eq!(lane.get("k_v_omega"), Some(1.5));
+        assert_eq!(lane.get("omega_a_sat"), Some(1.5));
         assert_eq!(lane.get("p_v"), Some(1.5));
         assert_eq!(lane.predictor.t_m, 1.5);
         assert_eq!(lane.get("lat"), Some(40.0));

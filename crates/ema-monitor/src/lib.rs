@@ -31,7 +31,7 @@ pub use lane::{
     MonitorList, MonitorOutput, ParamInfo, Signal,
 };
 pub use olm::{Olm, OlmState};
-pub use params::{DEFAULT_SUPPLY_MIN_V, ParamError, PredictorParams, table1};
+pub use params::{DEFAULT_SUPPLY_MIN_V, ParamError, PredictorParams, SpeedLimitReading, table1};
 pub use predictor::Predictor;
 pub use ptm::{DEMAND_RANGE_FACTOR, Ptm, PtmOutput, PtmParams, PtmState};
 pub use standard::{IlmPtm, OlmPtm, PaperLane, StandardLane};

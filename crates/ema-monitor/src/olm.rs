@@ -1,18 +1,21 @@
 //! Outer loop monitor (OLM): the first-order predictor of eqs. (9)-(12).
 
 use crate::float::Float;
-use crate::params::{ParamError, PredictorParams};
+use crate::params::{ParamError, PredictorParams, SpeedLimit};
 use crate::predictor::Predictor;
 
 /// The OLM predictor, eqs. (9)-(12): the speed loop is assumed ideal
 /// (eq. (7)), so the predicted output speed is the position loop's demand
-/// `p_a (theta_d - theta)`, saturated at `omega_SAT = k V_s`, integrated to a
-/// position limited to the end strokes.
+/// `p_a (theta_d - theta)`, saturated at eq. (11)'s `omega_SAT` (`K_vw V_s`,
+/// or `min(omega_aSAT, K_vw V_s)` read capped: [`crate::SpeedLimitReading`]),
+/// integrated to a position limited to the end strokes.
 ///
 /// Holds validated parameters only; the state is an [`OlmState`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Olm<F> {
     params: PredictorParams<F>,
+    /// Eq. (11) of `params`, ready for the step.
+    speed_limit: SpeedLimit<F>,
 }
 
 /// State of the OLM: the prediction of the last valid sample, which the
@@ -27,19 +30,25 @@ pub struct OlmState<F> {
 
 impl<F: Float> Olm<F> {
     /// Builds an OLM, checking the parameters it uses: `theta_sat`,
-    /// `omega_sat_per_volt`, `p_a`, `t_m` finite and positive, and
+    /// `omega_a_sat`, `k_v_omega`, `p_a`, `t_m` finite and positive, and
     /// `p_a * t_m < 2`. `alpha_sat` and `p_v` are not used and not checked.
     pub fn new(params: PredictorParams<F>) -> Result<Self, ParamError> {
         params.validate_olm()?;
-        Ok(Self { params })
+        Ok(Self::of(params))
+    }
+
+    /// The predictor of `params`, validated or not.
+    fn of(params: PredictorParams<F>) -> Self {
+        Self {
+            params,
+            speed_limit: SpeedLimit::of(&params),
+        }
     }
 
     /// The OLM with the parameters of Table 1.
     #[must_use]
     pub fn table1() -> Self {
-        Self {
-            params: PredictorParams::table1(),
-        }
+        Self::of(PredictorParams::table1())
     }
 
     /// The validated parameters.
@@ -57,7 +66,9 @@ impl<F: Float> Predictor<F> for Olm<F> {
     const TABLE1_U_TH: f64 = crate::table1::U_TH_OLM;
     const LANE_KEYS: &'static [&'static str] = &[
         "theta_sat",
-        "omega_sat_per_volt",
+        "k_v_omega",
+        "omega_a_sat",
+        "speed_limit_reading",
         "p_a",
         "t_m",
         "lat",
@@ -89,10 +100,10 @@ impl<F: Float> Predictor<F> for Olm<F> {
     }
 
     /// A prediction started on a moving actuator: the speed at
-    /// `omega_rad_s`, within eq. (11)'s `±k V_s`.
+    /// `omega_rad_s`, within eq. (11)'s `±omega_SAT` at `supply_v`.
     #[inline(always)]
     fn moving_state(&self, theta_feedback: F, omega_rad_s: F, supply_v: F) -> OlmState<F> {
-        let omega_sat = (self.params.omega_sat_per_volt * supply_v).max_zero();
+        let omega_sat = self.speed_limit.at(supply_v);
         OlmState {
             theta_rad: theta_feedback,
             omega_rad_s: omega_rad_s.clamp_sym(omega_sat),
@@ -109,7 +120,8 @@ impl<F: Float> Predictor<F> for Olm<F> {
     /// 1. eq. (10), a *limited* forward-Euler integrator (notes 1, 2):
     ///    `theta = clamp(theta_prev + T_M omega_prev, ±theta_SAT)`;
     /// 2. eqs. (9), (11), a plain clamp:
-    ///    `omega = clamp(p_a (theta_d - theta), ±k V_s)`, where a negative
+    ///    `omega = clamp(p_a (theta_d - theta), ±omega_SAT)`, `omega_SAT =
+    ///    K_vw V_s` (read capped, at most `omega_aSAT`), where a negative
     ///    supply reading gives a zero speed limit;
     /// 3. eq. (12): the prediction is `theta`.
     ///
@@ -125,7 +137,7 @@ impl<F: Float> Predictor<F> for Olm<F> {
     ) -> F {
         let p = &self.params;
         let theta = (state.theta_rad + p.t_m * state.omega_rad_s).clamp_sym(p.theta_sat);
-        let omega_sat = (p.omega_sat_per_volt * supply_v).max_zero();
+        let omega_sat = self.speed_limit.at(supply_v);
         let omega = (p.p_a * (theta_demand - theta)).clamp_sym(omega_sat);
         state.theta_rad = theta;
         state.omega_rad_s = omega;
@@ -136,13 +148,17 @@ impl<F: Float> Predictor<F> for Olm<F> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::SpeedLimitReading;
 
     /// Round numbers: `theta_sat = 1`, `k = 0.1` (so `omega_SAT = 1 rad/s`
-    /// at 10 V), `p_a = 100`, `t_m = 0.005` (`p_a t_m = 0.5`).
+    /// at 10 V, read per volt), `p_a = 100`, `t_m = 0.005` (`p_a t_m =
+    /// 0.5`).
     fn simple() -> Olm<f64> {
         Olm::new(PredictorParams {
             theta_sat: 1.0,
-            omega_sat_per_volt: 0.1,
+            k_v_omega: 0.1,
+            omega_a_sat: 0.8,
+            speed_limit_reading: SpeedLimitReading::PerVolt,
             alpha_sat: 1.0,
             p_a: 100.0,
             p_v: 1.0,
@@ -196,6 +212,73 @@ mod tests {
     }
 
     #[test]
+    fn read_capped_the_speed_saturates_at_omega_a_sat() {
+        // omega_SAT = min(0.8, 0.1 V_s): 0.8 rad/s at 10 V, 0.5 at 5 V, 0
+        // for a negative reading.
+        let olm = Olm::new(PredictorParams {
+            speed_limit_reading: SpeedLimitReading::Capped,
+            ..*simple().params()
+        })
+        .unwrap();
+        let mut s = olm.initial_state(0.0);
+        olm.predict(&mut s, 0.5, 0.0, 10.0);
+        assert_eq!(s.omega_rad_s, 0.8);
+        olm.predict(&mut s, -0.5, 0.0, 10.0);
+        assert_eq!(s.omega_rad_s, -0.8);
+        olm.predict(&mut s, 0.5, 0.0, 5.0);
+        assert_eq!(s.omega_rad_s, 0.5);
+        olm.predict(&mut s, 0.5, 0.0, -3.0);
+        assert_eq!(s.omega_rad_s, 0.0);
+        let m = olm.moving_state(0.0, 2.0, 10.0);
+        assert_eq!(m.omega_rad_s, 0.8);
+    }
+
+    /// Table 1 at 28 V: 1.047 rad/s under both readings; at a 30 % supply
+    /// decrease (FM4, 19.6 V) 0.7 x 1.047 = 0.7329 rad/s read per volt,
+    /// 1.047 read capped.
+    #[test]
+    fn table1_speed_limit_under_both_readings() {
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
+        for olm in [
+            Olm::<f64>::table1(),
+            Olm::new(PredictorParams::table1_read(SpeedLimitReading::PerVolt)).unwrap(),
+        ] {
+            let mut s = olm.initial_state(0.0);
+            olm.predict(&mut s, 0.5, 0.0, 28.0);
+            assert!(close(s.omega_rad_s, 1.047), "{}", s.omega_rad_s);
+            olm.predict(&mut s, 0.5, 0.0, 19.6);
+            assert!(close(s.omega_rad_s, 0.7329), "{}", s.omega_rad_s);
+        }
+        let capped = PredictorParams::<f64>::table1_read(SpeedLimitReading::Capped);
+        assert_eq!((capped.k_v_omega, capped.omega_a_sat), (0.733, 1.047));
+        let olm = Olm::new(capped).unwrap();
+        let mut s = olm.initial_state(0.0);
+        for v in [28.0, 19.6, 2.0] {
+            olm.predict(&mut s, 0.5, 0.0, v);
+            assert_eq!(s.omega_rad_s, 1.047, "{v} V");
+        }
+        // Below omega_aSAT / K_vw = 1.43 V the product binds.
+        olm.predict(&mut s, 0.5, 0.0, 1.0);
+        assert_eq!(s.omega_rad_s, 0.733);
+        // The same in f32.
+        let olm = Olm::new(PredictorParams::<f32>::table1_read(
+            SpeedLimitReading::Capped,
+        ))
+        .unwrap();
+        let mut s = olm.initial_state(0.0);
+        olm.predict(&mut s, 0.5, 0.0, 19.6);
+        assert_eq!(s.omega_rad_s, 1.047_f32);
+        let olm = Olm::<f32>::table1();
+        let mut s = olm.initial_state(0.0);
+        olm.predict(&mut s, 0.5, 0.0, 19.6);
+        assert!((s.omega_rad_s - 0.7329).abs() < 1e-6, "{}", s.omega_rad_s);
+        assert_eq!(
+            PredictorParams::<f64>::table1().omega_sat(19.6),
+            1.047 / 28.0 * 19.6
+        );
+    }
+
+    #[test]
     fn position_is_a_limited_integrator_not_a_latch() {
         // Note 2: clamp(theta_prev + T omega_prev, ±theta_SAT); once at the
         // limit, the prediction leaves it as soon as the speed reverses.
@@ -231,11 +314,40 @@ mod tests {
         );
         assert_eq!(
             bad(PredictorParams {
-                omega_sat_per_volt: 0.0,
+                k_v_omega: 0.0,
                 ..p
             }),
-            ParamError::NonPositive("omega_sat_per_volt")
+            ParamError::NonPositive("k_v_omega")
         );
+        assert_eq!(
+            bad(PredictorParams {
+                k_v_omega: f64::INFINITY,
+                ..p
+            }),
+            ParamError::NonFinite("k_v_omega")
+        );
+        // omega_a_sat is checked under both readings, before k_v_omega.
+        for reading in SpeedLimitReading::ALL {
+            let p = PredictorParams {
+                speed_limit_reading: reading,
+                ..p
+            };
+            assert_eq!(
+                bad(PredictorParams {
+                    omega_a_sat: -1.0,
+                    k_v_omega: f64::NAN,
+                    ..p
+                }),
+                ParamError::NonPositive("omega_a_sat")
+            );
+            assert_eq!(
+                bad(PredictorParams {
+                    omega_a_sat: f64::NAN,
+                    ..p
+                }),
+                ParamError::NonFinite("omega_a_sat")
+            );
+        }
         assert_eq!(
             bad(PredictorParams { p_a: -1.0, ..p }),
             ParamError::NonPositive("p_a")

@@ -4,22 +4,26 @@ use core::fmt;
 
 use crate::Float;
 
-/// The values of Table 1 of the paper, in SI units, with the speed
-/// saturation expressed per supply volt (PAPER-NOTES note 5).
+/// The values of Table 1 of the paper, in SI units, and the two readings'
+/// speed-limit gains (see [`SpeedLimitReading`]).
 pub mod table1 {
     /// Actuator end stroke `theta_aSAT`, rad.
     pub const THETA_SAT_RAD: f64 = 0.524;
-    /// Output speed saturation at nominal supply `omega_aSAT`, rad/s.
-    pub const OMEGA_SAT_RAD_S: f64 = 1.047;
+    /// Output speed saturation `omega_aSAT`, rad/s: the no-load speed at
+    /// the nominal supply.
+    pub const OMEGA_A_SAT_RAD_S: f64 = 1.047;
     /// Nominal supply voltage of the reference actuator, V.
     pub const V_NOM_V: f64 = 28.0;
-    /// Speed saturation per supply volt, `k = omega_aSAT / V_nom`,
-    /// rad/(s V) (= 0.037393).
-    ///
-    /// Table 1's `K_vw = 0.733 rad/(s V)` with eq. (11) as printed would
-    /// imply a 1.43 V supply; the project keeps eq. (11)'s structure,
-    /// `omega_SAT = k V_s`, and derives `k` from the 28 V nominal supply.
-    pub const OMEGA_SAT_PER_VOLT: f64 = OMEGA_SAT_RAD_S / V_NOM_V;
+    /// Table 1's speed-limit gain `K_vw` as printed, rad/(s V): the
+    /// default `k_v_omega` of [`super::SpeedLimitReading::Capped`]. It is
+    /// 0.7 x 1.047 = 0.7329 to three digits: in rad/s, the no-load speed
+    /// at a 30 % supply decrease.
+    pub const K_V_OMEGA_PRINTED: f64 = 0.733;
+    /// The speed-limit gain `K_vw = omega_aSAT / V_nom`, rad/(s V)
+    /// (= 0.037393): the default `k_v_omega` of
+    /// [`super::SpeedLimitReading::PerVolt`]. With eq. (11) as a product,
+    /// the printed 0.733 would put the no-load speed at a 1.43 V supply.
+    pub const K_V_OMEGA_PER_VOLT: f64 = OMEGA_A_SAT_RAD_S / V_NOM_V;
     /// Output acceleration saturation `alpha_aSAT`, rad/s².
     pub const ALPHA_SAT_RAD_S2: f64 = 121.671;
     /// Position-loop pole `p_a` of eq. (8), rad/s.
@@ -36,12 +40,107 @@ pub mod table1 {
     pub const U_TH_ILM: f64 = 0.002;
 }
 
+/// How the predictors read eq. (11), the speed saturation at the supply
+/// `V_s`, from Table 1's two parameters `K_vw` (`k_v_omega`) and
+/// `omega_aSAT` (`omega_a_sat`). The paper prints `omega_SAT = K_vw V_s`
+/// with `K_vw = 0.733 rad/(s V)` and `omega_aSAT = 1.047 rad/s`, which do
+/// not fit together as a product at a 28 V bus; each variant is one way to
+/// make them fit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash)]
+pub enum SpeedLimitReading {
+    /// `omega_SAT = K_vw V_s`, with `K_vw = omega_aSAT / V_nom` by default
+    /// (1.047 / 28 = 0.037393 rad/(s V)): eq. (11) as printed, its gain
+    /// derived from the no-load speed at the 28 V nominal supply. The
+    /// limit follows the supply: 0.733 rad/s at a 30 % supply decrease
+    /// (19.6 V). The default.
+    #[default]
+    PerVolt,
+    /// `omega_SAT = min(omega_aSAT, K_vw V_s)`, with Table 1's printed
+    /// `K_vw = 0.733` by default: `omega_aSAT` caps the limit, and `K_vw`
+    /// lowers it only below `omega_aSAT / K_vw` = 1.43 V. At a real bus it
+    /// never binds, so the predictor keeps the nominal 1.047 rad/s through
+    /// a supply decrease.
+    Capped,
+}
+
+impl SpeedLimitReading {
+    /// Both readings, the default first.
+    pub const ALL: [SpeedLimitReading; 2] = [SpeedLimitReading::PerVolt, SpeedLimitReading::Capped];
+
+    /// Its name in a configuration file (`per_volt`, `capped`).
+    #[must_use]
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            SpeedLimitReading::PerVolt => "per_volt",
+            SpeedLimitReading::Capped => "capped",
+        }
+    }
+
+    /// The reading named `name` ([`SpeedLimitReading::as_str`]), if any.
+    #[must_use]
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|r| r.as_str() == name)
+    }
+
+    /// The other reading.
+    #[must_use]
+    pub const fn other(self) -> Self {
+        match self {
+            SpeedLimitReading::PerVolt => SpeedLimitReading::Capped,
+            SpeedLimitReading::Capped => SpeedLimitReading::PerVolt,
+        }
+    }
+
+    /// The default `k_v_omega` of this reading, rad/(s V), for the speed
+    /// saturation `omega_a_sat`, rad/s: `omega_a_sat / 28 V`
+    /// ([`table1::V_NOM_V`]) read per volt, the printed 0.733 read capped
+    /// ([`table1::K_V_OMEGA_PRINTED`], whatever `omega_a_sat`).
+    #[must_use]
+    pub fn default_k_v_omega(self, omega_a_sat: f64) -> f64 {
+        match self {
+            SpeedLimitReading::PerVolt => omega_a_sat / table1::V_NOM_V,
+            SpeedLimitReading::Capped => table1::K_V_OMEGA_PRINTED,
+        }
+    }
+}
+
+/// Eq. (11) ready for the step: `omega_SAT = max(0, min(cap, k V_s))`,
+/// with `cap` infinite when read per volt, so both readings are one
+/// product, one comparison and one clamp at zero, with no branch on the
+/// reading (and per volt, bit for bit `max(0, k V_s)`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct SpeedLimit<F> {
+    k: F,
+    cap: F,
+}
+
+impl<F: Float> SpeedLimit<F> {
+    /// The limit of `params`, under their reading.
+    pub(crate) fn of(params: &PredictorParams<F>) -> Self {
+        Self {
+            k: params.k_v_omega,
+            cap: match params.speed_limit_reading {
+                SpeedLimitReading::PerVolt => F::INFINITY,
+                SpeedLimitReading::Capped => params.omega_a_sat,
+            },
+        }
+    }
+
+    /// `omega_SAT` at the supply reading `supply_v`, rad/s; a negative
+    /// reading gives 0.
+    #[inline(always)]
+    pub(crate) fn at(self, supply_v: F) -> F {
+        (self.k * supply_v).at_most(self.cap).max_zero()
+    }
+}
+
 /// The lowest supply reading the monitors take as valid by default, V (a
 /// project choice, not in the paper): 25 % of the 28 V nominal supply,
 /// far below the lower limits of the aircraft 28 V DC power-quality
 /// standards (about 16 V in MIL-STD-704's emergency operation). A reading
 /// at or below it is a failed channel (an ADC offset, a stuck-low input)
-/// or a lost supply. Eq. (11) would turn it into a speed limit near zero,
+/// or a lost supply. Eq. (11) read per volt would turn it into a speed
+/// limit near zero,
 /// a predictor standing still that a jammed actuator matches exactly, so
 /// such a sample is bad ([`crate::Ptm::step`]). A 30 % supply decrease
 /// (FM4, 19.6 V) is well above it.
@@ -56,13 +155,18 @@ pub const DEFAULT_SUPPLY_MIN_V: f64 = 7.0;
 pub struct PredictorParams<F> {
     /// Actuator end stroke `theta_aSAT`, rad (limit of eqs. (10) and (22)).
     pub theta_sat: F,
-    /// Speed saturation per supply volt, rad/(s V): eq. (11) reads
-    /// `omega_aSAT = omega_sat_per_volt * V_s` (default 1.047 / 28).
-    ///
-    /// Note 5: Table 1's `K_vw = 0.733 rad/(s V)` with eq. (11) as printed
-    /// would imply a 1.43 V supply, so the gain is derived from the 28 V
-    /// nominal supply and the 1.047 rad/s no-load speed instead.
-    pub omega_sat_per_volt: F,
+    /// Speed-limit gain `K_vw` of eq. (11), rad/(s V) (finite, `> 0`):
+    /// 1.047 / 28 by default, read per volt; Table 1's printed 0.733 when
+    /// read capped ([`SpeedLimitReading::default_k_v_omega`]).
+    pub k_v_omega: F,
+    /// Speed saturation `omega_aSAT`, rad/s (finite, `> 0`; default
+    /// 1.047): the cap of eq. (11) read capped. Read per volt the step
+    /// does not use it; a configuration that leaves `k_v_omega` unset
+    /// derives it from this (`omega_a_sat / 28 V`).
+    pub omega_a_sat: F,
+    /// How eq. (11) combines `k_v_omega` and `omega_a_sat` (default
+    /// [`SpeedLimitReading::PerVolt`]).
+    pub speed_limit_reading: SpeedLimitReading,
     /// Output acceleration saturation `alpha_aSAT`, rad/s² (eq. (19), ILM).
     pub alpha_sat: F,
     /// Position-loop pole `p_a`, rad/s (eqs. (8), (9), (18)).
@@ -80,12 +184,22 @@ pub struct PredictorParams<F> {
 }
 
 impl<F: Float> PredictorParams<F> {
-    /// The defaults: Table 1, with `omega_sat_per_volt = 1.047 / 28`.
+    /// The defaults: Table 1, eq. (11) read per volt (`k_v_omega = 1.047 /
+    /// 28`).
     #[must_use]
     pub fn table1() -> Self {
+        Self::table1_read(SpeedLimitReading::PerVolt)
+    }
+
+    /// Table 1 with eq. (11) read as `reading`, `k_v_omega` at that
+    /// reading's default ([`SpeedLimitReading::default_k_v_omega`]).
+    #[must_use]
+    pub fn table1_read(reading: SpeedLimitReading) -> Self {
         Self {
             theta_sat: F::from_f64(table1::THETA_SAT_RAD),
-            omega_sat_per_volt: F::from_f64(table1::OMEGA_SAT_PER_VOLT),
+            k_v_omega: F::from_f64(reading.default_k_v_omega(table1::OMEGA_A_SAT_RAD_S)),
+            omega_a_sat: F::from_f64(table1::OMEGA_A_SAT_RAD_S),
+            speed_limit_reading: reading,
             alpha_sat: F::from_f64(table1::ALPHA_SAT_RAD_S2),
             p_a: F::from_f64(table1::P_A_RAD_S),
             p_v: F::from_f64(table1::P_V_RAD_S),
@@ -94,16 +208,33 @@ impl<F: Float> PredictorParams<F> {
         }
     }
 
-    /// Checks what the OLM uses: `theta_sat`, `omega_sat_per_volt`, `p_a`
-    /// and `t_m` finite and positive, and `p_a * t_m < 2`, the stability
-    /// limit of the forward-Euler position loop (its pole is `1 - p_a t_m`).
+    /// Eq. (11): the speed saturation `omega_SAT` at the supply reading
+    /// `supply_v`, rad/s, under [`PredictorParams::speed_limit_reading`]
+    /// (0 for a negative reading). What the predictors' step computes.
+    #[must_use]
+    pub fn omega_sat(&self, supply_v: F) -> F {
+        SpeedLimit::of(self).at(supply_v)
+    }
+
+    /// Checks what the OLM uses: `theta_sat`, `omega_a_sat`, `k_v_omega`,
+    /// `p_a` and `t_m` finite and positive, and `p_a * t_m < 2`, the
+    /// stability limit of the forward-Euler position loop (its pole is
+    /// `1 - p_a t_m`). `omega_a_sat` is checked under both readings (the
+    /// default `k_v_omega` per volt is derived from it, so it comes first).
     pub(crate) fn validate_olm(&self) -> Result<(), ParamError> {
         positive("theta_sat", self.theta_sat)?;
-        positive("omega_sat_per_volt", self.omega_sat_per_volt)?;
+        self.validate_speed_limit()?;
         positive("p_a", self.p_a)?;
         positive("t_m", self.t_m)?;
         self.validate_common()?;
         below_two("p_a", self.p_a * self.t_m)
+    }
+
+    /// Eq. (11)'s parameters: `omega_a_sat`, then `k_v_omega`, finite and
+    /// positive.
+    fn validate_speed_limit(&self) -> Result<(), ParamError> {
+        positive("omega_a_sat", self.omega_a_sat)?;
+        positive("k_v_omega", self.k_v_omega)
     }
 
     /// Checks shared by both predictors: the end stroke is a deflection (at
@@ -122,7 +253,7 @@ impl<F: Float> PredictorParams<F> {
         }
     }
 
-    /// Checks what the ILM uses: all six parameters finite and positive,
+    /// Checks what the ILM uses: all seven parameters finite and positive,
     /// `p_a * t_m < 2`, `p_v * t_m < 2`, and the stability of the ILM's
     /// discrete position loop.
     ///
@@ -134,7 +265,7 @@ impl<F: Float> PredictorParams<F> {
     /// requires `p_a * t_m < 1` ([`ParamError::UnstableIlmPositionLoop`]).
     pub(crate) fn validate_ilm(&self) -> Result<(), ParamError> {
         positive("theta_sat", self.theta_sat)?;
-        positive("omega_sat_per_volt", self.omega_sat_per_volt)?;
+        self.validate_speed_limit()?;
         positive("alpha_sat", self.alpha_sat)?;
         positive("p_a", self.p_a)?;
         positive("p_v", self.p_v)?;

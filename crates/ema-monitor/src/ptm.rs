@@ -125,10 +125,10 @@ impl<F: Float, P: Predictor<F>> Ptm<F, P> {
     ///   nothing to run on, and the sample is only counted.
     /// - A supply reading at or below the floor
     ///   [`crate::PredictorParams::supply_min_v`] (7 V by default), zero and
-    ///   negative readings included. Eq. (11) would turn it into a speed
-    ///   limit near zero: a predictor that stands still, which a jammed
-    ///   actuator matches exactly, so a dead, stuck-low or sign-flipped
-    ///   supply channel would silence the monitor. A powered bus cannot read
+    ///   negative readings included. Eq. (11) read per volt would turn it
+    ///   into a speed limit near zero: a predictor that stands still, which
+    ///   a jammed actuator matches exactly, so a dead, stuck-low or
+    ///   sign-flipped supply channel would silence the monitor. A powered bus cannot read
     ///   that; the reading is a failed sensor or a lost supply, and neither
     ///   may hide a fault.
     ///
@@ -419,7 +419,7 @@ mod tests {
             IlmPtm::<f32>::table1(),
             Ptm::new(Ilm::new(p).unwrap(), Fdl::new(0.002, 40).unwrap())
         );
-        assert!((table1::OMEGA_SAT_PER_VOLT - 0.037393).abs() < 1e-6);
+        assert!((table1::K_V_OMEGA_PER_VOLT - 0.037393).abs() < 1e-6);
     }
 
     #[test]

@@ -3,7 +3,7 @@
 
 use ema_campaign::campaign::CaseContext;
 use ema_campaign::metrics::MonitorId;
-use ema_monitor::MonitorList;
+use ema_monitor::{MonitorList, SpeedLimitReading};
 use ema_sim::SimConfig;
 
 use crate::figures::Normalisation;
@@ -52,10 +52,12 @@ struct LaneRow {
     derivation: &'static str,
 }
 
-/// The rows of Table 1 for the lane's keys, in the paper's order (`omega_sat`,
-/// derived from `omega_sat_per_volt`, after it; the supply floor, which is
-/// not in the paper, last).
-const LANE_ROWS: [LaneRow; 9] = [
+/// The rows of Table 1 for the lane's keys, in the paper's order
+/// (`omega_SAT` at the nominal supply, derived from eq. (11), after its
+/// parameters and their reading; the supply floor, which is not in the
+/// paper, last). The derivation of `K_vw` depends on the reading
+/// ([`k_v_omega_derivation`]).
+const LANE_ROWS: [LaneRow; 11] = [
     LaneRow {
         key: "theta_sat",
         parameter: "theta_sat",
@@ -63,16 +65,29 @@ const LANE_ROWS: [LaneRow; 9] = [
         derivation: "System data (end stroke)",
     },
     LaneRow {
-        key: "omega_sat_per_volt",
-        parameter: "K_vw (omega_sat_per_volt)",
+        key: "k_v_omega",
+        parameter: "K_vw (k_v_omega)",
         unit: "rad/(s V)",
-        derivation: "System data: omega_sat / nominal supply (eq. 11; the paper prints 0.733)",
+        derivation: "",
     },
     LaneRow {
-        key: "omega_sat_per_volt",
-        parameter: "omega_sat",
+        key: "omega_a_sat",
+        parameter: "omega_aSAT (omega_a_sat)",
         unit: "rad/s",
-        derivation: "System data: K_vw times the nominal supply",
+        derivation: "System data (no-load output speed at the nominal supply)",
+    },
+    LaneRow {
+        key: "speed_limit_reading",
+        parameter: "speed_limit_reading",
+        unit: "-",
+        derivation: "Reading of eq. 11, not in the paper: per_volt, omega_SAT = K_vw V_s; \
+                     capped, omega_SAT = min(omega_aSAT, K_vw V_s)",
+    },
+    LaneRow {
+        key: "k_v_omega",
+        parameter: "omega_SAT at the nominal supply",
+        unit: "rad/s",
+        derivation: "Eq. 11 under the reading, at the actuator's nominal supply",
     },
     LaneRow {
         key: "alpha_sat",
@@ -112,6 +127,20 @@ const LANE_ROWS: [LaneRow; 9] = [
     },
 ];
 
+/// Where Table 1's `K_vw` comes from, under the reading `reading`.
+fn k_v_omega_derivation(reading: SpeedLimitReading) -> &'static str {
+    match reading {
+        SpeedLimitReading::PerVolt => {
+            "System data: omega_aSAT / 28 V nominal supply by default (eq. 11 read per volt; \
+             the paper prints 0.733)"
+        }
+        SpeedLimitReading::Capped => {
+            "Table 1 as printed by default (eq. 11 read capped: it binds below \
+             omega_aSAT / K_vw, 1.43 V at the defaults)"
+        }
+    }
+}
+
 /// Table 1 as used: one column per monitor of the lane, a row per key of
 /// `[monitor]` (with its value where the monitor uses it) and per own key
 /// of the monitors (`u_th`), generated from the lane.
@@ -123,9 +152,11 @@ pub fn table1<L: MonitorList<f64>>(cfg: &SimConfig<L>) -> Table1 {
     let infos = setup.info();
     let value = |parameter: &str, key: &str| -> String {
         match (parameter, key) {
-            ("omega_sat", _) => format!("{:.3}", p.omega_sat_per_volt * v_nom),
+            ("omega_SAT at the nominal supply", _) => format!("{:.3}", p.omega_sat(v_nom)),
             (_, "theta_sat") => format!("{}", p.theta_sat),
-            (_, "omega_sat_per_volt") => format!("{:.6}", p.omega_sat_per_volt),
+            (_, "k_v_omega") => format!("{:.6}", p.k_v_omega),
+            (_, "omega_a_sat") => format!("{}", p.omega_a_sat),
+            (_, "speed_limit_reading") => p.speed_limit_reading.as_str().to_string(),
             (_, "alpha_sat") => format!("{}", p.alpha_sat),
             (_, "p_a") => format!("{}", p.p_a),
             (_, "p_v") => format!("{}", p.p_v),
@@ -155,7 +186,11 @@ pub fn table1<L: MonitorList<f64>>(cfg: &SimConfig<L>) -> Table1 {
                     .then(|| value(r.parameter, r.key))
             })
             .collect(),
-        derivation: r.derivation.into(),
+        derivation: if r.parameter.ends_with("(k_v_omega)") {
+            k_v_omega_derivation(p.speed_limit_reading).into()
+        } else {
+            r.derivation.into()
+        },
     };
     for r in paper {
         push(lane_row(r));
@@ -320,13 +355,52 @@ mod tests {
         let info = campaign_info(&cfg, "v".into(), "ema reproduce".into());
         let t = &info.table1;
         assert_eq!(t.monitors, MonitorId::PAPER);
-        assert_eq!(t.rows.len(), 10);
-        assert_eq!(t.rows[9].values[0].as_deref(), Some("7"));
-        assert_eq!(t.rows[8].parameter, "u_th");
-        assert_eq!(t.rows[8].values[0].as_deref(), Some("0.004"));
-        assert_eq!(t.rows[8].values[1].as_deref(), Some("0.002"));
-        assert_eq!(t.rows[3].parameter, "alpha_sat");
-        assert_eq!(t.rows[3].values[0], None);
+        assert_eq!(t.rows.len(), 12);
+        assert_eq!(t.rows[11].values[0].as_deref(), Some("7"));
+        assert_eq!(t.rows[10].parameter, "u_th");
+        assert_eq!(t.rows[10].values[0].as_deref(), Some("0.004"));
+        assert_eq!(t.rows[10].values[1].as_deref(), Some("0.002"));
+        assert_eq!(t.rows[5].parameter, "alpha_sat");
+        assert_eq!(t.rows[5].values[0], None);
+        let row = |name: &str| {
+            let r = t.rows.iter().find(|r| r.parameter == name).expect(name);
+            (
+                r.values[0].clone().unwrap_or_default(),
+                r.derivation.clone(),
+            )
+        };
+        assert_eq!(row("K_vw (k_v_omega)").0, "0.037393");
+        assert!(row("K_vw (k_v_omega)").1.contains("read per volt"));
+        assert_eq!(row("omega_aSAT (omega_a_sat)").0, "1.047");
+        assert_eq!(row("speed_limit_reading").0, "per_volt");
+        assert_eq!(row("omega_SAT at the nominal supply").0, "1.047");
+        let j = &info.cases.configuration;
+        assert_eq!(j["monitor"]["speed_limit_reading"], "per_volt");
+        // Read capped: the printed gain, the same limit at 28 V.
+        let capped: SimConfig = SimConfig::reference_with(
+            ema_sim::MonitorSetup::new(
+                ema_monitor::LaneParams {
+                    predictor: ema_monitor::PredictorParams::table1_read(SpeedLimitReading::Capped),
+                    ..ema_monitor::LaneParams::table1()
+                },
+                ema_monitor::StandardLane::<f64>::default_params(),
+            )
+            .unwrap(),
+            Fidelity::Switching,
+            0,
+        );
+        let t = table1(&capped);
+        let row = |name: &str| {
+            let r = t.rows.iter().find(|r| r.parameter == name).expect(name);
+            (
+                r.values[1].clone().unwrap_or_default(),
+                r.derivation.clone(),
+            )
+        };
+        assert_eq!(row("K_vw (k_v_omega)").0, "0.733000");
+        assert!(row("K_vw (k_v_omega)").1.contains("read capped"));
+        assert_eq!(row("speed_limit_reading").0, "capped");
+        assert_eq!(row("omega_SAT at the nominal supply").0, "1.047");
         let n = &info.normalisation;
         assert_eq!(n.theta_sat_rad, 0.524);
         assert!(

@@ -28,7 +28,7 @@ fn the_shorted_coils_drag_to_speed_gain_ratio_has_its_closed_form() {
     // Table 1, as the monitors hold it.
     let t1 = &cfg.monitor.lane().predictor;
     let (alpha_sat, p_v) = (t1.alpha_sat, t1.p_v);
-    let omega_sat = t1.omega_sat_per_volt * p.supply.nominal_voltage_v;
+    let omega_sat = t1.omega_sat(p.supply.nominal_voltage_v);
     let e0 = pl * p.no_load_motor_speed_rad_s(p.supply.nominal_voltage_v);
     let closed_form = e0 * alpha_sat / (3.0 * r * cfg.control.i_max_a * p_v * omega_sat);
     println!(

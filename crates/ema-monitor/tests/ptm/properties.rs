@@ -1,7 +1,10 @@
 //! Invariants of the PTMs over random demands, feedbacks, supply voltages,
-//! end strokes and thresholds, non-finite samples included.
+//! end strokes, thresholds and both readings of eq. (11), non-finite
+//! samples included.
 
-use ema_monitor::{Fdl, Float, Ilm, IlmPtm, Olm, OlmPtm, PredictorParams, PtmState};
+use ema_monitor::{
+    Fdl, Float, Ilm, IlmPtm, Olm, OlmPtm, PredictorParams, PtmState, SpeedLimitReading,
+};
 use proptest::prelude::*;
 
 /// A sample value: mostly finite, sometimes NaN or ±inf.
@@ -29,14 +32,22 @@ struct Setup {
     theta_sat: f64,
     u_th: f64,
     lat: u16,
+    reading: SpeedLimitReading,
 }
 
 fn setup() -> impl Strategy<Value = Setup> {
-    (0.05..1.0_f64, 1e-4..0.2_f64, 1..=80_u16).prop_map(|(theta_sat, u_th, lat)| Setup {
-        theta_sat,
-        u_th,
-        lat,
-    })
+    (
+        0.05..1.0_f64,
+        1e-4..0.2_f64,
+        1..=80_u16,
+        prop::sample::select(SpeedLimitReading::ALL.to_vec()),
+    )
+        .prop_map(|(theta_sat, u_th, lat, reading)| Setup {
+            theta_sat,
+            u_th,
+            lat,
+            reading,
+        })
 }
 
 /// Checks the FDL invariants on one output, given the previous flag and the
@@ -63,7 +74,7 @@ fn check_fdl<F: Float>(
 fn olm_invariants<F: Float>(s: Setup, xs: &[(f64, f64, f64)]) -> Result<(), TestCaseError> {
     let params = PredictorParams {
         theta_sat: F::from_f64(s.theta_sat),
-        ..PredictorParams::table1()
+        ..PredictorParams::table1_read(s.reading)
     };
     let fdl = Fdl::new(F::from_f64(s.u_th), s.lat).unwrap();
     let ptm = OlmPtm::new(Olm::new(params).unwrap(), fdl);
@@ -89,8 +100,11 @@ fn olm_invariants<F: Float>(s: Setup, xs: &[(f64, f64, f64)]) -> Result<(), Test
             && v > params.supply_min_v;
         prop_assert_eq!(out.u.is_finite(), valid);
         if valid {
-            let omega_max = params.omega_sat_per_volt * v;
+            let omega_max = params.omega_sat(v);
             prop_assert!(state.predictor().omega_rad_s.abs() <= omega_max);
+            if s.reading == SpeedLimitReading::Capped {
+                prop_assert!(omega_max <= params.omega_a_sat);
+            }
         }
     }
     ptm.reset(&mut state);
@@ -101,7 +115,7 @@ fn olm_invariants<F: Float>(s: Setup, xs: &[(f64, f64, f64)]) -> Result<(), Test
 fn ilm_invariants<F: Float>(s: Setup, xs: &[(f64, f64, f64)]) -> Result<(), TestCaseError> {
     let params = PredictorParams {
         theta_sat: F::from_f64(s.theta_sat),
-        ..PredictorParams::table1()
+        ..PredictorParams::table1_read(s.reading)
     };
     let fdl = Fdl::new(F::from_f64(s.u_th), s.lat).unwrap();
     let ptm = IlmPtm::new(Ilm::new(params).unwrap(), fdl);
@@ -130,8 +144,11 @@ fn ilm_invariants<F: Float>(s: Setup, xs: &[(f64, f64, f64)]) -> Result<(), Test
             && v > params.supply_min_v;
         prop_assert_eq!(out.u.is_finite(), valid);
         if valid {
-            let omega_max = params.omega_sat_per_volt * v;
+            let omega_max = params.omega_sat(v);
             prop_assert!(p.omega_rad_s.abs() <= omega_max);
+            if s.reading == SpeedLimitReading::Capped {
+                prop_assert!(omega_max <= params.omega_a_sat);
+            }
         }
     }
     ptm.reset(&mut state);

@@ -6,8 +6,8 @@ use std::path::PathBuf;
 use anyhow::Context;
 use ema_campaign::cases::Case;
 use ema_io::{load, profile};
-use ema_report::info::campaign_info;
-use ema_report::report::table2_terminal;
+use ema_report::info::{campaign_info, other_reading};
+use ema_report::report::table2_terminal_under;
 use ema_report::reproduce::{OutLayout, run_campaign};
 use ema_sim::Fidelity;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -17,7 +17,10 @@ use crate::simulate::{FidelityArg, print_stdout};
 /// Arguments of `ema reproduce`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Output directory: table1.csv, table2.csv, table2.md, figures/, data/, report.html.
+    /// Output directory: table1.csv, table2.csv, table2.md (and
+    /// table2_capped.csv, table2_capped.md: Table 2 under the other reading
+    /// of eq. 11, table2_per_volt.* for a configuration that reads it
+    /// capped), figures/, data/, report.html.
     #[arg(long, value_name = "DIR", default_value = "ema-report")]
     pub out: PathBuf,
     /// Drive fidelity of every case.
@@ -72,6 +75,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // A bad --config or an unwritable --out is reported before any simulation.
     let (cfg, config_toml) = load::config_or_reference(args.config.as_deref(), fidelity, args.seed)
         .context("--config")?;
+    // The same file with eq. 11 read the other way, for the second Table 2.
+    let other = cfg.monitor.lane().predictor.speed_limit_reading.other();
+    let cfg_other = load::with_speed_limit_reading_for(
+        config_toml.as_deref(),
+        args.config.as_deref().unwrap_or(std::path::Path::new("")),
+        other,
+        fidelity,
+        args.seed,
+    )
+    .context("--config")?;
     let inputs: Vec<(&str, &std::path::Path)> = args
         .config
         .iter()
@@ -82,9 +95,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // What the configuration allows over the campaign's run length, before
     // the output directory is touched.
     ema_sim::run_periods(&cfg, duration_s).context("--config")?;
-    let (layout, out) = OutLayout::prepare(&args.out, &inputs).context("--out")?;
     let mut info = campaign_info(&cfg, env!("CARGO_PKG_VERSION").to_string(), command_line());
     info.cases.config_toml = config_toml;
+    info.variants.push(other_reading(&cfg, &cfg_other));
+    let (layout, out) =
+        OutLayout::prepare(&args.out, &inputs, &info.variant_names()).context("--out")?;
 
     let multi = MultiProgress::with_draw_target(if std::io::stderr().is_terminal() {
         ProgressDrawTarget::stderr()
@@ -92,21 +107,29 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ProgressDrawTarget::hidden()
     });
     let style = ProgressStyle::with_template(
-        "{msg:>8} [{bar:40.cyan/blue}] {percent:>3}% {elapsed_precise} (eta {eta})",
+        "{msg:>15} [{bar:40.cyan/blue}] {percent:>3}% {elapsed_precise} (eta {eta})",
     )
     .map(|s| s.progress_chars("=> "))
     .unwrap_or_else(|_| ProgressStyle::default_bar());
-    let bars: Vec<(Case, ProgressBar)> = Case::ALL
+    // One bar per run: the cases, then the cases under the other reading.
+    let variants: Vec<Option<&'static str>> = std::iter::once(None)
+        .chain(info.variant_names().into_iter().map(Some))
+        .collect();
+    let bars: Vec<((Option<&'static str>, Case), ProgressBar)> = variants
         .iter()
-        .map(|&c| {
+        .flat_map(|&v| Case::ALL.map(|c| (v, c)))
+        .map(|(v, c)| {
             let bar = multi.add(ProgressBar::new(1000));
             bar.set_style(style.clone());
-            bar.set_message(c.as_str());
-            (c, bar)
+            bar.set_message(match v {
+                None => c.as_str().to_string(),
+                Some(v) => format!("{} {v}", c.as_str()),
+            });
+            ((v, c), bar)
         })
         .collect();
-    let progress = |case: Case, f: f64| {
-        if let Some((_, bar)) = bars.iter().find(|(c, _)| *c == case) {
+    let progress = |variant: Option<&'static str>, case: Case, f: f64| {
+        if let Some((_, bar)) = bars.iter().find(|(run, _)| *run == (variant, case)) {
             bar.set_position((f.clamp(0.0, 1.0) * 1000.0) as u64);
         }
     };
@@ -116,17 +139,31 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         &profile,
         &layout,
         out,
-        |_case, schedule, tick| ema_sim::simulate(&cfg, &profile, schedule, duration_s, tick),
+        |variant, _case, schedule, tick| {
+            let cfg = if variant.is_some() { &cfg_other } else { &cfg };
+            ema_sim::simulate(cfg, &profile, schedule, duration_s, tick)
+        },
         &progress,
     );
     for (_, bar) in &bars {
         bar.finish_and_clear();
     }
     let outcome = outcome?;
+    let mut tables = table2_terminal_under(&outcome.rows, &info.table2_under);
+    for v in &info.variants {
+        if let Some((_, rows)) = outcome.variant_rows.iter().find(|(n, _)| *n == v.name) {
+            tables.push('\n');
+            tables.push_str(&table2_terminal_under(rows, &v.under));
+        }
+    }
     let text = format!(
-        "{}{} cases in {:.2} s (simulations {:.2} s, tables, figures and report {:.2} s; {} fidelity, seed {})\nreport: {}\n",
-        table2_terminal(&outcome.rows),
+        "{tables}{} cases{} in {:.2} s (simulations {:.2} s, tables, figures and report {:.2} s; {} fidelity, seed {})\nreport: {}\n",
         outcome.runs.len(),
+        if info.variants.is_empty() {
+            String::new()
+        } else {
+            format!(" under {} readings of eq. 11", info.variants.len() + 1)
+        },
         outcome.wall_s,
         outcome.cases_wall_s,
         outcome.wall_s - outcome.cases_wall_s,

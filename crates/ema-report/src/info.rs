@@ -8,7 +8,7 @@ use ema_sim::SimConfig;
 
 use crate::figures::Normalisation;
 use crate::report::{KeyDatum, ParamRow, Table1};
-use crate::reproduce::CampaignInfo;
+use crate::reproduce::{CampaignInfo, Table2Variant};
 
 /// The figures' references: position over `theta_sat`, motor speed over
 /// the no-load motor speed at the nominal supply, current over the CON
@@ -337,7 +337,58 @@ pub fn campaign_info<L: MonitorList<f64>>(
         normalisation: normalisation(cfg),
         table1: table1(cfg),
         key_data: key_data(cfg),
+        table2_under: reading_under(cfg.monitor.lane().predictor.speed_limit_reading),
+        variants: Vec::new(),
     }
+}
+
+/// The campaign's second Table 2: the configuration `cfg` read the other
+/// way, `other` (the same configuration with the other
+/// `speed_limit_reading`: [`ema_io::load::with_speed_limit_reading_for`]).
+pub fn other_reading<L: MonitorList<f64>>(
+    cfg: &SimConfig<L>,
+    other: &SimConfig<L>,
+) -> Table2Variant {
+    let reading = other.monitor.lane().predictor.speed_limit_reading;
+    Table2Variant {
+        name: reading.as_str(),
+        under: reading_under(reading),
+        note: other_reading_note(cfg, other),
+    }
+}
+
+/// What a Table 2 under the reading `r` is run under, as its heading says.
+fn reading_under(r: SpeedLimitReading) -> String {
+    format!("speed_limit_reading = {}", r.as_str())
+}
+
+/// What the report says of the Table 2 of `other`, `cfg` read the other
+/// way: how it is run, and eq. 11's limit at the nominal and the FM4
+/// supply under both readings.
+fn other_reading_note<L: MonitorList<f64>>(cfg: &SimConfig<L>, other: &SimConfig<L>) -> String {
+    let v_nom = cfg.plant.supply.nominal_voltage_v;
+    let v_fm4 = 0.7 * v_nom;
+    let limits = |c: &SimConfig<L>| {
+        let p = &c.monitor.lane().predictor;
+        format!(
+            "{}, K_vw = {:.6} rad/(s V): omega_SAT = {:.4} rad/s at {} V, {:.4} rad/s at {:.1} V (FM4)",
+            p.speed_limit_reading.as_str(),
+            p.k_v_omega,
+            p.omega_sat(v_nom),
+            ema_num::Num(v_nom),
+            p.omega_sat(v_fm4),
+            v_fm4,
+        )
+    };
+    format!(
+        "The same five cases, seed and fidelity, the monitors reading eq. 11 the other way: the \
+         configuration with speed_limit_reading = \"{}\" (k_v_omega, unless the configuration sets \
+         it, at that reading's default). The data, figures, margins and Table 1 are those of the \
+         configured reading. Configured: {}. Here: {}.",
+        other.monitor.lane().predictor.speed_limit_reading.as_str(),
+        limits(cfg),
+        limits(other)
+    )
 }
 
 #[cfg(test)]

@@ -171,12 +171,24 @@ pub fn table2_markdown(rows: &[Table2Row]) -> String {
 /// `*` where ours differs from the paper's (detection pattern, or latency
 /// outside a factor of two); then the normal-operation line.
 pub fn table2_terminal(rows: &[Table2Row]) -> String {
+    table2_terminal_under(rows, "")
+}
+
+/// [`table2_terminal`], its title saying what the table is run under
+/// (`Table 2 (speed_limit_reading = capped): ...`; nothing for an empty
+/// `under`).
+pub fn table2_terminal_under(rows: &[Table2Row], under: &str) -> String {
     const W: usize = 19;
     let cases = &Table2Case::ALL[1..];
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "Table 2: detection latency from the start of the manoeuvre next to the fault, ours (paper)"
+        "Table 2{}: detection latency from the start of the manoeuvre next to the fault, ours (paper)",
+        if under.is_empty() {
+            String::new()
+        } else {
+            format!(" ({under})")
+        }
     );
     let _ = write!(s, "{:5}", "");
     for c in cases {
@@ -314,6 +326,19 @@ pub struct ReportRun {
     pub residual_j: f64,
 }
 
+/// A second Table 2 in the report: the five cases run again under a
+/// variant of the configuration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReportVariant<'a> {
+    /// What it is run under, as its heading says it
+    /// (`speed_limit_reading = capped`).
+    pub under: &'a str,
+    /// What the report says of it, under its heading.
+    pub note: &'a str,
+    /// Its Table 2 rows.
+    pub table2: &'a [Table2Row],
+}
+
 /// Everything `report.html` shows.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Report<'a> {
@@ -327,8 +352,13 @@ pub struct Report<'a> {
     pub seed: u64,
     /// Table 1 as used.
     pub table1: &'a Table1,
+    /// What Table 2 is run under, as its heading says it
+    /// (`speed_limit_reading = per_volt`; empty: nothing said).
+    pub table2_under: &'a str,
     /// Table 2 rows.
     pub table2: &'a [Table2Row],
+    /// The second Table 2s, after the first and its pattern.
+    pub variants: &'a [ReportVariant<'a>],
     /// The margins of the Table 2 rows, in the same order.
     pub margins: &'a [Margin],
     /// The actuator's key data.
@@ -348,6 +378,90 @@ table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:
 th{background:#eee}td.l,th.l{text-align:left}td.bad{background:#fde2e1}td.ok{background:#e5f5e0}\
 figure{margin:2em 0}figure svg{max-width:100%;height:auto}figcaption{font-style:italic;margin-top:.3em}\
 code,pre{background:#f4f4f4;padding:2px 4px}pre{padding:8px;overflow-x:auto}";
+
+/// ` (under)`, or nothing for an empty `under`.
+fn under_text(under: &str) -> String {
+    if under.is_empty() {
+        String::new()
+    } else {
+        format!(" ({})", html_escape(under))
+    }
+}
+
+/// Table 2 as an HTML table: ours beside the paper's, cell by cell.
+fn table2_html(h: &mut String, rows: &[Table2Row]) {
+    let e = html_escape;
+    let _ = write!(h, "<table><tr><th class=\"l\">monitor</th>");
+    let cases = &Table2Case::ALL[1..];
+    for c in cases {
+        let _ = write!(h, "<th colspan=\"2\">{}</th>", e(c.label()));
+    }
+    let _ = write!(h, "</tr><tr><th></th>");
+    for _ in cases {
+        let _ = write!(h, "<th>ours</th><th>paper</th>");
+    }
+    h.push_str("</tr>\n");
+    for m in monitors_of(rows) {
+        let _ = write!(h, "<tr><th class=\"l\">{}</th>", m.label());
+        for &c in cases {
+            match find(rows, c, m) {
+                Some(row) => {
+                    let class = match row.agreement() {
+                        Agreement::Agrees => "ok",
+                        Agreement::NotInPaper => "na",
+                        _ => "bad",
+                    };
+                    let ours = match (row.detected, row.latency_s, row.latency_from_injection_s) {
+                        (true, Some(l), Some(li)) => {
+                            format!("{l:.2} s, from injection {li:.2} s")
+                        }
+                        _ => row.latency_text(),
+                    };
+                    let _ = write!(
+                        h,
+                        "<td class=\"{class}\">{}</td><td>{}</td>",
+                        e(&ours),
+                        e(&paper_text(row))
+                    );
+                }
+                None => h.push_str("<td>-</td><td>-</td>"),
+            }
+        }
+        h.push_str("</tr>\n");
+    }
+    h.push_str("</table>\n");
+}
+
+/// The second Table 2s: each under its heading, with its note, and the
+/// paper's pattern in one line (and the criteria not met).
+fn variants_html(h: &mut String, variants: &[ReportVariant<'_>]) {
+    for v in variants {
+        let _ = writeln!(
+            h,
+            "<h2>Table 2{}</h2><p>{}</p>",
+            under_text(v.under),
+            html_escape(v.note)
+        );
+        table2_html(h, v.table2);
+        let checks = pattern_checks(v.table2);
+        let _ = write!(
+            h,
+            "<p>The paper's pattern: {} of {} criteria met",
+            checks.iter().filter(|c| c.passed).count(),
+            checks.len()
+        );
+        let missed: Vec<String> = checks
+            .iter()
+            .filter(|c| !c.passed)
+            .map(|c| format!("{} ({})", html_escape(c.criterion), html_escape(&c.detail)))
+            .collect();
+        if missed.is_empty() {
+            h.push_str(".</p>\n");
+        } else {
+            let _ = writeln!(h, "; not met: {}.</p>", missed.join("; "));
+        }
+    }
+}
 
 /// The self-contained HTML report (figures inline, no network resources).
 pub fn report_html(r: &Report<'_>) -> String {
@@ -379,52 +493,16 @@ campaign wall time {:.2} s.</p>",
     // Table 2.
     let _ = writeln!(
         h,
-        "<h2>Table 2: fault detection latency</h2><p>Latency from the start of the manoeuvre next to the \
+        "<h2>Table 2: fault detection latency{}</h2><p>Latency from the start of the manoeuvre next to the \
 fault injection, as the paper measures it, then from the injection itself. n.d.: not detected. \
 latched: the flag rose at the first fault and stays raised (the fail-safe mode), so it cannot rise again. \
 Cells in red differ from the paper's: a detection where the paper has none or the reverse, or a latency \
-outside a factor of two of the paper's.</p>"
+outside a factor of two of the paper's.</p>",
+        under_text(r.table2_under)
     );
-    let _ = write!(h, "<table><tr><th class=\"l\">monitor</th>");
-    let cases = &Table2Case::ALL[1..];
-    for c in cases {
-        let _ = write!(h, "<th colspan=\"2\">{}</th>", e(c.label()));
-    }
-    let _ = write!(h, "</tr><tr><th></th>");
-    for _ in cases {
-        let _ = write!(h, "<th>ours</th><th>paper</th>");
-    }
-    h.push_str("</tr>\n");
-    for m in monitors_of(r.table2) {
-        let _ = write!(h, "<tr><th class=\"l\">{}</th>", m.label());
-        for &c in cases {
-            match find(r.table2, c, m) {
-                Some(row) => {
-                    let class = match row.agreement() {
-                        Agreement::Agrees => "ok",
-                        Agreement::NotInPaper => "na",
-                        _ => "bad",
-                    };
-                    let ours = match (row.detected, row.latency_s, row.latency_from_injection_s) {
-                        (true, Some(l), Some(li)) => {
-                            format!("{l:.2} s, from injection {li:.2} s")
-                        }
-                        _ => row.latency_text(),
-                    };
-                    let _ = write!(
-                        h,
-                        "<td class=\"{class}\">{}</td><td>{}</td>",
-                        e(&ours),
-                        e(&paper_text(row))
-                    );
-                }
-                None => h.push_str("<td>-</td><td>-</td>"),
-            }
-        }
-        h.push_str("</tr>\n");
-    }
-    h.push_str("</table>\n");
+    table2_html(&mut h, r.table2);
     pattern_html(&mut h, &pattern_checks(r.table2));
+    variants_html(&mut h, r.variants);
     // Normal operation and the margins behind each cell.
     let _ = writeln!(
         h,
@@ -634,6 +712,16 @@ mod tests {
     #[test]
     fn terminal_table_in_the_paper_layout() {
         let t = table2_terminal(&rows());
+        assert!(t.starts_with("Table 2: detection latency"), "{t}");
+        let under = table2_terminal_under(&rows(), "speed_limit_reading = capped");
+        assert!(
+            under.starts_with("Table 2 (speed_limit_reading = capped): detection latency"),
+            "{under}"
+        );
+        assert_eq!(
+            under.lines().skip(1).collect::<Vec<_>>(),
+            t.lines().skip(1).collect::<Vec<_>>()
+        );
         let lines: Vec<&str> = t.lines().collect();
         assert!(lines[1].contains("FM1 1st") && lines[1].contains("FM4"));
         assert!(lines[2].starts_with("OLM"));
@@ -723,6 +811,14 @@ mod tests {
             svg: "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<svg width=\"10\"></svg>".into(),
         }];
         let rows = rows();
+        // The variant: FM3 not seen.
+        let capped: Vec<Table2Row> = rows
+            .iter()
+            .map(|r| match r.case {
+                Table2Case::Fm3 => row(r.case, r.monitor, None, 0.15),
+                _ => *r,
+            })
+            .collect();
         let margins: Vec<Margin> = rows
             .iter()
             .map(|r| Margin {
@@ -742,7 +838,13 @@ mod tests {
                 monitors: MonitorId::PAPER.to_vec(),
                 rows: vec![],
             },
+            table2_under: "speed_limit_reading = per_volt",
             table2: &rows,
+            variants: &[ReportVariant {
+                under: "speed_limit_reading = capped",
+                note: "Read <capped>.",
+                table2: &capped,
+            }],
             margins: &margins,
             key_data: &[KeyDatum {
                 quantity: "end stroke".into(),
@@ -772,5 +874,25 @@ mod tests {
             "a near miss's margins"
         );
         assert!(html.contains("FM3: detected by the ILM only</td><td class=\"l\">OLM n.d., ILM 1.00 s</td><td class=\"ok\">yes"));
+        assert!(html.contains(
+            "<h2>Table 2: fault detection latency (speed_limit_reading = per_volt)</h2>"
+        ));
+        // The second Table 2, after the first's pattern, before the margins.
+        let second = html
+            .find("<h2>Table 2 (speed_limit_reading = capped)</h2><p>Read &lt;capped&gt;.</p>")
+            .expect("the second Table 2");
+        assert!(html.find("<h2>The paper's pattern</h2>").unwrap() < second);
+        assert!(second < html.find("<h2>Margins</h2>").unwrap());
+        let tail = &html[second..];
+        assert!(
+            tail.contains("<td class=\"bad\">n.d.</td><td>0.41 s</td>"),
+            "{tail}"
+        );
+        assert!(
+            tail.contains(
+                "<p>The paper's pattern: 5 of 6 criteria met; not met: FM3: detected by the ILM only (OLM n.d., ILM n.d.).</p>"
+            ),
+            "{tail}"
+        );
     }
 }

@@ -1,12 +1,15 @@
 //! `ema reproduce` end to end: the paper's five cases (run by
 //! `ema-campaign`), their data, Table 1 and Table 2, the figures and the
-//! report.
+//! report; and the five cases again under each variant of the
+//! configuration (the other reading of eq. 11), for a Table 2 of each
+//! (`table2_<variant>.csv`, `table2_<variant>.md`, and in the report).
 //!
 //! The campaign's output directory is one transaction
 //! ([`ema_io::outdir`]): it is opened, locked and checked before any
 //! simulation ([`OutLayout::prepare`]); each case's data is staged as soon
 //! as the case finishes; only once every case has finished come
-//! `table1.csv`, the figures, `table2.md`, `table2.csv` (last but one) and
+//! `table1.csv`, the figures, each variant's `table2_<variant>.md` and
+//! `table2_<variant>.csv`, `table2.md`, `table2.csv` (last but one) and
 //! `report.html` (last); and all of them are put in place together at the
 //! commit, in that order, replacing the earlier run's set. A run that
 //! fails or is interrupted leaves the earlier run's files as they were,
@@ -16,7 +19,9 @@ use std::error::Error;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use ema_campaign::campaign::{CampaignError, CaseContext, all_margins, run_cases, table2};
+use ema_campaign::campaign::{
+    CampaignError, CampaignRuns, CaseContext, all_margins, run_cases, table2,
+};
 use ema_campaign::cases::Case;
 use ema_campaign::metrics::Table2Row;
 use ema_io::fsio::FileError;
@@ -27,7 +32,7 @@ use ema_sim::{CommandProfile, FaultSchedule, SimResult};
 use rayon::prelude::*;
 
 use crate::figures::{self, CaseRun, FigureError, FigureSpec, Normalisation};
-use crate::report::{self, KeyDatum, Report, ReportFigure, ReportRun, Table1};
+use crate::report::{self, KeyDatum, Report, ReportFigure, ReportRun, ReportVariant, Table1};
 
 /// What the campaign needs to know besides the runs themselves.
 #[derive(Debug, Clone, PartialEq)]
@@ -44,6 +49,33 @@ pub struct CampaignInfo {
     pub table1: Table1,
     /// The actuator's key data.
     pub key_data: Vec<KeyDatum>,
+    /// What the configuration's Table 2 is run under, as its heading says
+    /// it (`speed_limit_reading = per_volt`).
+    pub table2_under: String,
+    /// The variants of the configuration the five cases are run again
+    /// under, each for a Table 2 of its own.
+    pub variants: Vec<Table2Variant>,
+}
+
+/// A variant of the campaign's configuration: the five cases run again
+/// under it give a second Table 2 (the other reading of eq. 11).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Table2Variant {
+    /// Its name, in its files' names (`capped`: `table2_capped.csv`,
+    /// `table2_capped.md`) and in messages: a plain lower-case word.
+    pub name: &'static str,
+    /// What its Table 2 is run under, as its heading says it
+    /// (`speed_limit_reading = capped`).
+    pub under: String,
+    /// What the report says of it, under its heading.
+    pub note: String,
+}
+
+impl CampaignInfo {
+    /// The names of its variants, in order.
+    pub fn variant_names(&self) -> Vec<&'static str> {
+        self.variants.iter().map(|v| v.name).collect()
+    }
 }
 
 /// Why `ema reproduce` stopped.
@@ -66,20 +98,27 @@ pub enum ReproduceError {
 pub struct OutLayout {
     /// The output directory.
     pub root: PathBuf,
+    /// The names of the configuration's variants, each with a Table 2 of
+    /// its own ([`Table2Variant::name`]).
+    pub variants: Vec<&'static str>,
 }
 
 impl OutLayout {
-    /// The layout of the directory `root`.
-    pub fn new(root: &Path) -> Self {
+    /// The layout of the directory `root`, for a campaign with the
+    /// variants `variants`.
+    pub fn new(root: &Path, variants: &[&'static str]) -> Self {
         OutLayout {
             root: root.to_path_buf(),
+            variants: variants.to_vec(),
         }
     }
 
-    /// Every file a campaign writes, relative to the directory, in the
-    /// order they are put in place: each case's time series and summary,
-    /// `table1.csv`, the figures, `table2.md`, `table2.csv`, `report.html`.
-    pub fn outputs() -> Vec<PathBuf> {
+    /// Every file a campaign with the variants `variants` writes, relative
+    /// to the directory, in the order they are put in place: each case's
+    /// time series and summary, `table1.csv`, the figures, each variant's
+    /// `table2_<variant>.md` and `table2_<variant>.csv`, `table2.md`,
+    /// `table2.csv`, `report.html`.
+    pub fn outputs(variants: &[&'static str]) -> Vec<PathBuf> {
         let mut files: Vec<PathBuf> = Case::ALL
             .iter()
             .flat_map(|&c| rundir::run_outputs(&Self::case_rel_dir(c), Format::Parquet))
@@ -90,29 +129,35 @@ impl OutLayout {
                 .into_iter()
                 .map(|f| Path::new("figures").join(f.file_name())),
         );
+        for v in variants {
+            files.push(Self::table2_md_name(Some(v)).into());
+            files.push(Self::table2_name(Some(v)).into());
+        }
         files.extend(["table2.md", "table2.csv", "report.html"].map(PathBuf::from));
         files
     }
 
-    /// Opens `root` as the campaign's output directory
-    /// ([`OutDir::open`] with [`OutLayout::outputs`]): every path checked
-    /// before anything is created, the directory locked for the run (a
-    /// second run into it is refused), what a dead run left finished or
-    /// undone, the files of an earlier run checked against its manifest (a
-    /// file that is not ema's in an output's place is refused), and the
-    /// `data/<case>/` and `figures/` directories created and checked
-    /// writable. Nothing of an earlier run is removed: the commit replaces
-    /// the set. Call it before any simulation, so an unwritable directory,
-    /// or a directory where a file is to be written, is reported first.
+    /// Opens `root` as the output directory of a campaign with the
+    /// variants `variants` ([`OutDir::open`] with [`OutLayout::outputs`]):
+    /// every path checked before anything is created, the directory
+    /// locked for the run (a second run into it is refused), what a dead
+    /// run left finished or undone, the files of an earlier run checked
+    /// against its manifest (a file that is not ema's in an output's place
+    /// is refused), and the `data/<case>/` and `figures/` directories
+    /// created and checked writable. Nothing of an earlier run is removed:
+    /// the commit replaces the set. Call it before any simulation, so an
+    /// unwritable directory, or a directory where a file is to be written,
+    /// is reported first.
     ///
     /// `inputs` are the run's input files (flag and path, e.g. the
     /// `--config`): an output path that is one of them is refused.
     pub fn prepare(
         root: &Path,
         inputs: &[(&str, &Path)],
+        variants: &[&'static str],
     ) -> Result<(Self, OutDir), ReproduceError> {
-        let out = OutDir::open(root, &Self::outputs(), inputs)?;
-        Ok((Self::new(root), out))
+        let out = OutDir::open(root, &Self::outputs(variants), inputs)?;
+        Ok((Self::new(root, variants), out))
     }
 
     /// `data/<case>`, relative to the directory.
@@ -145,6 +190,26 @@ impl OutLayout {
         self.root.join("table2.md")
     }
 
+    /// `table2_<variant>.csv`: the variant's Table 2, as `table2.csv`.
+    pub fn variant_table2_path(&self, variant: &str) -> PathBuf {
+        self.root.join(Self::table2_name(Some(variant)))
+    }
+
+    /// `table2_<variant>.md`: the variant's Table 2, as `table2.md`.
+    pub fn variant_table2_md_path(&self, variant: &str) -> PathBuf {
+        self.root.join(Self::table2_md_name(Some(variant)))
+    }
+
+    /// `table2.csv`, or `table2_<variant>.csv`.
+    fn table2_name(variant: Option<&str>) -> String {
+        variant.map_or_else(|| "table2.csv".to_string(), |v| format!("table2_{v}.csv"))
+    }
+
+    /// `table2.md`, or `table2_<variant>.md`.
+    fn table2_md_name(variant: Option<&str>) -> String {
+        variant.map_or_else(|| "table2.md".to_string(), |v| format!("table2_{v}.md"))
+    }
+
     /// `report.html`.
     pub fn report_path(&self) -> PathBuf {
         self.root.join("report.html")
@@ -156,6 +221,9 @@ impl OutLayout {
 pub struct CampaignOutcome {
     /// Table 2.
     pub rows: Vec<Table2Row>,
+    /// Each variant's Table 2, by its name, in the order of
+    /// [`CampaignInfo::variants`].
+    pub variant_rows: Vec<(&'static str, Vec<Table2Row>)>,
     /// Per-case run statistics.
     pub runs: Vec<ReportRun>,
     /// Wall time of the whole campaign (runs and files), s.
@@ -168,31 +236,38 @@ pub struct CampaignOutcome {
     pub report_path: PathBuf,
 }
 
-/// Runs the five cases of the paper on `profile` (its whole length), one
-/// per core, stages everything into `out` (the directory of `layout`, as
-/// [`OutLayout::prepare`] gives them) and commits it (see the module doc
-/// for the order). `runner` runs one case: it is given the case, its fault
-/// schedule and a progress callback (fraction done, 0..=1). `progress` is
-/// told each case's progress. On an error nothing of this run is put in
-/// place.
+/// Runs the five cases of the paper on `profile` (its whole length), and
+/// again under each of [`CampaignInfo::variants`], all in one batch (one
+/// run per core), stages everything into `out` (the directory of `layout`,
+/// as [`OutLayout::prepare`] gives them for the same variants) and commits
+/// it (see the module doc for the order). `runner` runs one case: it is
+/// given the variant (`None`: the configuration itself), the case, its
+/// fault schedule and a progress callback (fraction done, 0..=1).
+/// `progress` is told each run's progress. On an error nothing of this run
+/// is put in place.
 pub fn run_campaign<R, E>(
     info: &CampaignInfo,
     profile: &CommandProfile,
     layout: &OutLayout,
     out: OutDir,
     runner: R,
-    progress: &(dyn Fn(Case, f64) + Sync),
+    progress: &(dyn Fn(Option<&'static str>, Case, f64) + Sync),
 ) -> Result<CampaignOutcome, ReproduceError>
 where
-    R: Fn(Case, &FaultSchedule, &mut dyn FnMut(f64)) -> Result<SimResult, E> + Sync,
+    R: Fn(Option<&'static str>, Case, &FaultSchedule, &mut dyn FnMut(f64)) -> Result<SimResult, E>
+        + Sync,
     E: Into<Box<dyn Error + Send + Sync>> + Send,
 {
     let start = Instant::now();
-    let finished = run_cases(
+    let CampaignRuns {
+        cases: finished,
+        variants,
+    } = run_cases(
         &info.cases,
         profile,
         &out,
         &OutLayout::case_rel_dir,
+        &info.variant_names(),
         runner,
         progress,
     )?;
@@ -254,8 +329,31 @@ where
         .collect();
     let figures: Vec<ReportFigure> = figures.into_iter().collect::<Result<_, _>>()?;
 
+    let variant_rows: Vec<(&'static str, Vec<Table2Row>)> = variants
+        .iter()
+        .map(|(name, runs)| (*name, table2(runs, profile)))
+        .collect();
+    for (name, rows) in &variant_rows {
+        write_text(
+            &layout.variant_table2_md_path(name),
+            &report::table2_markdown(rows),
+        )?;
+        write_text(&layout.variant_table2_path(name), &report::table2_csv(rows))?;
+    }
     write_text(&layout.table2_md_path(), &report::table2_markdown(&rows))?;
     write_text(&layout.table2_path(), &report::table2_csv(&rows))?;
+    let report_variants: Vec<ReportVariant<'_>> = info
+        .variants
+        .iter()
+        .filter_map(|v| {
+            let (_, rows) = variant_rows.iter().find(|(name, _)| *name == v.name)?;
+            Some(ReportVariant {
+                under: &v.under,
+                note: &v.note,
+                table2: rows,
+            })
+        })
+        .collect();
     let wall_s = start.elapsed().as_secs_f64();
     let html = report::report_html(&Report {
         version: &info.version,
@@ -263,7 +361,9 @@ where
         fidelity: info.cases.fidelity.as_str(),
         seed: info.cases.seed,
         table1: &info.table1,
+        table2_under: &info.table2_under,
         table2: &rows,
+        variants: &report_variants,
         margins: &margins,
         key_data: &info.key_data,
         normalisation: &info.normalisation,
@@ -275,6 +375,7 @@ where
     out.commit()?;
     Ok(CampaignOutcome {
         rows,
+        variant_rows,
         runs,
         wall_s,
         cases_wall_s,
@@ -292,6 +393,17 @@ mod tests {
     /// A synthetic run: the flags of the faulted cases rise at fixed
     /// latencies after the last injection, and the ILM alone sees FM3.
     fn synthetic(case: Case, schedule: &FaultSchedule, n: usize) -> SimResult {
+        synthetic_as(None, case, schedule, n)
+    }
+
+    /// [`synthetic`], but under the variant `capped` neither monitor sees
+    /// FM4.
+    fn synthetic_as(
+        variant: Option<&str>,
+        case: Case,
+        schedule: &FaultSchedule,
+        n: usize,
+    ) -> SimResult {
         let time_s: Vec<f64> = (0..n).map(|k| k as f64 * 0.004).collect();
         let last = schedule.injection_times_s().last().copied();
         let flag_at = |delay: Option<f64>| -> Vec<bool> {
@@ -305,6 +417,7 @@ mod tests {
             Case::Fm1 => (Some(1.0), Some(0.96)),
             Case::Fm2 => (Some(0.1), Some(0.1)),
             Case::Fm3 => (None, Some(0.5)),
+            Case::Fm4 if variant == Some("capped") => (None, None),
             Case::Fm4 => (Some(0.3), Some(0.2)),
         };
         let mut ts = Timeseries::zeros(n, 0.004, &ema_sim::MonitorSetup::paper().info());
@@ -342,6 +455,20 @@ mod tests {
                 rows: vec![],
             },
             key_data: vec![],
+            table2_under: "speed_limit_reading = per_volt".into(),
+            variants: vec![Table2Variant {
+                name: "capped",
+                under: "speed_limit_reading = capped".into(),
+                note: "The other reading.".into(),
+            }],
+        }
+    }
+
+    /// [`info`] without its variant.
+    fn info_alone() -> CampaignInfo {
+        CampaignInfo {
+            variants: Vec::new(),
+            ..info()
         }
     }
 
@@ -357,21 +484,29 @@ mod tests {
     fn campaign_writes_everything_table2_and_report_last() {
         let dir = tempfile::tempdir().unwrap();
         let root = dir.path().join("report");
-        let (layout, out) = OutLayout::prepare(&root, &[]).unwrap();
+        let (layout, out) = OutLayout::prepare(&root, &[], &["capped"]).unwrap();
         let seen = Mutex::new(Vec::new());
         let outcome = run_campaign(
             &info(),
             &profile(),
             &layout,
             out,
-            |case, schedule, tick| {
+            |variant, case, schedule, tick| {
                 tick(0.5);
-                Ok::<_, std::io::Error>(synthetic(case, schedule, 7801))
+                Ok::<_, std::io::Error>(synthetic_as(variant, case, schedule, 7801))
             },
-            &|case, f| seen.lock().unwrap().push((case, f)),
+            &|variant, case, f| seen.lock().unwrap().push((variant, case, f)),
         )
         .unwrap();
         assert_eq!(outcome.rows.len(), 14);
+        assert_eq!(outcome.variant_rows.len(), 1);
+        assert_eq!(outcome.variant_rows[0].0, "capped");
+        assert_eq!(outcome.variant_rows[0].1.len(), 14);
+        assert!(
+            seen.lock()
+                .unwrap()
+                .contains(&(Some("capped"), Case::Fm4, 1.0))
+        );
         for case in Case::ALL {
             let d = layout.case_dir(case);
             assert!(d.join("timeseries.parquet").is_file());
@@ -383,7 +518,7 @@ mod tests {
                 s["faults"].as_array().unwrap().len(),
                 case.fault_specs().len()
             );
-            assert!(seen.lock().unwrap().contains(&(case, 1.0)));
+            assert!(seen.lock().unwrap().contains(&(None, case, 1.0)));
         }
         let t2 = std::fs::read_to_string(root.join("table2.csv")).unwrap();
         assert!(
@@ -391,6 +526,24 @@ mod tests {
             "{t2}"
         );
         assert!(t2.contains("fm3,olm,false,,,,0.075"));
+        assert!(t2.contains("fm4,olm,true,0.300,0.300,0.29,0.075"), "{t2}");
+        // The variant's Table 2: its own files, the same layout.
+        let capped = std::fs::read_to_string(layout.variant_table2_path("capped")).unwrap();
+        assert_eq!(
+            layout.variant_table2_path("capped"),
+            root.join("table2_capped.csv")
+        );
+        assert!(capped.starts_with(crate::report::TABLE2_HEADER), "{capped}");
+        assert!(capped.contains("fm4,olm,false,,,0.29,0.075"), "{capped}");
+        assert_eq!(
+            capped
+                .replace("fm4,olm,false,,,0.29", "fm4,olm,true,0.300,0.300,0.29")
+                .replace("fm4,ilm,false,,,0.2", "fm4,ilm,true,0.200,0.200,0.2"),
+            t2
+        );
+        let capped_md = std::fs::read_to_string(layout.variant_table2_md_path("capped")).unwrap();
+        assert_eq!(capped_md.lines().count(), 4, "{capped_md}");
+        assert!(capped_md.contains("| n.d.* (0.29 s) |"), "{capped_md}");
         let md = std::fs::read_to_string(layout.table2_md_path()).unwrap();
         let md_lines: Vec<&str> = md.lines().collect();
         assert_eq!(md_lines.len(), 4, "{md}");
@@ -408,11 +561,22 @@ mod tests {
         let table2 = mtime(layout.table2_path());
         assert!(report >= table2);
         assert!(mtime(layout.table2_md_path()) <= table2);
+        assert!(mtime(layout.variant_table2_path("capped")) <= mtime(layout.table2_md_path()));
         for spec in FigureSpec::all() {
             assert!(mtime(layout.figures_dir().join(spec.file_name())) <= table2);
         }
         let html = std::fs::read_to_string(layout.report_path()).unwrap();
         assert_eq!(html.matches("<figure><svg").count(), 9);
+        assert!(html.contains(
+            "<h2>Table 2: fault detection latency (speed_limit_reading = per_volt)</h2>"
+        ));
+        let second = html
+            .find(
+                "<h2>Table 2 (speed_limit_reading = capped)</h2><p>The other reading.</p>\n<table>",
+            )
+            .expect("the second Table 2");
+        assert!(html.find("<h2>The paper's pattern</h2>").unwrap() < second);
+        assert!(html[second..].contains("The paper's pattern: 5 of 6 criteria met; not met: FM4"));
         // No temporary or staged file left behind: beside the outputs, the
         // lock and the manifest only.
         let mut names: Vec<String> = std::fs::read_dir(&root)
@@ -430,7 +594,9 @@ mod tests {
                 "report.html",
                 "table1.csv",
                 "table2.csv",
-                "table2.md"
+                "table2.md",
+                "table2_capped.csv",
+                "table2_capped.md"
             ]
         );
         for case in Case::ALL {
@@ -446,24 +612,24 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let root = dir.path().join("report");
         let campaign = |n: usize, fail: Option<Case>| {
-            let (layout, out) = OutLayout::prepare(&root, &[])?;
+            let (layout, out) = OutLayout::prepare(&root, &[], &[])?;
             run_campaign(
-                &info(),
+                &info_alone(),
                 &profile(),
                 &layout,
                 out,
-                |case, schedule, _| {
+                |_, case, schedule, _| {
                     if Some(case) == fail {
                         Err(std::io::Error::other("diverged"))
                     } else {
                         Ok(synthetic(case, schedule, n))
                     }
                 },
-                &|_, _| {},
+                &|_, _, _| {},
             )
         };
         campaign(100, None).unwrap();
-        let layout = OutLayout::new(&root);
+        let layout = OutLayout::new(&root, &[]);
         let parquet =
             |case: Case| std::fs::read(layout.case_dir(case).join("timeseries.parquet")).unwrap();
         let first: Vec<Vec<u8>> = Case::ALL.iter().map(|&c| parquet(c)).collect();
@@ -484,7 +650,7 @@ mod tests {
         // The user's own file in a case's data directory.
         std::fs::remove_file(layout.case_dir(Case::Fm1).join("summary.json")).unwrap();
         std::fs::write(layout.case_dir(Case::Fm1).join("summary.json"), "{}").unwrap();
-        let e = OutLayout::prepare(&root, &[]).unwrap_err();
+        let e = OutLayout::prepare(&root, &[], &[]).unwrap_err();
         let ReproduceError::File(e) = e else {
             panic!("{e}")
         };
@@ -497,35 +663,40 @@ mod tests {
 
     #[test]
     fn a_failed_case_writes_no_table2() {
-        let dir = tempfile::tempdir().unwrap();
-        let (layout, out) = OutLayout::prepare(dir.path(), &[]).unwrap();
-        let err = run_campaign(
-            &info(),
-            &profile(),
-            &layout,
-            out,
-            |case, schedule, _| {
-                if case == Case::Fm3 {
-                    Err(std::io::Error::other("diverged"))
-                } else {
-                    Ok(synthetic(case, schedule, 100))
-                }
-            },
-            &|_, _| {},
-        )
-        .unwrap_err();
-        // The case in the message, the cause as its source (printed once,
-        // after it, by an error chain).
-        assert_eq!(err.to_string(), "case fm3");
-        let source = std::error::Error::source(&err).expect("the cause");
-        assert_eq!(source.to_string(), "diverged");
-        assert!(!layout.table2_path().exists());
-        assert!(!layout.report_path().exists());
-        // Nor any case's data, nor the directories the run made for it.
-        for case in Case::ALL {
-            assert!(!layout.case_dir(case).exists(), "{case:?}");
+        // A case under the configuration, and one under the variant: the
+        // message names the case and the variant.
+        for (failing, message) in [(None, "case fm3"), (Some("capped"), "case fm3 (capped)")] {
+            let dir = tempfile::tempdir().unwrap();
+            let (layout, out) = OutLayout::prepare(dir.path(), &[], &["capped"]).unwrap();
+            let err = run_campaign(
+                &info(),
+                &profile(),
+                &layout,
+                out,
+                |variant, case, schedule, _| {
+                    if case == Case::Fm3 && variant == failing {
+                        Err(std::io::Error::other("diverged"))
+                    } else {
+                        Ok(synthetic(case, schedule, 100))
+                    }
+                },
+                &|_, _, _| {},
+            )
+            .unwrap_err();
+            // The case in the message, the cause as its source (printed
+            // once, after it, by an error chain).
+            assert_eq!(err.to_string(), message);
+            let source = std::error::Error::source(&err).expect("the cause");
+            assert_eq!(source.to_string(), "diverged");
+            assert!(!layout.table2_path().exists());
+            assert!(!layout.variant_table2_path("capped").exists());
+            assert!(!layout.report_path().exists());
+            // Nor any case's data, nor the directories the run made for it.
+            for case in Case::ALL {
+                assert!(!layout.case_dir(case).exists(), "{case:?}");
+            }
+            assert!(!layout.figures_dir().exists());
         }
-        assert!(!layout.figures_dir().exists());
     }
 
     #[test]
@@ -533,7 +704,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let file = dir.path().join("a-file");
         std::fs::write(&file, "x").unwrap();
-        let err = OutLayout::prepare(&file.join("sub"), &[])
+        let err = OutLayout::prepare(&file.join("sub"), &[], &["capped"])
             .unwrap_err()
             .to_string();
         assert!(err.contains("a-file"), "{err}");

@@ -216,6 +216,50 @@ fn config_sets_the_monitors() {
     );
 }
 
+/// Eq. 11's reading: an actuator at a 30 % supply decrease (19.6 V)
+/// running at 0.7 x 1.047 rad/s is what the OLM predicts per volt (the
+/// default, the same output as `speed_limit_reading = "per_volt"`), and
+/// lags what it predicts capped (1.047 rad/s at any real bus): a fault.
+#[test]
+fn the_speed_limit_reading_sets_the_olm_s_speed_at_a_low_supply() {
+    let dir = Dir::new();
+    let mut text = String::from(HEADER);
+    for k in 0..60 {
+        let t = k as f64 * 0.004;
+        text.push_str(&format!("{t:.3},0.5,{},19.6\n", 1.047 * 0.7 * t));
+    }
+    dir.write("log.csv", &text);
+    dir.write(
+        "per_volt.toml",
+        "[monitor]\nspeed_limit_reading = \"per_volt\"\n",
+    );
+    dir.write(
+        "capped.toml",
+        "[monitor]\nspeed_limit_reading = \"capped\"\n",
+    );
+    let run = |config: Option<&str>| {
+        let mut args = vec!["monitor", "--input", "log.csv"];
+        if let Some(c) = config {
+            args.extend(["--config", c]);
+        }
+        dir.ema(args).ok()
+    };
+    let default = run(None);
+    assert!(
+        default.stderr.contains("OLM: no fault detected"),
+        "{}",
+        default.stderr
+    );
+    let per_volt = run(Some("per_volt.toml"));
+    assert_eq!(per_volt.stdout, default.stdout);
+    let capped = run(Some("capped.toml"));
+    assert!(
+        capped.stderr.contains("OLM: fault detected"),
+        "{}",
+        capped.stderr
+    );
+}
+
 /// Every bad input stops the run with exit status 2, a message that names
 /// the file and the line and column, or the key, and no output file.
 #[test]
@@ -375,6 +419,33 @@ fn bad_configs_are_refused_with_the_key() {
             "u_th",
             "[monitor.ilm]\nu_th = -0.002\n",
             &["cfg.toml: key `monitor.ilm.u_th`: parameter `u_th` must be positive"],
+        ),
+        (
+            "retired key",
+            "[monitor]\nomega_sat_per_volt = 0.037393\n",
+            &[
+                "cfg.toml, line 2, column 1: `omega_sat_per_volt` is no longer a key of \
+                 [monitor]: write `k_v_omega`",
+                "`speed_limit_reading`",
+            ],
+        ),
+        (
+            "unknown reading",
+            "[monitor]\nspeed_limit_reading = \"per_amp\"\n",
+            &[
+                "cfg.toml, line 2, column 23: key `monitor.speed_limit_reading`: unknown \
+                 reading `per_amp` of eq. (11), expected `per_volt` or `capped`",
+            ],
+        ),
+        (
+            "zero gain",
+            "[monitor]\nk_v_omega = 0\nspeed_limit_reading = \"capped\"\n",
+            &["cfg.toml: key `monitor.k_v_omega`: parameter `k_v_omega` must be positive"],
+        ),
+        (
+            "infinite speed",
+            "[monitor]\nomega_a_sat = inf\n",
+            &["cfg.toml: key `monitor.omega_a_sat`: parameter `omega_a_sat` must be finite"],
         ),
     ];
     for (what, toml, expected) in cases {

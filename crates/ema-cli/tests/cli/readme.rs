@@ -105,8 +105,14 @@ fn the_readme_figures_are_the_ones_reproduce_draws() {
 #[test]
 fn reproduce_writes_every_promised_file() {
     let (out, run) = default_campaign();
-    // The terminal: Table 2 in the paper's layout and the report's path.
-    assert!(run.stdout.contains("Table 2:"), "{}", run.stdout);
+    // The terminal: Table 2 in the paper's layout, titled by its reading of
+    // eq. 11, and the report's path.
+    assert!(
+        run.stdout
+            .starts_with("Table 2 (speed_limit_reading = per_volt): detection latency"),
+        "{}",
+        run.stdout
+    );
     assert!(run.stdout.contains("FM1 1st"), "{}", run.stdout);
     assert!(
         run.stdout
@@ -115,6 +121,19 @@ fn reproduce_writes_every_promised_file() {
         "{}",
         run.stdout
     );
+
+    // Table 2 under the other reading of eq. 11, on the terminal too.
+    assert!(
+        run.stdout
+            .contains("Table 2 (speed_limit_reading = capped): detection latency"),
+        "{}",
+        run.stdout
+    );
+    let capped = std::fs::read_to_string(out.join("table2_capped.csv")).expect("table2_capped.csv");
+    assert_eq!(capped.lines().count(), 15, "{capped}");
+    let capped_md =
+        std::fs::read_to_string(out.join("table2_capped.md")).expect("table2_capped.md");
+    assert!(capped_md.starts_with(TABLE_HEAD), "{capped_md}");
 
     let table2 = std::fs::read_to_string(out.join("table2.csv")).expect("table2.csv");
     let mut lines = table2.lines();
@@ -176,6 +195,10 @@ fn reproduce_writes_every_promised_file() {
         assert!(!html.contains(external), "report.html has {external}");
     }
     assert!(html.contains("ema reproduce"), "the command is shown");
+    assert!(
+        html.contains("<h2>Table 2 (speed_limit_reading = capped)</h2>"),
+        "the second Table 2 is in the report"
+    );
     assert!(
         html.contains(env!("CARGO_PKG_VERSION")),
         "the version is shown"

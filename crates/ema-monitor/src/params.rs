@@ -51,7 +51,7 @@ pub enum SpeedLimitReading {
     /// `omega_SAT = K_vw V_s`, with `K_vw = omega_aSAT / V_nom` by default
     /// (1.047 / 28 = 0.037393 rad/(s V)): eq. (11) as printed, its gain
     /// derived from the no-load speed at the 28 V nominal supply. The
-    /// limit follows the supply: 0.733 rad/s at a 30 % supply decrease
+    /// limit follows the supply: 0.7329 rad/s at a 30 % supply decrease
     /// (19.6 V). The default.
     #[default]
     PerVolt,
@@ -140,10 +140,9 @@ impl<F: Float> SpeedLimit<F> {
 /// standards (about 16 V in MIL-STD-704's emergency operation). A reading
 /// at or below it is a failed channel (an ADC offset, a stuck-low input)
 /// or a lost supply. Eq. (11) read per volt would turn it into a speed
-/// limit near zero,
-/// a predictor standing still that a jammed actuator matches exactly, so
-/// such a sample is bad ([`crate::Ptm::step`]). A 30 % supply decrease
-/// (FM4, 19.6 V) is well above it.
+/// limit near zero, a predictor standing still that a jammed actuator
+/// matches exactly, so such a sample is bad ([`crate::Ptm::step`]). A 30 %
+/// supply decrease (FM4, 19.6 V) is well above it.
 pub const DEFAULT_SUPPLY_MIN_V: f64 = 7.0;
 
 /// Predictor parameters of Table 1, shared by the OLM and the ILM (the OLM

@@ -127,6 +127,16 @@ const LANE_ROWS: [LaneRow; 11] = [
     },
 ];
 
+/// `x` to six decimals, without trailing zeros (`0.037393`, `0.733`).
+fn six_decimals(x: f64) -> String {
+    let s = format!("{x:.6}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
 /// Where Table 1's `K_vw` comes from, under the reading `reading`.
 fn k_v_omega_derivation(reading: SpeedLimitReading) -> &'static str {
     match reading {
@@ -154,7 +164,7 @@ pub fn table1<L: MonitorList<f64>>(cfg: &SimConfig<L>) -> Table1 {
         match (parameter, key) {
             ("omega_SAT at the nominal supply", _) => format!("{:.3}", p.omega_sat(v_nom)),
             (_, "theta_sat") => format!("{}", p.theta_sat),
-            (_, "k_v_omega") => format!("{:.6}", p.k_v_omega),
+            (_, "k_v_omega") => six_decimals(p.k_v_omega),
             (_, "omega_a_sat") => format!("{}", p.omega_a_sat),
             (_, "speed_limit_reading") => p.speed_limit_reading.as_str().to_string(),
             (_, "alpha_sat") => format!("{}", p.alpha_sat),
@@ -371,9 +381,9 @@ fn other_reading_note<L: MonitorList<f64>>(cfg: &SimConfig<L>, other: &SimConfig
     let limits = |c: &SimConfig<L>| {
         let p = &c.monitor.lane().predictor;
         format!(
-            "{}, K_vw = {:.6} rad/(s V): omega_SAT = {:.4} rad/s at {} V, {:.4} rad/s at {:.1} V (FM4)",
+            "{}, K_vw = {} rad/(s V): omega_SAT = {:.4} rad/s at {} V, {:.4} rad/s at {:.1} V (FM4)",
             p.speed_limit_reading.as_str(),
-            p.k_v_omega,
+            six_decimals(p.k_v_omega),
             p.omega_sat(v_nom),
             ema_num::Num(v_nom),
             p.omega_sat(v_fm4),
@@ -448,10 +458,25 @@ mod tests {
                 r.derivation.clone(),
             )
         };
-        assert_eq!(row("K_vw (k_v_omega)").0, "0.733000");
+        assert_eq!(row("K_vw (k_v_omega)").0, "0.733");
         assert!(row("K_vw (k_v_omega)").1.contains("read capped"));
         assert_eq!(row("speed_limit_reading").0, "capped");
         assert_eq!(row("omega_SAT at the nominal supply").0, "1.047");
+        assert_eq!(info.table2_under, "speed_limit_reading = per_volt");
+        let v = other_reading(&cfg, &capped);
+        assert_eq!(
+            (v.name, v.under.as_str()),
+            ("capped", "speed_limit_reading = capped")
+        );
+        assert!(
+            v.note.contains(
+                "Configured: per_volt, K_vw = 0.037393 rad/(s V): omega_SAT = 1.0470 rad/s at 28 V, \
+                 0.7329 rad/s at 19.6 V (FM4). Here: capped, K_vw = 0.733 rad/(s V): omega_SAT = \
+                 1.0470 rad/s at 28 V, 1.0470 rad/s at 19.6 V (FM4)."
+            ),
+            "{}",
+            v.note
+        );
         let n = &info.normalisation;
         assert_eq!(n.theta_sat_rad, 0.524);
         assert!(

@@ -270,3 +270,74 @@ fn the_f32_monitors_flag_where_the_campaign_s_f64_monitors_do() {
         }
     }
 }
+
+/// `config` (`None`: the reference actuator; else a file of `examples/`)
+/// with eq. 11 read capped, as `ema reproduce` runs its second Table 2.
+fn capped(example: Option<&str>, fidelity: Fidelity, seed: u64) -> SimConfig {
+    use ema_monitor::SpeedLimitReading;
+    let path = example.map(|name| {
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../examples")
+            .join(name)
+    });
+    let text = path
+        .as_ref()
+        .map(|p| std::fs::read_to_string(p).expect("the shipped example reads"));
+    let cfg = ema_io::load::with_speed_limit_reading_for(
+        text.as_deref(),
+        path.as_deref().unwrap_or(std::path::Path::new("")),
+        SpeedLimitReading::Capped,
+        fidelity,
+        seed,
+    )
+    .expect("the configuration with the other reading loads");
+    assert_eq!(
+        cfg.monitor.lane().predictor.speed_limit_reading,
+        SpeedLimitReading::Capped
+    );
+    cfg
+}
+
+/// Both readings of eq. 11 on the two actuators, as `docs/campaign.md`
+/// reports them. Read capped, the predicted limit stays at 1.047 rad/s
+/// through the supply decrease: the default actuator, with its voltage
+/// margin, keeps up with it, so neither monitor sees FM4 (read per volt
+/// both do: `the_campaign_reproduces_five_of_the_six_criteria`); the
+/// actuator without margin slows with its supply, so both see FM4, the ILM
+/// no later than the OLM (read per volt only the ILM does, late). At the
+/// nominal supply the two readings agree: the rest of Table 2 is the same
+/// cell for cell.
+#[test]
+fn both_readings_of_eq_11_on_both_actuators() {
+    // The default actuator, capped: FM4 unseen.
+    let fm4 = rows_with(&capped(None, Fidelity::Averaged, 0), Case::Fm4);
+    for m in MonitorId::PAPER {
+        let r = row(&fm4, Table2Case::Fm4, m);
+        println!("default, capped: FM4 {m:?} {:?}", r.latency_s);
+        assert!(
+            !r.detected,
+            "{m:?} sees FM4 on the default actuator, capped"
+        );
+    }
+    // Another case, the same cell for cell under both readings.
+    let reference = SimConfig::reference(Fidelity::Averaged, 0);
+    assert_eq!(
+        rows_with(&capped(None, Fidelity::Averaged, 0), Case::Fm2),
+        rows_with(&reference, Case::Fm2)
+    );
+
+    // The actuator without margin, capped: FM4 seen by both.
+    let fm4 = rows_with(
+        &capped(Some("no-voltage-margin.toml"), Fidelity::Averaged, 0),
+        Case::Fm4,
+    );
+    let latency = |m: MonitorId| {
+        row(&fm4, Table2Case::Fm4, m)
+            .latency_s
+            .unwrap_or_else(|| panic!("{m:?} sees FM4 without margin, capped"))
+    };
+    let (olm, ilm) = (latency(MonitorId::OLM), latency(MonitorId::ILM));
+    println!("no margin, capped: FM4 OLM {olm} s, ILM {ilm} s");
+    assert!(ilm <= olm + 1e-9);
+    assert!((0.145..=0.58).contains(&olm) && (0.1..=0.4).contains(&ilm));
+}

@@ -8,8 +8,8 @@ use anyhow::Context;
 use ema_campaign::cases::Case;
 use ema_campaign::family::{self, FamilyGrid};
 use ema_io::{load, profile};
-use ema_report::info::campaign_info;
-use ema_report::report::table2_terminal;
+use ema_report::info::{campaign_info, other_reading};
+use ema_report::report::table2_terminal_under;
 use ema_report::reproduce::{OutLayout, run_campaign};
 use ema_sim::Fidelity;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -19,7 +19,10 @@ use crate::simulate::{FidelityArg, print_stdout};
 /// Arguments of `ema reproduce`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Output directory: table1.csv, table2.csv, table2.md, figures/, data/, report.html.
+    /// Output directory: table1.csv, table2.csv, table2.md (and
+    /// table2_capped.csv, table2_capped.md: Table 2 under the other reading
+    /// of eq. 11, table2_per_volt.* for a configuration that reads it
+    /// capped), figures/, data/, report.html.
     #[arg(long, value_name = "DIR", default_value = "ema-report")]
     pub out: PathBuf,
     /// Drive fidelity of every case.
@@ -118,10 +121,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let (mut cfg, config_toml) =
         load::config_or_reference(args.config.as_deref(), fidelity, args.seed)
             .context("--config")?;
+    // The same file with eq. 11 read the other way, for the second Table 2.
+    let other = cfg.monitor.lane().predictor.speed_limit_reading.other();
+    let mut cfg_other = load::with_speed_limit_reading_for(
+        config_toml.as_deref(),
+        args.config.as_deref().unwrap_or(std::path::Path::new("")),
+        other,
+        fidelity,
+        args.seed,
+    )
+    .context("--config")?;
     // Table 2 measures each PTM as the paper does: one PTM's flag does not
     // put the actuator the other watches into fail-safe (the isolation and
     // the reconfiguration after a coil fault still act).
     ema_campaign::cases::for_table2(&mut cfg);
+    ema_campaign::cases::for_table2(&mut cfg_other);
     let inputs: Vec<(&str, &std::path::Path)> = args
         .config
         .iter()
@@ -141,10 +155,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.design_map {
         family::designs(&grid, args.seed, &profile)?;
     }
-    let (layout, out) =
-        OutLayout::prepare_with(&args.out, &inputs, args.design_map).context("--out")?;
     let mut info = campaign_info(&cfg, env!("CARGO_PKG_VERSION").to_string(), command_line());
     info.cases.config_toml = config_toml;
+    info.variants.push(other_reading(&cfg, &cfg_other));
+    let (layout, out) =
+        OutLayout::prepare(&args.out, &inputs, &info.variant_names(), args.design_map)
+            .context("--out")?;
 
     let multi = MultiProgress::with_draw_target(if std::io::stderr().is_terminal() {
         ProgressDrawTarget::stderr()
@@ -152,7 +168,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ProgressDrawTarget::hidden()
     });
     let style = ProgressStyle::with_template(
-        "{msg:>8} [{bar:40.cyan/blue}] {percent:>3}% {elapsed_precise} (eta {eta})",
+        "{msg:>15} [{bar:40.cyan/blue}] {percent:>3}% {elapsed_precise} (eta {eta})",
     )
     .map(|s| s.progress_chars("=> "))
     .unwrap_or_else(|_| ProgressStyle::default_bar());
@@ -177,17 +193,25 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         None
     };
 
-    let bars: Vec<(Case, ProgressBar)> = Case::ALL
+    // One bar per run: the cases, then the cases under the other reading.
+    let variants: Vec<Option<&'static str>> = std::iter::once(None)
+        .chain(info.variant_names().into_iter().map(Some))
+        .collect();
+    let bars: Vec<((Option<&'static str>, Case), ProgressBar)> = variants
         .iter()
-        .map(|&c| {
+        .flat_map(|&v| Case::ALL.map(|c| (v, c)))
+        .map(|(v, c)| {
             let bar = multi.add(ProgressBar::new(1000));
             bar.set_style(style.clone());
-            bar.set_message(c.as_str());
-            (c, bar)
+            bar.set_message(match v {
+                None => c.as_str().to_string(),
+                Some(v) => format!("{} {v}", c.as_str()),
+            });
+            ((v, c), bar)
         })
         .collect();
-    let progress = |case: Case, f: f64| {
-        if let Some((_, bar)) = bars.iter().find(|(c, _)| *c == case) {
+    let progress = |variant: Option<&'static str>, case: Case, f: f64| {
+        if let Some((_, bar)) = bars.iter().find(|(run, _)| *run == (variant, case)) {
             bar.set_position((f.clamp(0.0, 1.0) * 1000.0) as u64);
         }
     };
@@ -197,7 +221,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         &profile,
         &layout,
         out,
-        |_case, schedule, tick| ema_sim::simulate(&cfg, &profile, schedule, duration_s, tick),
+        |variant, _case, schedule, tick| {
+            let cfg = if variant.is_some() { &cfg_other } else { &cfg };
+            ema_sim::simulate(cfg, &profile, schedule, duration_s, tick)
+        },
         &progress,
         map.as_ref(),
     );
@@ -205,10 +232,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         bar.finish_and_clear();
     }
     let outcome = outcome?;
+    let mut tables = table2_terminal_under(&outcome.rows, &info.table2_under);
+    for v in &info.variants {
+        if let Some((_, rows)) = outcome.variant_rows.iter().find(|(n, _)| *n == v.name) {
+            tables.push('\n');
+            tables.push_str(&table2_terminal_under(rows, &v.under));
+        }
+    }
     let text = format!(
-        "{}{} cases in {:.2} s (simulations {:.2} s, tables, figures and report {:.2} s; {} fidelity, seed {})\nreport: {}\n",
-        table2_terminal(&outcome.rows),
+        "{tables}{} cases{} in {:.2} s (simulations {:.2} s, tables, figures and report {:.2} s; {} fidelity, seed {})\nreport: {}\n",
         outcome.runs.len(),
+        if info.variants.is_empty() {
+            String::new()
+        } else {
+            format!(" under {} readings of eq. 11", info.variants.len() + 1)
+        },
         outcome.wall_s,
         outcome.cases_wall_s,
         outcome.wall_s - outcome.cases_wall_s,

@@ -7,7 +7,7 @@
 //! ([`crate::Ptm`]); the isolation monitors of the paper's list are others.
 //!
 //! A lane is a tuple of monitors ([`MonitorList`], implemented for tuples
-//! of one to eight), so flight software gets concrete, statically
+//! of one to twelve), so flight software gets concrete, statically
 //! dispatched code for exactly the monitors it flies, with no heap:
 //! [`MonLane`] holds the list and its states. Everything the rest of the
 //! toolkit shows of a monitor (its file columns, its configuration section,
@@ -22,10 +22,17 @@ use crate::float::Float;
 use crate::mode::{Isolation, Mode};
 use crate::params::{ParamError, PredictorParams, table1};
 
-/// What the MON lane reads at one sample: its own sensors, and the position
-/// demand received over the cross-lane link. A monitor reads only the
-/// inputs it declares ([`Monitor::INPUTS`]); a replay of a recorded log
-/// fills the others with NaN.
+/// What the MON lane reads at one sample: the position demand (from the
+/// flight-control computer), its own sensors, and what the CON lane sends
+/// over the cross-lane data link. A monitor reads only the inputs it
+/// declares ([`Monitor::INPUTS`]); a replay of a recorded log fills the
+/// others with NaN.
+///
+/// The link's frames carry a frame counter of the link's own hardware
+/// ([`MonInputs::link_seq`]), which counts while the link delivers, and the
+/// CON lane's alive counter ([`MonInputs::con_alive`]), which its software
+/// increments once per MON sample: a lost link stops the first (the
+/// frame's data then holds its last value), a hung CON lane the second.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MonInputs<F> {
     /// Deflection demand `theta_ad`, rad.
@@ -46,6 +53,23 @@ pub struct MonInputs<F> {
     /// The CON lane's per-coil voltage demands, received over the
     /// cross-lane link, V.
     pub v_demand_abc_v: [F; 3],
+    /// RVDT2's two demodulated secondary voltages `[v_a, v_b]`, V: their
+    /// sum is constant, their difference over their sum the position
+    /// ([`MonInputs::theta_feedback_rad`]).
+    pub rvdt2_v: [F; 2],
+    /// The link's frame counter of the last frame received (a whole
+    /// number, wrapping at 65536).
+    pub link_seq: F,
+    /// The CON lane's alive counter in the last frame (a whole number,
+    /// wrapping at 65536).
+    pub con_alive: F,
+    /// The CON lane's current sensors CS_a1, CS_b1, CS_c1, over the link, A.
+    pub i_con_abc_a: [F; 3],
+    /// RVDT1's two secondary voltages, over the link, V.
+    pub rvdt1_v: [F; 2],
+    /// The resolver's sine and cosine outputs `[sin, cos]` (unit
+    /// amplitude), over the link.
+    pub resolver_sc: [F; 2],
 }
 
 impl<F: Float> MonInputs<F> {
@@ -61,6 +85,12 @@ impl<F: Float> MonInputs<F> {
             psu_temp_c: F::NAN,
             i_demand_abc_a: [F::NAN; 3],
             v_demand_abc_v: [F::NAN; 3],
+            rvdt2_v: [F::NAN; 2],
+            link_seq: F::NAN,
+            con_alive: F::NAN,
+            i_con_abc_a: [F::NAN; 3],
+            rvdt1_v: [F::NAN; 2],
+            resolver_sc: [F::NAN; 2],
         }
     }
 }
@@ -99,11 +129,35 @@ pub enum Input {
     VoltageDemandB,
     /// Phase c.
     VoltageDemandC,
+    /// [`MonInputs::rvdt2_v`], secondary a.
+    Rvdt2A,
+    /// Secondary b.
+    Rvdt2B,
+    /// [`MonInputs::link_seq`].
+    LinkSeq,
+    /// [`MonInputs::con_alive`].
+    ConAlive,
+    /// [`MonInputs::i_con_abc_a`], phase a (CS_a1).
+    ConCurrentA,
+    /// Phase b (CS_b1).
+    ConCurrentB,
+    /// Phase c (CS_c1).
+    ConCurrentC,
+    /// [`MonInputs::rvdt1_v`], secondary a.
+    Rvdt1A,
+    /// Secondary b.
+    Rvdt1B,
+    /// [`MonInputs::resolver_sc`], the sine.
+    ResolverSin,
+    /// The cosine.
+    ResolverCos,
+    /// [`MonInputs::psu_temp_c`].
+    PsuTemp,
 }
 
 impl Input {
     /// Every input, in the order of a log's columns.
-    pub const ALL: [Input; 15] = [
+    pub const ALL: [Input; 27] = [
         Input::Demand,
         Input::Feedback,
         Input::Supply,
@@ -119,6 +173,18 @@ impl Input {
         Input::VoltageDemandA,
         Input::VoltageDemandB,
         Input::VoltageDemandC,
+        Input::Rvdt2A,
+        Input::Rvdt2B,
+        Input::LinkSeq,
+        Input::ConAlive,
+        Input::ConCurrentA,
+        Input::ConCurrentB,
+        Input::ConCurrentC,
+        Input::Rvdt1A,
+        Input::Rvdt1B,
+        Input::ResolverSin,
+        Input::ResolverCos,
+        Input::PsuTemp,
     ];
 
     /// Its column in a monitor log (`theta_demand_rad`): the sensors'
@@ -141,6 +207,18 @@ impl Input {
             Input::VoltageDemandA => "v_a_demand_v",
             Input::VoltageDemandB => "v_b_demand_v",
             Input::VoltageDemandC => "v_c_demand_v",
+            Input::Rvdt2A => "rvdt2_va_v",
+            Input::Rvdt2B => "rvdt2_vb_v",
+            Input::LinkSeq => "link_seq",
+            Input::ConAlive => "link_con_alive",
+            Input::ConCurrentA => "link_cs_a1_a",
+            Input::ConCurrentB => "link_cs_b1_a",
+            Input::ConCurrentC => "link_cs_c1_a",
+            Input::Rvdt1A => "link_rvdt1_va_v",
+            Input::Rvdt1B => "link_rvdt1_vb_v",
+            Input::ResolverSin => "link_resolver_sin",
+            Input::ResolverCos => "link_resolver_cos",
+            Input::PsuTemp => "ts_c",
         }
     }
 
@@ -163,6 +241,18 @@ impl Input {
             Input::VoltageDemandA => &mut x.v_demand_abc_v[0],
             Input::VoltageDemandB => &mut x.v_demand_abc_v[1],
             Input::VoltageDemandC => &mut x.v_demand_abc_v[2],
+            Input::Rvdt2A => &mut x.rvdt2_v[0],
+            Input::Rvdt2B => &mut x.rvdt2_v[1],
+            Input::LinkSeq => &mut x.link_seq,
+            Input::ConAlive => &mut x.con_alive,
+            Input::ConCurrentA => &mut x.i_con_abc_a[0],
+            Input::ConCurrentB => &mut x.i_con_abc_a[1],
+            Input::ConCurrentC => &mut x.i_con_abc_a[2],
+            Input::Rvdt1A => &mut x.rvdt1_v[0],
+            Input::Rvdt1B => &mut x.rvdt1_v[1],
+            Input::ResolverSin => &mut x.resolver_sc[0],
+            Input::ResolverCos => &mut x.resolver_sc[1],
+            Input::PsuTemp => &mut x.psu_temp_c,
         };
         *slot = value;
     }
@@ -453,7 +543,7 @@ impl core::fmt::Display for LaneError {
 
 impl core::error::Error for LaneError {}
 
-/// A list of monitors: a tuple of one to eight [`Monitor`]s.
+/// A list of monitors: a tuple of one to twelve [`Monitor`]s.
 pub trait MonitorList<F: Float>: Copy + Debug {
     /// The states, one per monitor.
     type States: Copy + Default + Debug;
@@ -593,6 +683,10 @@ monitor_list!(5; 0 A, 1 B, 2 C, 3 D, 4 E);
 monitor_list!(6; 0 A, 1 B, 2 C, 3 D, 4 E, 5 G);
 monitor_list!(7; 0 A, 1 B, 2 C, 3 D, 4 E, 5 G, 6 H);
 monitor_list!(8; 0 A, 1 B, 2 C, 3 D, 4 E, 5 G, 6 H, 7 I);
+monitor_list!(9; 0 A, 1 B, 2 C, 3 D, 4 E, 5 G, 6 H, 7 I, 8 J);
+monitor_list!(10; 0 A, 1 B, 2 C, 3 D, 4 E, 5 G, 6 H, 7 I, 8 J, 9 K);
+monitor_list!(11; 0 A, 1 B, 2 C, 3 D, 4 E, 5 G, 6 H, 7 I, 8 J, 9 K, 10 M);
+monitor_list!(12; 0 A, 1 B, 2 C, 3 D, 4 E, 5 G, 6 H, 7 I, 8 J, 9 K, 10 M, 11 N);
 
 /// A lane of monitors and their states, as the MON lane runs it.
 #[derive(Debug, Clone, Copy)]

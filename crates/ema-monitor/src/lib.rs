@@ -33,7 +33,7 @@ pub use lane::{
     Input, LaneError, LaneParams, MAX_SIGNALS, MonInputs, MonLane, Monitor, MonitorInfo,
     MonitorList, MonitorOutput, ParamInfo, Role, Signal,
 };
-pub use mode::{Isolation, Mode};
+pub use mode::{Isolation, Lane, Mode, Sensor, SensorFault};
 pub use olm::{Olm, OlmState};
 pub use params::{DEFAULT_SUPPLY_MIN_V, ParamError, PredictorParams, SpeedLimitReading, table1};
 pub use predictor::Predictor;

@@ -2,28 +2,189 @@
 //! in which the PTMs detect and the other monitors isolate.
 //!
 //! - `Normal`: nothing detected, nothing isolated.
-//! - `FailOperative`: a coil isolated (one, or two: the drive runs on the
-//!   coils left, [`crate::Isolation::lost_coils`] tells the CON lane which
-//!   to switch off), no PTM flag.
+//! - `FailOperative`: a fault isolated that the actuator tolerates, no PTM
+//!   flag: a coil (one, or two: the drive runs on the coils left,
+//!   [`crate::Isolation::lost_coils`] tells the CON lane which to switch
+//!   off), a redundant sensor (the lane that read it moves to its twin
+//!   where there is one), the cross-lane link, a supply breakdown or a
+//!   cooling loss (the actuator runs on, degraded, and the PTMs watch it).
 //! - `FailSafe`: a PTM's flag (the actuator no longer tracks its demand,
-//!   whatever the cause), or a fault no reconfiguration tolerates (all
-//!   three coils lost). Every bridge shorts its coil, so the motor damps
-//!   the surface, which floats under the aerodynamic load. Latched: only a
-//!   reset of the lane leaves it.
+//!   whatever the cause), or a fault no reconfiguration tolerates
+//!   ([`crate::Isolation::intolerable`]: all three coils, the resolver, a
+//!   hung lane, corrupted CON outputs, a jam). Every bridge shorts its
+//!   coil, so the motor damps the surface, which floats under the
+//!   aerodynamic load. Latched: only a reset of the lane leaves it.
 //!
 //! The PTMs decide the fail-safe engagement; the isolation names the fault.
 //! A coil fault that leaves the actuator tracking is tolerated (the drive
 //! reconfigures, the mode is fail-operative); one that does not is caught
 //! by the PTMs, as the paper's Table 2 measures.
 
-/// The faults the MON lane has isolated (latched), as the isolating
-/// monitors name them: per coil, open or shorted.
+/// A sensor of the actuator system as the MON lane names it: the names
+/// are those of `--fault`'s `SENSOR` (the simulation checks that the two
+/// lists agree).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Sensor {
+    /// Supply voltage sensor (SVS).
+    Svs,
+    /// PSU temperature sensor (TS).
+    Ts,
+    /// CON-lane current sensor, phase a.
+    CsA1,
+    /// CON-lane current sensor, phase b.
+    CsB1,
+    /// CON-lane current sensor, phase c.
+    CsC1,
+    /// MON-lane current sensor, phase a.
+    CsA2,
+    /// MON-lane current sensor, phase b.
+    CsB2,
+    /// MON-lane current sensor, phase c.
+    CsC2,
+    /// Phase-voltage sensor, phase a.
+    VsA,
+    /// Phase-voltage sensor, phase b.
+    VsB,
+    /// Phase-voltage sensor, phase c.
+    VsC,
+    /// Motor-shaft resolver (CON lane).
+    Resolver,
+    /// Output-lever RVDT of the CON lane.
+    Rvdt1,
+    /// Output-lever RVDT of the MON lane.
+    Rvdt2,
+}
+
+impl Sensor {
+    /// The number of sensors.
+    pub const COUNT: usize = 14;
+
+    /// Every sensor, in order (`ALL[s as usize] == s`).
+    pub const ALL: [Sensor; Sensor::COUNT] = [
+        Sensor::Svs,
+        Sensor::Ts,
+        Sensor::CsA1,
+        Sensor::CsB1,
+        Sensor::CsC1,
+        Sensor::CsA2,
+        Sensor::CsB2,
+        Sensor::CsC2,
+        Sensor::VsA,
+        Sensor::VsB,
+        Sensor::VsC,
+        Sensor::Resolver,
+        Sensor::Rvdt1,
+        Sensor::Rvdt2,
+    ];
+
+    /// The CON lane's current sensors, `[a, b, c]`.
+    pub const CS1: [Sensor; 3] = [Sensor::CsA1, Sensor::CsB1, Sensor::CsC1];
+    /// The MON lane's current sensors, `[a, b, c]`.
+    pub const CS2: [Sensor; 3] = [Sensor::CsA2, Sensor::CsB2, Sensor::CsC2];
+    /// The phase-voltage sensors, `[a, b, c]`.
+    pub const VS: [Sensor; 3] = [Sensor::VsA, Sensor::VsB, Sensor::VsC];
+
+    /// Its name (`svs`, `cs_a1`, `rvdt2`, ...).
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            Sensor::Svs => "svs",
+            Sensor::Ts => "ts",
+            Sensor::CsA1 => "cs_a1",
+            Sensor::CsB1 => "cs_b1",
+            Sensor::CsC1 => "cs_c1",
+            Sensor::CsA2 => "cs_a2",
+            Sensor::CsB2 => "cs_b2",
+            Sensor::CsC2 => "cs_c2",
+            Sensor::VsA => "vs_a",
+            Sensor::VsB => "vs_b",
+            Sensor::VsC => "vs_c",
+            Sensor::Resolver => "resolver",
+            Sensor::Rvdt1 => "rvdt1",
+            Sensor::Rvdt2 => "rvdt2",
+        }
+    }
+
+    /// Whether the actuator keeps working, reconfigured, without it
+    /// (module doc): every sensor but the resolver, which the CON lane
+    /// needs to commutate and which has no twin.
+    #[must_use]
+    pub const fn tolerated(self) -> bool {
+        !matches!(self, Sensor::Resolver)
+    }
+}
+
+/// How a sensor has failed, as the isolators tell it: the names of the
+/// sensor faults of `--fault`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum SensorFault {
+    /// Its reading is offset (`sensor_bias`).
+    Bias,
+    /// Its reading is frozen (`sensor_stuck`).
+    Stuck,
+    /// Its signal is lost (`sensor_open`).
+    Open,
+}
+
+impl SensorFault {
+    /// Its fault kind's name (`sensor_bias`, `sensor_stuck`, `sensor_open`).
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            SensorFault::Bias => "sensor_bias",
+            SensorFault::Stuck => "sensor_stuck",
+            SensorFault::Open => "sensor_open",
+        }
+    }
+}
+
+/// One of the two lanes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Lane {
+    /// The control (CON) lane.
+    Con,
+    /// The monitor (MON) lane.
+    Mon,
+}
+
+impl Lane {
+    /// Both lanes, `[con, mon]`.
+    pub const ALL: [Lane; 2] = [Lane::Con, Lane::Mon];
+
+    /// Its name (`con`, `mon`).
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            Lane::Con => "con",
+            Lane::Mon => "mon",
+        }
+    }
+}
+
+/// The faults the lanes have isolated (latched), as the isolating
+/// monitors name them. Each field is one fault kind of `--fault`, with its
+/// identity (the phase, the sensor, the lane) and without its size.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
 pub struct Isolation {
-    /// Coils isolated as open, `[a, b, c]`.
+    /// Coils isolated as open, `[a, b, c]` (`open_coil`).
     pub open_coil: [bool; 3],
-    /// Coils isolated as shorted.
+    /// Coils isolated as shorted (`short_coil`).
     pub short_coil: [bool; 3],
+    /// Sensors isolated as failed, and how, indexed as [`Sensor::ALL`].
+    pub sensor: [Option<SensorFault>; Sensor::COUNT],
+    /// A supply voltage breakdown (`supply`).
+    pub supply: bool,
+    /// The PSU's cooling degraded (`cooling_loss`).
+    pub cooling_loss: bool,
+    /// A lane that stopped updating its outputs, `[con, mon]`
+    /// (`lane_hang`).
+    pub lane_hang: [bool; 2],
+    /// The CON lane's outputs corrupted (`con_output_error`).
+    pub con_output_error: bool,
+    /// The cross-lane data link lost (`link_loss`).
+    pub link_loss: bool,
+    /// The output jammed (`jam`).
+    pub jam: bool,
 }
 
 impl Isolation {
@@ -31,6 +192,13 @@ impl Isolation {
     pub const NONE: Self = Self {
         open_coil: [false; 3],
         short_coil: [false; 3],
+        sensor: [None; Sensor::COUNT],
+        supply: false,
+        cooling_loss: false,
+        lane_hang: [false; 2],
+        con_output_error: false,
+        link_loss: false,
+        jam: false,
     };
 
     /// True when nothing is isolated.
@@ -54,23 +222,70 @@ impl Isolation {
         }
     }
 
-    /// What both name.
+    /// Marks `sensor` failed as `fault`, unless it is already isolated
+    /// (the first isolation stands).
+    pub fn set_sensor(&mut self, sensor: Sensor, fault: SensorFault) {
+        if let Some(s) = self.sensor.get_mut(sensor as usize) {
+            if s.is_none() {
+                *s = Some(fault);
+            }
+        }
+    }
+
+    /// How `sensor` is isolated, if it is.
+    #[must_use]
+    #[inline]
+    pub fn sensor_fault(&self, sensor: Sensor) -> Option<SensorFault> {
+        self.sensor.get(sensor as usize).copied().flatten()
+    }
+
+    /// Marks `lane` hung.
+    pub fn set_lane_hang(&mut self, lane: Lane) {
+        if let Some(l) = self.lane_hang.get_mut(lane as usize) {
+            *l = true;
+        }
+    }
+
+    /// What both name (where both name a sensor, `self`'s kind stands).
     #[must_use]
     #[inline]
     pub fn union(&self, other: &Self) -> Self {
         let or = |a: [bool; 3], b: [bool; 3]| [a[0] | b[0], a[1] | b[1], a[2] | b[2]];
+        let mut sensor = self.sensor;
+        for (s, o) in sensor.iter_mut().zip(other.sensor) {
+            if s.is_none() {
+                *s = o;
+            }
+        }
         Self {
             open_coil: or(self.open_coil, other.open_coil),
             short_coil: or(self.short_coil, other.short_coil),
+            sensor,
+            supply: self.supply | other.supply,
+            cooling_loss: self.cooling_loss | other.cooling_loss,
+            lane_hang: [
+                self.lane_hang[0] | other.lane_hang[0],
+                self.lane_hang[1] | other.lane_hang[1],
+            ],
+            con_output_error: self.con_output_error | other.con_output_error,
+            link_loss: self.link_loss | other.link_loss,
+            jam: self.jam | other.jam,
         }
     }
 
-    /// The coils lost (open or shorted), `[a, b, c]`.
+    /// The coils the drive must switch off, `[a, b, c]`: those isolated
+    /// open or shorted, and those whose CON-lane current sensor is lost
+    /// (the CON lane cannot regulate them).
     #[must_use]
     #[inline]
     pub fn lost_coils(&self) -> [bool; 3] {
         let (o, s) = (self.open_coil, self.short_coil);
-        [o[0] | s[0], o[1] | s[1], o[2] | s[2]]
+        let cs = |k: usize| self.sensor_fault(Sensor::CS1[k]).is_some();
+        [
+            o[0] | s[0] | cs(0),
+            o[1] | s[1] | cs(1),
+            o[2] | s[2] | cs(2),
+        ]
     }
 
     /// How many coils are lost.
@@ -79,6 +294,23 @@ impl Isolation {
     pub fn lost_coil_count(&self) -> usize {
         let [a, b, c] = self.lost_coils();
         usize::from(a) + usize::from(b) + usize::from(c)
+    }
+
+    /// Whether something is isolated that no reconfiguration tolerates:
+    /// three coils, the resolver, a hung lane, corrupted CON outputs or a
+    /// jam.
+    #[must_use]
+    #[inline]
+    pub fn intolerable(&self) -> bool {
+        let sensor = Sensor::ALL
+            .iter()
+            .any(|&s| !s.tolerated() && self.sensor_fault(s).is_some());
+        self.lost_coil_count() >= 3
+            || sensor
+            || self.lane_hang[0]
+            || self.lane_hang[1]
+            || self.con_output_error
+            || self.jam
     }
 }
 
@@ -113,10 +345,9 @@ impl Mode {
     #[must_use]
     #[inline]
     pub fn next(self, detected: bool, isolation: &Isolation) -> Mode {
-        let lost = isolation.lost_coil_count();
-        if self == Mode::FailSafe || detected || lost >= 3 {
+        if self == Mode::FailSafe || detected || isolation.intolerable() {
             Mode::FailSafe
-        } else if lost > 0 {
+        } else if !isolation.is_none() {
             Mode::FailOperative
         } else {
             Mode::Normal

@@ -22,6 +22,9 @@ pub struct LaneCommand {
     pub coil_enabled: [bool; 3],
     /// The fail-safe mode: every bridge shorts its coil.
     pub fail_safe: bool,
+    /// RVDT1 is isolated: the position loop reads RVDT2 over the link
+    /// ([`crate::ConMeasurements::theta_rvdt2_link_rad`]).
+    pub position_from_rvdt2: bool,
 }
 
 impl Default for LaneCommand {
@@ -35,6 +38,7 @@ impl LaneCommand {
     pub const NORMAL: Self = Self {
         coil_enabled: [true; 3],
         fail_safe: false,
+        position_from_rvdt2: false,
     };
 
     /// True when the healthy three-phase FOC runs (every coil enabled, not

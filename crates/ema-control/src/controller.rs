@@ -31,6 +31,10 @@ pub struct ConMeasurements {
     pub theta_rvdt1_rad: f64,
     /// Supply (bus) voltage from the SVS, V.
     pub supply_v: f64,
+    /// Output-lever angle from the MON lane's RVDT2, received over the
+    /// cross-lane link, rad: the position loop's feedback once the MON
+    /// lane has isolated RVDT1 ([`LaneCommand::position_from_rvdt2`]).
+    pub theta_rvdt2_link_rad: f64,
 }
 
 /// Plain-data state of the CON lane.
@@ -127,7 +131,12 @@ impl ControlParams {
         if speed_sample && k.is_multiple_of(u64::from(self.position_loop_divider)) {
             // Eq. (6): omega_md = K_theta (theta_d - theta_a), limited so the
             // voltage, not this limit, bounds the speed.
-            let e = theta_demand_rad - m.theta_rvdt1_rad;
+            let feedback = if cmd.position_from_rvdt2 {
+                m.theta_rvdt2_link_rad
+            } else {
+                m.theta_rvdt1_rad
+            };
+            let e = theta_demand_rad - feedback;
             s.omega_md_rad_s = limit(self.k_theta * e, self.omega_m_cmd_max_rad_s);
         }
         if speed_sample {
@@ -400,6 +409,7 @@ mod tests {
                 theta_resolver_rad: wrap_pi(mot.theta_m),
                 theta_rvdt1_rad: 0.0,
                 supply_v: 28.0,
+                theta_rvdt2_link_rad: 0.0,
             };
             let out = p.step_current_demand(&mut s, &m, [0.0, demand, 0.0]);
             if k >= pre {
@@ -500,6 +510,7 @@ mod tests {
                     theta_resolver_rad: th + dth * k as f64,
                     theta_rvdt1_rad: rvdt,
                     supply_v: vbus,
+                    theta_rvdt2_link_rad: rvdt,
                 };
                 let o = p.step(&mut s, &m, demand);
                 let vmax = p.m_max * vbus.max(p.v_bus_min_v);

@@ -193,6 +193,7 @@ mod tests {
         let cmd = LaneCommand {
             coil_enabled: [true, false, true],
             fail_safe: false,
+            position_from_rvdt2: false,
         };
         let out = p.coil_loop(&mut s, &m, 0.5, &cmd);
         assert_eq!(out.bridges[1], BridgeCommand::Off);

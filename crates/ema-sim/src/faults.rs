@@ -15,7 +15,17 @@ use core::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
+pub use ema_monitor::Lane;
 pub use ema_plant::{Phase, SensorId};
+
+/// An argument's value, written as its [`FaultArg::write`] writes it.
+struct Arg<A: FaultArg>(A::Value);
+
+impl<A: FaultArg> fmt::Display for Arg<A> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        A::write(&self.0, f)
+    }
+}
 
 /// One kind of argument of a fault specification: how it is named in the
 /// grammar, parsed, written and checked.
@@ -35,6 +45,10 @@ trait FaultArg {
     }
     /// Why a value built in code is refused, if it is.
     fn check(value: &Self::Value) -> Result<(), String>;
+    /// Whether it names what failed (a phase, a sensor, a lane) rather
+    /// than how much: an isolation names a fault by these alone
+    /// ([`FaultKind::identity`]).
+    const IDENTITY: bool = false;
 }
 
 /// `a`, `b` or `c`.
@@ -43,6 +57,7 @@ struct PhaseArg;
 impl FaultArg for PhaseArg {
     type Value = Phase;
     const METAVAR: &'static str = "PHASE";
+    const IDENTITY: bool = true;
     fn parse(text: &str) -> Result<Phase, String> {
         text.parse()
             .map_err(|_| "phase must be a, b or c".to_string())
@@ -61,6 +76,7 @@ struct SensorArg;
 impl FaultArg for SensorArg {
     type Value = SensorId;
     const METAVAR: &'static str = "SENSOR";
+    const IDENTITY: bool = true;
     fn parse(text: &str) -> Result<SensorId, String> {
         text.parse().map_err(|_| {
             format!(
@@ -73,6 +89,27 @@ impl FaultArg for SensorArg {
         f.write_str(value.as_str())
     }
     fn check(_: &SensorId) -> Result<(), String> {
+        Ok(())
+    }
+}
+
+/// `con` or `mon`.
+struct LaneArg;
+
+impl FaultArg for LaneArg {
+    type Value = Lane;
+    const METAVAR: &'static str = "LANE";
+    const IDENTITY: bool = true;
+    fn parse(text: &str) -> Result<Lane, String> {
+        Lane::ALL
+            .into_iter()
+            .find(|l| l.name() == text)
+            .ok_or_else(|| format!("unknown lane `{text}`; expected con or mon"))
+    }
+    fn write(value: &Lane, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(value.name())
+    }
+    fn check(_: &Lane) -> Result<(), String> {
         Ok(())
     }
 }
@@ -253,6 +290,25 @@ macro_rules! fault_kinds {
         }
 
         impl FaultKind {
+            /// The fault without its size, as an isolation names it: the
+            /// kind and its phase, sensor or lane (`open_coil:b`,
+            /// `sensor_bias:rvdt2`, `supply`, `lane_hang:con`).
+            pub fn identity(&self) -> String {
+                #[allow(unused_mut)]
+                let mut s = String::from(self.name());
+                match self {
+                    $( FaultKind::$variant $({ $($field),+ })? => {
+                        $($(
+                            if <$arg as FaultArg>::IDENTITY {
+                                s.push(':');
+                                s.push_str(&Arg::<$arg>(*$field).to_string());
+                            }
+                        )+)?
+                    } )+
+                }
+                s
+            }
+
             /// The kind as `Display` writes it, its numbers as
             /// [`ema_num::Num`] writes them.
             fn fmt_message(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -312,7 +368,23 @@ fault_kinds! {
     SensorOpen {
         /// The faulted sensor.
         sensor: SensorId as SensorArg,
-    } = "sensor_open", "SENSOR's signal is lost: it reads zero";
+    } = "sensor_open", "SENSOR's signal is lost: it reads zero (an RVDT: one secondary; the resolver: its sine winding)";
+    /// The PSU's cooling degrades: the thermal conductance to ambient
+    /// becomes `remaining` times its nominal value.
+    CoolingLoss {
+        /// Remaining conductance fraction, in (0, 1].
+        remaining: f64 as FractionArg,
+    } = "cooling_loss", "the PSU's cooling falls to REMAINING of its nominal conductance";
+    /// A lane's processor hangs: it stops updating its outputs.
+    LaneHang {
+        /// The hung lane.
+        lane: Lane as LaneArg,
+    } = "lane_hang", "LANE (con or mon) stops updating its outputs";
+    /// The CON lane's PWM outputs are corrupted: each bridge receives
+    /// `1 - d` for its duty `d` (the opposite voltage).
+    ConOutputError = "con_output_error", "the CON lane's PWM outputs are corrupted: each bridge applies the opposite voltage";
+    /// The cross-lane data link is lost: no frame arrives any more.
+    LinkLoss = "link_loss", "the cross-lane data link is lost: no frame arrives any more";
 }
 
 impl FaultKind {
@@ -345,7 +417,7 @@ impl FaultKind {
             s.push_str(&format!("  {:width$}  {}\n", k.usage(), k.help));
         }
         s.push_str(&format!(
-            "PHASE is a, b or c; SENSOR one of {}",
+            "PHASE is a, b or c; LANE con or mon; SENSOR one of {}",
             SensorId::names()
         ));
         s

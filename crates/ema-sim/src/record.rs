@@ -165,6 +165,29 @@ sample_columns! {
         vs_c_v,
         /// PSU temperature sensor TS, degC.
         ts_c,
+        /// RVDT2's demodulated secondary voltage a, V.
+        rvdt2_va_v,
+        /// RVDT2's demodulated secondary voltage b, V.
+        rvdt2_vb_v,
+        /// The cross-lane link's frame counter of the last frame the MON
+        /// lane received.
+        link_seq,
+        /// The CON lane's alive counter in that frame.
+        link_con_alive,
+        /// CS_a1 as the MON lane received it over the link, A.
+        link_cs_a1_a,
+        /// CS_b1 over the link, A.
+        link_cs_b1_a,
+        /// CS_c1 over the link, A.
+        link_cs_c1_a,
+        /// RVDT1's secondary voltage a over the link, V.
+        link_rvdt1_va_v,
+        /// RVDT1's secondary voltage b over the link, V.
+        link_rvdt1_vb_v,
+        /// The resolver's sine output over the link.
+        link_resolver_sin,
+        /// The resolver's cosine output over the link.
+        link_resolver_cos,
     }
 }
 

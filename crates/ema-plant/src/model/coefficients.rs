@@ -99,7 +99,11 @@ impl K {
             k_st: st.stop_stiffness_nm_per_rad,
             c_st: st.stop_damping_nm_s_per_rad,
             inv_c_th: 1.0 / p.thermal.capacitance_j_per_k,
-            inv_r_th: 1.0 / p.thermal.resistance_k_per_w,
+            inv_r_th: if f.cooling_fraction.is_finite() {
+                f.cooling_fraction.max(0.0)
+            } else {
+                1.0
+            } / p.thermal.resistance_k_per_w,
             t_amb: p.thermal.ambient_temp_c,
             jammed,
             scheme: p.solver.scheme,

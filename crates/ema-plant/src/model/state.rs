@@ -98,6 +98,9 @@ pub struct PlantFaults {
     pub flux_fraction: f64,
     /// Remaining source-voltage fraction (1 = healthy).
     pub supply_fraction: f64,
+    /// Remaining fraction of the PSU's thermal conductance to ambient
+    /// (1 = healthy): a degraded cooling path.
+    pub cooling_fraction: f64,
     /// Mechanical jam: the lever (and so the motor shaft) is held where it
     /// was when the jam engaged. The rotor's kinetic energy at that instant
     /// is lost in the impact (booked as structural damping); the surface
@@ -112,6 +115,7 @@ impl Default for PlantFaults {
             short: [false; 3],
             flux_fraction: 1.0,
             supply_fraction: 1.0,
+            cooling_fraction: 1.0,
             jam: false,
         }
     }

@@ -14,6 +14,7 @@
 )]
 
 mod coil;
+mod cross;
 mod fdl;
 mod float;
 mod ilm;
@@ -24,6 +25,7 @@ mod params;
 mod predictor;
 mod ptm;
 pub mod standard;
+mod xcurrent;
 
 pub use coil::{CoilMonitor, CoilParams, CoilState};
 pub use fdl::{Fdl, FdlState};
@@ -39,3 +41,4 @@ pub use params::{DEFAULT_SUPPLY_MIN_V, ParamError, PredictorParams, SpeedLimitRe
 pub use predictor::Predictor;
 pub use ptm::{DEMAND_RANGE_FACTOR, Ptm, PtmOutput, PtmParams, PtmState};
 pub use standard::{IlmPtm, OlmPtm, PaperLane, StandardLane};
+pub use xcurrent::{XCurrentMonitor, XCurrentParams, XCurrentState};

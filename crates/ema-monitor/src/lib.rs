@@ -25,6 +25,7 @@ mod params;
 mod predictor;
 mod ptm;
 pub mod standard;
+mod transducer;
 mod xcurrent;
 
 pub use coil::{CoilMonitor, CoilParams, CoilState};
@@ -41,4 +42,5 @@ pub use params::{DEFAULT_SUPPLY_MIN_V, ParamError, PredictorParams, SpeedLimitRe
 pub use predictor::Predictor;
 pub use ptm::{DEMAND_RANGE_FACTOR, Ptm, PtmOutput, PtmParams, PtmState};
 pub use standard::{IlmPtm, OlmPtm, PaperLane, StandardLane};
+pub use transducer::{TransducerMonitor, TransducerParams, TransducerState};
 pub use xcurrent::{XCurrentMonitor, XCurrentParams, XCurrentState};

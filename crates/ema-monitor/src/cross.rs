@@ -3,9 +3,6 @@
 //! validation of their counter threshold, bit-for-bit comparison and an
 //! RVDT's position from its secondaries.
 
-// The RVDT helpers serve the position monitors.
-#![allow(dead_code)]
-
 use crate::lane::MonInputs;
 use crate::{Float, ParamError};
 

@@ -80,6 +80,61 @@ pub trait Float:
         if limit < self { limit } else { self }
     }
 
+    /// `atan2(self, x)`, rad, in `[-pi, pi]`, of `self = y`: no `libm`, no
+    /// call. The ratio of the smaller to the larger magnitude, `a` in
+    /// `[0, 1]`, is reduced to `|t| <= tan(pi/8)` (`atan a = pi/4 +
+    /// atan((a - 1)/(a + 1))` above it), where the odd Taylor series to
+    /// `t^15` errs by less than `t^17 / 17` < 2e-8 rad; the octant and the
+    /// quadrant follow by symmetry. `atan2(0, 0)` is 0; a NaN argument
+    /// gives NaN or an arbitrary angle, never a panic (the monitors screen
+    /// non-finite samples first).
+    #[inline]
+    fn atan2(self, x: Self) -> Self {
+        let f = Self::from_f64;
+        let (ax, ay) = (x.abs(), self.abs());
+        let (num, den, swap) = if ay > ax {
+            (ax, ay, true)
+        } else {
+            (ay, ax, false)
+        };
+        // Both zero (or a NaN): no angle.
+        let some = den > Self::ZERO;
+        if !some {
+            return Self::ZERO;
+        }
+        let a = num / den;
+        let (t, base) = if a > f(core::f64::consts::SQRT_2 - 1.0) {
+            ((a - f(1.0)) / (a + f(1.0)), f(core::f64::consts::FRAC_PI_4))
+        } else {
+            (a, Self::ZERO)
+        };
+        let t2 = t * t;
+        let mut p = f(-1.0 / 15.0);
+        for c in [
+            1.0 / 13.0,
+            -1.0 / 11.0,
+            1.0 / 9.0,
+            -1.0 / 7.0,
+            1.0 / 5.0,
+            -1.0 / 3.0,
+            1.0,
+        ] {
+            p = p * t2 + f(c);
+        }
+        let r = base + t * p;
+        let r = if swap {
+            f(core::f64::consts::FRAC_PI_2) - r
+        } else {
+            r
+        };
+        let r = if x < Self::ZERO {
+            f(core::f64::consts::PI) - r
+        } else {
+            r
+        };
+        if self < Self::ZERO { -r } else { r }
+    }
+
     /// `max(self, 0)`; NaN maps to 0.
     #[inline(always)]
     fn max_zero(self) -> Self {
@@ -142,6 +197,24 @@ mod tests {
         assert_eq!(Float::clamp_sym(f64::NEG_INFINITY, 1.0), -1.0);
         assert_eq!(Float::clamp_sym(0.5_f32, 0.0), 0.0);
         assert!(Float::clamp_sym(f64::NAN, 1.0).is_nan());
+    }
+
+    #[test]
+    fn atan2_within_2e_8_rad_everywhere() {
+        let mut worst = 0.0_f64;
+        for k in 0..100_000 {
+            let phi = -core::f64::consts::PI + k as f64 * core::f64::consts::TAU / 100_000.0;
+            for r in [1.0, 1e-3, 7.5] {
+                let (y, x) = (r * phi.sin(), r * phi.cos());
+                let e = (Float::atan2(y, x) - y.atan2(x)).abs();
+                worst = worst.max(e);
+            }
+        }
+        assert!(worst < 2e-8, "{worst}");
+        assert_eq!(Float::atan2(0.0_f64, 0.0), 0.0);
+        assert_eq!(Float::atan2(0.0_f64, -1.0), core::f64::consts::PI);
+        assert!((Float::atan2(-1.0_f32, 0.0) + core::f32::consts::FRAC_PI_2).abs() < 1e-6);
+        let _ = Float::atan2(f64::NAN, 1.0);
     }
 
     #[test]

@@ -27,6 +27,7 @@ mod ptm;
 pub mod standard;
 mod transducer;
 mod xcurrent;
+mod xposition;
 
 pub use coil::{CoilMonitor, CoilParams, CoilState};
 pub use fdl::{Fdl, FdlState};
@@ -44,3 +45,4 @@ pub use ptm::{DEMAND_RANGE_FACTOR, Ptm, PtmOutput, PtmParams, PtmState};
 pub use standard::{IlmPtm, OlmPtm, PaperLane, StandardLane};
 pub use transducer::{TransducerMonitor, TransducerParams, TransducerState};
 pub use xcurrent::{XCurrentMonitor, XCurrentParams, XCurrentState};
+pub use xposition::{XPositionMonitor, XPositionParams, XPositionState};

@@ -14,6 +14,7 @@
 )]
 
 mod coil;
+mod cross;
 mod fdl;
 mod float;
 mod ilm;
@@ -24,6 +25,9 @@ mod params;
 mod predictor;
 mod ptm;
 pub mod standard;
+mod transducer;
+mod xcurrent;
+mod xposition;
 
 pub use coil::{CoilMonitor, CoilParams, CoilState};
 pub use fdl::{Fdl, FdlState};
@@ -39,3 +43,6 @@ pub use params::{DEFAULT_SUPPLY_MIN_V, ParamError, PredictorParams, SpeedLimitRe
 pub use predictor::Predictor;
 pub use ptm::{DEMAND_RANGE_FACTOR, Ptm, PtmOutput, PtmParams, PtmState};
 pub use standard::{IlmPtm, OlmPtm, PaperLane, StandardLane};
+pub use transducer::{TransducerMonitor, TransducerParams, TransducerState};
+pub use xcurrent::{XCurrentMonitor, XCurrentParams, XCurrentState};
+pub use xposition::{XPositionMonitor, XPositionParams, XPositionState};

@@ -21,9 +21,11 @@ mod lane;
 pub mod mode;
 mod olm;
 mod params;
+mod persist;
 mod predictor;
 mod ptm;
 pub mod standard;
+mod watchdog;
 
 pub use coil::{CoilMonitor, CoilParams, CoilState};
 pub use fdl::{Fdl, FdlState};
@@ -39,3 +41,4 @@ pub use params::{DEFAULT_SUPPLY_MIN_V, ParamError, PredictorParams, SpeedLimitRe
 pub use predictor::Predictor;
 pub use ptm::{DEMAND_RANGE_FACTOR, Ptm, PtmOutput, PtmParams, PtmState};
 pub use standard::{IlmPtm, OlmPtm, PaperLane, StandardLane};
+pub use watchdog::{WatchdogMonitor, WatchdogParams, WatchdogState};

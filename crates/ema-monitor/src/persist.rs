@@ -1,0 +1,82 @@
+//! What the isolators of items 6-9 share: the counter threshold's
+//! validation and the persistence counter of the fault detection logic
+//! (Figure 3: up 2 on evidence, down 1 on health, within `[0, count_th]`).
+
+use crate::params::positive;
+use crate::{Float, ParamError};
+
+/// What one sample says of one fault.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Evidence {
+    /// Nothing can be told: the counter holds.
+    Hold,
+    /// Evidence of the fault: the counter goes up by 2.
+    Fault,
+    /// Evidence of health: the counter goes down by 1.
+    Health,
+}
+
+/// The counter threshold `count_th`, validated: an integer from 1 to 1000.
+pub(crate) fn count_threshold<F: Float>(key: &'static str, x: F) -> Result<u16, ParamError> {
+    positive(key, x)?;
+    let c = x.to_f64();
+    if !(c <= 1000.0 && c == f64::from(c as u16)) {
+        return Err(ParamError::Range(key, "an integer from 1 to 1000"));
+    }
+    Ok(c as u16)
+}
+
+/// An integer parameter from 1 to `max` (a number of samples).
+pub(crate) fn samples<F: Float>(key: &'static str, x: F, max: u16) -> Result<u16, ParamError> {
+    positive(key, x)?;
+    let c = x.to_f64();
+    if !(c <= f64::from(max) && c == f64::from(c as u16)) {
+        return Err(ParamError::Range(key, "a whole number of samples"));
+    }
+    Ok(c as u16)
+}
+
+/// One update of a persistence counter; returns whether it reached `th`.
+#[inline]
+pub(crate) fn update(count: &mut u16, e: Evidence, th: u16) -> bool {
+    match e {
+        Evidence::Fault => *count = count.saturating_add(2).min(th),
+        Evidence::Health => *count = count.saturating_sub(1),
+        Evidence::Hold => {}
+    }
+    *count >= th
+}
+
+/// The bits of a sample, to tell a frozen signal (unchanged bit for bit)
+/// from a live one.
+#[inline]
+pub(crate) fn bits<F: Float>(x: F) -> u64 {
+    x.to_f64().to_bits()
+}
+
+#[cfg(test)]
+#[allow(dead_code)]
+pub(crate) mod testing {
+    /// A deterministic xorshift64* generator with a Gaussian by the sum of
+    /// twelve uniforms (Irwin-Hall), good enough for sensor noise.
+    pub struct Rng(pub u64);
+
+    impl Rng {
+        pub fn uniform(&mut self) -> f64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            let r = self.0.wrapping_mul(0x2545_F491_4F6C_DD1D);
+            (r >> 11) as f64 / (1u64 << 53) as f64
+        }
+
+        pub fn gauss(&mut self) -> f64 {
+            (0..12).map(|_| self.uniform()).sum::<f64>() - 6.0
+        }
+
+        /// `x` with noise of standard deviation `sd`, quantised to `q`.
+        pub fn sensor(&mut self, x: f64, sd: f64, q: f64) -> f64 {
+            ((x + sd * self.gauss()) / q).round() * q
+        }
+    }
+}

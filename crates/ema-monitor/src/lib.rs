@@ -25,6 +25,7 @@ mod persist;
 mod predictor;
 mod ptm;
 pub mod standard;
+mod supply;
 mod watchdog;
 
 pub use coil::{CoilMonitor, CoilParams, CoilState};
@@ -41,4 +42,5 @@ pub use params::{DEFAULT_SUPPLY_MIN_V, ParamError, PredictorParams, SpeedLimitRe
 pub use predictor::Predictor;
 pub use ptm::{DEMAND_RANGE_FACTOR, Ptm, PtmOutput, PtmParams, PtmState};
 pub use standard::{IlmPtm, OlmPtm, PaperLane, StandardLane};
+pub use supply::{SupplyMonitor, SupplyParams, SupplyState};
 pub use watchdog::{WatchdogMonitor, WatchdogParams, WatchdogState};

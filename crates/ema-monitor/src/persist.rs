@@ -54,6 +54,67 @@ pub(crate) fn bits<F: Float>(x: F) -> u64 {
     x.to_f64().to_bits()
 }
 
+/// The terminal voltages against the CON lane's voltage demands, over
+/// the phases whose demand tells something: `|vd| >= v_floor` (a coil
+/// switched off or open is demanded 0) and `|vd| < v_sat` (a demand beyond
+/// the bus saturates its bridge). Inputs must be finite.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct PhaseGain<F> {
+    /// The phases used.
+    pub used: [bool; 3],
+    /// How many.
+    pub n: usize,
+    /// `sqrt`-free size of the demand: `sum(vd^2)` over the phases used.
+    pub vd2: F,
+    /// The common gain `sum(vs vd) / sum(vd^2)` (0 when no phase is used).
+    pub g: F,
+    /// Each phase's ratio `vs / vd` (0 for a phase not used).
+    pub ratio: [F; 3],
+    /// Two phases or more, a positive common gain, and every phase used
+    /// within `agree_abs + agree_rel |vd|` of `g vd`.
+    pub agree: bool,
+}
+
+/// The phase gain of `vs` against `vd` (see [`PhaseGain`]).
+#[inline]
+pub(crate) fn phase_gain<F: Float>(
+    vs: &[F; 3],
+    vd: &[F; 3],
+    v_floor: F,
+    v_sat: F,
+    agree_abs: F,
+    agree_rel: F,
+) -> PhaseGain<F> {
+    let mut used = [false; 3];
+    let mut ratio = [F::ZERO; 3];
+    let (mut n, mut num, mut den) = (0, F::ZERO, F::ZERO);
+    for (((u, r), &v), &d) in used.iter_mut().zip(ratio.iter_mut()).zip(vs).zip(vd) {
+        if d.abs() >= v_floor && d.abs() < v_sat {
+            *u = true;
+            *r = v / d;
+            n += 1;
+            num = num + v * d;
+            den = den + d * d;
+        }
+    }
+    let g = if n > 0 { num / den } else { F::ZERO };
+    let agree = n >= 2
+        && g > F::ZERO
+        && used
+            .iter()
+            .zip(vs)
+            .zip(vd)
+            .all(|((&u, &v), &d)| !u || (v - g * d).abs() <= agree_abs + agree_rel * d.abs());
+    PhaseGain {
+        used,
+        n,
+        vd2: den,
+        g,
+        ratio,
+        agree,
+    }
+}
+
 #[cfg(test)]
 #[allow(dead_code)]
 pub(crate) mod testing {

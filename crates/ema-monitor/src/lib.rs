@@ -26,6 +26,7 @@ mod predictor;
 mod ptm;
 pub mod standard;
 mod supply;
+mod vdemand;
 mod watchdog;
 
 pub use coil::{CoilMonitor, CoilParams, CoilState};
@@ -43,4 +44,5 @@ pub use predictor::Predictor;
 pub use ptm::{DEMAND_RANGE_FACTOR, Ptm, PtmOutput, PtmParams, PtmState};
 pub use standard::{IlmPtm, OlmPtm, PaperLane, StandardLane};
 pub use supply::{SupplyMonitor, SupplyParams, SupplyState};
+pub use vdemand::{VdemandMonitor, VdemandParams, VdemandState};
 pub use watchdog::{WatchdogMonitor, WatchdogParams, WatchdogState};

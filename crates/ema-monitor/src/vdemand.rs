@@ -382,12 +382,14 @@ mod tests {
         assert!((109..125).contains(&t), "at {t}");
     }
 
+    type Case = fn(&mut Rng, u32, bool) -> MonInputs<f64>;
+
     #[test]
     fn one_phase_off_an_svs_fault_or_shorts_isolate_nothing() {
         // VS_b reading the opposite; coils a and b shorted (terminals at
         // 0); the SVS reading 40 % of the bus (a common gain of 2.5); the
         // SVS open (the CON lane clamps its duties).
-        let cases: [fn(&mut Rng, u32, bool) -> MonInputs<f64>; 4] = [
+        let cases: [Case; 4] = [
             |r, k, f| {
                 let mut x = drive(r, k, 28.0, None, 12.0, 1.0);
                 if f {

@@ -238,7 +238,7 @@ impl<F: Float> PsuTempMonitor<F> {
                 sq = sq + i * i;
                 ab = ab + i.abs();
             }
-            s.power = p.k_cond_ohm * sq + p.k_sw_w_per_a * ab + p0(p);
+            s.power = p.k_cond_ohm * sq + p.k_sw_w_per_a * ab + p.p0_w;
         }
         let ready = s.seen >= self.n_init;
         if ready {
@@ -357,11 +357,6 @@ impl<F: Float> PsuTempMonitor<F> {
             _ => return None,
         })
     }
-}
-
-#[inline(always)]
-fn p0<F: Float>(p: &PsuTempParams<F>) -> F {
-    p.p0_w
 }
 
 const fn info(key: &'static str, unit: &'static str, doc: &'static str) -> ParamInfo {

@@ -225,10 +225,10 @@ impl Isolation {
     /// Marks `sensor` failed as `fault`, unless it is already isolated
     /// (the first isolation stands).
     pub fn set_sensor(&mut self, sensor: Sensor, fault: SensorFault) {
-        if let Some(s) = self.sensor.get_mut(sensor as usize) {
-            if s.is_none() {
-                *s = Some(fault);
-            }
+        if let Some(s) = self.sensor.get_mut(sensor as usize)
+            && s.is_none()
+        {
+            *s = Some(fault);
         }
     }
 
@@ -280,7 +280,11 @@ impl Isolation {
     #[inline]
     pub fn lost_coils(&self) -> [bool; 3] {
         let (o, s) = (self.open_coil, self.short_coil);
-        let cs = |k: usize| self.sensor_fault(Sensor::CS1[k]).is_some();
+        let cs = |k: usize| {
+            Sensor::CS1
+                .get(k)
+                .is_some_and(|&c| self.sensor_fault(c).is_some())
+        };
         [
             o[0] | s[0] | cs(0),
             o[1] | s[1] | cs(1),

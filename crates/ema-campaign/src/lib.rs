@@ -12,5 +12,6 @@ pub mod batch;
 pub mod campaign;
 pub mod cases;
 pub mod family;
+pub mod matrix;
 pub mod metrics;
 pub mod thresholds;

@@ -9,6 +9,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod faults;
 mod monitor;
 mod reproduce;
 mod simulate;
@@ -36,6 +37,8 @@ enum Command {
     Simulate(simulate::Args),
     /// Rerun the paper's test campaign and write Table 2, the figures and a report.
     Reproduce(reproduce::Args),
+    /// Inject every fault kind once and write the detection and isolation matrix.
+    Faults(faults::Args),
 }
 
 fn main() -> ExitCode {
@@ -64,6 +67,7 @@ fn main() -> ExitCode {
         Command::Monitor(args) => monitor::run(args),
         Command::Simulate(args) => simulate::run(args),
         Command::Reproduce(args) => reproduce::run(args),
+        Command::Faults(args) => faults::run(args),
     };
     match outcome {
         Ok(()) => ExitCode::SUCCESS,

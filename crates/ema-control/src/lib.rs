@@ -13,6 +13,7 @@
 //! current-loop sample and cannot fail.
 
 mod command;
+pub mod watchdog;
 mod controller;
 mod params;
 pub mod pi;
@@ -20,6 +21,7 @@ pub mod reconfig;
 pub mod transforms;
 
 pub use command::{BridgeCommand, LaneCommand};
+pub use watchdog::MonWatchdog;
 pub use controller::{ConMeasurements, ConOutput, ControlState};
 pub use params::{ConfigError, ControlConfig, ControlParams, DesignTargets, PlantDesign};
 pub use pi::PiGains;

@@ -980,7 +980,7 @@ mod tests {
         // The first sample starts at the feedback: u = 0.
         assert_eq!(lines[1], "0,0.1,0,0,0,0.1,0,0,0");
         // Compare with the library on the same inputs.
-        let (olm, ilm, _) = *table1().monitors();
+        let (olm, ilm, ..) = *table1().monitors();
         let (mut so, mut si) = (PtmState::default(), PtmState::default());
         olm.step(&mut so, 0.3, 0.1, 28.0);
         ilm.step(&mut si, 0.3, 0.1, 28.0);

@@ -463,6 +463,7 @@ mod tests {
                 isolation: ema_monitor::Isolation {
                     open_coil: [true, false, false],
                     short_coil: [false, false, true],
+                    ..ema_monitor::Isolation::NONE
                 },
             },
         ];

@@ -141,7 +141,7 @@ fn one_hour_lane<F: Float>(c: &mut Criterion, name: &str) {
             let mut mon = MonLane::new(black_box(lane));
             let mut peak = (0, 0);
             for &(d, fb, v) in black_box(&inputs) {
-                let [o, i, _] = mon.step(&MonInputs::ptm(d, fb, v));
+                let [o, i, ..] = mon.step(&MonInputs::ptm(d, fb, v));
                 peak = (peak.0.max(o.count), peak.1.max(i.count));
             }
             black_box(peak)

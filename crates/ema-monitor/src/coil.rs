@@ -16,6 +16,11 @@
 //!   fraction of the demand would take that lag for a loss. Another coil
 //!   must carry at least `i_floor_a`: at no load, voltage-limited, every
 //!   coil carries a few mA whatever is demanded, and nothing can be told.
+//!   Nor may the CON lane's sensor of the coil, received over the link
+//!   ([`MonInputs::i_con_abc_a`]), read current: then the MON lane's own
+//!   sensor is lost, not the coil (the cross-lane current monitor names
+//!   it); a replayed log without the link's columns has NaN there, which
+//!   leaves the rule as it was.
 //!   An open coil (or its lost bridge
 //!   connection) draws no current whatever the bridge applies; a coil
 //!   shorted at its terminals isolates its bridge, so its line current is
@@ -171,7 +176,15 @@ impl<F: Float> CoilMonitor<F> {
                 if u > u_max {
                     u_max = u;
                 }
-                if i.abs() < self.p.i_zero_a && !others_flow {
+                // The CON lane's sensor of the same coil (over the link):
+                // where it carries the current, the MON lane's sensor is
+                // the one that reads none (the cross-lane current
+                // monitor's to isolate), not the coil.
+                let con_flows = x
+                    .i_con_abc_a
+                    .get(k)
+                    .is_some_and(|c| c.is_finite() && c.abs() >= self.p.i_zero_a);
+                if i.abs() < self.p.i_zero_a && (!others_flow || con_flows) {
                     0
                 } else if i.abs() < self.p.i_zero_a {
                     if vd.abs() >= self.p.v_floor_v && v.abs() < self.p.v_short_ratio * vd.abs() {

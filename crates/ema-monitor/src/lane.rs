@@ -777,7 +777,7 @@ mod tests {
     use crate::{Fdl, Olm, OlmPtm, Ptm, PtmState, StandardLane};
 
     #[test]
-    fn the_standard_lane_is_the_paper_s_two_monitors_and_the_current_monitor() {
+    fn the_standard_lane_is_the_paper_s_two_monitors_and_the_isolators() {
         let lane = StandardLane::<f64>::new(
             &LaneParams::table1(),
             &StandardLane::<f64>::default_params(),
@@ -785,10 +785,23 @@ mod tests {
         .unwrap();
         assert_eq!(lane.0, OlmPtm::<f64>::table1());
         assert_eq!(lane.1, crate::IlmPtm::<f64>::table1());
-        assert_eq!(StandardLane::<f64>::LEN, 3);
+        assert_eq!(StandardLane::<f64>::LEN, 11);
         assert_eq!(
-            [0, 1, 2, 3].map(StandardLane::<f64>::name),
-            [Some("olm"), Some("ilm"), Some("coil"), None]
+            core::array::from_fn::<_, 12, _>(StandardLane::<f64>::name),
+            [
+                Some("olm"),
+                Some("ilm"),
+                Some("coil"),
+                Some("xcurrent"),
+                Some("transducer"),
+                Some("xposition"),
+                Some("supply"),
+                Some("psutemp"),
+                Some("watchdog"),
+                Some("vdemand"),
+                Some("jam"),
+                None
+            ]
         );
         let olm = lane.info(0).unwrap();
         assert_eq!(
@@ -798,8 +811,10 @@ mod tests {
         assert_eq!(olm.signals[0].suffix, "theta_rad");
         assert_eq!(lane.info(1).unwrap().u_th, 0.002);
         assert_eq!(lane.info(1).unwrap().role, Role::Detector);
-        assert_eq!(lane.info(2).unwrap().role, Role::Isolator);
-        assert!(lane.info(3).is_none());
+        for k in 2..11 {
+            assert_eq!(lane.info(k).unwrap().role, Role::Isolator, "{k}");
+        }
+        assert!(lane.info(11).is_none());
     }
 
     #[test]

@@ -18,6 +18,7 @@ mod cross;
 mod fdl;
 mod float;
 mod ilm;
+mod jam;
 mod lane;
 pub mod mode;
 mod olm;
@@ -38,6 +39,7 @@ pub use coil::{CoilMonitor, CoilParams, CoilState};
 pub use fdl::{Fdl, FdlState};
 pub use float::Float;
 pub use ilm::{Ilm, IlmState};
+pub use jam::{JamMonitor, JamParams, JamState};
 pub use lane::{
     Input, LaneError, LaneParams, MAX_SIGNALS, MonInputs, MonLane, Monitor, MonitorInfo,
     MonitorList, MonitorOutput, ParamInfo, Role, Signal,

@@ -3,6 +3,14 @@
 //! joining its list.
 
 use crate::coil::CoilMonitor;
+use crate::jam::JamMonitor;
+use crate::psutemp::PsuTempMonitor;
+use crate::supply::SupplyMonitor;
+use crate::transducer::TransducerMonitor;
+use crate::vdemand::VdemandMonitor;
+use crate::watchdog::WatchdogMonitor;
+use crate::xcurrent::XCurrentMonitor;
+use crate::xposition::XPositionMonitor;
 use crate::fdl::Fdl;
 use crate::float::Float;
 use crate::ilm::Ilm;
@@ -45,6 +53,26 @@ pub type PaperLane<F> = (OlmPtm<F>, IlmPtm<F>);
 /// The project's MON lane: the monitors the simulation, `ema simulate`,
 /// `ema monitor`, `ema reproduce` and the flight build run. A monitor
 /// joins the lane by joining this list: the paper's two PTMs, which
-/// detect, and the current monitor, which isolates a coil fault
-/// ([`CoilMonitor`]).
-pub type StandardLane<F> = (OlmPtm<F>, IlmPtm<F>, CoilMonitor<F>);
+/// detect, and the isolators of the paper's list of health monitors: the
+/// current monitor ([`CoilMonitor`], item 2), the cross-lane current
+/// monitor ([`XCurrentMonitor`], 3), the in-lane transducer monitor
+/// ([`TransducerMonitor`], 4), the cross-lane position monitor
+/// ([`XPositionMonitor`], 5), the supply voltage monitor
+/// ([`SupplyMonitor`], 6), the PSU temperature monitor ([`PsuTempMonitor`],
+/// 7), the MON lane's watchdog of the CON lane and the link
+/// ([`WatchdogMonitor`], 8) and the cross-lane voltage-demand monitor
+/// ([`VdemandMonitor`], 9); and the jam isolator ([`JamMonitor`]), which
+/// names what the PTMs see with the current at its limit.
+pub type StandardLane<F> = (
+    OlmPtm<F>,
+    IlmPtm<F>,
+    CoilMonitor<F>,
+    XCurrentMonitor<F>,
+    TransducerMonitor<F>,
+    XPositionMonitor<F>,
+    SupplyMonitor<F>,
+    PsuTempMonitor<F>,
+    WatchdogMonitor<F>,
+    VdemandMonitor<F>,
+    JamMonitor<F>,
+);

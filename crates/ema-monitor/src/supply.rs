@@ -122,6 +122,8 @@ pub struct SupplyState {
     pub last_svs: Option<u64>,
     /// See [`SupplyState::last_svs`].
     pub last_seq: Option<u64>,
+    /// The bits of the last valid `con_alive`.
+    pub last_alive: Option<u64>,
     /// Valid samples since the SVS reading last changed (saturating).
     pub unchanged: u16,
     /// The breakdown counter.
@@ -189,10 +191,16 @@ impl<F: Float> SupplyMonitor<F> {
                 .all(|v| v.is_finite());
         // The link: fresh when its frame counter moved since the last
         // valid sample.
-        let seq_ok = x.link_seq.is_finite();
-        let fresh = seq_ok && s.last_seq.is_some_and(|b| b != bits(x.link_seq));
+        // Fresh: the link delivered a new frame (its counter moved) and the
+        // CON lane wrote it (its alive counter moved): a hung CON lane's
+        // resent buffer is not a demand of now.
+        let seq_ok = x.link_seq.is_finite() && x.con_alive.is_finite();
+        let fresh = seq_ok
+            && s.last_seq.is_some_and(|b| b != bits(x.link_seq))
+            && s.last_alive.is_some_and(|b| b != bits(x.con_alive));
         if seq_ok {
             s.last_seq = Some(bits(x.link_seq));
+            s.last_alive = Some(bits(x.con_alive));
         }
         // The SVS alone: open and stuck.
         let (mut open, mut stuck) = (Evidence::Hold, Evidence::Hold);

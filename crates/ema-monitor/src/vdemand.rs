@@ -107,6 +107,8 @@ pub struct VdemandMonitor<F> {
 pub struct VdemandState {
     /// The bits of the last valid `link_seq`.
     pub last_seq: Option<u64>,
+    /// The bits of the last valid `con_alive`.
+    pub last_alive: Option<u64>,
     /// The counter.
     pub count: u16,
     /// What the monitor has isolated (latched).
@@ -147,10 +149,16 @@ impl<F: Float> VdemandMonitor<F> {
     #[inline]
     pub fn step(&self, s: &mut VdemandState, x: &MonInputs<F>) -> MonitorOutput<F> {
         let p = &self.p;
-        let seq_ok = x.link_seq.is_finite();
-        let fresh = seq_ok && s.last_seq.is_some_and(|b| b != bits(x.link_seq));
+        // Fresh: the link delivered a new frame (its counter moved) and the
+        // CON lane wrote it (its alive counter moved): a hung CON lane's
+        // resent buffer is not a demand of now.
+        let seq_ok = x.link_seq.is_finite() && x.con_alive.is_finite();
+        let fresh = seq_ok
+            && s.last_seq.is_some_and(|b| b != bits(x.link_seq))
+            && s.last_alive.is_some_and(|b| b != bits(x.con_alive));
         if seq_ok {
             s.last_seq = Some(bits(x.link_seq));
+            s.last_alive = Some(bits(x.con_alive));
         }
         let finite = x
             .v_abc_v

@@ -6,6 +6,7 @@
 //! ([`reproduce`]).
 
 pub mod design_map;
+pub mod fault_matrix;
 pub mod figures;
 pub mod info;
 pub mod report;

@@ -114,6 +114,25 @@ impl FaultArg for LaneArg {
     }
 }
 
+/// A lane by its name (`con`, `mon`) in serde's formats (the monitor
+/// library, which defines [`Lane`], has no serde).
+mod lane_name {
+    use super::Lane;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(lane: &Lane, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(lane.name())
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Lane, D::Error> {
+        let name = String::deserialize(d)?;
+        Lane::ALL
+            .into_iter()
+            .find(|l| l.name() == name)
+            .ok_or_else(|| serde::de::Error::custom(format!("unknown lane `{name}`")))
+    }
+}
+
 /// A remaining fraction of a nominal value, in (0, 1].
 struct FractionArg;
 
@@ -378,10 +397,12 @@ fault_kinds! {
     /// A lane's processor hangs: it stops updating its outputs.
     LaneHang {
         /// The hung lane.
+        #[serde(with = "lane_name")]
         lane: Lane as LaneArg,
     } = "lane_hang", "LANE (con or mon) stops updating its outputs";
-    /// The CON lane's PWM outputs are corrupted: each bridge receives
-    /// `1 - d` for its duty `d` (the opposite voltage).
+    /// The CON lane's PWM outputs are corrupted: each bridge's two legs
+    /// receive each other's gate signals, so it applies `-d` for its duty
+    /// `d` (the opposite voltage).
     ConOutputError = "con_output_error", "the CON lane's PWM outputs are corrupted: each bridge applies the opposite voltage";
     /// The cross-lane data link is lost: no frame arrives any more.
     LinkLoss = "link_loss", "the cross-lane data link is lost: no frame arrives any more";

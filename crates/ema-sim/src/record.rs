@@ -640,20 +640,37 @@ impl ModeChange {
     }
 }
 
-/// An isolation in `--fault` syntax without times: each isolated fault as
-/// [`crate::FaultKind`] writes it (`open_coil:b`), phase by phase, joined by
+/// An isolation in `--fault` syntax without times and sizes: each isolated
+/// fault as [`crate::FaultKind::identity`] writes it (`open_coil:b`,
+/// `sensor_bias:rvdt2`, `lane_hang:con`), coils phase by phase, then the
+/// sensors in [`crate::SensorId::ALL`]'s order, then the rest, joined by
 /// `+`; empty for none.
 pub fn isolation_spec(i: &ema_monitor::Isolation) -> String {
     use crate::{FaultKind, Phase};
     let mut parts = Vec::new();
     for (k, phase) in Phase::ALL.into_iter().enumerate() {
         if i.open_coil[k] {
-            parts.push(FaultKind::OpenCoil { phase }.to_string());
+            parts.push(FaultKind::OpenCoil { phase }.identity());
         }
         if i.short_coil[k] {
-            parts.push(FaultKind::ShortCoil { phase }.to_string());
+            parts.push(FaultKind::ShortCoil { phase }.identity());
         }
     }
+    for sensor in ema_monitor::Sensor::ALL {
+        if let Some(f) = i.sensor_fault(sensor) {
+            parts.push(format!("{}:{}", f.name(), sensor.name()));
+        }
+    }
+    let flags = [
+        (i.supply, "supply"),
+        (i.cooling_loss, "cooling_loss"),
+        (i.lane_hang[0], "lane_hang:con"),
+        (i.lane_hang[1], "lane_hang:mon"),
+        (i.con_output_error, "con_output_error"),
+        (i.link_loss, "link_loss"),
+        (i.jam, "jam"),
+    ];
+    parts.extend(flags.iter().filter(|(on, _)| *on).map(|(_, n)| n.to_string()));
     parts.join("+")
 }
 

@@ -34,13 +34,17 @@
 use crate::config::{SimConfig, SimError};
 use crate::pwm::{BridgeTiming, Events, bridge_state};
 use crate::record::{FullSeries, Recorder, SampleRow};
-use crate::sensors::SensorBank;
+use crate::sensors::{
+    SensorBank, resolver_outputs, rvdt_position, rvdt_secondaries,
+};
 use crate::{
     CommandProfile, FaultKind, FaultSchedule, Fidelity, FirstFlag, RunStats, SensorId, SimResult,
     Timeseries,
 };
-use ema_control::{BridgeCommand, ConMeasurements, ConOutput, ControlState, LaneCommand};
-use ema_monitor::{Isolation, Mode, MonInputs, MonitorInfo, MonitorList};
+use ema_control::{
+    BridgeCommand, ConMeasurements, ConOutput, ControlState, LaneCommand, MonWatchdog,
+};
+use ema_monitor::{Isolation, Lane, Mode, MonInputs, MonitorInfo, MonitorList, Sensor};
 use ema_plant::{Bridge, EnergyLedger, PlantFaults, PlantState, PreparedPlant};
 
 /// Runs one simulation of `duration_s` seconds of the profile with the
@@ -237,6 +241,47 @@ impl Cursor {
     }
 }
 
+/// A frame of the cross-lane data link from the CON lane, as the MON lane
+/// last received it: the link's own frame counter, and what the CON lane's
+/// software last wrote into its buffer.
+#[derive(Debug, Clone, Copy, Default)]
+struct Frame {
+    /// The link hardware's frame counter (+1 per frame delivered).
+    seq: u16,
+    /// The CON lane's alive counter (+1 per buffer it writes).
+    con_alive: u16,
+    /// CS_a1, CS_b1, CS_c1, A.
+    i_con_abc_a: [f64; 3],
+    /// RVDT1's secondaries, V.
+    rvdt1_v: [f64; 2],
+    /// The resolver's outputs `[sin, cos]`.
+    resolver_sc: [f64; 2],
+    /// The CON lane's per-coil current and voltage demands.
+    i_demand_abc_a: [f64; 3],
+    v_demand_abc_v: [f64; 3],
+}
+
+/// The lanes' own faults and the link, as the loop applies them.
+#[derive(Debug, Clone, Copy, Default)]
+struct Lanes {
+    /// `lane_hang:con`: the CON lane stops updating its outputs.
+    con_hung: bool,
+    /// `lane_hang:mon`: the MON lane stops.
+    mon_hung: bool,
+    /// `con_output_error`: each bridge applies `-d` (its legs swapped).
+    output_error: bool,
+    /// `link_loss`: no frame arrives.
+    link_lost: bool,
+    /// The frame the MON lane holds.
+    frame: Frame,
+    /// The MON lane's alive counter, sent to the CON lane in its frames.
+    mon_alive: u16,
+    /// The CON lane's watchdog of the MON lane.
+    watchdog: MonWatchdog,
+    /// RVDT2's position as the CON lane last received it over the link.
+    rvdt2_for_con: f64,
+}
+
 /// The mutable state of one run.
 struct Run<L: MonitorList<f64>> {
     plant: PlantState,
@@ -266,6 +311,11 @@ struct Run<L: MonitorList<f64>> {
     command_next: LaneCommand,
     /// The CON lane's last output (its demands cross the link to the MON lane).
     con_out: ConOutput,
+    /// The lanes' faults and the link.
+    lanes: Lanes,
+    /// The monitors' outputs of the last sample the MON lane ran (held
+    /// while it hangs).
+    last_outputs: L::Outputs,
 }
 
 impl<L: MonitorList<f64>> Run<L> {
@@ -294,6 +344,8 @@ impl<L: MonitorList<f64>> Run<L> {
             command: LaneCommand::NORMAL,
             command_next: LaneCommand::NORMAL,
             con_out: ConOutput::default(),
+            lanes: Lanes::default(),
+            last_outputs: L::Outputs::default(),
         }
     }
 
@@ -313,6 +365,11 @@ impl<L: MonitorList<f64>> Run<L> {
                 FaultKind::SensorBias { sensor, bias } => self.sensors.add_bias(sensor, bias),
                 FaultKind::SensorStuck { sensor } => self.sensors.set_stuck(sensor),
                 FaultKind::SensorOpen { sensor } => self.sensors.set_open(sensor),
+                FaultKind::CoolingLoss { remaining } => pf.cooling_fraction = remaining,
+                FaultKind::LaneHang { lane: Lane::Con } => self.lanes.con_hung = true,
+                FaultKind::LaneHang { lane: Lane::Mon } => self.lanes.mon_hung = true,
+                FaultKind::ConOutputError => self.lanes.output_error = true,
+                FaultKind::LinkLoss => self.lanes.link_lost = true,
             }
             self.next_fault += 1;
         }
@@ -338,10 +395,34 @@ impl<L: MonitorList<f64>> Run<L> {
         self.command_next = LaneCommand {
             coil_enabled: lost.map(|l| !l),
             fail_safe: mode == Mode::FailSafe,
+            position_from_rvdt2: isolation.sensor_fault(Sensor::Rvdt1).is_some(),
         };
         let change = crate::ModeChange {
             time_s: t_s,
             mode,
+            isolation,
+        };
+        recorder.mode_change(&change);
+        self.mode_changes.push(change);
+    }
+
+    /// The CON lane's watchdog has found the MON lane hung: the CON lane
+    /// engages the fail-safe mode itself, from its next sample.
+    fn con_fail_safe<R: Recorder>(&mut self, t_s: f64, recorder: &mut R) {
+        if self.mode == Mode::FailSafe && self.isolation.lane_hang[Lane::Mon as usize] {
+            return;
+        }
+        let mut isolation = self.isolation;
+        isolation.set_lane_hang(Lane::Mon);
+        self.mode = Mode::FailSafe;
+        self.isolation = isolation;
+        self.command_next = LaneCommand {
+            fail_safe: true,
+            ..self.command_next
+        };
+        let change = crate::ModeChange {
+            time_s: t_s,
+            mode: Mode::FailSafe,
             isolation,
         };
         recorder.mode_change(&change);
@@ -368,6 +449,9 @@ impl<L: MonitorList<f64>> Run<L> {
         let mut bridges_applied = [BridgeCommand::Pwm; 3];
         let mut theta_demand = profile.sample(0.0);
         let mut rvdt1 = 0.0;
+        let rvdt_fs1 = p.sensors.rvdt1.range;
+        let rvdt_fs2 = p.sensors.rvdt2.range;
+        let mut rvdt1_v = rvdt_secondaries(0.0, rvdt_fs1, false);
 
         // Countdowns to the next MON, position-loop and progress samples
         // (k % divider without a division per period).
@@ -396,8 +480,18 @@ impl<L: MonitorList<f64>> Run<L> {
             if pos_sample || mon_sample {
                 theta_demand = self.cursor.sample(profile, t);
                 // RVDT1 is converted at the position-loop rate, the only
-                // rate that reads it (and for the recorder's row).
-                rvdt1 = self.sensors.get(SensorId::Rvdt1).read(y.theta_lever_rad, t);
+                // rate that reads it (and for the recorder's row): from its
+                // secondaries where a winding is open.
+                let (r, open) = self
+                    .sensors
+                    .get(SensorId::Rvdt1)
+                    .read_windings(y.theta_lever_rad, t);
+                rvdt1_v = rvdt_secondaries(r, rvdt_fs1, open);
+                rvdt1 = if open {
+                    rvdt_position(rvdt1_v, rvdt_fs1)
+                } else {
+                    r
+                };
             }
 
             // CON-lane sensors, sampled at the period start. The current
@@ -405,15 +499,23 @@ impl<L: MonitorList<f64>> Run<L> {
             // circulates inside the motor, see `ema_plant::line_currents_a`).
             let i_line = ema_plant::line_currents_a(&self.plant, &self.faults);
             let s = &mut self.sensors;
+            // The resolver: its angle, or, with the sine winding open, the
+            // angle the converter makes of a zero sine.
+            let (resolver, resolver_open) = s.get(SensorId::Resolver).read_windings(y.theta_m_rad, t);
             let m = ConMeasurements {
                 i_abc_a: [
                     s.get(SensorId::CsA1).read(i_line[0], t),
                     s.get(SensorId::CsB1).read(i_line[1], t),
                     s.get(SensorId::CsC1).read(i_line[2], t),
                 ],
-                theta_resolver_rad: s.get(SensorId::Resolver).read(y.theta_m_rad, t),
+                theta_resolver_rad: if resolver_open {
+                    0.0f64.atan2(resolver.cos())
+                } else {
+                    resolver
+                },
                 theta_rvdt1_rad: rvdt1,
                 supply_v: s.get(SensorId::Svs).read(y.v_bus_v, t),
+                theta_rvdt2_link_rad: self.lanes.rvdt2_for_con,
             };
 
             if mon_sample {
@@ -428,7 +530,16 @@ impl<L: MonitorList<f64>> Run<L> {
                 if !finite {
                     return Some(k as f64 / f_pwm);
                 }
-                let rvdt2 = self.sensors.get(SensorId::Rvdt2).read(y.theta_lever_rad, t);
+                let (r2, open2) = self
+                    .sensors
+                    .get(SensorId::Rvdt2)
+                    .read_windings(y.theta_lever_rad, t);
+                let rvdt2_v = rvdt_secondaries(r2, rvdt_fs2, open2);
+                let rvdt2 = if open2 {
+                    rvdt_position(rvdt2_v, rvdt_fs2)
+                } else {
+                    r2
+                };
                 // The MON lane's other sensors (for the record: the PTMs use
                 // RVDT2 and the SVS only). Each has its own noise stream, so
                 // these readings shift no other sensor's draws.
@@ -444,17 +555,54 @@ impl<L: MonitorList<f64>> Run<L> {
                     s.get(SensorId::VsC).read(y.v_coil_abc_v[2], t),
                 ];
                 let ts_reading = s.get(SensorId::Ts).read(y.psu_temp_c, t);
+                // The cross-lane link: a frame per MON sample while the
+                // link lives; its buffer as the CON lane last wrote it.
+                let lanes = &mut self.lanes;
+                if !lanes.link_lost {
+                    let f = &mut lanes.frame;
+                    f.seq = f.seq.wrapping_add(1);
+                    if !lanes.con_hung {
+                        f.con_alive = f.con_alive.wrapping_add(1);
+                        f.i_con_abc_a = m.i_abc_a;
+                        f.rvdt1_v = rvdt1_v;
+                        f.resolver_sc = resolver_outputs(resolver, resolver_open);
+                        f.i_demand_abc_a = self.con_out.i_abc_ref_a;
+                        f.v_demand_abc_v = self.con_out.v_abc_v;
+                    }
+                    if !lanes.mon_hung {
+                        lanes.mon_alive = lanes.mon_alive.wrapping_add(1);
+                        lanes.rvdt2_for_con = rvdt2;
+                    }
+                }
+                let frame = lanes.frame;
+                // The MON lane's feedback: RVDT2, or RVDT1 over the link
+                // once RVDT2 is isolated.
+                let feedback = if self.isolation.sensor_fault(Sensor::Rvdt2).is_some() {
+                    rvdt_position(frame.rvdt1_v, rvdt_fs1)
+                } else {
+                    rvdt2
+                };
                 let inputs = MonInputs {
                     theta_demand_rad: theta_demand,
-                    theta_feedback_rad: rvdt2,
+                    theta_feedback_rad: feedback,
                     supply_v: m.supply_v,
                     i_abc_a: cs2,
                     v_abc_v: vs,
                     psu_temp_c: ts_reading,
-                    i_demand_abc_a: self.con_out.i_abc_ref_a,
-                    v_demand_abc_v: self.con_out.v_abc_v,
+                    i_demand_abc_a: frame.i_demand_abc_a,
+                    v_demand_abc_v: frame.v_demand_abc_v,
+                    rvdt2_v,
+                    link_seq: f64::from(frame.seq),
+                    con_alive: f64::from(frame.con_alive),
+                    i_con_abc_a: frame.i_con_abc_a,
+                    rvdt1_v: frame.rvdt1_v,
+                    resolver_sc: frame.resolver_sc,
                 };
-                let outputs = self.monitors.step(&mut self.states, &inputs);
+                let mon_runs = !self.lanes.mon_hung;
+                if mon_runs {
+                    self.last_outputs = self.monitors.step(&mut self.states, &inputs);
+                }
+                let outputs = self.last_outputs;
                 // The recorded time is `k / f_pwm`, the double nearest the
                 // exact instant (`k * T_pwm` is off by an ulp: 0.172 would
                 // print as 0.17200000000000001); the loop's own `t` is
@@ -495,17 +643,49 @@ impl<L: MonitorList<f64>> Run<L> {
                     vs_b_v: vs[1],
                     vs_c_v: vs[2],
                     ts_c: ts_reading,
+                    rvdt2_va_v: rvdt2_v[0],
+                    rvdt2_vb_v: rvdt2_v[1],
+                    link_seq: inputs.link_seq,
+                    link_con_alive: inputs.con_alive,
+                    link_cs_a1_a: frame.i_con_abc_a[0],
+                    link_cs_b1_a: frame.i_con_abc_a[1],
+                    link_cs_c1_a: frame.i_con_abc_a[2],
+                    link_rvdt1_va_v: frame.rvdt1_v[0],
+                    link_rvdt1_vb_v: frame.rvdt1_v[1],
+                    link_resolver_sin: frame.resolver_sc[0],
+                    link_resolver_cos: frame.resolver_sc[1],
                 };
                 recorder.record(&row, outputs.as_ref());
-                self.mode_logic(t_rec, cfg.fail_safe_on_detection, recorder);
+                if mon_runs {
+                    self.mode_logic(t_rec, cfg.fail_safe_on_detection, recorder);
+                }
+                // The CON lane's watchdog reads the MON lane's alive
+                // counter in the frames it receives.
+                if !self.lanes.con_hung {
+                    let (seq, alive) = (self.lanes.frame.seq, self.lanes.mon_alive);
+                    if self.lanes.watchdog.frame(seq, alive) {
+                        self.con_fail_safe(t_rec, recorder);
+                    }
+                }
             }
 
             if k == n {
                 break;
             }
-            let out = cfg
-                .control
-                .step_commanded(&mut self.con, &m, theta_demand, &self.command);
+            // A hung CON lane computes nothing: its last outputs stay on
+            // the bridges.
+            let mut out = if self.lanes.con_hung {
+                self.con_out
+            } else {
+                cfg.control
+                    .step_commanded(&mut self.con, &m, theta_demand, &self.command)
+            };
+            // The fail-safe mode reaches the bridge drivers by the MON
+            // lane's own inhibit path too, whatever the CON lane does.
+            if self.command.fail_safe {
+                out.bridges = [BridgeCommand::Short; 3];
+                out.duty_abc = [0.0; 3];
+            }
             // The MON lane's command of this sample acts from the CON
             // lane's next sample.
             self.command = self.command_next;
@@ -537,8 +717,21 @@ impl<L: MonitorList<f64>> Run<L> {
                 }
             }
             duty_applied = out.duty_abc;
+            if self.lanes.output_error {
+                // The corruption sits between the CON lane's processor and
+                // the bridges: the demands it sends over the link are its
+                // own.
+                // The bridge's two legs swapped: the opposite voltage.
+                for (d, b) in duty_applied.iter_mut().zip(&out.bridges) {
+                    if *b == BridgeCommand::Pwm {
+                        *d = -*d;
+                    }
+                }
+            }
             bridges_applied = out.bridges;
-            self.con_out = out;
+            if !self.lanes.con_hung {
+                self.con_out = out;
+            }
 
             if to_progress == 0 {
                 progress(k as f64 / n as f64);

@@ -59,6 +59,52 @@ impl Channel {
         }
         y
     }
+
+    /// The reading of a transducer with windings (an RVDT, the resolver):
+    /// as [`Channel::read`], but an open fault is not applied to the
+    /// reading; it is returned, for the winding model to apply
+    /// ([`rvdt_secondaries`], [`resolver_outputs`]).
+    #[inline(always)]
+    pub fn read_windings(&mut self, true_value: f64, t_s: f64) -> (f64, bool) {
+        let open = self.open;
+        self.open = false;
+        let y = self.read(true_value, t_s);
+        self.open = open;
+        (y, open)
+    }
+}
+
+/// The excitation of an RVDT's demodulated secondaries: their sum, V.
+pub const RVDT_EXCITATION_V: f64 = 6.0;
+
+/// An RVDT's two demodulated secondary voltages `[v_a, v_b]` for the
+/// position `theta` (rad) on a full scale `full_scale_rad`:
+/// `v_a,b = (E / 2) (1 +- theta / full_scale)`, their sum the excitation
+/// `E`. With the winding `open`, `v_a` reads 0.
+#[inline]
+pub fn rvdt_secondaries(theta: f64, full_scale_rad: f64, open: bool) -> [f64; 2] {
+    let half = 0.5 * RVDT_EXCITATION_V;
+    let x = theta / full_scale_rad;
+    [if open { 0.0 } else { half * (1.0 + x) }, half * (1.0 - x)]
+}
+
+/// The position an RVDT's demodulator gives from its secondaries,
+/// `full_scale (v_a - v_b) / (v_a + v_b)`, rad (0 for a zero sum).
+#[inline]
+pub fn rvdt_position(v: [f64; 2], full_scale_rad: f64) -> f64 {
+    let sum = v[0] + v[1];
+    if sum == 0.0 {
+        0.0
+    } else {
+        full_scale_rad * (v[0] - v[1]) / sum
+    }
+}
+
+/// The resolver's outputs `[sin, cos]` of the angle `theta` (unit
+/// amplitude); with its sine winding `open`, the sine reads 0.
+#[inline]
+pub fn resolver_outputs(theta: f64, open: bool) -> [f64; 2] {
+    [if open { 0.0 } else { theta.sin() }, theta.cos()]
 }
 
 /// All the sensors, indexed as [`SensorId::ALL`].

@@ -1,0 +1,235 @@
+//! The detection and isolation matrix (`ema faults`): every fault kind
+//! once on the trainer profile, injected at [`INJECTION_S`], and what each
+//! monitor, the isolation logic and the mode made of it.
+//!
+//! The list ([`matrix_faults`]) is every coil open and shorted, every
+//! sensor biased, stuck and open, the supply, the cooling, each lane, the
+//! link and a jam, plus normal operation (no fault). Each run keeps only
+//! its first flags and mode changes (the recorder `()`); the batch runner
+//! runs them on all cores.
+//!
+//! A row's isolation is what the lanes had isolated at the end of the
+//! run, in `--fault` syntax without time and size
+//! ([`ema_sim::record::isolation_spec`]); it is `correct` when it is the
+//! injected fault's identity alone ([`FaultKind::identity`]), or, for
+//! normal operation, nothing.
+
+use ema_monitor::{Mode, Role};
+use ema_sim::{
+    CommandProfile, Fault, FaultKind, FaultSchedule, Phase, SensorId, SimConfig, SimError,
+    SimResult,
+};
+
+use crate::batch::{BatchError, run_batch_collect};
+
+/// When every fault of the matrix is injected, s: 10.4 s, the paper's
+/// first injection (the manoeuvre after it starts at once).
+pub const INJECTION_S: f64 = 10.4;
+
+/// The bias a `sensor_bias` row injects on `sensor`, in its unit: well
+/// above its noise and error budget, well inside its range.
+pub fn matrix_bias(sensor: SensorId) -> f64 {
+    match sensor {
+        SensorId::Svs => 5.0,
+        SensorId::Ts => 20.0,
+        SensorId::CsA1
+        | SensorId::CsB1
+        | SensorId::CsC1
+        | SensorId::CsA2
+        | SensorId::CsB2
+        | SensorId::CsC2 => 0.3,
+        SensorId::VsA | SensorId::VsB | SensorId::VsC => 5.0,
+        SensorId::Resolver => 0.5,
+        SensorId::Rvdt1 | SensorId::Rvdt2 => 0.01,
+    }
+}
+
+/// The faults of the matrix, in its rows' order (normal operation, the
+/// first row, is not among them).
+pub fn matrix_faults() -> Vec<FaultKind> {
+    let mut f = Vec::new();
+    for phase in Phase::ALL {
+        f.push(FaultKind::OpenCoil { phase });
+        f.push(FaultKind::ShortCoil { phase });
+    }
+    for sensor in SensorId::ALL {
+        f.push(FaultKind::SensorBias {
+            sensor,
+            bias: matrix_bias(sensor),
+        });
+        f.push(FaultKind::SensorStuck { sensor });
+        f.push(FaultKind::SensorOpen { sensor });
+    }
+    f.push(FaultKind::Supply { remaining: 0.7 });
+    f.push(FaultKind::CoolingLoss { remaining: 0.1 });
+    for lane in ema_monitor::Lane::ALL {
+        f.push(FaultKind::LaneHang { lane });
+    }
+    f.push(FaultKind::LinkLoss);
+    f.push(FaultKind::ConOutputError);
+    f.push(FaultKind::Jam);
+    f
+}
+
+/// One row of the matrix.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MatrixRow {
+    /// The injected fault (`None`: normal operation).
+    pub fault: Option<FaultKind>,
+    /// The detectors' (PTMs') first flag after the injection, s from it
+    /// (negative: before it, a false alarm).
+    pub ptm_latency_s: Option<f64>,
+    /// What was isolated at the end of the run (`open_coil:b`; several
+    /// joined by `+`; empty: nothing).
+    pub isolated_as: String,
+    /// The first isolation, s from the injection.
+    pub isolation_latency_s: Option<f64>,
+    /// The mode at the end of the run.
+    pub final_mode: Mode,
+    /// Whether the isolation is the injected fault alone (normal
+    /// operation: nothing isolated).
+    pub correct: bool,
+    /// Each monitor's first flag, s from the injection, in the lane's
+    /// order: `(name, latency)`.
+    pub monitors: Vec<(&'static str, Option<f64>)>,
+}
+
+impl MatrixRow {
+    /// The row's fault as the CSV writes it: `none`, or the fault's spec
+    /// without its time (`sensor_bias:rvdt2:0.01`).
+    pub fn fault_name(&self) -> String {
+        self.fault.map_or_else(|| "none".to_string(), |f| f.to_string())
+    }
+
+    /// The row of a finished run.
+    pub fn of<R>(fault: Option<FaultKind>, roles: &[Role], r: &SimResult<R>) -> Self {
+        let from = |t: Option<f64>| t.map(|t| t - INJECTION_S);
+        let monitors: Vec<(&'static str, Option<f64>)> = r
+            .first_flags
+            .iter()
+            .map(|f| (f.monitor, from(f.time_s)))
+            .collect();
+        let ptm_latency_s = r
+            .first_flags
+            .iter()
+            .zip(roles)
+            .filter(|(_, role)| **role == Role::Detector)
+            .filter_map(|(f, _)| from(f.time_s))
+            .reduce(f64::min);
+        let isolation_latency_s = r
+            .mode_changes
+            .iter()
+            .find(|c| !c.isolation.is_none())
+            .and_then(|c| from(Some(c.time_s)));
+        let (final_mode, isolated_as) = r
+            .mode_changes
+            .last()
+            .map_or((Mode::Normal, String::new()), |c| {
+                (c.mode, c.isolation_spec())
+            });
+        let correct = match fault {
+            None => isolated_as.is_empty(),
+            Some(f) => isolated_as == f.identity(),
+        };
+        Self {
+            fault,
+            ptm_latency_s,
+            isolated_as,
+            isolation_latency_s,
+            final_mode,
+            correct,
+            monitors,
+        }
+    }
+}
+
+/// Runs the matrix on `cfg` over the whole `profile`, every row on the
+/// batch runner; `progress` is told each row's progress (its index in
+/// [`matrix_faults`] plus one: row 0 is normal operation).
+pub fn run_matrix(
+    cfg: &SimConfig,
+    profile: &CommandProfile,
+    progress: &(dyn Fn(usize, f64) + Sync),
+) -> Result<Vec<MatrixRow>, (Option<FaultKind>, SimError)> {
+    let faults: Vec<Option<FaultKind>> = std::iter::once(None)
+        .chain(matrix_faults().into_iter().map(Some))
+        .collect();
+    let roles: Vec<Role> = cfg.monitor.info().iter().map(|m| m.role).collect();
+    let duration = profile.duration_s();
+    let rows = run_batch_collect(
+        &faults,
+        |_, fault, tick| {
+            let mut schedule = FaultSchedule::new();
+            if let Some(kind) = fault {
+                schedule.push(Fault {
+                    time_s: INJECTION_S,
+                    kind: *kind,
+                });
+            }
+            let r = ema_sim::simulate_with(cfg, profile, &schedule, duration, (), tick)?;
+            Ok(MatrixRow::of(*fault, &roles, &r))
+        },
+        |_, _| Ok::<_, ()>(()),
+        progress,
+    );
+    rows.map_err(|e| match e {
+        BatchError::Run(i, e) => (faults.get(i).copied().flatten(), e),
+        BatchError::Reduce(..) => unreachable!("the reducer keeps every row"),
+    })
+}
+
+/// The matrix as `fault_matrix.csv`: `fault,ptm_detected,ptm_latency_s,
+/// isolated_as,isolation_latency_s,final_mode,correct`, then one
+/// `<monitor>_latency_s` column per monitor (empty: no flag).
+pub fn matrix_csv(rows: &[MatrixRow]) -> String {
+    let mut s = String::from(
+        "fault,ptm_detected,ptm_latency_s,isolated_as,isolation_latency_s,final_mode,correct",
+    );
+    if let Some(first) = rows.first() {
+        for (name, _) in &first.monitors {
+            s.push_str(&format!(",{name}_latency_s"));
+        }
+    }
+    s.push('\n');
+    let num = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:.3}"));
+    for r in rows {
+        s.push_str(&format!(
+            "{},{},{},{},{},{},{}",
+            r.fault_name(),
+            r.ptm_latency_s.is_some(),
+            num(r.ptm_latency_s),
+            r.isolated_as,
+            num(r.isolation_latency_s),
+            r.final_mode.name(),
+            r.correct
+        ));
+        for (_, l) in &r.monitors {
+            s.push(',');
+            s.push_str(&num(*l));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_fault_kind_is_in_the_matrix() {
+        let faults = matrix_faults();
+        for kind in FaultKind::KINDS {
+            assert!(
+                faults.iter().any(|f| f.name() == kind.name),
+                "{} is not in the matrix",
+                kind.name
+            );
+        }
+        // Every coil twice, every sensor three times, and the rest.
+        assert_eq!(faults.len(), 6 + 3 * SensorId::ALL.len() + 7);
+        for f in &faults {
+            f.validate().unwrap();
+        }
+    }
+}

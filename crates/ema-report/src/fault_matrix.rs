@@ -1,0 +1,217 @@
+//! The detection and isolation matrix of `ema faults` as a figure
+//! (`fault_matrix.svg`: faults against monitors, each cell the monitor's
+//! latency from the injection, blank where it did not flag, then what was
+//! isolated and the final mode) and as a section of a report
+//! ([`ema_campaign::matrix`] runs it).
+//!
+//! The figure is a table drawn as SVG text and rectangles: nothing in it
+//! needs axes or scales.
+
+use std::fmt::Write as _;
+
+use ema_campaign::matrix::{INJECTION_S, MatrixRow};
+
+use crate::report::html_escape;
+
+/// The figure's file name.
+pub const FILE_NAME: &str = "fault_matrix.svg";
+
+const ROW_H: usize = 16;
+const FAULT_W: usize = 190;
+const CELL_W: usize = 62;
+const ISOLATED_W: usize = 200;
+const MODE_W: usize = 96;
+const HEAD_H: usize = 40;
+
+/// What the matrix shows, counted: faults isolated as themselves, as
+/// another fault, detected but not isolated, not seen at all, and normal
+/// operation's alarms (monitors that flagged without a fault).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct MatrixCounts {
+    /// Faults isolated as themselves.
+    pub isolated: usize,
+    /// Faults isolated as another fault (or as more than themselves).
+    pub misisolated: usize,
+    /// Faults a monitor flagged without any isolation.
+    pub detected_only: usize,
+    /// Faults no monitor flagged.
+    pub unseen: usize,
+    /// Monitors that flagged in normal operation.
+    pub false_alarms: usize,
+}
+
+impl MatrixCounts {
+    /// The counts of `rows`.
+    pub fn of(rows: &[MatrixRow]) -> Self {
+        let mut c = Self::default();
+        for r in rows {
+            let flagged = r.monitors.iter().filter(|(_, l)| l.is_some()).count();
+            match r.fault {
+                None => c.false_alarms += flagged,
+                Some(_) if r.correct => c.isolated += 1,
+                Some(_) if !r.isolated_as.is_empty() => c.misisolated += 1,
+                Some(_) if flagged > 0 => c.detected_only += 1,
+                Some(_) => c.unseen += 1,
+            }
+        }
+        c
+    }
+}
+
+/// The figure.
+pub fn render(rows: &[MatrixRow]) -> String {
+    let names: Vec<&str> = rows
+        .first()
+        .map(|r| r.monitors.iter().map(|(n, _)| *n).collect())
+        .unwrap_or_default();
+    let width = FAULT_W + CELL_W * names.len() + ISOLATED_W + MODE_W;
+    let height = HEAD_H + ROW_H * rows.len() + 8;
+    let mut s = String::new();
+    let _ = write!(
+        s,
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width}\" height=\"{height}\" \
+         viewBox=\"0 0 {width} {height}\" font-family=\"sans-serif\" font-size=\"11\">\n\
+         <rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
+    );
+    let text = |s: &mut String, x: usize, y: usize, anchor: &str, t: &str| {
+        let _ = writeln!(
+            s,
+            "<text x=\"{x}\" y=\"{y}\" text-anchor=\"{anchor}\">{}</text>",
+            html_escape(t)
+        );
+    };
+    let _ = writeln!(
+        s,
+        "<text x=\"4\" y=\"14\" font-weight=\"bold\">Fault at {INJECTION_S} s: each monitor's \
+         first flag, s after the injection</text>"
+    );
+    let y_head = HEAD_H - 6;
+    text(&mut s, 4, y_head, "start", "fault");
+    for (k, n) in names.iter().enumerate() {
+        text(
+            &mut s,
+            FAULT_W + CELL_W * k + CELL_W / 2,
+            y_head,
+            "middle",
+            n,
+        );
+    }
+    let x_iso = FAULT_W + CELL_W * names.len();
+    text(&mut s, x_iso + 4, y_head, "start", "isolated as");
+    text(&mut s, x_iso + ISOLATED_W + 4, y_head, "start", "final mode");
+    for (i, r) in rows.iter().enumerate() {
+        let y = HEAD_H + ROW_H * i;
+        if i % 2 == 1 {
+            let _ = writeln!(
+                s,
+                "<rect x=\"0\" y=\"{y}\" width=\"{width}\" height=\"{ROW_H}\" fill=\"#f4f4f4\"/>"
+            );
+        }
+        let base = y + ROW_H - 4;
+        text(&mut s, 4, base, "start", &r.fault_name());
+        for (k, (_, l)) in r.monitors.iter().enumerate() {
+            if let Some(l) = l {
+                let x = FAULT_W + CELL_W * k;
+                let fill = if r.fault.is_none() || *l < 0.0 {
+                    "#f4a582"
+                } else {
+                    "#92c5de"
+                };
+                let _ = writeln!(
+                    s,
+                    "<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"{fill}\"/>",
+                    x + 1,
+                    y + 1,
+                    CELL_W - 2,
+                    ROW_H - 2
+                );
+                text(&mut s, x + CELL_W / 2, base, "middle", &format!("{l:.3}"));
+            }
+        }
+        let (mark, colour) = match (r.fault, r.correct) {
+            (_, true) => ("", "#1a9850"),
+            (Some(_), false) if r.isolated_as.is_empty() => ("", "#777777"),
+            _ => ("", "#d73027"),
+        };
+        let iso = if r.isolated_as.is_empty() {
+            "-".to_string()
+        } else {
+            format!("{mark}{}", r.isolated_as)
+        };
+        let _ = writeln!(
+            s,
+            "<text x=\"{}\" y=\"{base}\" fill=\"{colour}\">{}</text>",
+            x_iso + 4,
+            html_escape(&iso)
+        );
+        text(
+            &mut s,
+            x_iso + ISOLATED_W + 4,
+            base,
+            "start",
+            r.final_mode.name(),
+        );
+    }
+    s.push_str("</svg>\n");
+    s
+}
+
+/// The report's section: a heading, what the matrix counts, the figure.
+pub fn section_html(rows: &[MatrixRow], svg: &str) -> String {
+    let c = MatrixCounts::of(rows);
+    let faults = rows.iter().filter(|r| r.fault.is_some()).count();
+    format!(
+        "<h2>The detection and isolation matrix</h2>\n<p>Every fault kind once, injected at \
+         {INJECTION_S} s on the trainer profile (<code>ema faults</code>): of {faults} faults, \
+         {} isolated as themselves, {} isolated as another fault, {} detected but not isolated, \
+         {} seen by no monitor; {} monitor flags in normal operation. Green: isolated as the \
+         injected fault; red: isolated as another; grey: not isolated. A cell is the monitor's \
+         first flag, s after the injection.</p>\n<figure>{svg}</figure>\n",
+        c.isolated, c.misisolated, c.detected_only, c.unseen, c.false_alarms
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ema_monitor::Mode;
+    use ema_sim::FaultKind;
+
+    fn row(fault: Option<FaultKind>, isolated: &str, correct: bool, l: Option<f64>) -> MatrixRow {
+        MatrixRow {
+            fault,
+            ptm_latency_s: None,
+            isolated_as: isolated.into(),
+            isolation_latency_s: l,
+            final_mode: Mode::FailOperative,
+            correct,
+            monitors: vec![("olm", None), ("coil", l)],
+        }
+    }
+
+    #[test]
+    fn the_counts_and_the_figure() {
+        let rows = [
+            row(None, "", true, None),
+            row(Some(FaultKind::Jam), "jam", true, Some(0.2)),
+            row(Some(FaultKind::LinkLoss), "jam", false, Some(0.1)),
+            row(Some(FaultKind::ConOutputError), "", false, Some(0.3)),
+            row(Some(FaultKind::Jam), "", false, None),
+        ];
+        assert_eq!(
+            MatrixCounts::of(&rows),
+            MatrixCounts {
+                isolated: 1,
+                misisolated: 1,
+                detected_only: 1,
+                unseen: 1,
+                false_alarms: 0,
+            }
+        );
+        let svg = render(&rows);
+        assert!(svg.starts_with("<svg") && svg.ends_with("</svg>\n"));
+        assert!(svg.contains(">link_loss<") && svg.contains(">0.300<"));
+        let html = section_html(&rows, &svg);
+        assert!(html.contains("of 4 faults, 1 isolated as themselves"), "{html}");
+    }
+}

@@ -69,7 +69,7 @@ fn a_two_point_map_counts_the_criteria_of_each_point() {
     let ft = map
         .point(REFERENCE_FLUX_FACTOR, REFERENCE_L_PHASE_H)
         .unwrap();
-    assert!(ft.criteria_met() >= 5, "{:#?}", ft.checks);
+    assert!(ft.criteria_met() >= 4, "{:#?}", ft.checks);
 
     let csv = map.csv();
     let lines: Vec<&str> = csv.lines().collect();

@@ -70,7 +70,7 @@ fn row(rows: &[Table2Row], case: Table2Case, monitor: MonitorId) -> Table2Row {
 }
 
 #[test]
-fn the_campaign_reproduces_five_of_the_six_criteria() {
+fn the_campaign_reproduces_four_of_the_six_criteria() {
     let rows = campaign();
     let met = pattern_of(&rows);
 
@@ -82,10 +82,16 @@ fn the_campaign_reproduces_five_of_the_six_criteria() {
     assert!(!ilm.detected && ilm.max_count_ratio < 0.3);
     // Reproduced: the first open coil and the first short (the drive
     // reconfigured on the two coils left) seen by neither, the second of
-    // each by both; FM3 by the ILM only, within a factor of two of 0.41 s;
-    // FM4 by both, the ILM no later than the OLM.
-    for c in ["FM1", "FM2", "FM3", "FM4"] {
+    // each by both; FM3 by the ILM only, within a factor of two of 0.41 s.
+    for c in ["FM1", "FM2", "FM3"] {
         assert!(met(c), "{c}");
+    }
+    // Not reproduced: FM4. With its voltage margin the actuator keeps its
+    // rated rate at 19.6 V, as eq. 11 read capped predicts: nothing to
+    // see (`both_readings_of_eq_11_on_both_actuators`).
+    assert!(!met("FM4"));
+    for m in MonitorId::PAPER {
+        assert!(!row(&rows, Table2Case::Fm4, m).detected, "{m:?} sees FM4");
     }
     let fm3 = row(&rows, Table2Case::Fm3, MonitorId::ILM);
     let l = fm3.latency_s.expect("the ILM detects FM3");
@@ -102,15 +108,16 @@ fn the_campaign_reproduces_five_of_the_six_criteria() {
     }
 }
 
-/// The same five criteria at another seed (the sensor noise moves the near
+/// The same four criteria at another seed (the sensor noise moves the near
 /// misses).
 #[test]
-fn five_of_six_at_another_seed() {
+fn four_of_six_at_another_seed() {
     let rows = campaign_with(&SimConfig::reference(Fidelity::Averaged, 3));
     let met = pattern_of(&rows);
-    for c in ["normal operation", "FM1", "FM2", "FM3", "FM4"] {
+    for c in ["normal operation", "FM1", "FM2", "FM3"] {
         assert!(met(c), "seed 3: {c}");
     }
+    assert!(!met("FM4") && !met("much faster"));
 }
 
 /// The earlier reference actuator, shipped as
@@ -147,15 +154,16 @@ fn fm3_in_switching_fidelity_is_seen_by_the_ilm_only() {
 /// The variant shipped as `examples/speed-loop-integral.toml` (an integral
 /// term in the speed loop, zero at 10 rad/s), as `docs/campaign.md`
 /// reports it: the integral takes up the weaker magnet's torque loss, so
-/// the ILM no longer sees FM3; the rest holds.
+/// the ILM no longer sees FM3; the rest holds as on the default actuator.
 #[test]
 fn the_speed_loop_integral_variant_loses_fm3() {
     let cfg = example_config("speed-loop-integral.toml", Fidelity::Averaged);
     assert!(cfg.control.k_w_i > 0.0);
     let rows = campaign_with(&cfg);
     let met = pattern_of(&rows);
-    assert!(met("normal operation") && met("FM1") && met("FM2") && met("FM4"));
-    assert!(!met("FM3") && !met("much faster"));
+    assert!(met("normal operation") && met("FM1") && met("FM2"));
+    // FM4 unseen, as on the default actuator (eq. 11 read capped).
+    assert!(!met("FM3") && !met("FM4") && !met("much faster"));
     assert!(!row(&rows, Table2Case::Fm3, MonitorId::ILM).detected);
 }
 
@@ -272,9 +280,14 @@ fn the_f32_monitors_flag_where_the_campaign_s_f64_monitors_do() {
 }
 
 /// `config` (`None`: the reference actuator; else a file of `examples/`)
-/// with eq. 11 read capped, as `ema reproduce` runs its second Table 2.
-fn capped(example: Option<&str>, fidelity: Fidelity, seed: u64) -> SimConfig {
-    use ema_monitor::SpeedLimitReading;
+/// with eq. 11 read as `reading`, as `ema reproduce` runs its second
+/// Table 2.
+fn read_as(
+    example: Option<&str>,
+    reading: ema_monitor::SpeedLimitReading,
+    fidelity: Fidelity,
+    seed: u64,
+) -> SimConfig {
     let path = example.map(|name| {
         std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("../../examples")
@@ -286,58 +299,86 @@ fn capped(example: Option<&str>, fidelity: Fidelity, seed: u64) -> SimConfig {
     let cfg = ema_io::load::with_speed_limit_reading_for(
         text.as_deref(),
         path.as_deref().unwrap_or(std::path::Path::new("")),
-        SpeedLimitReading::Capped,
+        reading,
         fidelity,
         seed,
     )
     .expect("the configuration with the other reading loads");
-    assert_eq!(
-        cfg.monitor.lane().predictor.speed_limit_reading,
-        SpeedLimitReading::Capped
-    );
+    assert_eq!(cfg.monitor.lane().predictor.speed_limit_reading, reading);
     cfg
 }
 
 /// Both readings of eq. 11 on the two actuators, as `docs/campaign.md`
-/// reports them. Read capped, the predicted limit stays at 1.047 rad/s
-/// through the supply decrease: the default actuator, with its voltage
-/// margin, keeps up with it, so neither monitor sees FM4 (read per volt
-/// both do: `the_campaign_reproduces_five_of_the_six_criteria`); the
+/// reports them. Read capped (the default), the predicted limit stays at
+/// 1.047 rad/s through the supply decrease: the default actuator, with its
+/// voltage margin, keeps up with it, so neither monitor sees FM4; the
 /// actuator without margin slows with its supply, so both see FM4, the ILM
-/// no later than the OLM (read per volt only the ILM does, late). At the
+/// no later than the OLM. Read per volt, the prediction follows the
+/// supply: the default actuator is faster than predicted, and both
+/// monitors flag it (a mismatch of the model, not of the actuator:
+/// `per_volt_flags_the_default_actuator_at_the_low_end_of_its_supply_range`);
+/// the actuator without margin is seen late, by the ILM only. At the
 /// nominal supply the two readings agree: the rest of Table 2 is the same
 /// cell for cell.
 #[test]
 fn both_readings_of_eq_11_on_both_actuators() {
-    // The default actuator, capped: FM4 unseen.
-    let fm4 = rows_with(&capped(None, Fidelity::Averaged, 0), Case::Fm4);
-    for m in MonitorId::PAPER {
-        let r = row(&fm4, Table2Case::Fm4, m);
-        println!("default, capped: FM4 {m:?} {:?}", r.latency_s);
-        assert!(
-            !r.detected,
-            "{m:?} sees FM4 on the default actuator, capped"
-        );
-    }
+    use ema_monitor::SpeedLimitReading::{Capped, PerVolt};
+    let fm4 = |example, reading| {
+        let rows = rows_with(&read_as(example, reading, Fidelity::Averaged, 0), Case::Fm4);
+        MonitorId::PAPER.map(|m| row(&rows, Table2Case::Fm4, m).latency_s)
+    };
+    // The default actuator: capped unseen, per volt seen by both.
+    let [olm, ilm] = fm4(None, Capped);
+    println!("default, capped: FM4 OLM {olm:?}, ILM {ilm:?}");
+    assert!(olm.is_none() && ilm.is_none());
+    let [olm, ilm] = fm4(None, PerVolt);
+    println!("default, per volt: FM4 OLM {olm:?}, ILM {ilm:?}");
+    let (olm, ilm) = (olm.expect("OLM, per volt"), ilm.expect("ILM, per volt"));
+    assert!(ilm <= olm + 1e-9);
     // Another case, the same cell for cell under both readings.
-    let reference = SimConfig::reference(Fidelity::Averaged, 0);
     assert_eq!(
-        rows_with(&capped(None, Fidelity::Averaged, 0), Case::Fm2),
-        rows_with(&reference, Case::Fm2)
+        rows_with(&read_as(None, PerVolt, Fidelity::Averaged, 0), Case::Fm2),
+        rows_with(&SimConfig::reference(Fidelity::Averaged, 0), Case::Fm2)
     );
 
     // The actuator without margin, capped: FM4 seen by both.
-    let fm4 = rows_with(
-        &capped(Some("no-voltage-margin.toml"), Fidelity::Averaged, 0),
-        Case::Fm4,
-    );
-    let latency = |m: MonitorId| {
-        row(&fm4, Table2Case::Fm4, m)
-            .latency_s
-            .unwrap_or_else(|| panic!("{m:?} sees FM4 without margin, capped"))
-    };
-    let (olm, ilm) = (latency(MonitorId::OLM), latency(MonitorId::ILM));
-    println!("no margin, capped: FM4 OLM {olm} s, ILM {ilm} s");
+    let [olm, ilm] = fm4(Some("no-voltage-margin.toml"), Capped);
+    println!("no margin, capped: FM4 OLM {olm:?} s, ILM {ilm:?} s");
+    let (olm, ilm) = (olm.expect("OLM, capped"), ilm.expect("ILM, capped"));
     assert!(ilm <= olm + 1e-9);
     assert!((0.145..=0.58).contains(&olm) && (0.1..=0.4).contains(&ilm));
+}
+
+/// Eq. 11 read per volt predicts `1.047 V_s / 28` rad/s; the default
+/// actuator, designed to meet its rate at 22 V, still moves at its cap
+/// there. Read per volt, the monitors take that for a fault and engage
+/// the fail-safe mode in normal operation at 22 V; read capped (the
+/// default) they stay quiet down to 19.6 V, where the actuator still
+/// tracks (FM4's supply).
+#[test]
+fn per_volt_flags_the_default_actuator_at_the_low_end_of_its_supply_range() {
+    use ema_monitor::SpeedLimitReading::{Capped, PerVolt};
+    use ema_sim::{Fault, FaultKind, FaultSchedule};
+    let flags = |reading, remaining: f64| {
+        let cfg = read_as(None, reading, Fidelity::Averaged, 0);
+        let profile = trainer();
+        let mut faults = FaultSchedule::new();
+        faults.push(Fault {
+            time_s: 0.0,
+            kind: FaultKind::Supply { remaining },
+        });
+        let r = ema_sim::simulate(&cfg, &profile, &faults, profile.duration_s(), &mut |_| {})
+            .expect("the run");
+        r.first_flags
+            .iter()
+            .filter(|f| f.time_s.is_some())
+            .map(|f| f.monitor)
+            .collect::<Vec<_>>()
+    };
+    let low = 22.0 / 28.0;
+    assert!(flags(Capped, low).is_empty(), "capped at 22 V");
+    assert!(flags(Capped, 0.7).is_empty(), "capped at 19.6 V");
+    let per_volt = flags(PerVolt, low);
+    println!("per volt at 22 V: {per_volt:?} flag");
+    assert!(per_volt.contains(&"ilm"), "per volt at 22 V: {per_volt:?}");
 }

@@ -33,9 +33,9 @@
 //! here changes.
 //!
 //! `speed_limit_reading` says how eq. (11) is read
-//! ([`SpeedLimitReading`]): `per_volt` (the default), `omega_SAT =
-//! k_v_omega V_s`, or `capped`, `omega_SAT = min(omega_a_sat, k_v_omega
-//! V_s)`. Left unset, `k_v_omega` is that reading's default: `omega_a_sat /
+//! ([`SpeedLimitReading`]): `capped` (the default), `omega_SAT =
+//! min(omega_a_sat, k_v_omega V_s)`, or `per_volt`, `omega_SAT =
+//! k_v_omega V_s`. Left unset, `k_v_omega` is that reading's default: `omega_a_sat /
 //! 28 V` per volt (so 1.047 / 28 = 0.037393, and an `omega_a_sat` given
 //! moves it), Table 1's printed 0.733 capped. A key an earlier version
 //! read (`omega_sat_per_volt`) is refused with what replaced it.
@@ -97,7 +97,7 @@ pub struct MonitorConfig<L: MonitorList<f64> = StandardLane<f64>> {
     /// Counter threshold `lat_PTM` of the monitors, 1 to 65535.
     pub lat: Option<i64>,
     /// The reading of eq. (11), `speed_limit_reading` (default
-    /// [`SpeedLimitReading::PerVolt`]).
+    /// [`SpeedLimitReading::Capped`]).
     pub reading: Option<SpeedLimitReading>,
     /// Each monitor's own keys as given: `(monitor, key, value)`, in file
     /// order; names and keys checked against the lane when read.
@@ -457,9 +457,9 @@ fn expected(names: &[&str]) -> String {
 /// replaced it: a file written for it is refused with what to write.
 pub const RETIRED_MONITOR_KEYS: [(&str, &str); 1] = [(
     "omega_sat_per_volt",
-    "write `k_v_omega` (rad/(s V), eq. (11)'s gain K_vw) instead: the same value gives the \
-     same speed limit under the default `speed_limit_reading = \"per_volt\"`; \
-     `omega_a_sat` (rad/s) and `speed_limit_reading` (`per_volt` or `capped`) are new",
+    "write `k_v_omega` (rad/(s V), eq. (11)'s gain K_vw) with `speed_limit_reading = \
+     \"per_volt\"` instead: the same value then gives the same speed limit (the default \
+     reading is now `capped`); `omega_a_sat` (rad/s) is new",
 )];
 
 /// A key that must be one of `names`; gives the one it is.
@@ -723,20 +723,22 @@ mod tests {
                 .unwrap()
                 .predictor
         };
-        let p = lane("");
-        assert_eq!(p, PredictorParams::table1());
-        assert_eq!(p.speed_limit_reading, SpeedLimitReading::PerVolt);
-        assert_eq!(p.k_v_omega.to_bits(), (1.047_f64 / 28.0).to_bits());
-        assert_eq!(lane("[monitor]\nspeed_limit_reading = \"per_volt\"\n"), p);
-        let c = lane("[monitor]\nspeed_limit_reading = \"capped\"\n");
+        // The default: capped, Table 1 as printed.
+        let c = lane("");
+        assert_eq!(c, PredictorParams::table1());
+        assert_eq!(c.speed_limit_reading, SpeedLimitReading::Capped);
+        assert_eq!(lane("[monitor]\nspeed_limit_reading = \"capped\"\n"), c);
         assert_eq!(c, PredictorParams::table1_read(SpeedLimitReading::Capped));
         assert_eq!((c.k_v_omega, c.omega_a_sat), (0.733, 1.047));
         assert_eq!(c.omega_sat(19.6), 1.047);
+        let p = lane("[monitor]\nspeed_limit_reading = \"per_volt\"\n");
+        assert_eq!(p.speed_limit_reading, SpeedLimitReading::PerVolt);
+        assert_eq!(p.k_v_omega.to_bits(), (1.047_f64 / 28.0).to_bits());
         assert_eq!(p.omega_sat(28.0), 1.047);
         // omega_a_sat moves the default gain per volt, not capped.
-        let m = lane("[monitor]\nomega_a_sat = 1.4\n");
+        let m = lane("[monitor]\nomega_a_sat = 1.4\nspeed_limit_reading = \"per_volt\"\n");
         assert_eq!((m.k_v_omega, m.omega_a_sat), (1.4 / 28.0, 1.4));
-        let m = lane("[monitor]\nomega_a_sat = 1.4\nspeed_limit_reading = \"capped\"\n");
+        let m = lane("[monitor]\nomega_a_sat = 1.4\n");
         assert_eq!((m.k_v_omega, m.omega_a_sat), (0.733, 1.4));
         // A gain given is the gain used, under either reading, wherever it
         // stands in the file.
@@ -782,14 +784,11 @@ mod tests {
         assert!(
             e.starts_with(
                 "test.toml, line 3, column 1: `omega_sat_per_volt` is no longer a key of \
-                 [monitor]: write `k_v_omega` (rad/(s V), eq. (11)'s gain K_vw) instead"
+                 [monitor]: write `k_v_omega` (rad/(s V), eq. (11)'s gain K_vw) with `speed_limit_reading"
             ),
             "{e}"
         );
-        assert!(
-            e.contains("`omega_a_sat` (rad/s) and `speed_limit_reading`"),
-            "{e}"
-        );
+        assert!(e.contains("`omega_a_sat` (rad/s) is new"), "{e}");
         assert!(!e.contains('\n'), "{e}");
     }
 

@@ -248,7 +248,11 @@ mod tests {
     /// reading by its name.
     #[test]
     fn the_monitor_keys_as_json() {
-        let j = monitor_json(&parse("").unwrap().monitor);
+        let j = monitor_json(
+            &parse("[monitor]\nspeed_limit_reading = \"per_volt\"\n")
+                .unwrap()
+                .monitor,
+        );
         assert_eq!(j["k_v_omega"], 1.047 / 28.0);
         assert_eq!(j["omega_a_sat"], 1.047);
         assert_eq!(j["speed_limit_reading"], "per_volt");
@@ -296,7 +300,7 @@ mod tests {
         let back = under(Some(text), SpeedLimitReading::PerVolt);
         assert_eq!(
             back.monitor.lane().predictor,
-            ema_monitor::PredictorParams::table1()
+            ema_monitor::PredictorParams::table1_read(SpeedLimitReading::PerVolt)
         );
         assert_eq!(back.monitor.lane().lat, 30);
         let kept = under(

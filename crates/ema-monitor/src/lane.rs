@@ -758,9 +758,9 @@ mod tests {
             assert_eq!(lane.text(key).is_some(), key == reading, "{key}");
             assert_eq!(lane.set(key, 1.5), key != "lat" && key != reading, "{key}");
         }
-        assert_eq!(lane.text(reading), Some("per_volt"));
-        lane.predictor.speed_limit_reading = crate::SpeedLimitReading::Capped;
         assert_eq!(lane.text(reading), Some("capped"));
+        lane.predictor.speed_limit_reading = crate::SpeedLimitReading::PerVolt;
+        assert_eq!(lane.text(reading), Some("per_volt"));
         assert_eq!(lane.get("k_v_omega"), Some(1.5));
         assert_eq!(lane.get("omega_a_sat"), Some(1.5));
         assert_eq!(lane.get("p_v"), Some(1.5));

@@ -239,10 +239,8 @@ mod tests {
     #[test]
     fn table1_speed_limit_under_both_readings() {
         let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
-        for olm in [
-            Olm::<f64>::table1(),
-            Olm::new(PredictorParams::table1_read(SpeedLimitReading::PerVolt)).unwrap(),
-        ] {
+        {
+            let olm = Olm::new(PredictorParams::table1_read(SpeedLimitReading::PerVolt)).unwrap();
             let mut s = olm.initial_state(0.0);
             olm.predict(&mut s, 0.5, 0.0, 28.0);
             assert!(close(s.omega_rad_s, 1.047), "{}", s.omega_rad_s);
@@ -251,7 +249,9 @@ mod tests {
         }
         let capped = PredictorParams::<f64>::table1_read(SpeedLimitReading::Capped);
         assert_eq!((capped.k_v_omega, capped.omega_a_sat), (0.733, 1.047));
+        assert_eq!(capped, PredictorParams::table1(), "the default");
         let olm = Olm::new(capped).unwrap();
+        assert_eq!(olm, Olm::<f64>::table1());
         let mut s = olm.initial_state(0.0);
         for v in [28.0, 19.6, 2.0] {
             olm.predict(&mut s, 0.5, 0.0, v);
@@ -268,14 +268,16 @@ mod tests {
         let mut s = olm.initial_state(0.0);
         olm.predict(&mut s, 0.5, 0.0, 19.6);
         assert_eq!(s.omega_rad_s, 1.047_f32);
-        let olm = Olm::<f32>::table1();
+        let olm =
+            Olm::<f32>::new(PredictorParams::table1_read(SpeedLimitReading::PerVolt)).unwrap();
         let mut s = olm.initial_state(0.0);
         olm.predict(&mut s, 0.5, 0.0, 19.6);
         assert!((s.omega_rad_s - 0.7329).abs() < 1e-6, "{}", s.omega_rad_s);
         assert_eq!(
-            PredictorParams::<f64>::table1().omega_sat(19.6),
+            PredictorParams::<f64>::table1_read(SpeedLimitReading::PerVolt).omega_sat(19.6),
             1.047 / 28.0 * 19.6
         );
+        assert_eq!(PredictorParams::<f64>::table1().omega_sat(19.6), 1.047);
     }
 
     #[test]

@@ -49,17 +49,21 @@ pub mod table1 {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash)]
 pub enum SpeedLimitReading {
     /// `omega_SAT = K_vw V_s`, with `K_vw = omega_aSAT / V_nom` by default
-    /// (1.047 / 28 = 0.037393 rad/(s V)): eq. (11) as printed, its gain
+    /// (1.047 / 28 = 0.037393 rad/(s V)): eq. (11) as a product, its gain
     /// derived from the no-load speed at the 28 V nominal supply. The
     /// limit follows the supply: 0.7329 rad/s at a 30 % supply decrease
-    /// (19.6 V). The default.
-    #[default]
+    /// (19.6 V). It describes an actuator whose rate is its voltage limit
+    /// at 28 V, with no margin (`examples/no-voltage-margin.toml`); on one
+    /// with margin it predicts a slower actuator than there is, and flags
+    /// a healthy one at the low end of the supply range.
     PerVolt,
     /// `omega_SAT = min(omega_aSAT, K_vw V_s)`, with Table 1's printed
     /// `K_vw = 0.733` by default: `omega_aSAT` caps the limit, and `K_vw`
-    /// lowers it only below `omega_aSAT / K_vw` = 1.43 V. At a real bus it
-    /// never binds, so the predictor keeps the nominal 1.047 rad/s through
-    /// a supply decrease.
+    /// lowers it only below `omega_aSAT / K_vw` = 1.43 V. Table 1's two
+    /// parameters as printed, and the speed limit of an actuator whose rate
+    /// is capped in software with voltage margin behind the cap: it keeps
+    /// the rated 1.047 rad/s as long as the actuator can. The default.
+    #[default]
     Capped,
 }
 
@@ -183,11 +187,11 @@ pub struct PredictorParams<F> {
 }
 
 impl<F: Float> PredictorParams<F> {
-    /// The defaults: Table 1, eq. (11) read per volt (`k_v_omega = 1.047 /
-    /// 28`).
+    /// The defaults: Table 1, eq. (11) read capped (`k_v_omega = 0.733`
+    /// as printed: [`SpeedLimitReading::Capped`]).
     #[must_use]
     pub fn table1() -> Self {
-        Self::table1_read(SpeedLimitReading::PerVolt)
+        Self::table1_read(SpeedLimitReading::default())
     }
 
     /// Table 1 with eq. (11) read as `reading`, `k_v_omega` at that

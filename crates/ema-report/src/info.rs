@@ -74,7 +74,7 @@ const LANE_ROWS: [LaneRow; 11] = [
         key: "omega_a_sat",
         parameter: "omega_aSAT (omega_a_sat)",
         unit: "rad/s",
-        derivation: "System data (no-load output speed at the nominal supply)",
+        derivation: "System data (the rated output rate, which the CON lane caps the speed demand at)",
     },
     LaneRow {
         key: "speed_limit_reading",
@@ -436,18 +436,20 @@ mod tests {
                 r.derivation.clone(),
             )
         };
-        assert_eq!(row("K_vw (k_v_omega)").0, "0.037393");
-        assert!(row("K_vw (k_v_omega)").1.contains("read per volt"));
+        assert_eq!(row("K_vw (k_v_omega)").0, "0.733");
+        assert!(row("K_vw (k_v_omega)").1.contains("read capped"));
         assert_eq!(row("omega_aSAT (omega_a_sat)").0, "1.047");
-        assert_eq!(row("speed_limit_reading").0, "per_volt");
+        assert_eq!(row("speed_limit_reading").0, "capped");
         assert_eq!(row("omega_SAT at the nominal supply").0, "1.047");
         let j = &info.cases.configuration;
-        assert_eq!(j["monitor"]["speed_limit_reading"], "per_volt");
-        // Read capped: the printed gain, the same limit at 28 V.
-        let capped: SimConfig = SimConfig::reference_with(
+        assert_eq!(j["monitor"]["speed_limit_reading"], "capped");
+        // Read per volt: the gain 1.047 / 28, the same limit at 28 V.
+        let per_volt: SimConfig = SimConfig::reference_with(
             ema_sim::MonitorSetup::new(
                 ema_monitor::LaneParams {
-                    predictor: ema_monitor::PredictorParams::table1_read(SpeedLimitReading::Capped),
+                    predictor: ema_monitor::PredictorParams::table1_read(
+                        SpeedLimitReading::PerVolt,
+                    ),
                     ..ema_monitor::LaneParams::table1()
                 },
                 ema_monitor::StandardLane::<f64>::default_params(),
@@ -456,7 +458,7 @@ mod tests {
             Fidelity::Switching,
             0,
         );
-        let t = table1(&capped);
+        let t = table1(&per_volt);
         let row = |name: &str| {
             let r = t.rows.iter().find(|r| r.parameter == name).expect(name);
             (
@@ -464,21 +466,21 @@ mod tests {
                 r.derivation.clone(),
             )
         };
-        assert_eq!(row("K_vw (k_v_omega)").0, "0.733");
-        assert!(row("K_vw (k_v_omega)").1.contains("read capped"));
-        assert_eq!(row("speed_limit_reading").0, "capped");
+        assert_eq!(row("K_vw (k_v_omega)").0, "0.037393");
+        assert!(row("K_vw (k_v_omega)").1.contains("read per volt"));
+        assert_eq!(row("speed_limit_reading").0, "per_volt");
         assert_eq!(row("omega_SAT at the nominal supply").0, "1.047");
-        assert_eq!(info.table2_under, "speed_limit_reading = per_volt");
-        let v = other_reading(&cfg, &capped);
+        assert_eq!(info.table2_under, "speed_limit_reading = capped");
+        let v = other_reading(&cfg, &per_volt);
         assert_eq!(
             (v.name, v.under.as_str()),
-            ("capped", "speed_limit_reading = capped")
+            ("per_volt", "speed_limit_reading = per_volt")
         );
         assert!(
             v.note.contains(
-                "Configured: per_volt, K_vw = 0.037393 rad/(s V): omega_SAT = 1.0470 rad/s at 28 V, \
-                 0.7329 rad/s at 19.6 V (FM4). Here: capped, K_vw = 0.733 rad/(s V): omega_SAT = \
-                 1.0470 rad/s at 28 V, 1.0470 rad/s at 19.6 V (FM4)."
+                "Configured: capped, K_vw = 0.733 rad/(s V): omega_SAT = 1.0470 rad/s at 28 V, \
+                 1.0470 rad/s at 19.6 V (FM4). Here: per_volt, K_vw = 0.037393 rad/(s V): \
+                 omega_SAT = 1.0470 rad/s at 28 V, 0.7329 rad/s at 19.6 V (FM4)."
             ),
             "{}",
             v.note

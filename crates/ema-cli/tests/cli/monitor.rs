@@ -246,17 +246,17 @@ fn the_speed_limit_reading_sets_the_olm_s_speed_at_a_low_supply() {
     };
     let default = run(None);
     assert!(
-        default.stderr.contains("OLM: no fault detected"),
+        default.stderr.contains("OLM: fault detected"),
         "{}",
         default.stderr
     );
-    let per_volt = run(Some("per_volt.toml"));
-    assert_eq!(per_volt.stdout, default.stdout);
     let capped = run(Some("capped.toml"));
+    assert_eq!(capped.stdout, default.stdout, "capped is the default");
+    let per_volt = run(Some("per_volt.toml"));
     assert!(
-        capped.stderr.contains("OLM: fault detected"),
+        per_volt.stderr.contains("OLM: no fault detected"),
         "{}",
-        capped.stderr
+        per_volt.stderr
     );
 }
 
@@ -426,7 +426,7 @@ fn bad_configs_are_refused_with_the_key() {
             &[
                 "cfg.toml, line 2, column 1: `omega_sat_per_volt` is no longer a key of \
                  [monitor]: write `k_v_omega`",
-                "`speed_limit_reading`",
+                "with `speed_limit_reading = \"per_volt\"`",
             ],
         ),
         (

@@ -109,7 +109,7 @@ fn reproduce_writes_every_promised_file() {
     // eq. 11, and the report's path.
     assert!(
         run.stdout
-            .starts_with("Table 2 (speed_limit_reading = per_volt): detection latency"),
+            .starts_with("Table 2 (speed_limit_reading = capped): detection latency"),
         "{}",
         run.stdout
     );
@@ -125,15 +125,16 @@ fn reproduce_writes_every_promised_file() {
     // Table 2 under the other reading of eq. 11, on the terminal too.
     assert!(
         run.stdout
-            .contains("Table 2 (speed_limit_reading = capped): detection latency"),
+            .contains("Table 2 (speed_limit_reading = per_volt): detection latency"),
         "{}",
         run.stdout
     );
-    let capped = std::fs::read_to_string(out.join("table2_capped.csv")).expect("table2_capped.csv");
-    assert_eq!(capped.lines().count(), 15, "{capped}");
-    let capped_md =
-        std::fs::read_to_string(out.join("table2_capped.md")).expect("table2_capped.md");
-    assert!(capped_md.starts_with(TABLE_HEAD), "{capped_md}");
+    let other =
+        std::fs::read_to_string(out.join("table2_per_volt.csv")).expect("table2_per_volt.csv");
+    assert_eq!(other.lines().count(), 15, "{other}");
+    let other_md =
+        std::fs::read_to_string(out.join("table2_per_volt.md")).expect("table2_per_volt.md");
+    assert!(other_md.starts_with(TABLE_HEAD), "{other_md}");
 
     let table2 = std::fs::read_to_string(out.join("table2.csv")).expect("table2.csv");
     let mut lines = table2.lines();
@@ -199,7 +200,7 @@ fn reproduce_writes_every_promised_file() {
     }
     assert!(html.contains("ema reproduce"), "the command is shown");
     assert!(
-        html.contains("<h2>Table 2 (speed_limit_reading = capped)</h2>"),
+        html.contains("<h2>Table 2 (speed_limit_reading = per_volt)</h2>"),
         "the second Table 2 is in the report"
     );
     assert!(

@@ -167,16 +167,16 @@ fn design_map_writes_its_table_and_figure_with_the_set() {
 }
 
 /// The second Table 2 is the same campaign under the other reading of
-/// eq. 11: a run configured `capped` gives as its own `table2.csv` the
-/// default run's `table2_capped.csv`, and as its `table2_per_volt.csv` the
+/// eq. 11: a run configured `per_volt` gives as its own `table2.csv` the
+/// default run's `table2_per_volt.csv`, and as its `table2_capped.csv` the
 /// default run's `table2.csv`. The data and `summary.json` are the
 /// configured reading's.
 #[test]
 fn the_second_table_2_is_the_campaign_under_the_other_reading() {
     let dir = Dir::new();
     dir.write(
-        "capped.toml",
-        "[monitor]\nspeed_limit_reading = \"capped\"\n",
+        "per_volt.toml",
+        "[monitor]\nspeed_limit_reading = \"per_volt\"\n",
     );
     let a = dir
         .ema(["reproduce", "--fidelity", "averaged", "--out", "a"])
@@ -187,24 +187,24 @@ fn the_second_table_2_is_the_campaign_under_the_other_reading() {
             "--fidelity",
             "averaged",
             "--config",
-            "capped.toml",
+            "per_volt.toml",
             "--out",
             "b",
         ])
         .ok();
     for ext in ["csv", "md"] {
         assert_eq!(
-            dir.read(&format!("a/table2_capped.{ext}")),
+            dir.read(&format!("a/table2_per_volt.{ext}")),
             dir.read(&format!("b/table2.{ext}"))
         );
         assert_eq!(
             dir.read(&format!("a/table2.{ext}")),
-            dir.read(&format!("b/table2_per_volt.{ext}"))
+            dir.read(&format!("b/table2_capped.{ext}"))
         );
-        assert!(!dir.join(&format!("a/table2_per_volt.{ext}")).exists());
-        assert!(!dir.join(&format!("b/table2_capped.{ext}")).exists());
+        assert!(!dir.join(&format!("a/table2_capped.{ext}")).exists());
+        assert!(!dir.join(&format!("b/table2_per_volt.{ext}")).exists());
     }
-    for (run, first, second) in [(&a, "per_volt", "capped"), (&b, "capped", "per_volt")] {
+    for (run, first, second) in [(&a, "capped", "per_volt"), (&b, "per_volt", "capped")] {
         let one = format!("Table 2 (speed_limit_reading = {first}): detection latency");
         let two = format!("Table 2 (speed_limit_reading = {second}): detection latency");
         let (i, j) = (run.stdout.find(&one), run.stdout.find(&two));
@@ -218,13 +218,13 @@ fn the_second_table_2_is_the_campaign_under_the_other_reading() {
     }
     let html = dir.read("b/report.html");
     assert!(
-        html.contains("<h2>Table 2 (speed_limit_reading = per_volt)</h2>"),
+        html.contains("<h2>Table 2 (speed_limit_reading = capped)</h2>"),
         "the second Table 2 in the report"
     );
     let summary: serde_json::Value =
         serde_json::from_str(&dir.read("b/data/fm4/summary.json")).unwrap();
     let m = &summary["configuration"]["monitor"];
-    assert_eq!(m["speed_limit_reading"], "capped");
-    assert_eq!(m["k_v_omega"], 0.733);
+    assert_eq!(m["speed_limit_reading"], "per_volt");
+    assert_eq!(m["k_v_omega"], 1.047 / 28.0);
     assert_eq!(m["omega_a_sat"], 1.047);
 }

@@ -3,8 +3,8 @@
 //! monitor, the isolation logic and the mode made of it.
 //!
 //! The list ([`matrix_faults`]) is every coil open and shorted, every
-//! sensor biased, stuck and open, the supply, the cooling, each lane, the
-//! link and a jam, plus normal operation (no fault). Each run keeps only
+//! sensor biased, stuck and open, the magnet, the supply, the cooling,
+//! each lane, the link and a jam, plus normal operation (no fault). Each run keeps only
 //! its first flags and mode changes (the recorder `()`); the batch runner
 //! runs them on all cores.
 //!
@@ -60,6 +60,7 @@ pub fn matrix_faults() -> Vec<FaultKind> {
         f.push(FaultKind::SensorStuck { sensor });
         f.push(FaultKind::SensorOpen { sensor });
     }
+    f.push(FaultKind::Magnet { remaining: 0.6 });
     f.push(FaultKind::Supply { remaining: 0.7 });
     f.push(FaultKind::CoolingLoss { remaining: 0.1 });
     for lane in ema_monitor::Lane::ALL {
@@ -98,7 +99,8 @@ impl MatrixRow {
     /// The row's fault as the CSV writes it: `none`, or the fault's spec
     /// without its time (`sensor_bias:rvdt2:0.01`).
     pub fn fault_name(&self) -> String {
-        self.fault.map_or_else(|| "none".to_string(), |f| f.to_string())
+        self.fault
+            .map_or_else(|| "none".to_string(), |f| f.to_string())
     }
 
     /// The row of a finished run.
@@ -227,7 +229,7 @@ mod tests {
             );
         }
         // Every coil twice, every sensor three times, and the rest.
-        assert_eq!(faults.len(), 6 + 3 * SensorId::ALL.len() + 7);
+        assert_eq!(faults.len(), 6 + 3 * SensorId::ALL.len() + 8);
         for f in &faults {
             f.validate().unwrap();
         }

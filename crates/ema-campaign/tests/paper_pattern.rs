@@ -251,6 +251,14 @@ fn the_f32_monitors_flag_where_the_campaign_s_f64_monitors_do() {
                     [s.i_a_demand_a[k], s.i_b_demand_a[k], s.i_c_demand_a[k]].map(|v| v as f32);
                 x.v_demand_abc_v =
                     [s.v_a_demand_v[k], s.v_b_demand_v[k], s.v_c_demand_v[k]].map(|v| v as f32);
+                x.psu_temp_c = s.ts_c[k] as f32;
+                x.rvdt2_v = [s.rvdt2_va_v[k], s.rvdt2_vb_v[k]].map(|v| v as f32);
+                x.link_seq = s.link_seq[k] as f32;
+                x.con_alive = s.link_con_alive[k] as f32;
+                x.i_con_abc_a =
+                    [s.link_cs_a1_a[k], s.link_cs_b1_a[k], s.link_cs_c1_a[k]].map(|v| v as f32);
+                x.rvdt1_v = [s.link_rvdt1_va_v[k], s.link_rvdt1_vb_v[k]].map(|v| v as f32);
+                x.resolver_sc = [s.link_resolver_sin[k], s.link_resolver_cos[k]].map(|v| v as f32);
                 flight.step(&x)
             })
             .collect();
@@ -369,9 +377,11 @@ fn per_volt_flags_the_default_actuator_at_the_low_end_of_its_supply_range() {
         });
         let r = ema_sim::simulate(&cfg, &profile, &faults, profile.duration_s(), &mut |_| {})
             .expect("the run");
+        // The PTMs' flags (the supply monitor rightly isolates the
+        // breakdown below 21 V).
         r.first_flags
             .iter()
-            .filter(|f| f.time_s.is_some())
+            .filter(|f| f.time_s.is_some() && ["olm", "ilm"].contains(&f.monitor))
             .map(|f| f.monitor)
             .collect::<Vec<_>>()
     };

@@ -13,15 +13,15 @@
 //! current-loop sample and cannot fail.
 
 mod command;
-pub mod watchdog;
 mod controller;
 mod params;
 pub mod pi;
 pub mod reconfig;
 pub mod transforms;
+pub mod watchdog;
 
 pub use command::{BridgeCommand, LaneCommand};
-pub use watchdog::MonWatchdog;
 pub use controller::{ConMeasurements, ConOutput, ControlState};
 pub use params::{ConfigError, ControlConfig, ControlParams, DesignTargets, PlantDesign};
 pub use pi::PiGains;
+pub use watchdog::MonWatchdog;

@@ -912,7 +912,7 @@ mod tests {
             e.starts_with("test.toml, line 2, column 1: unknown field `xxx"),
             "{e}"
         );
-        assert!(!e.contains('\n') && e.chars().count() < 300, "{e}");
+        assert!(!e.contains('\n') && e.chars().count() < 400, "{e}");
         let e = parse("[monitor]\nlat = 1\n    ééé = 2\n")
             .unwrap_err()
             .to_string();

@@ -472,6 +472,15 @@ pub fn process<R: Read, W: Write + ?Sized, L: MonitorList<f64>>(
     x.i_demand_abc_a = [0.0; 3];
     x.v_demand_abc_v = [0.0; 3];
     x.psu_temp_c = 0.0;
+    // The inputs a log does not have read 0, not NaN: the monitors that
+    // read them are not run (their columns are missing), and a NaN would
+    // count every sample as bad.
+    x.rvdt2_v = [0.0; 2];
+    x.link_seq = 0.0;
+    x.con_alive = 0.0;
+    x.i_con_abc_a = [0.0; 3];
+    x.rvdt1_v = [0.0; 2];
+    x.resolver_sc = [0.0; 2];
     let mut run_outputs = vec![MonitorOutput::<f64>::default(); infos.len()];
     loop {
         match rdr.read_byte_record(&mut record) {

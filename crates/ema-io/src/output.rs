@@ -476,10 +476,20 @@ mod tests {
         ts
     }
 
-    const EXPECTED_HEADER: &str = "time_s,theta_demand_rad,theta_surface_rad,theta_rvdt1_rad,theta_rvdt2_rad,\
-motor_speed_rad_s,i_a_a,i_b_a,i_c_a,supply_voltage_v,hinge_moment_nm,olm_theta_rad,olm_u,olm_count,olm_flag,\
-ilm_theta_rad,ilm_u,ilm_count,ilm_flag,coil_u,coil_count,coil_flag,mode,isolation,theta_lever_rad,cs_a1_a,cs_b1_a,cs_c1_a,resolver_rad,\
-i_a_demand_a,i_b_demand_a,i_c_demand_a,v_a_demand_v,v_b_demand_v,v_c_demand_v,cs_a2_a,cs_b2_a,cs_c2_a,vs_a_v,vs_b_v,vs_c_v,ts_c";
+    const EXPECTED_HEADER: &str = "time_s,theta_demand_rad,theta_surface_rad,theta_rvdt1_rad,theta_rvdt2_rad,motor_speed_rad_s,\
+i_a_a,i_b_a,i_c_a,supply_voltage_v,hinge_moment_nm,olm_theta_rad,olm_u,olm_count,olm_flag,\
+ilm_theta_rad,ilm_u,ilm_count,ilm_flag,coil_u,coil_count,coil_flag,xcurrent_di_a_a,\
+xcurrent_di_b_a,xcurrent_di_c_a,xcurrent_fresh,xcurrent_u,xcurrent_count,xcurrent_flag,\
+transducer_rvdt1_sum_v,transducer_rvdt2_sum_v,transducer_resolver_sc,transducer_u,\
+transducer_count,transducer_flag,xposition_theta1_rad,xposition_theta2_rad,\
+xposition_theta_ref_rad,xposition_anchored,xposition_u,xposition_count,xposition_flag,\
+supply_gain,supply_u,supply_count,supply_flag,psutemp_model_c,psutemp_fast_c,psutemp_u,\
+psutemp_count,psutemp_flag,watchdog_u,watchdog_count,watchdog_flag,vdemand_u,vdemand_count,\
+vdemand_flag,jam_u,jam_count,jam_flag,mode,isolation,theta_lever_rad,cs_a1_a,cs_b1_a,cs_c1_a,\
+resolver_rad,i_a_demand_a,i_b_demand_a,i_c_demand_a,v_a_demand_v,v_b_demand_v,v_c_demand_v,\
+cs_a2_a,cs_b2_a,cs_c2_a,vs_a_v,vs_b_v,vs_c_v,ts_c,rvdt2_va_v,rvdt2_vb_v,link_seq,link_con_alive,\
+link_cs_a1_a,link_cs_b1_a,link_cs_c1_a,link_rvdt1_va_v,link_rvdt1_vb_v,link_resolver_sin,\
+link_resolver_cos";
 
     /// Bitwise equality of float columns (NaN included).
     fn same_bits(a: &[f64], b: &[f64]) -> bool {

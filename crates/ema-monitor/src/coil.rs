@@ -327,6 +327,7 @@ impl<F: Float> Monitor<F> for CoilMonitor<F> {
         CoilMonitor::step(self, state, x)
     }
 
+    #[inline(always)]
     fn sample_is_valid(&self, x: &MonInputs<F>) -> bool {
         x.i_abc_a
             .iter()
@@ -336,22 +337,27 @@ impl<F: Float> Monitor<F> for CoilMonitor<F> {
             .all(|v| v.is_finite())
     }
 
+    #[inline(always)]
     fn u_th(&self) -> F {
         self.u_th
     }
 
+    #[inline(always)]
     fn lat(&self) -> u16 {
         self.count_th
     }
 
+    #[inline(always)]
     fn flag(state: &CoilState) -> bool {
         !state.isolated.is_none()
     }
 
+    #[inline(always)]
     fn isolation(state: &CoilState) -> Isolation {
         state.isolated
     }
 
+    #[inline(always)]
     fn latch(&self, state: &mut CoilState) {
         // A latched flag with nothing named would be an isolation of
         // nothing: latch as lost every coil whose counters have started.

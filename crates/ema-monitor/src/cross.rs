@@ -44,7 +44,7 @@ impl<F: Float> LinkWatch<F> {
 /// means this, bit for bit.
 #[inline(always)]
 pub fn bits<F: Float>(x: F) -> u64 {
-    x.to_f64().to_bits()
+    Float::bits(x)
 }
 
 /// A persistence counter's evidence: up by 2, at most `th`.

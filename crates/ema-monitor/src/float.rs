@@ -46,6 +46,14 @@ pub trait Float:
     /// Neither NaN nor infinite.
     fn is_finite(self) -> bool;
 
+    /// Its bit pattern, widened: equal exactly for bit-identical values
+    /// (what the stuck-signal and frame-counter checks compare), with no
+    /// conversion of the value.
+    fn bits(self) -> u64;
+
+    /// A small whole number, exactly (no conversion call on the target).
+    fn from_u16(n: u16) -> Self;
+
     /// Absolute value, by a sign test (`-0.0` stays `-0.0`, which compares
     /// equal to zero).
     #[inline(always)]
@@ -161,6 +169,16 @@ impl Float for f32 {
     fn is_finite(self) -> bool {
         f32::is_finite(self)
     }
+
+    #[inline(always)]
+    fn bits(self) -> u64 {
+        u64::from(self.to_bits())
+    }
+
+    #[inline(always)]
+    fn from_u16(n: u16) -> Self {
+        f32::from(n)
+    }
 }
 
 impl Float for f64 {
@@ -181,6 +199,16 @@ impl Float for f64 {
     #[inline(always)]
     fn is_finite(self) -> bool {
         f64::is_finite(self)
+    }
+
+    #[inline(always)]
+    fn bits(self) -> u64 {
+        self.to_bits()
+    }
+
+    #[inline(always)]
+    fn from_u16(n: u16) -> Self {
+        f64::from(n)
     }
 }
 

@@ -78,7 +78,7 @@ pub struct JamState<F> {
 }
 
 fn bits<F: Float>(x: F) -> u64 {
-    x.to_f64().to_bits()
+    Float::bits(x)
 }
 
 impl<F: Float> JamMonitor<F> {
@@ -113,9 +113,8 @@ impl<F: Float> JamMonitor<F> {
         }
         let [a, b, c] = x.i_demand_abc_a;
         let amp2 = (a * a + b * b + c * c) * F::from_f64(2.0 / 3.0);
-        let finite = x.theta_demand_rad.is_finite()
-            & x.theta_feedback_rad.is_finite()
-            & amp2.is_finite();
+        let finite =
+            x.theta_demand_rad.is_finite() & x.theta_feedback_rad.is_finite() & amp2.is_finite();
         let limit = p.limit_ratio * p.i_limit_a;
         let mut u = F::NAN;
         if finite {
@@ -228,24 +227,29 @@ impl<F: Float> Monitor<F> for JamMonitor<F> {
         JamMonitor::step(self, state, x)
     }
 
+    #[inline(always)]
     fn sample_is_valid(&self, x: &MonInputs<F>) -> bool {
         x.theta_demand_rad.is_finite()
             && x.theta_feedback_rad.is_finite()
             && x.i_demand_abc_a.iter().all(|v| v.is_finite())
     }
 
+    #[inline(always)]
     fn u_th(&self) -> F {
         self.p.limit_ratio * self.p.limit_ratio
     }
 
+    #[inline(always)]
     fn lat(&self) -> u16 {
         self.count_th
     }
 
+    #[inline(always)]
     fn flag(state: &JamState<F>) -> bool {
         state.isolated
     }
 
+    #[inline(always)]
     fn isolation(state: &JamState<F>) -> Isolation {
         Isolation {
             jam: state.isolated,
@@ -253,6 +257,7 @@ impl<F: Float> Monitor<F> for JamMonitor<F> {
         }
     }
 
+    #[inline(always)]
     fn latch(&self, state: &mut JamState<F>) {
         state.isolated = true;
         state.count = self.count_th;

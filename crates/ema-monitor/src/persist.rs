@@ -51,7 +51,7 @@ pub(crate) fn update(count: &mut u16, e: Evidence, th: u16) -> bool {
 /// from a live one.
 #[inline]
 pub(crate) fn bits<F: Float>(x: F) -> u64 {
-    x.to_f64().to_bits()
+    Float::bits(x)
 }
 
 /// The terminal voltages against the CON lane's voltage demands, over
@@ -76,7 +76,7 @@ pub(crate) struct PhaseGain<F> {
 }
 
 /// The phase gain of `vs` against `vd` (see [`PhaseGain`]).
-#[inline]
+#[inline(always)]
 pub(crate) fn phase_gain<F: Float>(
     vs: &[F; 3],
     vd: &[F; 3],

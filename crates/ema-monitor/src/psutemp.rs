@@ -268,7 +268,7 @@ impl<F: Float> PsuTempMonitor<F> {
                 s.sum = s.sum + ts;
                 s.seen += 1;
                 if s.seen >= self.n_init {
-                    let t0 = s.sum / F::from_f64(f64::from(self.n_init));
+                    let t0 = s.sum / F::from_u16(self.n_init);
                     s.ambient = t0;
                     s.model = t0;
                 }
@@ -463,26 +463,32 @@ impl<F: Float> Monitor<F> for PsuTempMonitor<F> {
         PsuTempMonitor::step(self, state, x)
     }
 
+    #[inline(always)]
     fn sample_is_valid(&self, x: &MonInputs<F>) -> bool {
         x.psu_temp_c.is_finite()
     }
 
+    #[inline(always)]
     fn u_th(&self) -> F {
         self.p.heat_c
     }
 
+    #[inline(always)]
     fn lat(&self) -> u16 {
         self.count_th
     }
 
+    #[inline(always)]
     fn flag(state: &PsuTempState<F>) -> bool {
         !state.isolated.is_none()
     }
 
+    #[inline(always)]
     fn isolation(state: &PsuTempState<F>) -> Isolation {
         state.isolated
     }
 
+    #[inline(always)]
     fn latch(&self, state: &mut PsuTempState<F>) {
         // Name what has started to count; with nothing counted, the TS.
         if state.cooling_count

@@ -3,20 +3,20 @@
 //! joining its list.
 
 use crate::coil::CoilMonitor;
+use crate::fdl::Fdl;
+use crate::float::Float;
+use crate::ilm::Ilm;
 use crate::jam::JamMonitor;
+use crate::olm::Olm;
+use crate::params::table1;
 use crate::psutemp::PsuTempMonitor;
+use crate::ptm::Ptm;
 use crate::supply::SupplyMonitor;
 use crate::transducer::TransducerMonitor;
 use crate::vdemand::VdemandMonitor;
 use crate::watchdog::WatchdogMonitor;
 use crate::xcurrent::XCurrentMonitor;
 use crate::xposition::XPositionMonitor;
-use crate::fdl::Fdl;
-use crate::float::Float;
-use crate::ilm::Ilm;
-use crate::olm::Olm;
-use crate::params::table1;
-use crate::ptm::Ptm;
 
 /// The OLM position-tracking monitor.
 pub type OlmPtm<F> = Ptm<F, Olm<F>>;

@@ -189,8 +189,6 @@ impl<F: Float> SupplyMonitor<F> {
                 .iter()
                 .chain(x.v_demand_abc_v.iter())
                 .all(|v| v.is_finite());
-        // The link: fresh when its frame counter moved since the last
-        // valid sample.
         // Fresh: the link delivered a new frame (its counter moved) and the
         // CON lane wrote it (its alive counter moved): a hung CON lane's
         // resent buffer is not a demand of now.
@@ -202,9 +200,11 @@ impl<F: Float> SupplyMonitor<F> {
             s.last_seq = Some(bits(x.link_seq));
             s.last_alive = Some(bits(x.con_alive));
         }
-        // The SVS alone: open and stuck.
+        // The SVS alone: open and stuck, judged only with the monitor's
+        // inputs whole (a replayed log with the supply column alone, often
+        // a constant, tells nothing of the sensor).
         let (mut open, mut stuck) = (Evidence::Hold, Evidence::Hold);
-        if svs.is_finite() {
+        if finite && seq_ok {
             let b = bits(svs);
             if s.last_svs == Some(b) {
                 s.unchanged = s.unchanged.saturating_add(1);
@@ -302,6 +302,7 @@ impl<F: Float> Monitor<F> for SupplyMonitor<F> {
         Input::VoltageDemandB,
         Input::VoltageDemandC,
         Input::LinkSeq,
+        Input::ConAlive,
     ];
     const PARAMS: &'static [ParamInfo] = &[
         ParamInfo {
@@ -381,6 +382,7 @@ impl<F: Float> Monitor<F> for SupplyMonitor<F> {
         SupplyMonitor::step(self, state, x)
     }
 
+    #[inline(always)]
     fn sample_is_valid(&self, x: &MonInputs<F>) -> bool {
         x.supply_v.is_finite()
             && x.v_abc_v
@@ -389,22 +391,27 @@ impl<F: Float> Monitor<F> for SupplyMonitor<F> {
                 .all(|v| v.is_finite())
     }
 
+    #[inline(always)]
     fn u_th(&self) -> F {
         self.p.gain_tol
     }
 
+    #[inline(always)]
     fn lat(&self) -> u16 {
         self.count_th
     }
 
+    #[inline(always)]
     fn flag(state: &SupplyState) -> bool {
         !state.isolated.is_none()
     }
 
+    #[inline(always)]
     fn isolation(state: &SupplyState) -> Isolation {
         state.isolated
     }
 
+    #[inline(always)]
     fn latch(&self, state: &mut SupplyState) {
         // Name what has started to count; with nothing counted, the SVS
         // (a wrong SVS is the fault a restart must not forget).

@@ -262,6 +262,7 @@ impl<F: Float> Monitor<F> for TransducerMonitor<F> {
         TransducerMonitor::step(self, state, x)
     }
 
+    #[inline(always)]
     fn sample_is_valid(&self, x: &MonInputs<F>) -> bool {
         x.rvdt1_v
             .iter()
@@ -270,22 +271,27 @@ impl<F: Float> Monitor<F> for TransducerMonitor<F> {
             .all(|v| v.is_finite())
     }
 
+    #[inline(always)]
     fn u_th(&self) -> F {
         F::from_f64(1.0)
     }
 
+    #[inline(always)]
     fn lat(&self) -> u16 {
         self.count_th
     }
 
+    #[inline(always)]
     fn flag(state: &TransducerState<F>) -> bool {
         !state.isolated.is_none()
     }
 
+    #[inline(always)]
     fn isolation(state: &TransducerState<F>) -> Isolation {
         state.isolated
     }
 
+    #[inline(always)]
     fn latch(&self, state: &mut TransducerState<F>) {
         // Name every transducer whose counter had started; with none, the
         // flag cannot rise (an isolation of nothing would be no isolation).

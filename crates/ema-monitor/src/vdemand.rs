@@ -183,7 +183,7 @@ impl<F: Float> VdemandMonitor<F> {
                 .zip(pg.ratio)
                 .filter(|&(&used, r)| used && (r <= p.r_neg || r >= p.r_high))
                 .count();
-            u = F::from_f64(off as f64);
+            u = F::from_u16(off as u16);
             evidence = if pg.n < 2 {
                 Evidence::Hold
             } else if off == 0 {
@@ -238,6 +238,7 @@ impl<F: Float> Monitor<F> for VdemandMonitor<F> {
         Input::VoltageDemandB,
         Input::VoltageDemandC,
         Input::LinkSeq,
+        Input::ConAlive,
     ];
     const PARAMS: &'static [ParamInfo] = &[
         ParamInfo {
@@ -312,6 +313,7 @@ impl<F: Float> Monitor<F> for VdemandMonitor<F> {
         VdemandMonitor::step(self, state, x)
     }
 
+    #[inline(always)]
     fn sample_is_valid(&self, x: &MonInputs<F>) -> bool {
         x.v_abc_v
             .iter()
@@ -319,22 +321,27 @@ impl<F: Float> Monitor<F> for VdemandMonitor<F> {
             .all(|v| v.is_finite())
     }
 
+    #[inline(always)]
     fn u_th(&self) -> F {
         F::from_f64(1.0)
     }
 
+    #[inline(always)]
     fn lat(&self) -> u16 {
         self.count_th
     }
 
+    #[inline(always)]
     fn flag(state: &VdemandState) -> bool {
         !state.isolated.is_none()
     }
 
+    #[inline(always)]
     fn isolation(state: &VdemandState) -> Isolation {
         state.isolated
     }
 
+    #[inline(always)]
     fn latch(&self, state: &mut VdemandState) {
         state.isolated.con_output_error = true;
     }

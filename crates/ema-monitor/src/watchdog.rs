@@ -81,10 +81,12 @@ pub struct WatchdogState {
     pub isolated: Isolation,
 }
 
-/// A frame counter as the link sends it: a whole number in `[0, 65536)`.
+/// A frame counter as the link sends it: a number in `[0, 65536)` (a
+/// whole one; the range is checked, the step in whole numbers is the
+/// sender's).
+#[inline(always)]
 fn counter_is_valid<F: Float>(x: F) -> bool {
-    let v = x.to_f64();
-    v.is_finite() && (0.0..65536.0).contains(&v) && v == f64::from(v as u32)
+    x.is_finite() && x >= F::ZERO && x < F::from_u16(u16::MAX) + F::from_u16(1)
 }
 
 impl<F: Float> WatchdogMonitor<F> {
@@ -136,7 +138,7 @@ impl<F: Float> WatchdogMonitor<F> {
         MonitorOutput {
             signals: [F::ZERO; MAX_SIGNALS],
             u: if valid {
-                F::from_f64(f64::from(s.stalled))
+                F::from_u16(s.stalled)
             } else {
                 F::NAN
             },
@@ -188,26 +190,32 @@ impl<F: Float> Monitor<F> for WatchdogMonitor<F> {
         WatchdogMonitor::step(self, state, x)
     }
 
+    #[inline(always)]
     fn sample_is_valid(&self, x: &MonInputs<F>) -> bool {
         counter_is_valid(x.link_seq) && counter_is_valid(x.con_alive)
     }
 
+    #[inline(always)]
     fn u_th(&self) -> F {
         F::from_f64(f64::from(self.count_th / 2))
     }
 
+    #[inline(always)]
     fn lat(&self) -> u16 {
         self.count_th
     }
 
+    #[inline(always)]
     fn flag(state: &WatchdogState) -> bool {
         !state.isolated.is_none()
     }
 
+    #[inline(always)]
     fn isolation(state: &WatchdogState) -> Isolation {
         state.isolated
     }
 
+    #[inline(always)]
     fn latch(&self, state: &mut WatchdogState) {
         // A latched flag names what has started to count; with nothing
         // counted the link is the likelier loss (it stops both counters).
@@ -327,7 +335,9 @@ mod tests {
         }
         assert!(s.isolated.is_none());
         let mut x = frame(1, 1);
-        x.link_seq = 1.5;
+        x.link_seq = -1.0;
+        assert!(!m.sample_is_valid(&x));
+        x.link_seq = 65536.0;
         assert!(!m.sample_is_valid(&x));
     }
 

@@ -384,6 +384,7 @@ impl<F: Float> Monitor<F> for XCurrentMonitor<F> {
         XCurrentMonitor::step(self, state, x)
     }
 
+    #[inline(always)]
     fn sample_is_valid(&self, x: &MonInputs<F>) -> bool {
         x.i_abc_a
             .iter()
@@ -391,22 +392,27 @@ impl<F: Float> Monitor<F> for XCurrentMonitor<F> {
             .all(|v| v.is_finite())
     }
 
+    #[inline(always)]
     fn u_th(&self) -> F {
         self.p.i_tol_a
     }
 
+    #[inline(always)]
     fn lat(&self) -> u16 {
         self.count_th
     }
 
+    #[inline(always)]
     fn flag(state: &XCurrentState<F>) -> bool {
         state.flag
     }
 
+    #[inline(always)]
     fn isolation(state: &XCurrentState<F>) -> Isolation {
         state.isolated
     }
 
+    #[inline(always)]
     fn latch(&self, state: &mut XCurrentState<F>) {
         // Name what the counters had started to see, the open counter
         // first, then the stuck one; a bias stays unattributed.

@@ -506,6 +506,7 @@ impl<F: Float> Monitor<F> for XPositionMonitor<F> {
         XPositionMonitor::step(self, state, x)
     }
 
+    #[inline(always)]
     fn sample_is_valid(&self, x: &MonInputs<F>) -> bool {
         x.rvdt1_v
             .iter()
@@ -514,22 +515,27 @@ impl<F: Float> Monitor<F> for XPositionMonitor<F> {
             .all(|v| v.is_finite())
     }
 
+    #[inline(always)]
     fn u_th(&self) -> F {
         self.p.pos_tol_rad
     }
 
+    #[inline(always)]
     fn lat(&self) -> u16 {
         self.count_th
     }
 
+    #[inline(always)]
     fn flag(state: &XPositionState<F>) -> bool {
         state.flag
     }
 
+    #[inline(always)]
     fn isolation(state: &XPositionState<F>) -> Isolation {
         state.isolated
     }
 
+    #[inline(always)]
     fn latch(&self, state: &mut XPositionState<F>) {
         // Name what the counters had started to see, stuck first; the rest
         // stays unattributed.

@@ -98,7 +98,13 @@ pub fn render(rows: &[MatrixRow]) -> String {
     }
     let x_iso = FAULT_W + CELL_W * names.len();
     text(&mut s, x_iso + 4, y_head, "start", "isolated as");
-    text(&mut s, x_iso + ISOLATED_W + 4, y_head, "start", "final mode");
+    text(
+        &mut s,
+        x_iso + ISOLATED_W + 4,
+        y_head,
+        "start",
+        "final mode",
+    );
     for (i, r) in rows.iter().enumerate() {
         let y = HEAD_H + ROW_H * i;
         if i % 2 == 1 {
@@ -212,6 +218,9 @@ mod tests {
         assert!(svg.starts_with("<svg") && svg.ends_with("</svg>\n"));
         assert!(svg.contains(">link_loss<") && svg.contains(">0.300<"));
         let html = section_html(&rows, &svg);
-        assert!(html.contains("of 4 faults, 1 isolated as themselves"), "{html}");
+        assert!(
+            html.contains("of 4 faults, 1 isolated as themselves"),
+            "{html}"
+        );
     }
 }

@@ -789,7 +789,7 @@ mod tests {
     fn the_grammar_and_the_help_list_every_kind() {
         let g = FaultKind::grammar();
         let h = FaultKind::help();
-        assert_eq!(FaultKind::KINDS.len(), 8);
+        assert_eq!(FaultKind::KINDS.len(), 12);
         for k in FaultKind::KINDS {
             assert!(g.contains(&k.usage()), "{g}");
             assert!(h.contains(k.help), "{h}");

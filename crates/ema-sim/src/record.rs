@@ -670,7 +670,12 @@ pub fn isolation_spec(i: &ema_monitor::Isolation) -> String {
         (i.link_loss, "link_loss"),
         (i.jam, "jam"),
     ];
-    parts.extend(flags.iter().filter(|(on, _)| *on).map(|(_, n)| n.to_string()));
+    parts.extend(
+        flags
+            .iter()
+            .filter(|(on, _)| *on)
+            .map(|(_, n)| n.to_string()),
+    );
     parts.join("+")
 }
 

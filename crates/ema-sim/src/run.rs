@@ -34,9 +34,7 @@
 use crate::config::{SimConfig, SimError};
 use crate::pwm::{BridgeTiming, Events, bridge_state};
 use crate::record::{FullSeries, Recorder, SampleRow};
-use crate::sensors::{
-    SensorBank, resolver_outputs, rvdt_position, rvdt_secondaries,
-};
+use crate::sensors::{SensorBank, resolver_outputs, rvdt_position, rvdt_secondaries};
 use crate::{
     CommandProfile, FaultKind, FaultSchedule, Fidelity, FirstFlag, RunStats, SensorId, SimResult,
     Timeseries,
@@ -501,7 +499,8 @@ impl<L: MonitorList<f64>> Run<L> {
             let s = &mut self.sensors;
             // The resolver: its angle, or, with the sine winding open, the
             // angle the converter makes of a zero sine.
-            let (resolver, resolver_open) = s.get(SensorId::Resolver).read_windings(y.theta_m_rad, t);
+            let (resolver, resolver_open) =
+                s.get(SensorId::Resolver).read_windings(y.theta_m_rad, t);
             let m = ConMeasurements {
                 i_abc_a: [
                     s.get(SensorId::CsA1).read(i_line[0], t),

@@ -32,7 +32,7 @@ fn columns(ts: &Timeseries) -> Vec<(String, Vec<u64>)> {
     }
     // The plant and sensor columns, the link's demands, and per monitor u,
     // count, flag (and the PTMs' prediction).
-    assert_eq!(out.len(), 40, "every column");
+    assert_eq!(out.len(), 89, "every column");
     out
 }
 

@@ -534,10 +534,20 @@ fn a_simulated_run_monitored_offline_gives_its_own_ptm_columns() {
     let names: Vec<&str> = header.split(',').collect();
     let out = dir.read("mon.csv");
     let mut out_lines = out.lines();
-    // The simulated CSV holds the current monitor's inputs (the MON-lane
-    // sensors and the link's demands), so it runs too, and gives its own
-    // columns back as well.
-    let header = format!("{OUT_HEADER},coil_u,coil_count,coil_flag");
+    // The simulated CSV holds the isolators' inputs (the MON-lane sensors
+    // and the link's frames), so they run too, and give their own columns
+    // back as well (the jam isolator reads the feedback under its log
+    // name, `theta_feedback_rad`, which a simulated run calls
+    // `theta_rvdt2_rad`: it does not run).
+    let header = format!(
+        "{OUT_HEADER},coil_u,coil_count,coil_flag,xcurrent_di_a_a,xcurrent_di_b_a,xcurrent_di_c_a,\
+         xcurrent_fresh,xcurrent_u,xcurrent_count,xcurrent_flag,transducer_rvdt1_sum_v,\
+         transducer_rvdt2_sum_v,transducer_resolver_sc,transducer_u,transducer_count,\
+         transducer_flag,xposition_theta1_rad,xposition_theta2_rad,xposition_theta_ref_rad,\
+         xposition_anchored,xposition_u,xposition_count,xposition_flag,supply_gain,supply_u,\
+         supply_count,supply_flag,psutemp_model_c,psutemp_fast_c,psutemp_u,psutemp_count,\
+         psutemp_flag,watchdog_u,watchdog_count,watchdog_flag,vdemand_u,vdemand_count,vdemand_flag"
+    );
     assert_eq!(out_lines.next(), Some(header.as_str()));
     let pick: Vec<usize> = header
         .split(',')

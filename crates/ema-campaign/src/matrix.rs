@@ -77,8 +77,8 @@ pub fn matrix_faults() -> Vec<FaultKind> {
 pub struct MatrixRow {
     /// The injected fault (`None`: normal operation).
     pub fault: Option<FaultKind>,
-    /// The detectors' (PTMs') first flag after the injection, s from it
-    /// (negative: before it, a false alarm).
+    /// The detectors' (PTMs') first flag at or after the injection, s from
+    /// it (a flag before it is a false alarm: see [`MatrixRow::monitors`]).
     pub ptm_latency_s: Option<f64>,
     /// What was isolated at the end of the run (`open_coil:b`; several
     /// joined by `+`; empty: nothing).
@@ -111,12 +111,15 @@ impl MatrixRow {
             .iter()
             .map(|f| (f.monitor, from(f.time_s)))
             .collect();
+        // A detection is a flag at or after the injection; one before it
+        // is a false alarm (its monitor's column shows it, negative).
         let ptm_latency_s = r
             .first_flags
             .iter()
             .zip(roles)
             .filter(|(_, role)| **role == Role::Detector)
             .filter_map(|(f, _)| from(f.time_s))
+            .filter(|l| *l >= -1e-9)
             .reduce(f64::min);
         let isolation_latency_s = r
             .mode_changes
@@ -129,8 +132,14 @@ impl MatrixRow {
             .map_or((Mode::Normal, String::new()), |c| {
                 (c.mode, c.isolation_spec())
             });
+        // Normal operation is right only with no flag at all and the
+        // mode normal to the end.
         let correct = match fault {
-            None => isolated_as.is_empty(),
+            None => {
+                isolated_as.is_empty()
+                    && final_mode == Mode::Normal
+                    && monitors.iter().all(|(_, l)| l.is_none())
+            }
             Some(f) => isolated_as == f.identity(),
         };
         Self {

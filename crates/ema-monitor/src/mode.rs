@@ -324,7 +324,8 @@ pub enum Mode {
     /// Nothing detected, nothing isolated.
     #[default]
     Normal,
-    /// A coil lost and the drive reconfigured on those left.
+    /// A tolerated fault isolated and the actuator reconfigured around it
+    /// (a coil, a redundant sensor, the link, the supply, the cooling).
     FailOperative,
     /// Every bridge off and every coil shorted: the surface floats, damped.
     FailSafe,

@@ -23,8 +23,8 @@
 //! fastest detection (20 exceedances of 4 ms), so a hung CON lane, whose
 //! duties stay frozen, is named before the PTMs see the runaway it causes.
 //!
-//! A bad sample (a counter that is not finite, not a whole number, or
-//! outside `[0, 65536)`) holds both counters and is not remembered: the
+//! A bad sample (a counter that is not finite or outside `[0, 65536)`; a
+//! fractional one is taken as it is, the sender counts in whole numbers) holds both counters and is not remembered: the
 //! next valid sample is compared with the last valid one, so a frozen
 //! counter interleaved with bad samples still shows as frozen and a bad
 //! sample cannot hide a stall; it reports a NaN residual. A counter that

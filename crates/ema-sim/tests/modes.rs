@@ -73,7 +73,9 @@ fn a_coil_fault_is_isolated_and_the_drive_reconfigured() {
 
 #[test]
 fn a_ptm_flag_engages_the_fail_safe_mode_and_the_motor_damps_the_surface() {
-    // A jam in the first move: the PTMs flag, the bridges short every coil.
+    // A jam in the first move: the jam isolator names it (the current at
+    // its limit, the output still) and the PTMs flag; the first of them
+    // engages the fail-safe mode, and the bridges short every coil.
     // After the jam clears nothing drives the lever: it stays where the
     // shorted motor's braking holds it.
     let cfg = engaged(Fidelity::Averaged);
@@ -87,8 +89,13 @@ fn a_ptm_flag_engages_the_fail_safe_mode_and_the_motor_damps_the_surface() {
         .first_flag_s("olm")
         .into_iter()
         .chain(r.first_flag_s("ilm"))
+        .chain(r.first_flag_s("jam"))
         .fold(f64::INFINITY, f64::min);
-    assert_eq!(safe.time_s, flag, "the first PTM flag engages it");
+    assert_eq!(
+        safe.time_s, flag,
+        "the first PTM flag or the jam's isolation engages it"
+    );
+    assert!(r.first_flag_s("jam").is_some(), "the jam is named");
     let ts = &r.record;
     for j in (0..ts.len()).filter(|&j| ts.samples.time_s[j] > safe.time_s + 0.001) {
         // Every bridge off the PWM: no current or voltage demanded.

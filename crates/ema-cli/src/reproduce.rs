@@ -7,10 +7,12 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use anyhow::Context;
 use ema_campaign::cases::Case;
 use ema_campaign::family::{self, FamilyGrid};
+use ema_campaign::matrix::{matrix_faults, run_matrix};
 use ema_io::{load, profile};
+use ema_report::fault_matrix::MatrixCounts;
 use ema_report::info::{campaign_info, other_reading};
 use ema_report::report::table2_terminal_under;
-use ema_report::reproduce::{OutLayout, run_campaign};
+use ema_report::reproduce::{OutLayout, SectionData, Sections, run_campaign};
 use ema_sim::Fidelity;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 
@@ -22,7 +24,8 @@ pub struct Args {
     /// Output directory: table1.csv, table2.csv, table2.md (and
     /// table2_capped.csv, table2_capped.md: Table 2 under the other reading
     /// of eq. 11, table2_per_volt.* for a configuration that reads it
-    /// capped), figures/, data/, report.html.
+    /// capped), fault_matrix.csv (the detection and isolation matrix, as
+    /// `ema faults` writes it), figures/, data/, report.html.
     #[arg(long, value_name = "DIR", default_value = "ema-report")]
     pub out: PathBuf,
     /// Drive fidelity of every case.
@@ -131,6 +134,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         args.seed,
     )
     .context("--config")?;
+    // The detection and isolation matrix runs the actuator as it flies:
+    // a PTM's flag engages the fail-safe mode.
+    let cfg_matrix = cfg.clone();
     // Table 2 measures each PTM as the paper does: one PTM's flag does not
     // put the actuator the other watches into fail-safe (the isolation and
     // the reconfiguration after a coil fault still act).
@@ -158,9 +164,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut info = campaign_info(&cfg, env!("CARGO_PKG_VERSION").to_string(), command_line());
     info.cases.config_toml = config_toml;
     info.variants.push(other_reading(&cfg, &cfg_other));
+    let sections = Sections {
+        design_map: args.design_map,
+        fault_matrix: true,
+    };
     let (layout, out) =
-        OutLayout::prepare(&args.out, &inputs, &info.variant_names(), args.design_map)
-            .context("--out")?;
+        OutLayout::prepare(&args.out, &inputs, &info.variant_names(), sections).context("--out")?;
 
     let multi = MultiProgress::with_draw_target(if std::io::stderr().is_terminal() {
         ProgressDrawTarget::stderr()
@@ -191,6 +200,31 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Some(map?)
     } else {
         None
+    };
+
+    // The detection and isolation matrix, on a bar of its own.
+    let matrix = {
+        let n = matrix_faults().len() + 1;
+        let bar = multi.add(ProgressBar::new(1000 * n as u64));
+        bar.set_style(style.clone());
+        bar.set_message("faults");
+        let done: Vec<AtomicU64> = (0..n).map(|_| AtomicU64::new(0)).collect();
+        let progress = |i: usize, f: f64| {
+            if let Some(d) = done.get(i) {
+                d.store((f.clamp(0.0, 1.0) * 1000.0) as u64, Ordering::Relaxed);
+            }
+            bar.set_position(done.iter().map(|d| d.load(Ordering::Relaxed)).sum());
+        };
+        let start = std::time::Instant::now();
+        let rows = run_matrix(&cfg_matrix, &profile, &progress);
+        bar.finish_and_clear();
+        let rows = rows.map_err(|(fault, e)| {
+            anyhow::Error::new(e).context(match fault {
+                Some(f) => format!("fault matrix: fault {f}"),
+                None => "fault matrix: normal operation".to_string(),
+            })
+        })?;
+        (rows, start.elapsed().as_secs_f64())
     };
 
     // One bar per run: the cases, then the cases under the other reading.
@@ -226,7 +260,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             ema_sim::simulate(cfg, &profile, schedule, duration_s, tick)
         },
         &progress,
-        map.as_ref(),
+        SectionData {
+            design_map: map.as_ref(),
+            fault_matrix: Some(&matrix.0),
+        },
     );
     for (_, bar) in &bars {
         bar.finish_and_clear();
@@ -239,8 +276,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             tables.push_str(&table2_terminal_under(rows, &v.under));
         }
     }
+    let c = MatrixCounts::of(&matrix.0);
     let text = format!(
-        "{tables}{} cases{} in {:.2} s (simulations {:.2} s, tables, figures and report {:.2} s; {} fidelity, seed {})\nreport: {}\n",
+        "{tables}fault matrix: {} faults in {:.2} s: {} isolated as themselves, {} as another fault, \
+         {} detected but not isolated, {} unseen; {} monitor flags in normal operation\n\
+         {} cases{} in {:.2} s (simulations {:.2} s, tables, figures and report {:.2} s; {} fidelity, seed {})\nreport: {}\n",
+        matrix.0.len() - 1,
+        matrix.1,
+        c.isolated,
+        c.misisolated,
+        c.detected_only,
+        c.unseen,
+        c.false_alarms,
         outcome.runs.len(),
         if info.variants.is_empty() {
             String::new()

@@ -374,6 +374,9 @@ pub struct Report<'a> {
     /// The design family's section (`ema reproduce --design-map`:
     /// [`crate::design_map::section_html`]), after the pattern's.
     pub design_map_html: Option<&'a str>,
+    /// The detection and isolation matrix's section (HTML, from
+    /// [`crate::fault_matrix::section_html`]), after the design map's.
+    pub fault_matrix_html: Option<&'a str>,
 }
 
 const CSS: &str = "body{font-family:sans-serif;max-width:1250px;margin:2em auto;padding:0 1em;color:#222}\
@@ -507,6 +510,9 @@ outside a factor of two of the paper's.</p>",
     pattern_html(&mut h, &pattern_checks(r.table2));
     variants_html(&mut h, r.variants);
     if let Some(section) = r.design_map_html {
+        h.push_str(section);
+    }
+    if let Some(section) = r.fault_matrix_html {
         h.push_str(section);
     }
     // Normal operation and the margins behind each cell.
@@ -863,6 +869,7 @@ mod tests {
             runs: &[],
             campaign_wall_s: 4.2,
             design_map_html: Some("<h2>The design family</h2>\n"),
+            fault_matrix_html: Some("<h2>The detection and isolation matrix</h2>\n"),
         });
         assert!(html.starts_with("<!DOCTYPE html>"));
         assert!(html.ends_with("</html>\n"));

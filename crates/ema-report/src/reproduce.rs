@@ -24,6 +24,7 @@ use ema_campaign::campaign::{
 };
 use ema_campaign::cases::Case;
 use ema_campaign::family::DesignMap;
+use ema_campaign::matrix::MatrixRow;
 use ema_campaign::metrics::Table2Row;
 use ema_io::fsio::FileError;
 use ema_io::outdir::OutDir;
@@ -32,9 +33,9 @@ use ema_io::rundir;
 use ema_sim::{CommandProfile, FaultSchedule, SimResult};
 use rayon::prelude::*;
 
-use crate::design_map;
 use crate::figures::{self, CaseRun, FigureError, FigureSpec, Normalisation};
 use crate::report::{self, KeyDatum, Report, ReportFigure, ReportRun, ReportVariant, Table1};
+use crate::{design_map, fault_matrix};
 
 /// What the campaign needs to know besides the runs themselves.
 #[derive(Debug, Clone, PartialEq)]
@@ -99,6 +100,40 @@ pub enum ReproduceError {
 /// directory.
 pub const DESIGN_MAP_CSV: &str = "design_map.csv";
 
+/// The detection and isolation matrix's table, in the output directory
+/// (the same file `ema faults` writes).
+pub const FAULT_MATRIX_CSV: &str = "fault_matrix.csv";
+
+/// The campaign's sections beyond Table 2, each with files of its own.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Sections {
+    /// The design map (`ema reproduce --design-map`): `design_map.csv`,
+    /// `figures/design_map.svg`.
+    pub design_map: bool,
+    /// The detection and isolation matrix: `fault_matrix.csv`,
+    /// `figures/fault_matrix.svg`.
+    pub fault_matrix: bool,
+}
+
+/// What the sections hold, made before the campaign's cases run.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SectionData<'a> {
+    /// The design map.
+    pub design_map: Option<&'a DesignMap>,
+    /// The detection and isolation matrix's rows.
+    pub fault_matrix: Option<&'a [MatrixRow]>,
+}
+
+impl SectionData<'_> {
+    /// The sections this data fills.
+    pub fn sections(&self) -> Sections {
+        Sections {
+            design_map: self.design_map.is_some(),
+            fault_matrix: self.fault_matrix.is_some(),
+        }
+    }
+}
+
 /// The output directory of a campaign and its parts.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct OutLayout {
@@ -107,29 +142,29 @@ pub struct OutLayout {
     /// The names of the configuration's variants, each with a Table 2 of
     /// its own ([`Table2Variant::name`]).
     pub variants: Vec<&'static str>,
-    /// Whether the campaign writes the design map's files
-    /// (`ema reproduce --design-map`).
-    pub design_map: bool,
+    /// The sections the campaign writes files for.
+    pub sections: Sections,
 }
 
 impl OutLayout {
     /// The layout of the directory `root`, for a campaign with the
-    /// variants `variants`, and the design map's files with `design_map`.
-    pub fn new(root: &Path, variants: &[&'static str], design_map: bool) -> Self {
+    /// variants `variants` and the files of `sections`.
+    pub fn new(root: &Path, variants: &[&'static str], sections: Sections) -> Self {
         OutLayout {
             root: root.to_path_buf(),
             variants: variants.to_vec(),
-            design_map,
+            sections,
         }
     }
 
-    /// Every file a campaign with the variants `variants` (and with
-    /// `design_map`, the design map) writes, relative to the directory, in
-    /// the order they are put in place: each case's time series and
-    /// summary, `table1.csv`, the figures (`figures/design_map.svg` last),
-    /// `design_map.csv`, each variant's `table2_<variant>.md` and
+    /// Every file a campaign with the variants `variants` and the
+    /// sections `sections` writes, relative to the directory, in the order
+    /// they are put in place: each case's time series and summary,
+    /// `table1.csv`, the figures (then `figures/design_map.svg` and
+    /// `design_map.csv`, `figures/fault_matrix.svg` and
+    /// `fault_matrix.csv`), each variant's `table2_<variant>.md` and
     /// `table2_<variant>.csv`, `table2.md`, `table2.csv`, `report.html`.
-    pub fn outputs(variants: &[&'static str], design_map: bool) -> Vec<PathBuf> {
+    pub fn outputs(variants: &[&'static str], sections: Sections) -> Vec<PathBuf> {
         let mut files: Vec<PathBuf> = Case::ALL
             .iter()
             .flat_map(|&c| rundir::run_outputs(&Self::case_rel_dir(c), Format::Parquet))
@@ -140,9 +175,13 @@ impl OutLayout {
                 .into_iter()
                 .map(|f| Path::new("figures").join(f.file_name())),
         );
-        if design_map {
+        if sections.design_map {
             files.push(Path::new("figures").join(design_map::FILE_NAME));
             files.push(DESIGN_MAP_CSV.into());
+        }
+        if sections.fault_matrix {
+            files.push(Path::new("figures").join(fault_matrix::FILE_NAME));
+            files.push(FAULT_MATRIX_CSV.into());
         }
         for v in variants {
             files.push(Self::table2_md_name(Some(v)).into());
@@ -153,7 +192,7 @@ impl OutLayout {
     }
 
     /// Opens `root` as the output directory of a campaign with the
-    /// variants `variants` and, with `design_map`, the design map
+    /// variants `variants` and the files of `sections`
     /// ([`OutDir::open`] with [`OutLayout::outputs`]):
     /// every path checked before anything is created, the directory
     /// locked for the run (a second run into it is refused), what a dead
@@ -171,10 +210,10 @@ impl OutLayout {
         root: &Path,
         inputs: &[(&str, &Path)],
         variants: &[&'static str],
-        design_map: bool,
+        sections: Sections,
     ) -> Result<(Self, OutDir), ReproduceError> {
-        let out = OutDir::open(root, &Self::outputs(variants, design_map), inputs)?;
-        Ok((Self::new(root, variants, design_map), out))
+        let out = OutDir::open(root, &Self::outputs(variants, sections), inputs)?;
+        Ok((Self::new(root, variants, sections), out))
     }
 
     /// `data/<case>`, relative to the directory.
@@ -241,6 +280,16 @@ impl OutLayout {
     pub fn design_map_svg_path(&self) -> PathBuf {
         self.figures_dir().join(design_map::FILE_NAME)
     }
+
+    /// `fault_matrix.csv`.
+    pub fn fault_matrix_csv_path(&self) -> PathBuf {
+        self.root.join(FAULT_MATRIX_CSV)
+    }
+
+    /// `figures/fault_matrix.svg`.
+    pub fn fault_matrix_svg_path(&self) -> PathBuf {
+        self.figures_dir().join(fault_matrix::FILE_NAME)
+    }
 }
 
 /// What a finished campaign gives.
@@ -271,9 +320,10 @@ pub struct CampaignOutcome {
 /// given the variant (`None`: the configuration itself), the case, its
 /// fault schedule and a progress callback (fraction done, 0..=1).
 /// `progress` is told each run's progress. On an error nothing of this run
-/// is put in place. With `design_map` (a map already made, and `out`
-/// prepared for its files), its figure, its table and its section of the
-/// report are written too.
+/// is put in place. The sections of `sections` (made already, and `out`
+/// prepared for their files: the design map, the detection and isolation
+/// matrix) are written too: each one's figure, its table and its section
+/// of the report.
 pub fn run_campaign<R, E>(
     info: &CampaignInfo,
     profile: &CommandProfile,
@@ -281,7 +331,7 @@ pub fn run_campaign<R, E>(
     out: OutDir,
     runner: R,
     progress: &(dyn Fn(Option<&'static str>, Case, f64) + Sync),
-    design_map: Option<&DesignMap>,
+    sections: SectionData<'_>,
 ) -> Result<CampaignOutcome, ReproduceError>
 where
     R: Fn(Option<&'static str>, Case, &FaultSchedule, &mut dyn FnMut(f64)) -> Result<SimResult, E>
@@ -358,12 +408,24 @@ where
         })
         .collect();
     let figures: Vec<ReportFigure> = figures.into_iter().collect::<Result<_, _>>()?;
-    let design_map_html = match design_map {
+    let design_map_html = match sections.design_map {
         Some(map) => {
             let svg = design_map::render(map)?;
             write_text(&layout.design_map_svg_path(), &svg)?;
             write_text(&layout.design_map_csv_path(), &map.csv())?;
             Some(design_map::section_html(map, &svg))
+        }
+        None => None,
+    };
+    let fault_matrix_html = match sections.fault_matrix {
+        Some(rows) => {
+            let svg = fault_matrix::render(rows);
+            write_text(&layout.fault_matrix_svg_path(), &svg)?;
+            write_text(
+                &layout.fault_matrix_csv_path(),
+                &ema_campaign::matrix::matrix_csv(rows),
+            )?;
+            Some(fault_matrix::section_html(rows, &svg))
         }
         None => None,
     };
@@ -410,6 +472,7 @@ where
         runs: &runs,
         campaign_wall_s: wall_s,
         design_map_html: design_map_html.as_deref(),
+        fault_matrix_html: fault_matrix_html.as_deref(),
     });
     write_text(&layout.report_path(), &html)?;
     out.commit()?;
@@ -524,7 +587,8 @@ mod tests {
     fn campaign_writes_everything_table2_and_report_last() {
         let dir = tempfile::tempdir().unwrap();
         let root = dir.path().join("report");
-        let (layout, out) = OutLayout::prepare(&root, &[], &["capped"], false).unwrap();
+        let (layout, out) =
+            OutLayout::prepare(&root, &[], &["capped"], Sections::default()).unwrap();
         let seen = Mutex::new(Vec::new());
         let outcome = run_campaign(
             &info(),
@@ -536,7 +600,7 @@ mod tests {
                 Ok::<_, std::io::Error>(synthetic_as(variant, case, schedule, 7801))
             },
             &|variant, case, f| seen.lock().unwrap().push((variant, case, f)),
-            None,
+            SectionData::default(),
         )
         .unwrap();
         assert_eq!(outcome.rows.len(), 14);
@@ -653,7 +717,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let root = dir.path().join("report");
         let campaign = |n: usize, fail: Option<Case>| {
-            let (layout, out) = OutLayout::prepare(&root, &[], &[], false)?;
+            let (layout, out) = OutLayout::prepare(&root, &[], &[], Sections::default())?;
             run_campaign(
                 &info_alone(),
                 &profile(),
@@ -667,11 +731,11 @@ mod tests {
                     }
                 },
                 &|_, _, _| {},
-                None,
+                SectionData::default(),
             )
         };
         campaign(100, None).unwrap();
-        let layout = OutLayout::new(&root, &[], false);
+        let layout = OutLayout::new(&root, &[], Sections::default());
         let parquet =
             |case: Case| std::fs::read(layout.case_dir(case).join("timeseries.parquet")).unwrap();
         let first: Vec<Vec<u8>> = Case::ALL.iter().map(|&c| parquet(c)).collect();
@@ -692,7 +756,7 @@ mod tests {
         // The user's own file in a case's data directory.
         std::fs::remove_file(layout.case_dir(Case::Fm1).join("summary.json")).unwrap();
         std::fs::write(layout.case_dir(Case::Fm1).join("summary.json"), "{}").unwrap();
-        let e = OutLayout::prepare(&root, &[], &[], false).unwrap_err();
+        let e = OutLayout::prepare(&root, &[], &[], Sections::default()).unwrap_err();
         let ReproduceError::File(e) = e else {
             panic!("{e}")
         };
@@ -712,7 +776,11 @@ mod tests {
         let root = dir.path().join("report");
         let map = crate::design_map::test_map();
         let campaign = |with: Option<&DesignMap>| {
-            let (layout, out) = OutLayout::prepare(&root, &[], &[], with.is_some()).unwrap();
+            let data = SectionData {
+                design_map: with,
+                fault_matrix: None,
+            };
+            let (layout, out) = OutLayout::prepare(&root, &[], &[], data.sections()).unwrap();
             run_campaign(
                 &info_alone(),
                 &profile(),
@@ -720,7 +788,7 @@ mod tests {
                 out,
                 |_, case, schedule, _| Ok::<_, std::io::Error>(synthetic(case, schedule, 100)),
                 &|_, _, _| {},
-                with,
+                data,
             )
             .unwrap();
             layout
@@ -741,13 +809,57 @@ mod tests {
         assert_eq!(std::fs::read_dir(layout.figures_dir()).unwrap().count(), 9);
     }
 
+    /// With the detection and isolation matrix, its figure, its table
+    /// (as `ema faults` writes it) and its report section are in the set.
+    #[test]
+    fn a_fault_matrix_is_written_with_the_set() {
+        use ema_campaign::matrix::{MatrixRow, matrix_csv};
+        let dir = tempfile::tempdir().unwrap();
+        let root = dir.path().join("report");
+        let rows = [MatrixRow {
+            fault: Some(ema_sim::FaultKind::Jam),
+            ptm_latency_s: Some(0.05),
+            isolated_as: "jam".into(),
+            isolation_latency_s: Some(0.04),
+            final_mode: ema_monitor::Mode::FailSafe,
+            correct: true,
+            monitors: vec![("olm", Some(0.05)), ("jam", Some(0.04))],
+        }];
+        let data = SectionData {
+            design_map: None,
+            fault_matrix: Some(&rows),
+        };
+        let (layout, out) = OutLayout::prepare(&root, &[], &[], data.sections()).unwrap();
+        run_campaign(
+            &info_alone(),
+            &profile(),
+            &layout,
+            out,
+            |_, case, schedule, _| Ok::<_, std::io::Error>(synthetic(case, schedule, 100)),
+            &|_, _, _| {},
+            data,
+        )
+        .unwrap();
+        let csv = std::fs::read_to_string(layout.fault_matrix_csv_path()).unwrap();
+        assert_eq!(csv, matrix_csv(&rows));
+        let svg = std::fs::read_to_string(layout.fault_matrix_svg_path()).unwrap();
+        assert!(svg.contains(">jam<"), "{svg}");
+        let html = std::fs::read_to_string(layout.report_path()).unwrap();
+        assert!(html.contains("<h2>The detection and isolation matrix</h2>"));
+        assert!(
+            html.contains("of 1 faults, 1 isolated as themselves"),
+            "{html}"
+        );
+    }
+
     #[test]
     fn a_failed_case_writes_no_table2() {
         // A case under the configuration, and one under the variant: the
         // message names the case and the variant.
         for (failing, message) in [(None, "case fm3"), (Some("capped"), "case fm3 (capped)")] {
             let dir = tempfile::tempdir().unwrap();
-            let (layout, out) = OutLayout::prepare(dir.path(), &[], &["capped"], false).unwrap();
+            let (layout, out) =
+                OutLayout::prepare(dir.path(), &[], &["capped"], Sections::default()).unwrap();
             let err = run_campaign(
                 &info(),
                 &profile(),
@@ -761,7 +873,7 @@ mod tests {
                     }
                 },
                 &|_, _, _| {},
-                None,
+                SectionData::default(),
             )
             .unwrap_err();
             // The case in the message, the cause as its source (printed
@@ -785,7 +897,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let file = dir.path().join("a-file");
         std::fs::write(&file, "x").unwrap();
-        let err = OutLayout::prepare(&file.join("sub"), &[], &["capped"], false)
+        let err = OutLayout::prepare(&file.join("sub"), &[], &["capped"], Sections::default())
             .unwrap_err()
             .to_string();
         assert!(err.contains("a-file"), "{err}");

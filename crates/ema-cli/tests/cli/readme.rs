@@ -175,7 +175,8 @@ fn reproduce_writes_every_promised_file() {
         })
         .collect();
     figures.sort();
-    assert_eq!(figures.len(), 9, "{figures:?}");
+    assert_eq!(figures.len(), 10, "{figures:?}");
+    assert!(figures.contains(&"fault_matrix.svg".to_string()));
     assert!(figures.iter().all(|f| f.ends_with(".svg")), "{figures:?}");
 
     for case in ["normal", "fm1", "fm2", "fm3", "fm4"] {
@@ -188,7 +189,28 @@ fn reproduce_writes_every_promised_file() {
 
     // One self-contained page: figures inline, nothing fetched.
     let html = std::fs::read_to_string(out.join("report.html")).expect("report.html");
-    assert_eq!(html.matches("<svg").count(), 9);
+    assert_eq!(html.matches("<svg").count(), 10);
+    assert!(html.contains("<h2>The detection and isolation matrix</h2>"));
+
+    // The detection and isolation matrix, as `ema faults` writes it: a
+    // row per fault and one for normal operation, which no monitor flags.
+    let matrix = std::fs::read_to_string(out.join("fault_matrix.csv")).expect("fault_matrix.csv");
+    assert!(
+        matrix.starts_with(
+            "fault,ptm_detected,ptm_latency_s,isolated_as,isolation_latency_s,final_mode,correct,"
+        ),
+        "{matrix}"
+    );
+    let none = matrix
+        .lines()
+        .find(|l| l.starts_with("none,"))
+        .expect("a row for normal operation");
+    assert!(none.contains(",normal,true"), "{none}");
+    assert!(
+        run.stdout.contains("0 monitor flags in normal operation"),
+        "{}",
+        run.stdout
+    );
     for external in [
         "src=\"http",
         "href=\"http",

@@ -122,13 +122,31 @@ impl MonLane {
 mod tests {
     use super::*;
 
+    /// Sample `k` of an actuator at rest, the demand at `demand`: every
+    /// input the lane reads finite, the link's frames arriving, the TS and
+    /// the SVS noisy (a sensor that never changes is stuck).
+    fn at_rest(k: u16, demand: f32) -> MonInputs<f32> {
+        let wobble = f32::from(k % 3);
+        let mut x = MonInputs::ptm(demand, 0.0, 28.0 + 0.01 * wobble);
+        x.i_abc_a = [0.0; 3];
+        x.i_con_abc_a = [0.0; 3];
+        x.v_abc_v = [0.0; 3];
+        x.i_demand_abc_a = [0.0; 3];
+        x.v_demand_abc_v = [0.0; 3];
+        x.rvdt1_v = [3.0; 2];
+        x.rvdt2_v = [3.0; 2];
+        x.resolver_sc = [0.0, 1.0];
+        x.psu_temp_c = 25.0 + 0.1 * wobble;
+        x.link_seq = f32::from(k);
+        x.con_alive = f32::from(k);
+        x
+    }
+
     #[test]
-    fn at_rest_nothing_is_raised_whatever_the_inputs_not_given() {
-        // The PTMs' inputs only: the current monitor's are NaN, which holds
-        // its counters.
+    fn at_rest_nothing_is_raised() {
         let mut lane = MonLane::table1().expect("Table 1 is valid");
-        for _ in 0..100 {
-            lane.step(&MonInputs::ptm(0.0, 0.0, 28.0));
+        for k in 0..1000 {
+            lane.step(&at_rest(k, 0.0));
         }
         assert!(!lane.fault());
         assert_eq!(lane.mode(), Mode::Normal);
@@ -136,12 +154,30 @@ mod tests {
     }
 
     #[test]
+    fn inputs_not_given_are_named_lost_not_hidden() {
+        // The PTMs' inputs only, every other input NaN: a monitor never
+        // lets a non-finite sample hide a fault, so the lane names the
+        // sensors it reads NaN from and the link it receives none from;
+        // the PTMs, whose inputs are valid, raise nothing (fail-operative,
+        // not fail-safe).
+        let mut lane = MonLane::table1().expect("Table 1 is valid");
+        for _ in 0..100 {
+            lane.step(&MonInputs::ptm(0.0, 0.0, 28.0));
+        }
+        assert!(lane.fault());
+        let i = lane.isolation();
+        assert!(i.link_loss);
+        assert!(i.sensor_fault(ema_monitor::Sensor::Rvdt2).is_some());
+        assert_eq!(lane.mode(), Mode::FailOperative);
+    }
+
+    #[test]
     fn a_jam_under_a_moving_demand_raises_the_fault() {
         let mut lane = MonLane::table1().expect("Table 1 is valid");
-        lane.step(&MonInputs::ptm(0.0, 0.0, 28.0));
+        lane.step(&at_rest(0, 0.0));
         assert!(!lane.fault());
-        for _ in 0..40 {
-            lane.step(&MonInputs::ptm(0.1, 0.0, 28.0));
+        for k in 1..41 {
+            lane.step(&at_rest(k, 0.1));
         }
         assert!(lane.fault());
         assert_eq!(lane.mode(), Mode::FailSafe);
@@ -150,7 +186,7 @@ mod tests {
         assert!(!lane.fault());
         lane.latch();
         assert_eq!(lane.mode(), Mode::FailSafe, "latched: fail-safe at once");
-        lane.step(&MonInputs::ptm(0.0, 0.0, 28.0));
+        lane.step(&at_rest(41, 0.0));
         assert!(lane.fault());
         // A warm restart keeps a restored latch.
         assert!(lane.restart_moving(0.1, 0.5, 28.0));

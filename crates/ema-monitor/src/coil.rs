@@ -32,13 +32,28 @@
 //! - **Evidence of health:** the demand is at least `i_floor_a` and the
 //!   current flows. Below the floor a sample tells nothing and the counters
 //!   hold (a coil that carries no current cannot show it is open).
-//! - **A bad sample** (a non-finite current, voltage or demand) holds the
-//!   counters and reports a NaN residual: it isolates nothing, since
-//!   naming a fault that is not there would switch a healthy coil off
-//!   (three NaN channels would switch all three off, the fail-safe mode in
-//!   20 ms). It hides nothing either: the PTMs count every bad sample of
-//!   their own inputs as an exceedance, and a lost coil shows again in the
-//!   next valid samples.
+//! - **A bad sample** (a non-finite current, voltage or demand) reports a
+//!   NaN residual and isolates nothing by itself, since naming a fault
+//!   that is not there would switch a healthy coil off (three NaN channels
+//!   would switch all three off, the fail-safe mode in 20 ms). Each rule
+//!   uses only the inputs it needs, so a non-finite input it does not need
+//!   cannot hide a fault: an over-current needs the current alone; health
+//!   and a lost coil need the current and its demand; the phase voltage and
+//!   the voltage demand only tell a short from an open, so with either
+//!   non-finite a lost coil counts as open (a shorted coil behind a failed
+//!   VS is a double fault: it is named open, and switched off as a lost
+//!   coil all the same). A sample whose current or current demand is not
+//!   finite holds that coil's counters (but for an over-current) and is not
+//!   remembered. Those two cannot be judged here, and another monitor names
+//!   them when they are non-finite for good: a MON-lane current sensor,
+//!   the cross-lane current monitor ([`crate::XCurrentMonitor`],
+//!   `sensor_open` in 5 samples); a current demand, the CON lane's current
+//!   loop, which turns it into a non-finite voltage demand, named by the
+//!   voltage-demand monitor ([`crate::VdemandMonitor`],
+//!   `con_output_error`). A coil lost behind such a sensor is a double
+//!   fault this monitor does not name: the mode is fail-operative either
+//!   way, and if the coils left cannot hold the demand the PTMs (which
+//!   count every bad sample of their own inputs) engage the fail-safe mode.
 //!
 //! Each coil has an open and a short counter, up by 2 on evidence, down by
 //! 1 on health, within `[0, count_th]` (the fault detection logic of the
@@ -164,13 +179,15 @@ impl<F: Float> CoilMonitor<F> {
                 (Some(&i), Some(&id), Some(&v), Some(&vd)) => (i, id, v, vd),
                 _ => continue,
             };
-            // 0: hold, 1: open evidence, 2: short evidence, 3: health.
-            let bad = !(i.is_finite() & id.is_finite() & v.is_finite() & vd.is_finite());
-            let evidence = if bad {
-                bad_any = true;
+            // 0: hold, 1: open evidence, 2: short evidence, 3: health. Each
+            // rule reads only what it needs (module doc).
+            bad_any |= !(i.is_finite() & id.is_finite() & v.is_finite() & vd.is_finite());
+            let evidence = if !i.is_finite() {
                 0
             } else if i.abs() > self.p.i_over_a {
                 2
+            } else if !id.is_finite() {
+                0
             } else if id.abs() >= self.p.i_floor_a {
                 let u = F::from_f64(1.0) - i.abs() / id.abs();
                 if u > u_max {
@@ -187,7 +204,13 @@ impl<F: Float> CoilMonitor<F> {
                 if i.abs() < self.p.i_zero_a && (!others_flow || con_flows) {
                     0
                 } else if i.abs() < self.p.i_zero_a {
-                    if vd.abs() >= self.p.v_floor_v && v.abs() < self.p.v_short_ratio * vd.abs() {
+                    // A short is told by its terminals: with either voltage
+                    // not finite, it cannot be, and the coil counts as open.
+                    let terminals = v.is_finite() & vd.is_finite();
+                    if terminals
+                        && vd.abs() >= self.p.v_floor_v
+                        && v.abs() < self.p.v_short_ratio * vd.abs()
+                    {
                         2
                     } else {
                         1
@@ -474,6 +497,72 @@ mod tests {
             m.step(&mut s, &x);
         }
         assert_eq!(s.isolated, lost.isolated);
+    }
+
+    #[test]
+    fn a_terminal_voltage_non_finite_for_good_hides_no_lost_coil() {
+        let m = monitor();
+        // A VS or a voltage demand non-finite for good on the lost coil's
+        // phase, on another's, or every other sample: the open coil is
+        // still named open, and as soon as with every input finite.
+        let (_, clean) = run(Some(2), 1.0, 100);
+        for k in 0..3 {
+            for (input, every_other) in [(0, false), (1, false), (0, true), (1, true)] {
+                let mut s = CoilState::default();
+                let mut first = None;
+                for j in 0..100 {
+                    let mut x = sample(0.37 * j as f64, Some(2), 1.0);
+                    if !every_other || j % 2 == 0 {
+                        let bad = [f64::NAN, f64::INFINITY][j % 2];
+                        if input == 0 {
+                            x.v_abc_v[k] = bad;
+                        } else {
+                            x.v_demand_abc_v[k] = bad;
+                        }
+                    }
+                    if m.step(&mut s, &x).flag && first.is_none() {
+                        first = Some(j);
+                    }
+                }
+                let mut want = Isolation::NONE;
+                want.set_open_coil(2);
+                assert_eq!(s.isolated, want, "{k} {input} {every_other}");
+                assert_eq!(first, Some(clean), "{k} {input} {every_other}");
+            }
+        }
+        // A shorted coil behind a failed VS cannot be told from an open
+        // one: named open (a lost coil all the same).
+        let mut s = CoilState::default();
+        for j in 0..100 {
+            let mut x = sample(0.37 * j as f64, Some(0), 0.0);
+            x.v_abc_v[0] = f64::NAN;
+            m.step(&mut s, &x);
+        }
+        assert_eq!(s.isolated.open_coil, [true, false, false]);
+        // A healthy drive with any terminal voltage non-finite for good:
+        // nothing.
+        for k in 0..6 {
+            let mut s = CoilState::default();
+            for j in 0..10_000 {
+                let mut x = sample(0.37 * j as f64, None, 1.0);
+                if k < 3 {
+                    x.v_abc_v[k] = f64::NAN;
+                } else {
+                    x.v_demand_abc_v[k - 3] = f64::NEG_INFINITY;
+                }
+                assert!(!m.step(&mut s, &x).flag, "{k} {j}");
+            }
+        }
+        // An over-current needs no demand.
+        let mut s = CoilState::default();
+        let mut x = sample(0.3, None, 1.0);
+        x.i_abc_a[1] = -5.0;
+        x.i_demand_abc_a = [f64::NAN; 3];
+        x.v_abc_v = [f64::NAN; 3];
+        for _ in 0..5 {
+            m.step(&mut s, &x);
+        }
+        assert_eq!(s.isolated.short_coil, [false, true, false]);
     }
 
     #[test]

@@ -1,7 +1,8 @@
 //! What the isolating monitors of the paper's items 3-5 share: the
 //! freshness of the cross-lane link's data, the persistence counters, the
-//! validation of their counter threshold, bit-for-bit comparison and an
-//! RVDT's position from its secondaries.
+//! validation of their counter threshold, bit-for-bit comparison, an
+//! RVDT's position from its secondaries, and the run of non-finite
+//! readings that names a signal lost (items 3-9).
 
 use crate::lane::MonInputs;
 use crate::{Float, ParamError};
@@ -83,6 +84,31 @@ pub fn sample_count<F: Float>(key: &'static str, v: F) -> Result<u16, ParamError
     }
 }
 
+/// The consecutive non-finite samples of one signal that name it lost:
+/// as many as a counter at 0 needs samples of evidence to reach
+/// `count_th` (up 2 each), `ceil(count_th / 2)`, so a signal lost to
+/// non-finite readings is named no later than one lost to a reading the
+/// monitor can judge.
+#[inline(always)]
+pub const fn bad_run_limit(count_th: u16) -> u16 {
+    count_th.div_ceil(2)
+}
+
+/// One sample of a run of non-finite readings: the run grows by 1
+/// (saturating at `limit`) on a non-finite one and restarts at 0 on a
+/// finite one; true when it has reached `limit`. A sample that tells
+/// nothing of the signal (a stale frame) is not passed here: the run
+/// holds.
+#[inline(always)]
+pub fn track_bad(run: &mut u16, finite: bool, limit: u16) -> bool {
+    *run = if finite {
+        0
+    } else {
+        run.saturating_add(1).min(limit)
+    };
+    *run >= limit
+}
+
 /// The RVDTs' position scale: `theta = RVDT_SCALE (va - vb) / (va + vb)`,
 /// rad (the stroke of the transducer's range, ±0.6 rad).
 pub const RVDT_SCALE_RAD: f64 = 0.6;
@@ -150,6 +176,15 @@ mod tests {
             track_run(&mut run, &mut prev, x, 100);
             assert_eq!(run, want);
         }
+        assert_eq!(
+            [1, 2, 10, 11, 50, 1000].map(bad_run_limit),
+            [1, 1, 5, 6, 25, 500]
+        );
+        let mut r = 0;
+        let got: [bool; 7] =
+            [false, false, true, false, false, false, false].map(|f| track_bad(&mut r, f, 3));
+        assert_eq!(got, [false, false, false, false, false, true, true]);
+        assert_eq!(r, 3);
         let mut c = 9;
         up(&mut c, 10);
         assert_eq!(c, 10);

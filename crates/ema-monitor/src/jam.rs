@@ -14,8 +14,19 @@
 //! - **Evidence of health:** the output moves, or the error is small, or
 //!   the current is below the limit.
 //! - **A bad sample** (a non-finite input), or a stale link (`link_seq`
-//!   not moving), holds the counter: a jam shows again in the next valid
-//!   samples, and the PTMs count every bad sample of their own inputs.
+//!   not moving), holds the counter and is not remembered: a jam shows
+//!   again in the next valid samples, and the PTMs count every bad sample
+//!   of their own inputs. An input non-finite for good keeps this monitor
+//!   from naming a jam, and others catch the case: a non-finite demand or
+//!   feedback is an exceedance of both PTMs at every sample, which engage
+//!   the fail-safe mode (the mode a named jam gives) within `lat / 2`
+//!   samples, and a non-finite RVDT2 is named `sensor_open` by the
+//!   transducer monitor; a non-finite current demand comes from a CON lane
+//!   whose voltage demand is non-finite too (`con_output_error`, the
+//!   voltage-demand monitor), a link counter bad for good is `link_loss`
+//!   (the watchdog), and a jam behind either still leaves the output off
+//!   its demand, which the PTMs flag (the paper's Table 2). Only the
+//!   fault's name is lost, not the fail-safe mode.
 //!
 //! The counter (up 2 on evidence, down 1 on health, within
 //! `[0, count_th]`) isolates `jam` when it reaches `count_th`, latched.

@@ -774,7 +774,7 @@ impl<F: Float, L: MonitorList<F>> MonLane<F, L> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{Fdl, Olm, OlmPtm, Ptm, PtmState, StandardLane};
+    use crate::{Fdl, Olm, OlmPtm, Ptm, PtmState, Sensor, SensorFault, StandardLane};
 
     #[test]
     fn the_standard_lane_is_the_paper_s_two_monitors_and_the_isolators() {
@@ -825,16 +825,33 @@ mod tests {
         )
         .unwrap();
         let mut l = MonLane::new(lane);
-        // At rest with no current demand: nothing seen.
+        // Every input the lane reads, finite: at rest with no current
+        // demand, the link's frames arriving, the transducers at their
+        // centre, the TS and the SVS noisy (a sensor that never changes is
+        // stuck).
         let mut x = MonInputs::ptm(0.0, 0.0, 28.0);
         x.i_abc_a = [0.0; 3];
+        x.i_con_abc_a = [0.0; 3];
         x.v_abc_v = [0.0; 3];
         x.i_demand_abc_a = [0.0; 3];
         x.v_demand_abc_v = [0.0; 3];
-        for _ in 0..10 {
-            l.step(&x);
+        x.rvdt1_v = [3.0; 2];
+        x.rvdt2_v = [3.0; 2];
+        x.resolver_sc = [0.0, 1.0];
+        let mut j = 0_u16;
+        let mut step = |l: &mut MonLane<f64, StandardLane<f64>>, x: &mut MonInputs<f64>| {
+            j += 1;
+            x.link_seq = f64::from(j);
+            x.con_alive = f64::from(j);
+            x.psu_temp_c = 25.0 + 0.1 * f64::from(j % 3);
+            x.supply_v = 28.0 + 0.01 * f64::from(j % 3);
+            l.step(x);
+        };
+        for _ in 0..100 {
+            step(&mut l, &mut x);
         }
-        assert_eq!(l.mode(), Mode::Normal);
+        assert_eq!(l.mode(), Mode::Normal, "{:?}", l.isolation());
+        assert!(l.isolation().is_none());
         // Coil b demanded 1 A at 10 V and carrying nothing, its terminals
         // at the bridge's voltage, while coil a carries its 0.5 A: open,
         // fail-operative.
@@ -842,20 +859,49 @@ mod tests {
         x.v_demand_abc_v = [5.0, 10.0, -5.0];
         x.v_abc_v = [5.0, 10.0, -5.0];
         x.i_abc_a = [0.5, 0.0, -0.5];
+        x.i_con_abc_a = x.i_abc_a;
         for _ in 0..10 {
-            l.step(&x);
+            step(&mut l, &mut x);
         }
         assert_eq!(l.mode(), Mode::FailOperative);
-        assert_eq!(l.isolation().open_coil, [false, true, false]);
+        let mut want = Isolation::NONE;
+        want.set_open_coil(1);
+        assert_eq!(l.isolation(), want);
         // Then the feedback leaves the demand: the PTMs engage fail-safe.
         x.theta_feedback_rad = 0.1;
         for _ in 0..40 {
-            l.step(&x);
+            step(&mut l, &mut x);
         }
         assert_eq!(l.mode(), Mode::FailSafe);
         l.reset();
         assert_eq!(l.mode(), Mode::Normal);
         assert!(l.isolation().is_none());
+        // The lane on the PTMs' inputs alone (every other input NaN): a
+        // monitor never lets a non-finite sample hide a fault, so the lane
+        // names what it cannot read, as lost (here within 25 samples).
+        let x = MonInputs::ptm(0.0, 0.0, 28.0);
+        for _ in 0..25 {
+            l.step(&x);
+        }
+        let i = l.isolation();
+        assert!(i.link_loss);
+        for s in [
+            Sensor::CsA2,
+            Sensor::CsB2,
+            Sensor::CsC2,
+            Sensor::Rvdt2,
+            Sensor::Ts,
+        ] {
+            assert_eq!(i.sensor_fault(s), Some(SensorFault::Open), "{}", s.name());
+        }
+        for s in [Sensor::CsA1, Sensor::Rvdt1, Sensor::Resolver] {
+            assert_eq!(
+                i.sensor_fault(s),
+                None,
+                "{}: the link's frames are stale",
+                s.name()
+            );
+        }
     }
 
     #[test]

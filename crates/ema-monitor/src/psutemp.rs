@@ -47,7 +47,14 @@
 //! reports a NaN residual; a non-finite current holds the last valid loss
 //! in the model (a loss of 0 would let the PSU heat above the model and
 //! count as a cooling loss). Neither can hide a fault: evidence held
-//! stays, and the fault shows again in the next valid samples.
+//! stays, and the fault shows again in the next valid samples. **A TS lost
+//! to non-finite readings** is named `sensor_open:ts`: a TS non-finite for
+//! `ceil(count_th / 2)` consecutive samples (default 25, 100 ms: as many as
+//! an open TS's evidence needs from a counter at 0), from the first sample
+//! on (before the ambient is known too), is isolated open, latched; a
+//! finite reading restarts the run. This monitor owns the TS (no other
+//! reads it); the currents it reads are the cross-lane current monitor's
+//! to name ([`crate::XCurrentMonitor`]).
 //!
 //! What it cannot tell apart: a cooling loss from a TS drifting up slower
 //! than the physics (both read as heating: it names `cooling_loss`); a
@@ -59,6 +66,7 @@
 //! The residual `u` is the slow residual, degC (threshold `heat_c`); the
 //! signals are the model's temperature and the fast residual.
 
+use crate::cross::{bad_run_limit, track_bad};
 use crate::lane::{Input, LaneParams, MAX_SIGNALS, MonInputs, Monitor, MonitorOutput};
 use crate::lane::{ParamInfo, Role, Signal};
 use crate::mode::{Isolation, Sensor, SensorFault};
@@ -155,6 +163,8 @@ pub struct PsuTempState<F> {
     pub last_ts: Option<u64>,
     /// Valid samples since the TS reading last changed (saturating).
     pub unchanged: u16,
+    /// Non-finite TS readings in a row, up to `ceil(count_th / 2)`.
+    pub bad_run: u16,
     /// The step (bias), open, stuck and cooling-loss counters.
     pub step_count: u16,
     /// See [`PsuTempState::step_count`].
@@ -245,6 +255,9 @@ impl<F: Float> PsuTempMonitor<F> {
             s.model = s.model + self.dt_c * (s.power - (s.model - s.ambient) * self.inv_r);
         }
         let finite = ts.is_finite();
+        if track_bad(&mut s.bad_run, finite, bad_run_limit(self.count_th)) {
+            s.isolated.set_sensor(Sensor::Ts, SensorFault::Open);
+        }
         let (mut step, mut open, mut stuck, mut cooling) = (
             Evidence::Hold,
             Evidence::Hold,
@@ -334,7 +347,8 @@ impl<F: Float> PsuTempMonitor<F> {
                 .step_count
                 .max(s.open_count)
                 .max(s.stuck_count)
-                .max(s.cooling_count),
+                .max(s.cooling_count)
+                .max(s.bad_run.saturating_mul(2).min(self.count_th)),
             flag: !s.isolated.is_none(),
         }
     }
@@ -490,7 +504,8 @@ impl<F: Float> Monitor<F> for PsuTempMonitor<F> {
 
     #[inline(always)]
     fn latch(&self, state: &mut PsuTempState<F>) {
-        // Name what has started to count; with nothing counted, the TS.
+        // Name what has started to count (a run of non-finite readings as
+        // an open TS); with nothing counted, the TS.
         if state.cooling_count
             > state
                 .step_count
@@ -498,7 +513,7 @@ impl<F: Float> Monitor<F> for PsuTempMonitor<F> {
                 .max(state.stuck_count)
         {
             state.isolated.cooling_loss = true;
-        } else if state.open_count > 0 {
+        } else if state.open_count > 0 || state.bad_run > 0 {
             state.isolated.set_sensor(Sensor::Ts, SensorFault::Open);
         } else if state.stuck_count > 0 {
             state.isolated.set_sensor(Sensor::Ts, SensorFault::Stuck);
@@ -650,6 +665,60 @@ mod tests {
             m.step(&mut s, &x);
         }
         assert_eq!(s.isolated, ts(SensorFault::Stuck));
+    }
+
+    #[test]
+    fn a_ts_lost_to_non_finite_readings_is_named_open_in_25_samples() {
+        let m = monitor();
+        // Lost after the ambient is known, and from the first sample.
+        for (at, bad) in [
+            (5_000, f64::NAN),
+            (5_000, f64::NEG_INFINITY),
+            (0, f64::INFINITY),
+        ] {
+            let mut s = PsuTempState::default();
+            let mut rng = Rng(13);
+            let mut first = None;
+            for k in 0..10_000 {
+                let x = MonInputs {
+                    i_abc_a: [0.5, -0.2, -0.3],
+                    psu_temp_c: if k >= at {
+                        bad
+                    } else {
+                        rng.sensor(25.0, 0.2, 0.1)
+                    },
+                    ..MonInputs::ptm(0.0, 0.0, 28.0)
+                };
+                if m.step(&mut s, &x).flag && first.is_none() {
+                    first = Some(k);
+                }
+            }
+            assert_eq!(s.isolated, ts(SensorFault::Open), "{bad} at {at}");
+            assert_eq!(first, Some(at + 24), "{bad} at {at}");
+        }
+        // 24 in a row, then a finite reading: the run restarts; so does
+        // the latch name a run that had started.
+        let mut s = PsuTempState::default();
+        let mut rng = Rng(14);
+        for k in 0..20_000 {
+            let x = MonInputs {
+                i_abc_a: [0.5, -0.2, -0.3],
+                psu_temp_c: if k % 25 == 0 {
+                    rng.sensor(25.0, 0.2, 0.1)
+                } else {
+                    f64::NAN
+                },
+                ..MonInputs::ptm(0.0, 0.0, 28.0)
+            };
+            m.step(&mut s, &x);
+        }
+        assert!(s.isolated.is_none(), "{s:?}");
+        let mut s = PsuTempState {
+            bad_run: 1,
+            ..PsuTempState::default()
+        };
+        m.latch(&mut s);
+        assert_eq!(s.isolated, ts(SensorFault::Open));
     }
 
     #[test]

@@ -33,12 +33,25 @@
 //! frozen values satisfy the identity or not as they did, and a link loss
 //! is never taken for a transducer fault.
 //!
-//! **A bad sample** (a non-finite secondary, sine or cosine) holds that
-//! transducer's counter and reports a NaN residual: naming a transducer
-//! open because a value is missing (a replay without its columns) would
-//! isolate a healthy one, and a non-finite RVDT2 feedback is an
-//! exceedance of both PTMs already. A hold never lowers a counter, so the
-//! evidence between bad samples accumulates.
+//! **A bad sample** (a non-finite secondary, sine or cosine: a
+//! non-finite identity) holds that transducer's counter and reports a NaN
+//! residual: one missing value names nothing. A hold never lowers a
+//! counter, so the evidence between bad samples accumulates (an open
+//! winding with every other sample NaN is still named).
+//!
+//! **A transducer lost to non-finite readings** is named `sensor_open`:
+//! one whose identity is non-finite for `ceil(count_th / 2)` consecutive
+//! samples (default 5, 20 ms: as many as an open winding's evidence needs
+//! from a counter at 0) is isolated open, latched; a finite identity
+//! restarts its run. This monitor owns the three transducers' non-finite
+//! streams: the cross-lane position monitor holds while an RVDT's sum is
+//! broken or not finite ([`crate::XPositionMonitor`]), so one NaN stream
+//! is named once, here. RVDT2's run counts every sample; RVDT1's and the
+//! resolver's count the fresh samples only and hold over stale ones: a
+//! fresh frame was sent by the link and written by a live CON lane, so a
+//! non-finite value in it is the CON lane's transducer's (as for the
+//! CON-lane current sensors, [`crate::XCurrentMonitor`]); garbage link
+//! counters leave the frame stale, the watchdog's to name.
 //!
 //! Each transducer has a counter, up by 2 on evidence, down by 1 on a
 //! sample that satisfies the identity, within `[0, count_th]`; at
@@ -46,7 +59,7 @@
 //! residual `u` is the largest of the three breaks, each over its tolerance
 //! (threshold 1); the signals are the breaks themselves.
 
-use crate::cross::{LinkWatch, count_threshold, down, up};
+use crate::cross::{LinkWatch, bad_run_limit, count_threshold, down, track_bad, up};
 use crate::lane::{Input, LaneParams, MAX_SIGNALS, MonInputs, Monitor, MonitorOutput};
 use crate::lane::{ParamInfo, Role, Signal};
 use crate::mode::{Isolation, Sensor, SensorFault};
@@ -96,6 +109,9 @@ pub struct TransducerState<F> {
     pub link: LinkWatch<F>,
     /// Open counters, `[rvdt1, rvdt2, resolver]`.
     pub open_count: [u16; 3],
+    /// For how many samples in a row (RVDT1 and the resolver: fresh ones)
+    /// each identity has been non-finite, up to `ceil(count_th / 2)`.
+    pub bad_run: [u16; 3],
     /// What the monitor has isolated (latched).
     pub isolated: Isolation,
 }
@@ -140,11 +156,16 @@ impl<F: Float> TransducerMonitor<F> {
         let mut bad = false;
         let mut signals = [F::ZERO; MAX_SIGNALS];
         for (k, ((b, tol), sensor)) in breaks.iter().zip(tols).zip(SENSORS).enumerate() {
-            let (Some(b), Some(cnt)) = (*b, s.open_count.get_mut(k)) else {
+            let (Some(b), Some(cnt), Some(run)) =
+                (*b, s.open_count.get_mut(k), s.bad_run.get_mut(k))
+            else {
                 continue;
             };
             if let Some(sig) = signals.get_mut(k) {
                 *sig = b;
+            }
+            if track_bad(run, b.is_finite(), bad_run_limit(self.count_th)) {
+                s.isolated.set_sensor(sensor, SensorFault::Open);
             }
             if !b.is_finite() {
                 bad = true;
@@ -166,9 +187,21 @@ impl<F: Float> TransducerMonitor<F> {
         MonitorOutput {
             signals,
             u: if bad { F::NAN } else { u },
-            count: s.open_count.iter().copied().max().unwrap_or(0),
+            count: self.count(s),
             flag: !s.isolated.is_none(),
         }
+    }
+}
+
+impl<F: Float> TransducerMonitor<F> {
+    /// The largest counter (a run of non-finite identities counts 2 a
+    /// sample, as evidence does).
+    fn count(&self, s: &TransducerState<F>) -> u16 {
+        let runs = s
+            .bad_run
+            .iter()
+            .map(|r| r.saturating_mul(2).min(self.count_th));
+        s.open_count.iter().copied().chain(runs).max().unwrap_or(0)
     }
 }
 
@@ -293,10 +326,11 @@ impl<F: Float> Monitor<F> for TransducerMonitor<F> {
 
     #[inline(always)]
     fn latch(&self, state: &mut TransducerState<F>) {
-        // Name every transducer whose counter had started; with none, the
+        // Name every transducer whose counter (or run of non-finite
+        // identities) had started; with none, the
         // flag cannot rise (an isolation of nothing would be no isolation).
-        for (c, sensor) in state.open_count.iter().zip(SENSORS) {
-            if *c > 0 {
+        for ((c, r), sensor) in state.open_count.iter().zip(state.bad_run).zip(SENSORS) {
+            if *c > 0 || r > 0 {
                 state.isolated.set_sensor(sensor, SensorFault::Open);
             }
         }
@@ -444,30 +478,141 @@ pub(crate) mod tests {
         assert_eq!(s.isolated.sensor_fault(Sensor::Rvdt1), None);
     }
 
+    /// A fresh, healthy sample `j` of a moving lever.
+    fn healthy(rng: &mut Rng, j: usize) -> MonInputs<f64> {
+        let (theta, phi) = motion(j);
+        let mut x = MonInputs::ptm(0.0, theta, 28.0);
+        x.link_seq = (j % 65536) as f64;
+        x.con_alive = (j % 65536) as f64;
+        x.rvdt1_v = rvdt(rng, theta, 1e-4);
+        x.rvdt2_v = rvdt(rng, theta, -1e-5);
+        x.resolver_sc = resolver(rng, phi);
+        x
+    }
+
     #[test]
     fn bad_samples_hold_and_hide_nothing() {
         let m = TransducerMonitor::new(TransducerParams::<f64>::default_params()).unwrap();
+        // Every other sample bad, on each input in turn: nothing named.
         let mut s = TransducerState::default();
-        let mut x = MonInputs::ptm(0.0, 0.0, 28.0);
-        for j in 0..500 {
-            x.link_seq = j as f64;
-            x.con_alive = j as f64;
-            x.rvdt1_v = [f64::NAN, 3.0];
-            x.rvdt2_v = [3.0, f64::INFINITY];
-            x.resolver_sc = [f64::NAN, 1.0];
-            assert!(m.step(&mut s, &x).u.is_nan());
+        let mut rng = Rng(3);
+        m.step(&mut s, &healthy(&mut rng, 0));
+        for j in 1..6000 {
+            let mut x = healthy(&mut rng, j);
+            if j % 2 == 0 {
+                let v = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY][j / 2 % 3];
+                match j / 10 % 6 {
+                    0 => x.rvdt1_v[0] = v,
+                    1 => x.rvdt1_v[1] = v,
+                    2 => x.rvdt2_v[0] = v,
+                    3 => x.rvdt2_v[1] = v,
+                    4 => x.resolver_sc[0] = v,
+                    _ => x.resolver_sc[1] = v,
+                }
+                assert!(m.step(&mut s, &x).u.is_nan());
+            } else {
+                m.step(&mut s, &x);
+            }
         }
-        assert!(s.isolated.is_none() && s.open_count == [0; 3]);
+        assert!(s.isolated.is_none(), "{s:?}");
+        let mut x = healthy(&mut rng, 0);
+        x.rvdt2_v[1] = f64::NAN;
         assert!(!m.sample_is_valid(&x));
-        // An open RVDT1 between NaN samples is still isolated.
-        for j in 500..540 {
-            x.link_seq = j as f64;
-            x.con_alive = j as f64;
-            x.rvdt1_v = [if j % 2 == 0 { f64::NAN } else { 0.0 }, 3.0];
-            x.rvdt2_v = [3.0, 3.0];
-            x.resolver_sc = [0.0, 1.0];
+        // An open winding of each transducer between NaN samples is still
+        // isolated, as itself alone.
+        for (k, sensor) in SENSORS.into_iter().enumerate() {
+            let mut s = TransducerState::default();
+            let mut x = MonInputs::ptm(0.0, 0.0, 28.0);
+            for j in 0..40 {
+                x.link_seq = j as f64;
+                x.con_alive = j as f64;
+                x.rvdt1_v = [3.0, 3.0];
+                x.rvdt2_v = [3.0, 3.0];
+                x.resolver_sc = [0.6, 0.8];
+                let v = if j % 2 == 0 { f64::NAN } else { 0.0 };
+                match k {
+                    0 => x.rvdt1_v[0] = v,
+                    1 => x.rvdt2_v[0] = v,
+                    _ => x.resolver_sc[0] = v,
+                }
+                m.step(&mut s, &x);
+            }
+            let mut want = Isolation::NONE;
+            want.set_sensor(sensor, SensorFault::Open);
+            assert_eq!(s.isolated, want, "{}", sensor.name());
+        }
+    }
+
+    #[test]
+    fn a_transducer_lost_to_non_finite_readings_is_named_open_in_5_samples() {
+        let m = TransducerMonitor::new(TransducerParams::<f64>::default_params()).unwrap();
+        for (k, sensor) in SENSORS.into_iter().enumerate() {
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                for input in 0..2 {
+                    let mut s = TransducerState::default();
+                    let mut rng = Rng(5);
+                    let mut first = None;
+                    for j in 0..300 {
+                        let mut x = healthy(&mut rng, j);
+                        if j >= 100 {
+                            match k {
+                                0 => x.rvdt1_v[input] = bad,
+                                1 => x.rvdt2_v[input] = bad,
+                                _ => x.resolver_sc[input] = bad,
+                            }
+                        }
+                        if m.step(&mut s, &x).flag && first.is_none() {
+                            first = Some(j);
+                        }
+                    }
+                    let mut want = Isolation::NONE;
+                    want.set_sensor(sensor, SensorFault::Open);
+                    assert_eq!(s.isolated, want, "{} {bad}", sensor.name());
+                    assert_eq!(first, Some(104), "{} {bad}", sensor.name());
+                }
+            }
+        }
+        // The CON lane's transducers in stale frames (a lost link, a hung
+        // CON lane, garbage counters): not theirs, nothing named; RVDT2
+        // is the MON lane's own and is named whatever the link.
+        for case in 0..3 {
+            let mut s = TransducerState::default();
+            let mut rng = Rng(6);
+            for j in 0..1000 {
+                let mut x = healthy(&mut rng, j);
+                if j >= 100 {
+                    x.rvdt1_v = [f64::NAN; 2];
+                    x.resolver_sc = [f64::NAN; 2];
+                    match case {
+                        0 => x.link_seq = 99.0,
+                        1 => x.con_alive = 99.0,
+                        _ => (x.link_seq, x.con_alive) = (f64::NAN, f64::NAN),
+                    }
+                }
+                if j >= 900 {
+                    x.rvdt2_v[0] = f64::NAN;
+                }
+                m.step(&mut s, &x);
+                assert_eq!(s.isolated.is_none(), j < 904, "case {case} at {j}");
+            }
+            let mut want = Isolation::NONE;
+            want.set_sensor(Sensor::Rvdt2, SensorFault::Open);
+            assert_eq!(s.isolated, want);
+        }
+        // Four in a row, then a finite identity: the run restarts.
+        let mut s = TransducerState::default();
+        let mut rng = Rng(8);
+        for j in 0..1000 {
+            let mut x = healthy(&mut rng, j);
+            if j % 5 != 0 {
+                x.resolver_sc[1] = f64::NAN;
+            }
             m.step(&mut s, &x);
         }
+        assert!(s.isolated.is_none());
+        let mut s = TransducerState::default();
+        s.bad_run[0] = 1;
+        m.latch(&mut s);
         assert_eq!(
             s.isolated.sensor_fault(Sensor::Rvdt1),
             Some(SensorFault::Open)

@@ -34,11 +34,25 @@
 //! so they must be named quickly; a fault no reconfiguration tolerates,
 //! it engages the fail-safe mode).
 //!
-//! A bad sample (a non-finite VS or demand) holds the counter and reports
-//! a NaN residual: naming corrupted outputs that are not there would
-//! engage the fail-safe mode. It cannot hide the fault: the evidence held
-//! stays, corrupted outputs show again in the next valid samples, and the
-//! PTMs count their own bad samples as exceedances.
+//! A bad sample (a non-finite VS or demand) reports a NaN residual, and
+//! its phase tells nothing: that phase is left out, as a phase demanded
+//! below the floor is, and the others are judged as above (a sample with
+//! fewer than two phases left holds the counter). One bad phase never
+//! names corrupted outputs (they would engage the fail-safe mode), and a
+//! VS non-finite for good cannot hide them on the other two phases (the
+//! VS itself is the supply monitor's to name). **A voltage demand lost to
+//! non-finite values** is corrupted CON output: a demand of any phase
+//! non-finite in `ceil(count_th / 2)` consecutive fresh frames (default
+//! 10, 40 ms, as for evidence from a counter at 0) isolates
+//! `con_output_error`; a fresh frame (both link counters valid and moving)
+//! was written by a live CON lane, so what it carries as its demand is
+//! what it commands its bridges; stale frames hold the run (a link that
+//! delivers garbage, or none, is the watchdog's, [`crate::WatchdogMonitor`]),
+//! a finite demand restarts it. An SVS that is non-finite or low for good
+//! holds this monitor (the CON lane cannot normalise its duties: the
+//! supply monitor names the SVS); corrupted outputs then drive the
+//! actuator away from its demand and the PTMs engage the fail-safe mode,
+//! the mode `con_output_error` would give.
 //!
 //! What it cannot tell apart: corrupted outputs on one phase alone (from a
 //! VS fault or a short, so it never names them); corrupted outputs that
@@ -49,6 +63,7 @@
 //! The residual `u` is the number of phases off (threshold 1: two or more
 //! are evidence).
 
+use crate::cross::{bad_run_limit, track_bad};
 use crate::lane::{Input, LaneParams, MAX_SIGNALS, MonInputs, Monitor, MonitorOutput};
 use crate::lane::{ParamInfo, Role, Signal};
 use crate::mode::Isolation;
@@ -111,6 +126,9 @@ pub struct VdemandState {
     pub last_alive: Option<u64>,
     /// The counter.
     pub count: u16,
+    /// Fresh frames in a row with a non-finite voltage demand, up to
+    /// `ceil(count_th / 2)`.
+    pub bad_run: u16,
     /// What the monitor has isolated (latched).
     pub isolated: Isolation,
 }
@@ -165,13 +183,26 @@ impl<F: Float> VdemandMonitor<F> {
             .iter()
             .chain(x.v_demand_abc_v.iter())
             .all(|v| v.is_finite());
+        // A voltage demand lost to non-finite values (module doc).
+        let demand_ok = x.v_demand_abc_v.iter().all(|v| v.is_finite());
+        if fresh && track_bad(&mut s.bad_run, demand_ok, bad_run_limit(self.count_th)) {
+            s.isolated.con_output_error = true;
+        }
+        // A phase with a non-finite voltage or demand is left out: a
+        // demand of 0 is below the floor.
+        let (mut vs, mut vd) = (x.v_abc_v, x.v_demand_abc_v);
+        for (v, d) in vs.iter_mut().zip(vd.iter_mut()) {
+            if !(v.is_finite() & d.is_finite()) {
+                (*v, *d) = (F::ZERO, F::ZERO);
+            }
+        }
         let svs = x.supply_v;
         let mut evidence = Evidence::Hold;
         let mut u = F::ZERO;
-        if finite && fresh && svs.is_finite() && svs >= p.v_svs_min_v {
+        if fresh && svs.is_finite() && svs >= p.v_svs_min_v {
             let pg = phase_gain(
-                &x.v_abc_v,
-                &x.v_demand_abc_v,
+                &vs,
+                &vd,
                 p.v_floor_v,
                 p.v_sat_ratio * svs,
                 p.agree_abs_v,
@@ -200,7 +231,7 @@ impl<F: Float> VdemandMonitor<F> {
         MonitorOutput {
             signals: [F::ZERO; MAX_SIGNALS],
             u: if finite { u } else { F::NAN },
-            count: s.count,
+            count: s.count.max(s.bad_run.saturating_mul(2).min(self.count_th)),
             flag: !s.isolated.is_none(),
         }
     }
@@ -456,12 +487,87 @@ mod tests {
             assert_eq!(o.u.is_nan(), k % 2 == 0);
         }
         assert!(s.isolated.con_output_error);
+        // VS_a non-finite for good: phases b and c still show the fault.
         let mut s = VdemandState::default();
+        let mut first = None;
         for k in 0..200 {
-            let mut x = drive(&mut rng, k, 28.0, None, 12.0, -1.0);
+            let mut x = drive(
+                &mut rng,
+                k,
+                28.0,
+                None,
+                12.0,
+                if k >= 100 { -1.0 } else { 1.0 },
+            );
             x.v_abc_v[0] = f64::NAN;
-            m.step(&mut s, &x);
+            if m.step(&mut s, &x).flag && first.is_none() {
+                first = Some(k);
+            }
         }
+        let want = Isolation {
+            con_output_error: true,
+            ..Isolation::NONE
+        };
+        assert_eq!(s.isolated, want);
+        assert!(first.is_some_and(|t| (109..125).contains(&t)), "{first:?}");
+        // ... and healthy outputs with any one VS non-finite for good, or
+        // every other sample of each, are never taken for corrupted ones.
+        for case in 0..6 {
+            let (s, _) = run(20_000, |r, k, _| {
+                let mut x = drive(r, k, 28.0, None, 12.0, 1.0);
+                if case < 3 || k % 2 == 0 {
+                    x.v_abc_v[case % 3] = [f64::NAN, f64::INFINITY][k as usize % 2];
+                }
+                x
+            });
+            assert!(s.isolated.is_none(), "case {case}");
+        }
+    }
+
+    #[test]
+    fn a_voltage_demand_lost_to_non_finite_values_is_a_con_output_error() {
+        for phase in 0..3 {
+            for bad in [f64::NAN, f64::NEG_INFINITY] {
+                let (s, first) = run(300, |r, k, f| {
+                    let mut x = drive(r, k, 28.0, None, 12.0, 1.0);
+                    if f {
+                        x.v_demand_abc_v[phase] = bad;
+                    }
+                    x
+                });
+                let want = Isolation {
+                    con_output_error: true,
+                    ..Isolation::NONE
+                };
+                assert_eq!(s.isolated, want, "{phase} {bad}");
+                assert_eq!(first, Some(109), "{phase} {bad}");
+            }
+        }
+        // In stale frames (the link lost, the CON lane hung, the counters
+        // garbage): not the CON lane's demand of now, nothing named.
+        for case in 0..3 {
+            let (s, _) = run(2_000, |r, k, f| {
+                let mut x = drive(r, k, 28.0, None, 12.0, 1.0);
+                if f {
+                    x.v_demand_abc_v = [f64::NAN; 3];
+                    match case {
+                        0 => x.link_seq = 99.0,
+                        1 => x.con_alive = 99.0,
+                        _ => x.link_seq = f64::NAN,
+                    }
+                }
+                x
+            });
+            assert!(s.isolated.is_none(), "case {case}");
+        }
+        // Nine in a row, then a finite demand: the run restarts.
+        let (s, _) = run(20_000, |r, k, f| {
+            let mut x = drive(r, k, 28.0, None, 12.0, 1.0);
+            if f && k % 10 != 0 {
+                x.v_demand_abc_v[1] = f64::NAN;
+            }
+            x
+        });
         assert!(s.isolated.is_none());
     }
 

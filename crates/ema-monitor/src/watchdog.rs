@@ -24,17 +24,30 @@
 //! duties stay frozen, is named before the PTMs see the runaway it causes.
 //!
 //! A bad sample (a counter that is not finite or outside `[0, 65536)`; a
-//! fractional one is taken as it is, the sender counts in whole numbers) holds both counters and is not remembered: the
-//! next valid sample is compared with the last valid one, so a frozen
-//! counter interleaved with bad samples still shows as frozen and a bad
-//! sample cannot hide a stall; it reports a NaN residual. A counter that
-//! is never valid (a replay without the link's columns) shows nothing.
+//! fractional one is taken as it is, the sender counts in whole numbers)
+//! holds both counters and is not remembered: the next valid sample is
+//! compared with the last valid one, so a frozen counter interleaved with
+//! bad samples still shows as frozen and a bad sample cannot hide a stall;
+//! it reports a NaN residual. **A counter lost to bad values** is a stall
+//! as well: `link_seq` bad for `ceil(count_th / 2)` consecutive samples
+//! (default 10, the stall that isolates) is a lost link (`link_loss`: no
+//! frame the link's hardware counted arrives); `con_alive` bad for as many
+//! consecutive samples while `link_seq` is valid is a hung CON lane
+//! (`lane_hang:con`: the frames arrive, the CON lane's software does not
+//! count in them); while `link_seq` is bad the alive counter's run holds,
+//! as its counter does. A valid value restarts the run. So a link that
+//! delivers garbage for good is named as lost, never as a failed CON-lane
+//! sensor: the cross-lane monitors take a frame's data as the CON lane's
+//! only when both counters are valid and moving (`LinkWatch`). A replay
+//! without the link's columns does not run this monitor (its columns are
+//! missing); a lane fed NaN there names the link lost.
 //!
 //! The monitor's residual `u` is the number of samples since
 //! `link_seq` last changed (its threshold `count_th / 2`, the stall that
 //! isolates), its counter the larger of the two. The CON lane's own
 //! watchdog of the MON lane is outside this library.
 
+use crate::cross::{bad_run_limit, track_bad};
 use crate::lane::{Input, LaneParams, MAX_SIGNALS, MonInputs, Monitor, MonitorOutput};
 use crate::lane::{ParamInfo, Role, Signal};
 use crate::mode::{Isolation, Lane};
@@ -77,6 +90,9 @@ pub struct WatchdogState {
     pub hang_count: u16,
     /// Samples since `link_seq` last changed (saturating).
     pub stalled: u16,
+    /// Bad values in a row of `[link_seq, con_alive]` (the latter while
+    /// `link_seq` is valid), up to `ceil(count_th / 2)`.
+    pub bad_run: [u16; 2],
     /// What the monitor has isolated (latched).
     pub isolated: Isolation,
 }
@@ -105,7 +121,17 @@ impl<F: Float> WatchdogMonitor<F> {
     /// One sample (module doc).
     #[inline]
     pub fn step(&self, s: &mut WatchdogState, x: &MonInputs<F>) -> MonitorOutput<F> {
-        let valid = counter_is_valid(x.link_seq) && counter_is_valid(x.con_alive);
+        let (seq_ok, alive_ok) = (counter_is_valid(x.link_seq), counter_is_valid(x.con_alive));
+        let valid = seq_ok && alive_ok;
+        // Counters lost to bad values (module doc).
+        let limit = bad_run_limit(self.count_th);
+        let [seq_run, alive_run] = &mut s.bad_run;
+        if track_bad(seq_run, seq_ok, limit) {
+            s.isolated.link_loss = true;
+        }
+        if seq_ok && track_bad(alive_run, alive_ok, limit) {
+            s.isolated.set_lane_hang(Lane::Con);
+        }
         let now = [bits(x.link_seq), bits(x.con_alive)];
         let (link, hang) = match (valid, s.last) {
             (true, Some([seq, alive])) => {
@@ -142,9 +168,17 @@ impl<F: Float> WatchdogMonitor<F> {
             } else {
                 F::NAN
             },
-            count: s.link_count.max(s.hang_count),
+            count: s.link_count.max(s.hang_count).max(self.run_count(s)),
             flag: !s.isolated.is_none(),
         }
+    }
+}
+
+impl<F: Float> WatchdogMonitor<F> {
+    /// The larger run of bad counters as a counter: 2 a sample, as a stall.
+    fn run_count(&self, s: &WatchdogState) -> u16 {
+        let [a, b] = s.bad_run;
+        a.max(b).saturating_mul(2).min(self.count_th)
     }
 }
 
@@ -219,7 +253,8 @@ impl<F: Float> Monitor<F> for WatchdogMonitor<F> {
     fn latch(&self, state: &mut WatchdogState) {
         // A latched flag names what has started to count; with nothing
         // counted the link is the likelier loss (it stops both counters).
-        if state.hang_count > state.link_count {
+        let [seq_run, alive_run] = state.bad_run;
+        if state.hang_count.max(alive_run) > state.link_count.max(seq_run) {
             state.isolated.set_lane_hang(Lane::Con);
         } else {
             state.isolated.link_loss = true;
@@ -328,17 +363,95 @@ mod tests {
             assert_eq!(o.u.is_nan(), k % 2 == 0);
         }
         assert!(s.isolated.link_loss);
-        // All bad: nothing.
+        // A live link with every other sample's counters bad: nothing.
         let mut s = WatchdogState::default();
-        for _ in 0..100 {
-            m.step(&mut s, &MonInputs::ptm(0.0, 0.0, 28.0));
+        for k in 0..10_000 {
+            let mut x = frame(k, 3 * k);
+            if k % 2 == 0 {
+                match k / 2 % 4 {
+                    0 => x.link_seq = f64::NAN,
+                    1 => x.con_alive = f64::INFINITY,
+                    2 => x.link_seq = -1.0,
+                    _ => (x.link_seq, x.con_alive) = (f64::NAN, 1e9),
+                }
+            }
+            assert!(!m.step(&mut s, &x).flag, "{k}");
         }
-        assert!(s.isolated.is_none());
         let mut x = frame(1, 1);
         x.link_seq = -1.0;
         assert!(!m.sample_is_valid(&x));
         x.link_seq = 65536.0;
         assert!(!m.sample_is_valid(&x));
+    }
+
+    #[test]
+    fn counters_lost_to_bad_values_are_a_lost_link_or_a_hung_con_lane() {
+        let m = monitor();
+        for bad in [f64::NAN, f64::INFINITY, -1.0, 65536.0] {
+            // The frame counter bad for good (the alive counter too, or
+            // not): a lost link, in 10 samples, and nothing else.
+            for alive_too in [false, true] {
+                let mut s = WatchdogState::default();
+                let mut first = None;
+                for k in 0..300 {
+                    let mut x = frame(k, k);
+                    if k >= 100 {
+                        x.link_seq = bad;
+                        if alive_too {
+                            x.con_alive = bad;
+                        }
+                    }
+                    if m.step(&mut s, &x).flag && first.is_none() {
+                        first = Some(k);
+                    }
+                }
+                let want = Isolation {
+                    link_loss: true,
+                    ..Isolation::NONE
+                };
+                assert_eq!(s.isolated, want, "{bad} {alive_too}");
+                assert_eq!(first, Some(109), "{bad} {alive_too}");
+            }
+            // The alive counter bad for good in frames that arrive: a hung
+            // CON lane, in 10 samples.
+            let mut s = WatchdogState::default();
+            let mut first = None;
+            for k in 0..300 {
+                let mut x = frame(k, k);
+                if k >= 100 {
+                    x.con_alive = bad;
+                }
+                if m.step(&mut s, &x).flag && first.is_none() {
+                    first = Some(k);
+                }
+            }
+            let mut want = Isolation::NONE;
+            want.set_lane_hang(Lane::Con);
+            assert_eq!(s.isolated, want, "{bad}");
+            assert_eq!(first, Some(109), "{bad}");
+        }
+        // Every input NaN (a lane fed the PTMs' inputs alone): the link.
+        let mut s = WatchdogState::default();
+        for _ in 0..10 {
+            m.step(&mut s, &MonInputs::ptm(0.0, 0.0, 28.0));
+        }
+        assert!(s.isolated.link_loss && s.isolated.lane_hang == [false; 2]);
+        // Nine bad frames in ten: the run restarts at each valid one.
+        let mut s = WatchdogState::default();
+        for k in 0..10_000 {
+            let mut x = frame(k, k);
+            if k % 10 != 0 {
+                x.link_seq = f64::NAN;
+            }
+            m.step(&mut s, &x);
+        }
+        assert!(s.isolated.is_none());
+        let mut s = WatchdogState {
+            bad_run: [0, 1],
+            ..WatchdogState::default()
+        };
+        m.latch(&mut s);
+        assert_eq!(s.isolated.lane_hang, [true, false]);
     }
 
     #[test]

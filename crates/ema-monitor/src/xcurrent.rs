@@ -58,13 +58,31 @@
 //! samples only).
 //!
 //! **A bad sample** (a non-finite reading of either sensor of a phase)
-//! holds that phase's counters and reports a NaN residual, as the current
-//! monitor does ([`crate::CoilMonitor`]): naming a sensor that has not
-//! failed would switch its coil off (a lost CON-lane sensor is a lost coil,
-//! [`Isolation::lost_coils`]), and a replay without the link's columns
-//! would isolate all three. It hides nothing: a hold never lowers a
-//! counter, so the evidence between bad samples still accumulates, and the
+//! holds that phase's counters, is not remembered (the runs of unchanged
+//! readings skip it) and reports a NaN residual, as the current monitor
+//! does ([`crate::CoilMonitor`]): one bad sample names nothing, since
+//! naming a sensor that has not failed would switch its coil off (a lost
+//! CON-lane sensor is a lost coil, [`Isolation::lost_coils`]). A hold never
+//! lowers a counter, so the evidence between bad samples still accumulates
+//! (an open sensor with every other sample NaN is still named), and the
 //! lane sees the bad sample ([`Monitor::sample_is_valid`]).
+//!
+//! **A sensor lost to non-finite readings** is named `sensor_open`: a
+//! sensor whose reading is non-finite for `ceil(count_th / 2)` consecutive
+//! samples (default 5, 20 ms: as many as an open sensor's evidence needs
+//! from a counter at 0) is isolated open, whatever its twin reads, latched;
+//! a finite reading restarts its run. This monitor owns the six current
+//! sensors: no other names them (the current monitor and the PSU
+//! temperature monitor hold on a non-finite current). A MON-lane sensor's
+//! run counts every sample. A CON-lane sensor's counts the fresh samples
+//! only, and holds over stale ones: a fresh frame carries a frame counter
+//! that moved and an alive counter that moved (both finite), so it was
+//! sent by the link and written by a live CON lane, and a non-finite
+//! current in it is what the CON lane's sensor read, the CON sensor's
+//! fault; a link that delivers garbage, or none, leaves the counters
+//! stale or non-finite, which the watchdog names (`link_loss`,
+//! `lane_hang:con`, [`crate::WatchdogMonitor`]), and never a CON sensor
+//! (nor does a replay without the link's columns, NaN there).
 //!
 //! Each phase has an open and a stuck counter per sensor and a bias
 //! counter, up by 2 on evidence, down by 1 on health, within `[0,
@@ -75,7 +93,9 @@
 //! `u` is the largest mismatch `|i_con - i_mon|`, A (its threshold
 //! `i_tol_a`), the counter the largest.
 
-use crate::cross::{LinkWatch, bits, count_threshold, down, sample_count, track_run, up};
+use crate::cross::{
+    LinkWatch, bad_run_limit, bits, count_threshold, down, sample_count, track_bad, track_run, up,
+};
 use crate::lane::{Input, LaneParams, MAX_SIGNALS, MonInputs, Monitor, MonitorOutput};
 use crate::lane::{ParamInfo, Role, Signal};
 use crate::mode::{Isolation, Sensor, SensorFault};
@@ -130,6 +150,9 @@ pub struct XCurrentState<F> {
     pub stuck_count: [[u16; 2]; 3],
     /// Bias counters (a bias of either sensor: they cannot be told apart).
     pub bias_count: [u16; 3],
+    /// For how many samples in a row each reading has been non-finite
+    /// (a CON-lane one: fresh samples), up to `ceil(count_th / 2)`.
+    pub bad_run: [[u16; 2]; 3],
     /// The phases with a mismatch flagged but not attributed (latched).
     pub unattributed: [bool; 3],
     /// The latched flag: something isolated or flagged.
@@ -189,7 +212,20 @@ impl<F: Float> XCurrentMonitor<F> {
             else {
                 continue;
             };
-            if !(c.is_finite() & m.is_finite()) {
+            // A sensor lost to non-finite readings: the MON lane's at every
+            // sample, the CON lane's at fresh ones (module doc).
+            let finite = [c.is_finite(), m.is_finite()];
+            if let Some(runs) = s.bad_run.get_mut(k) {
+                let lane_fresh = [fresh, true];
+                for (((r, &f), &counts), &sensor) in
+                    runs.iter_mut().zip(&finite).zip(&lane_fresh).zip(&names)
+                {
+                    if counts && track_bad(r, f, bad_run_limit(th)) {
+                        s.isolated.set_sensor(sensor, SensorFault::Open);
+                    }
+                }
+            }
+            if !(finite[0] & finite[1]) {
                 bad = true;
                 continue;
             }
@@ -284,14 +320,21 @@ impl<F: Float> XCurrentMonitor<F> {
         }
     }
 
-    /// The largest counter.
+    /// The largest counter (a run of non-finite readings counts 2 a
+    /// sample, as evidence does).
     fn count(&self, s: &XCurrentState<F>) -> u16 {
+        let runs = s
+            .bad_run
+            .iter()
+            .flatten()
+            .map(|r| r.saturating_mul(2).min(self.count_th));
         s.open_count
             .iter()
             .chain(s.stuck_count.iter())
             .flatten()
             .chain(s.bias_count.iter())
             .copied()
+            .chain(runs)
             .max()
             .unwrap_or(0)
     }
@@ -415,13 +458,15 @@ impl<F: Float> Monitor<F> for XCurrentMonitor<F> {
     #[inline(always)]
     fn latch(&self, state: &mut XCurrentState<F>) {
         // Name what the counters had started to see, the open counter
-        // first, then the stuck one; a bias stays unattributed.
+        // (or a run of non-finite readings) first, then the stuck one; a
+        // bias stays unattributed.
         for k in 0..3 {
             let Some(names) = sensors(k) else { continue };
             for (j, &sensor) in names.iter().enumerate() {
                 let open = state.open_count.get(k).and_then(|o| o.get(j)).copied();
                 let stuck = state.stuck_count.get(k).and_then(|o| o.get(j)).copied();
-                if open.unwrap_or(0) > 0 {
+                let run = state.bad_run.get(k).and_then(|o| o.get(j)).copied();
+                if open.unwrap_or(0) > 0 || run.unwrap_or(0) > 0 {
                     state.isolated.set_sensor(sensor, SensorFault::Open);
                 } else if stuck.unwrap_or(0) > 0 {
                     state.isolated.set_sensor(sensor, SensorFault::Stuck);
@@ -597,23 +642,44 @@ mod tests {
         assert_eq!(m.count(&s), 0);
     }
 
+    /// A fresh frame at sample `j` with the drive's currents, both lanes
+    /// reading them.
+    fn drive(j: usize) -> MonInputs<f64> {
+        let mut x = MonInputs::ptm(0.0, 0.0, 28.0);
+        x.link_seq = (j % 65536) as f64;
+        x.con_alive = ((j * 3) % 65536) as f64;
+        let th = 0.77 * j as f64;
+        let i = [0.0, 1.0, 2.0].map(|k: f64| (th - k * core::f64::consts::TAU / 3.0).sin());
+        x.i_con_abc_a = i;
+        x.i_abc_a = i;
+        x
+    }
+
     #[test]
     fn bad_samples_hold_and_hide_nothing() {
         let m = XCurrentMonitor::new(XCurrentParams::default_params()).unwrap();
-        // NaN readings alone isolate nothing.
+        // Every other sample bad, on every sensor in turn: a bad sample is
+        // not remembered, and sporadic ones name nothing.
         let mut s = XCurrentState::default();
-        let mut x = MonInputs::ptm(0.0, 0.0, 28.0);
-        for j in 0..500 {
-            x.link_seq = j as f64;
-            x.con_alive = j as f64;
-            x.i_abc_a = [f64::NAN, 1.0, f64::INFINITY];
-            x.i_con_abc_a = [1.0, f64::NAN, 1.0];
-            let o = m.step(&mut s, &x);
-            assert!(o.u.is_nan());
+        for j in 0..5000 {
+            let mut x = drive(j);
+            if j % 2 == 0 {
+                let v = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY][j / 2 % 3];
+                let k = j / 6 % 3;
+                if j / 18 % 2 == 0 {
+                    x.i_con_abc_a[k] = v;
+                } else {
+                    x.i_abc_a[k] = v;
+                }
+                assert!(m.step(&mut s, &x).u.is_nan());
+            } else {
+                m.step(&mut s, &x);
+            }
         }
-        assert!(!s.flag && m.count(&s) == 0);
+        assert!(!s.flag && s.isolated.is_none(), "{s:?}");
         // An open CS_b2 with every other sample NaN is still isolated.
         let mut s = XCurrentState::default();
+        let mut x = MonInputs::ptm(0.0, 0.0, 28.0);
         for j in 0..100 {
             let i = 1.0 + 0.1 * (0.77 * j as f64).sin();
             x.link_seq = j as f64;
@@ -622,12 +688,133 @@ mod tests {
             x.i_abc_a = [i, if j % 2 == 0 { f64::NAN } else { 0.0 }, i];
             m.step(&mut s, &x);
         }
+        let mut want = Isolation::NONE;
+        want.set_sensor(Sensor::CsB2, SensorFault::Open);
+        assert_eq!(s.isolated, want);
+        x.i_abc_a[1] = f64::NAN;
+        assert!(!m.sample_is_valid(&x));
+        // A stuck CS_a1 with every other sample of its twin NaN likewise.
+        let mut s = XCurrentState::default();
+        let frozen = drive(0).i_con_abc_a[0] + 0.5;
+        for j in 1..400 {
+            let mut x = drive(j);
+            x.i_con_abc_a[0] = frozen;
+            if j % 2 == 0 {
+                x.i_abc_a[0] = f64::NAN;
+            }
+            m.step(&mut s, &x);
+        }
+        let mut want = Isolation::NONE;
+        want.set_sensor(Sensor::CsA1, SensorFault::Stuck);
+        assert_eq!(s.isolated, want);
+    }
+
+    #[test]
+    fn a_sensor_lost_to_non_finite_readings_is_named_open_in_5_samples() {
+        let m = XCurrentMonitor::new(XCurrentParams::default_params()).unwrap();
+        for k in 0..3 {
+            for lane in 0..2 {
+                for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                    let sensor = sensors(k).unwrap()[lane];
+                    let mut s = XCurrentState::default();
+                    let mut first = None;
+                    for j in 0..300 {
+                        let mut x = drive(j);
+                        if j >= 100 {
+                            let r = if lane == 0 {
+                                &mut x.i_con_abc_a
+                            } else {
+                                &mut x.i_abc_a
+                            };
+                            r[k] = bad;
+                        }
+                        if m.step(&mut s, &x).flag && first.is_none() {
+                            first = Some(j);
+                        }
+                    }
+                    let mut want = Isolation::NONE;
+                    want.set_sensor(sensor, SensorFault::Open);
+                    assert_eq!(s.isolated, want, "{} {bad}", sensor.name());
+                    assert_eq!(first, Some(104), "{} {bad}", sensor.name());
+                    assert!(s.unattributed.iter().all(|a| !a));
+                }
+            }
+        }
+        // Four in a row, then a finite reading: the run restarts.
+        let mut s = XCurrentState::default();
+        for j in 0..1000 {
+            let mut x = drive(j);
+            if j % 5 != 0 {
+                x.i_abc_a[2] = f64::NAN;
+            }
+            m.step(&mut s, &x);
+        }
+        assert!(!s.flag);
+        // Both sensors of a phase lost: both named.
+        let mut s = XCurrentState::default();
+        for j in 0..20 {
+            let mut x = drive(j);
+            x.i_abc_a[1] = f64::NAN;
+            x.i_con_abc_a[1] = f64::NAN;
+            m.step(&mut s, &x);
+        }
+        assert_eq!(
+            s.isolated.sensor_fault(Sensor::CsB1),
+            Some(SensorFault::Open)
+        );
         assert_eq!(
             s.isolated.sensor_fault(Sensor::CsB2),
             Some(SensorFault::Open)
         );
-        x.i_abc_a[1] = f64::NAN;
-        assert!(!m.sample_is_valid(&x));
+        // The latch names a run that had started.
+        let mut s = XCurrentState::default();
+        s.bad_run[0][0] = 1;
+        m.latch(&mut s);
+        assert_eq!(
+            s.isolated.sensor_fault(Sensor::CsA1),
+            Some(SensorFault::Open)
+        );
+    }
+
+    #[test]
+    fn non_finite_con_readings_in_stale_frames_name_no_sensor() {
+        let m = XCurrentMonitor::new(XCurrentParams::default_params()).unwrap();
+        // The link lost (its counter frozen), the CON lane hung (its alive
+        // counter frozen), the link's counters garbage (or a replay without
+        // the link's columns): the frame's NaN currents are not the CON
+        // sensors' readings of now. The watchdog names those.
+        for case in 0..3 {
+            let mut s = XCurrentState::default();
+            for j in 0..2000 {
+                let mut x = drive(j);
+                if j >= 100 {
+                    x.i_con_abc_a = [f64::NAN; 3];
+                    match case {
+                        0 => x.link_seq = 99.0,
+                        1 => x.con_alive = 297.0,
+                        _ => (x.link_seq, x.con_alive) = (f64::NAN, f64::NAN),
+                    }
+                }
+                let o = m.step(&mut s, &x);
+                assert!(!o.flag, "case {case} at {j}");
+            }
+            assert_eq!(s.bad_run, [[0; 2]; 3]);
+        }
+        // A NaN run that started fresh holds over stale frames, and goes on
+        // once the frames are fresh again: 3 fresh, 100 stale, 2 fresh.
+        let mut s = XCurrentState::default();
+        for j in 0..110 {
+            let mut x = drive(j);
+            if j >= 5 {
+                x.i_con_abc_a[2] = f64::NAN;
+            }
+            if (8..108).contains(&j) {
+                x.link_seq = 7.0;
+            }
+            m.step(&mut s, &x);
+            let named = s.isolated.sensor_fault(Sensor::CsC1).is_some();
+            assert_eq!(named, j >= 109, "{j}");
+        }
     }
 
     #[test]

@@ -54,11 +54,17 @@
 //! anchor, which are rebuilt once the link delivers and the RVDTs agree.
 //!
 //! **A bad sample** (a non-finite secondary, sine or cosine) holds the
-//! counters and reports a NaN residual, as the other isolators do
+//! counters, is not remembered (the runs of unchanged positions skip it)
+//! and reports a NaN residual, as the other isolators do
 //! ([`crate::XCurrentMonitor`]): naming a healthy RVDT would move a lane to
 //! a failed twin; a hold never lowers a counter, so evidence between bad
-//! samples accumulates; a non-finite RVDT2 feedback is an exceedance of the
-//! PTMs. A non-finite resolver sample drops the anchor, like a stale one.
+//! samples accumulates (a stuck RVDT with every third sample of its twin
+//! non-finite is still named). A non-finite resolver sample drops the
+//! anchor, like a stale one. **A transducer lost to non-finite readings**
+//! is not this monitor's to name: the transducer monitor names it open
+//! after `ceil(count_th / 2)` consecutive non-finite samples
+//! ([`crate::TransducerMonitor`]), and this monitor holds on a non-finite
+//! RVDT as on a broken sum, so one NaN stream is named once.
 
 use crate::cross::{LinkWatch, count_threshold, down, rvdt_position, sample_count, track_run, up};
 use crate::lane::{Input, LaneParams, MAX_SIGNALS, MonInputs, Monitor, MonitorOutput};
@@ -730,6 +736,29 @@ mod tests {
         }
         assert!(!s.flag && !s.anchored);
         assert!(!m.sample_is_valid(&x));
+        // Each RVDT non-finite for good, the other healthy: left to the
+        // transducer monitor, nothing named here.
+        for k in 0..2 {
+            let mut s = XPositionState::default();
+            let mut rng = Rng(4);
+            for j in 0..3000 {
+                let (theta, phi) = motion(j);
+                x.link_seq = j as f64;
+                x.con_alive = j as f64;
+                x.rvdt1_v = rvdt(&mut rng, theta, 0.0);
+                x.rvdt2_v = rvdt(&mut rng, theta, 0.0);
+                x.resolver_sc = resolver(&mut rng, phi);
+                if j >= 1000 {
+                    let v = if k == 0 {
+                        &mut x.rvdt1_v
+                    } else {
+                        &mut x.rvdt2_v
+                    };
+                    v[j % 2] = [f64::NAN, f64::INFINITY][j / 2 % 2];
+                }
+                assert!(!m.step(&mut s, &x).flag, "{k} {j}");
+            }
+        }
         // A stuck RVDT2 between bad samples is still isolated.
         let mut s = XPositionState::default();
         let mut rng = Rng(3);

@@ -368,7 +368,11 @@ impl core::fmt::Display for Mode {
 
 #[cfg(test)]
 mod tests {
+    extern crate std;
     use super::*;
+    use std::format;
+    use std::vec;
+    use std::vec::Vec;
 
     fn iso(open: &[usize], short: &[usize]) -> Isolation {
         let mut i = Isolation::NONE;
@@ -413,5 +417,249 @@ mod tests {
             Mode::ALL.map(Mode::name),
             ["normal", "fail_operative", "fail_safe"]
         );
+    }
+
+    /// One fault identity as an isolator names it: the atoms of the
+    /// isolation logic.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    enum Atom {
+        OpenCoil(usize),
+        ShortCoil(usize),
+        Sensor(Sensor, SensorFault),
+        Supply,
+        CoolingLoss,
+        LaneHang(Lane),
+        ConOutputError,
+        LinkLoss,
+        Jam,
+    }
+
+    const FAULTS: [SensorFault; 3] = [SensorFault::Bias, SensorFault::Stuck, SensorFault::Open];
+
+    fn atoms() -> Vec<Atom> {
+        let mut v = Vec::new();
+        for k in 0..3 {
+            v.push(Atom::OpenCoil(k));
+            v.push(Atom::ShortCoil(k));
+        }
+        for s in Sensor::ALL {
+            for f in FAULTS {
+                v.push(Atom::Sensor(s, f));
+            }
+        }
+        v.extend([Atom::Supply, Atom::CoolingLoss]);
+        v.extend(Lane::ALL.map(Atom::LaneHang));
+        v.extend([Atom::ConOutputError, Atom::LinkLoss, Atom::Jam]);
+        v
+    }
+
+    /// What one monitor naming `a` isolates, through the setters.
+    fn named(a: Atom) -> Isolation {
+        let mut i = Isolation::NONE;
+        match a {
+            Atom::OpenCoil(k) => i.set_open_coil(k),
+            Atom::ShortCoil(k) => i.set_short_coil(k),
+            Atom::Sensor(s, f) => i.set_sensor(s, f),
+            Atom::Supply => i.supply = true,
+            Atom::CoolingLoss => i.cooling_loss = true,
+            Atom::LaneHang(l) => i.set_lane_hang(l),
+            Atom::ConOutputError => i.con_output_error = true,
+            Atom::LinkLoss => i.link_loss = true,
+            Atom::Jam => i.jam = true,
+        }
+        i
+    }
+
+    /// Every identity `i` names, read back field by field.
+    fn identities(i: &Isolation) -> Vec<Atom> {
+        let mut v = Vec::new();
+        for k in 0..3 {
+            if i.open_coil[k] {
+                v.push(Atom::OpenCoil(k));
+            }
+            if i.short_coil[k] {
+                v.push(Atom::ShortCoil(k));
+            }
+        }
+        for s in Sensor::ALL {
+            if let Some(f) = i.sensor_fault(s) {
+                v.push(Atom::Sensor(s, f));
+            }
+        }
+        let flags = [
+            (i.supply, Atom::Supply),
+            (i.cooling_loss, Atom::CoolingLoss),
+            (i.lane_hang[0], Atom::LaneHang(Lane::Con)),
+            (i.lane_hang[1], Atom::LaneHang(Lane::Mon)),
+            (i.con_output_error, Atom::ConOutputError),
+            (i.link_loss, Atom::LinkLoss),
+            (i.jam, Atom::Jam),
+        ];
+        v.extend(flags.iter().filter(|f| f.0).map(|f| f.1));
+        v
+    }
+
+    /// The coil an atom loses, if any: its own, or the one its CON-lane
+    /// current sensor regulates.
+    fn lost_coil(a: Atom) -> Option<usize> {
+        match a {
+            Atom::OpenCoil(k) | Atom::ShortCoil(k) => Some(k),
+            Atom::Sensor(s, _) => Sensor::CS1.iter().position(|&c| c == s),
+            _ => None,
+        }
+    }
+
+    /// The rules, written out again from the module doc: the mode of a set
+    /// of named atoms.
+    fn rule(prev: Mode, detected: bool, set: &[Atom]) -> Mode {
+        let mut lost = [false; 3];
+        for k in set.iter().filter_map(|&a| lost_coil(a)) {
+            lost[k] = true;
+        }
+        let intolerable = lost.iter().filter(|&&l| l).count() >= 3
+            || set.iter().any(|a| {
+                matches!(
+                    a,
+                    Atom::Sensor(Sensor::Resolver, _)
+                        | Atom::LaneHang(_)
+                        | Atom::ConOutputError
+                        | Atom::Jam
+                )
+            });
+        if prev == Mode::FailSafe || detected || intolerable {
+            Mode::FailSafe
+        } else if set.is_empty() {
+            Mode::Normal
+        } else {
+            Mode::FailOperative
+        }
+    }
+
+    fn same_sensor(a: Atom, b: Atom) -> bool {
+        matches!((a, b), (Atom::Sensor(s, f), Atom::Sensor(t, g)) if s == t && f != g)
+    }
+
+    #[test]
+    fn the_isolation_logic_on_every_atom_and_every_pair() {
+        let all = atoms();
+        assert_eq!(all.len(), 55);
+        let none = Isolation::NONE;
+        for prev in Mode::ALL {
+            for detected in [false, true] {
+                let want = rule(prev, detected, &[]);
+                assert_eq!(prev.next(detected, &none), want);
+            }
+        }
+        // Each atom alone: one identity, its own, distinct from every
+        // other's; fail-operative if tolerated, fail-safe if not.
+        for (j, &a) in all.iter().enumerate() {
+            let i = named(a);
+            assert_eq!(identities(&i), [a], "{a:?}");
+            for &b in &all[..j] {
+                assert_ne!(i, named(b), "{a:?} and {b:?}");
+            }
+            let lost = i.lost_coils();
+            for k in 0..3 {
+                assert_eq!(lost[k], lost_coil(a) == Some(k), "{a:?}");
+            }
+            let alone = Mode::Normal.next(false, &i);
+            let tolerated = alone == Mode::FailOperative;
+            assert_eq!(tolerated, !i.intolerable(), "{a:?}");
+            assert_ne!(alone, Mode::Normal, "{a:?}");
+            for prev in Mode::ALL {
+                for detected in [false, true] {
+                    let m = prev.next(detected, &i);
+                    assert_eq!(m, rule(prev, detected, &[a]), "{a:?} {prev:?} {detected}");
+                    if detected || prev == Mode::FailSafe {
+                        assert_eq!(m, Mode::FailSafe, "{a:?} {prev:?} {detected}");
+                    }
+                }
+            }
+        }
+        // Every pair, as two monitors name it (the union of their
+        // isolations), in both orders.
+        for &a in &all {
+            let ia = named(a);
+            assert_eq!(ia.union(&ia), ia, "idempotent: {a:?}");
+            assert_eq!(ia.union(&none), ia);
+            assert_eq!(none.union(&ia), ia);
+            for &b in &all {
+                let ib = named(b);
+                let u = ia.union(&ib);
+                // The same as one monitor naming both, in that order.
+                let mut one = ia;
+                for id in identities(&ib) {
+                    match id {
+                        Atom::Sensor(s, f) => one.set_sensor(s, f),
+                        other => one = one.union(&named(other)),
+                    }
+                }
+                assert_eq!(u, one, "{a:?} {b:?}");
+                if same_sensor(a, b) {
+                    // A sensor named twice: the first stands.
+                    assert_eq!(identities(&u), [a], "{a:?} {b:?}");
+                    assert_eq!(identities(&ib.union(&ia)), [b], "{a:?} {b:?}");
+                } else {
+                    assert_eq!(u, ib.union(&ia), "commutative: {a:?} {b:?}");
+                    let mut want = vec![a, b];
+                    want.dedup();
+                    let mut got = identities(&u);
+                    got.sort_by_key(|x| format!("{x:?}"));
+                    want.sort_by_key(|x| format!("{x:?}"));
+                    assert_eq!(got, want, "{a:?} {b:?}");
+                }
+                assert_eq!(u.union(&u), u);
+                let set: Vec<Atom> = identities(&u);
+                for prev in Mode::ALL {
+                    for detected in [false, true] {
+                        let m = prev.next(detected, &u);
+                        assert_eq!(m, rule(prev, detected, &set), "{a:?} {b:?} {prev:?}");
+                        let worse = prev.next(detected, &ia).max(prev.next(detected, &ib));
+                        assert!(m >= worse, "{a:?} {b:?} {prev:?} {detected}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn three_lost_coils_are_intolerable_however_they_are_lost() {
+        // Each coil lost as open, as shorted, or through any fault of its
+        // CON-lane current sensor: every combination of three phases is
+        // fail-safe, every combination of two (a third coil healthy, its
+        // MON-lane sensor failed or not) fail-operative.
+        let ways = |k: usize| {
+            let mut v = vec![Atom::OpenCoil(k), Atom::ShortCoil(k)];
+            v.extend(FAULTS.map(|f| Atom::Sensor(Sensor::CS1[k], f)));
+            v
+        };
+        let mut n = 0;
+        for a in ways(0) {
+            for b in ways(1) {
+                for c in ways(2) {
+                    let u = named(a).union(&named(b)).union(&named(c));
+                    assert_eq!(u.lost_coils(), [true; 3]);
+                    assert_eq!(
+                        Mode::Normal.next(false, &u),
+                        Mode::FailSafe,
+                        "{a:?} {b:?} {c:?}"
+                    );
+                    n += 1;
+                    for (x, y, k) in [(a, b, 2), (a, c, 1), (b, c, 0)] {
+                        let two = named(x).union(&named(y));
+                        assert_eq!(two.lost_coil_count(), 2);
+                        let mon = named(Atom::Sensor(Sensor::CS2[k], SensorFault::Open));
+                        for i in [two, two.union(&mon)] {
+                            assert_eq!(Mode::Normal.next(false, &i), Mode::FailOperative);
+                        }
+                    }
+                }
+            }
+        }
+        assert_eq!(n, 125);
+        // Two atoms on one coil lose one coil.
+        let u =
+            named(Atom::OpenCoil(1)).union(&named(Atom::Sensor(Sensor::CsB1, SensorFault::Stuck)));
+        assert_eq!(u.lost_coils(), [false, true, false]);
     }
 }

@@ -558,9 +558,8 @@ mod tests {
             for &b in &all[..j] {
                 assert_ne!(i, named(b), "{a:?} and {b:?}");
             }
-            let lost = i.lost_coils();
-            for k in 0..3 {
-                assert_eq!(lost[k], lost_coil(a) == Some(k), "{a:?}");
+            for (k, &lost) in i.lost_coils().iter().enumerate() {
+                assert_eq!(lost, lost_coil(a) == Some(k), "{a:?}");
             }
             let alone = Mode::Normal.next(false, &i);
             let tolerated = alone == Mode::FailOperative;

@@ -10,8 +10,9 @@
 //!   cooling loss (the actuator runs on, degraded, and the PTMs watch it).
 //! - `FailSafe`: a PTM's flag (the actuator no longer tracks its demand,
 //!   whatever the cause), or a fault no reconfiguration tolerates
-//!   ([`crate::Isolation::intolerable`]: all three coils, the resolver, a
-//!   hung lane, corrupted CON outputs, a jam). Every bridge shorts its
+//!   ([`crate::Isolation::intolerable`]: all three coils, the resolver,
+//!   both RVDTs or one and the link, a hung lane, corrupted CON outputs, a
+//!   jam). Every bridge shorts its
 //!   coil, so the motor damps the surface, which floats under the
 //!   aerodynamic load. Latched: only a reset of the lane leaves it.
 //!
@@ -300,9 +301,22 @@ impl Isolation {
         usize::from(a) + usize::from(b) + usize::from(c)
     }
 
+    /// Whether a lane is left without the output's position: both RVDTs
+    /// lost, or one and the cross-lane link, over which each lane reads
+    /// the other's RVDT once its own is lost (the CON lane RVDT2 after
+    /// RVDT1, the MON lane's PTMs RVDT1 after RVDT2).
+    #[must_use]
+    #[inline]
+    pub fn position_lost(&self) -> bool {
+        let r1 = self.sensor_fault(Sensor::Rvdt1).is_some();
+        let r2 = self.sensor_fault(Sensor::Rvdt2).is_some();
+        (r1 && r2) || ((r1 || r2) && self.link_loss)
+    }
+
     /// Whether something is isolated that no reconfiguration tolerates:
-    /// three coils, the resolver, a hung lane, corrupted CON outputs or a
-    /// jam.
+    /// three coils, the resolver, the output's position
+    /// ([`Isolation::position_lost`]), a hung lane, corrupted CON outputs
+    /// or a jam.
     #[must_use]
     #[inline]
     pub fn intolerable(&self) -> bool {
@@ -311,6 +325,7 @@ impl Isolation {
             .any(|&s| !s.tolerated() && self.sensor_fault(s).is_some());
         self.lost_coil_count() >= 3
             || sensor
+            || self.position_lost()
             || self.lane_hang[0]
             || self.lane_hang[1]
             || self.con_output_error
@@ -516,7 +531,12 @@ mod tests {
         for k in set.iter().filter_map(|&a| lost_coil(a)) {
             lost[k] = true;
         }
+        let has = |x: Atom| set.contains(&x);
+        let rvdt = |s: Sensor| FAULTS.iter().any(|&f| has(Atom::Sensor(s, f)));
+        let (r1, r2) = (rvdt(Sensor::Rvdt1), rvdt(Sensor::Rvdt2));
+        let position_lost = (r1 && r2) || ((r1 || r2) && has(Atom::LinkLoss));
         let intolerable = lost.iter().filter(|&&l| l).count() >= 3
+            || position_lost
             || set.iter().any(|a| {
                 matches!(
                     a,

@@ -1,5 +1,6 @@
 //! The supply voltage monitor SVM (item 6 of the paper's list): the SVS
-//! reading against the bus the phase voltages show.
+//! reading against the bus the phase voltages show, and each phase-voltage
+//! sensor (VS) against the other phases and the SVS.
 //!
 //! The CON lane computes each bridge's duty as its voltage demand over
 //! the SVS reading, so a coil's terminal voltage (VS, averaged over the
@@ -12,16 +13,26 @@
 //! `g` by less than 0.05) and the phases agree on it: `g > 0` and every
 //! phase within `agree_abs_v + agree_rel |vd|` of `g vd` (a shorted coil,
 //! a VS fault or corrupted CON outputs break the agreement, and are other
-//! monitors' faults). Per sample:
+//! monitors' faults).
+//!
+//! The gain alone cannot tell the SVS from one VS: with two phases used,
+//! or one phase demanded much more than the others, a VS off by 5 V
+//! drags `g` off 1 and the phases still agree on it. So each used phase is
+//! also judged on its own against gain 1 (a healthy SVS), within its own
+//! tolerance `tol_k = phase_abs_v + phase_rel |vd_k|` (default 0.5 V and
+//! 4 %: the bridge's drop and the VS noise are below 0.3 V): **on 1** when
+//! `|vs_k - vd_k| <= tol_k`, **off 1** otherwise. Per sample:
 //!
 //! - **Breakdown** (`supply`): the SVS reads below `v_breakdown_v`
 //!   (default 21 V: below MIL-STD-704F's 22 V normal floor) and
 //!   `|g - 1| <= gain_tol`: the phase voltages confirm the low bus.
-//! - **SVS fault**: `|g - 1| > gain_tol` while the phases agree (whatever
-//!   the level: a low reading the phases contradict, or a reading the
-//!   phases contradict). Named when its counter isolates: `Open` if the
-//!   SVS reads exactly 0, `Stuck` if it has not changed bit for bit for
-//!   `n_stuck` samples, `Bias` otherwise.
+//! - **SVS fault**: `|g - 1| > gain_tol` while the phases agree, two
+//!   phases or more are off 1 each on its own, and no phase on 1 is beyond
+//!   its tolerance of `g` (a phase that can tell `g` from 1 and says 1
+//!   refutes the SVS fault). One phase off 1, however much it weighs in
+//!   `g`, is never an SVS fault. Named when its counter isolates: `Open`
+//!   if the SVS reads exactly 0, `Stuck` if it has not changed bit for bit
+//!   for `n_stuck` samples, `Bias` otherwise.
 //! - **SVS open**: the SVS reads exactly 0 (the CON lane cannot normalise
 //!   and clamps its duties, so no gain is taken): its own counter. A dead
 //!   bus reads its noise around 0 (std 0.05 V, quantum 0.01 V), exactly 0
@@ -30,29 +41,77 @@
 //!   samples (default 16): with its noise the SVS repeats a reading with
 //!   probability about 0.06, so 16 in a row happen once in 1e19 samples.
 //!   Its own counter: a frozen SVS is lost even while the bus holds.
+//! - **VS fault** (phase `k`, its own counter): phase `k` off 1, reading
+//!   at least `v_short_ratio` (default 0.3) of its demand with its sign,
+//!   and every other used phase (one at least) on 1 and beyond its
+//!   tolerance of the gain `r = vs_k / vd_k` that phase `k` would give the
+//!   SVS: the SVS and the other phases agree, phase `k` alone does not.
+//!   Health: phase `k` on 1. Named when its counter isolates: `Open` if
+//!   the VS reads exactly 0, `Stuck` if it has not changed bit for bit for
+//!   `n_stuck` samples, `Bias` otherwise.
+//! - **VS open**: the VS reads exactly 0 while its fresh demand is at
+//!   least `v_floor_v` (its own counter; health: any other reading). A
+//!   shorted coil reads its noise around 0 (std 0.05 V, quantum 0.02 V),
+//!   exactly 0 in about one sample in seven, which never builds it.
+//! - **VS stuck**: the VS unchanged bit for bit for `n_stuck` samples
+//!   while its fresh demand is at least `v_floor_v` and moves (changed
+//!   since the last sample); health: a changed reading. A healthy VS
+//!   repeats a reading with probability about 0.11 at most (with a steady
+//!   voltage; less while it moves), so 16 in a row happen about once in
+//!   1e14 samples.
 //! - **Health**: `|g - 1| <= gain_tol` at a reading at or above
-//!   `v_breakdown_v` (all counters down), a changed reading (the stuck
-//!   counter), a non-zero reading (the open counter).
+//!   `v_breakdown_v` (the breakdown and SVS-fault counters down), a
+//!   changed reading (the stuck counters), a non-zero reading (the open
+//!   counters), a phase on 1 (its VS-fault counter).
+//!
+//! What else breaks one phase's `vs / vd`, and why it is not taken for a
+//! VS fault: a bridge saturated at the supply (its demand at least
+//! `v_sat_ratio` of the SVS reading: not used); a shorted coil (its
+//! terminals read about 0, below `v_short_ratio` of the demand: held; the
+//! current monitor isolates it within a few samples and the coil is then
+//! switched off, demanded 0); an open coil (its terminals show the
+//! bridge's voltage, `vs = vd`: nothing wrong); corrupted CON outputs
+//! (`con_output_error` negates every phase: no phase is on 1, and a phase
+//! of the opposite sign is held); a stale link (`link_seq` unchanged or a
+//! hung CON lane's `con_alive` unchanged: every gain test holds); the
+//! link's latency (the frame carries the demand of the period the VS
+//! averages; a lag of a fifth of a sample at full speed stays within the
+//! tolerances); an SVS fault (every phase off by the same gain: no phase
+//! refutes `r`).
 //!
 //! Counters go up 2 on evidence, down 1 on health, within `[0, count_th]`
 //! (default 50: 25 samples, 100 ms, longer than the bus's normal
-//! transients, so a transient dip isolates nothing). The gain tests hold
-//! while the link is stale (`link_seq` unchanged, or not a number: the
-//! demands are old) and when no gain can be taken (the actuator at rest
-//! demands too little): a breakdown at rest is not isolated until the
-//! actuator moves (the PTMs watch the tracking meanwhile).
+//! transients, so a transient dip isolates nothing, and one sample never
+//! names a fault). The gain tests hold while the link is stale and when
+//! no gain can be taken (the actuator at rest demands too little): a
+//! breakdown at rest is not isolated until the actuator moves (the PTMs
+//! watch the tracking meanwhile), nor is a VS fault.
 //!
 //! A bad sample (a non-finite SVS, VS or demand) holds every counter and
-//! reports a NaN residual; a non-finite SVS is not remembered, so a frozen
-//! SVS interleaved with bad samples still counts towards stuck. It cannot
-//! hide a fault: the evidence held stays, and the fault shows again in the
-//! next valid samples; the PTMs count their own bad samples as exceedances.
+//! reports a NaN residual; a non-finite reading is not remembered, so a
+//! frozen sensor interleaved with bad samples still counts towards stuck.
+//! A sensor that reads no number for `ceil(count_th / 2)` samples in a row
+//! (25, 100 ms, as long as a counter takes from 0) is isolated as open
+//! (`sensor_open:svs`, `sensor_open:vs_k`), whatever else the sample holds:
+//! a NaN for good never hides a lost sensor, and interleaved bad samples
+//! hide no fault (the evidence held stays, and the fault shows again in
+//! the next valid samples). A non-finite demand is the link's business,
+//! not a sensor's: it holds, and names no sensor.
 //!
 //! What it cannot tell apart: an SVS bias below `gain_tol` of the bus
 //! (about 2.2 V) is not seen (the CON lane's voltages are then off by less
-//! than 8 %); a stuck SVS that also disagrees is named by whichever
-//! counter isolates first (both name the SVS); a breakdown at the moment
-//! the SVS also fails is named by the evidence of the gain.
+//! than 8 %); a VS bias below `phase_abs_v + phase_rel |vd|` (0.5 V to
+//! about 1.5 V) is not seen either; a stuck SVS that also disagrees is
+//! named by whichever counter isolates first (both name the SVS); a
+//! breakdown at the moment the SVS also fails is named by the evidence of
+//! the gain. One bridge off its demand by a steady voltage (not a fault of
+//! the list: the current loop compensates it, so the coil's current
+//! follows its demand) reads exactly as a bias of that phase's VS and
+//! would be named so. A VS fault is judged only with another phase used
+//! on 1: with one coil left (two isolated), or while the actuator demands
+//! less than `v_floor_v` of every other phase, it is not named (left
+//! unnamed rather than guessed), except open and stuck by their own
+//! counters.
 //!
 //! The residual `u` is `|g - 1|` (threshold `gain_tol`; 0 when no gain is
 //! taken, NaN for a bad sample); the signal `gain` is `g`.
@@ -82,7 +141,14 @@ pub struct SupplyParams<F> {
     pub agree_abs_v: F,
     /// The phases' agreement, relative part, in (0, 1).
     pub agree_rel: F,
-    /// Samples unchanged bit for bit that make the SVS stuck (2 to 10000).
+    /// One phase's own tolerance around a gain, absolute part, V (> 0).
+    pub phase_abs_v: F,
+    /// One phase's own tolerance around a gain, relative part, in (0, 1).
+    pub phase_rel: F,
+    /// A phase reading less than this fraction of its demand (or the
+    /// opposite sign) tells nothing of its VS, in (0, 1).
+    pub v_short_ratio: F,
+    /// Samples unchanged bit for bit that make a sensor stuck (2 to 10000).
     pub n_stuck: F,
     /// The counter value that isolates a fault (an integer, 1 to 1000).
     pub count_th: F,
@@ -100,18 +166,24 @@ impl<F: Float> SupplyParams<F> {
             gain_tol: F::from_f64(0.08),
             agree_abs_v: F::from_f64(0.5),
             agree_rel: F::from_f64(0.1),
+            phase_abs_v: F::from_f64(0.5),
+            phase_rel: F::from_f64(0.04),
+            v_short_ratio: F::from_f64(0.3),
             n_stuck: F::from_f64(16.0),
             count_th: F::from_f64(50.0),
         }
     }
 }
 
-/// The supply voltage monitor (module doc).
+/// The supply monitor (module doc).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SupplyMonitor<F> {
     p: SupplyParams<F>,
     n_stuck: u16,
     count_th: u16,
+    /// Consecutive non-finite readings that make a sensor open:
+    /// `ceil(count_th / 2)`.
+    n_bad: u16,
 }
 
 /// The supply monitor's state.
@@ -134,8 +206,45 @@ pub struct SupplyState {
     pub open_count: u16,
     /// The SVS-stuck counter.
     pub stuck_count: u16,
+    /// Consecutive non-finite SVS readings (saturating).
+    pub svs_bad: u16,
+    /// Per phase `[a, b, c]`: the bits of the last finite VS reading.
+    pub last_vs: [Option<u64>; 3],
+    /// Per phase: the bits of the last finite voltage demand.
+    pub last_vd: [Option<u64>; 3],
+    /// Per phase: valid samples since the VS reading last changed
+    /// (saturating).
+    pub vs_unchanged: [u16; 3],
+    /// Per phase: the VS-fault counter (one phase against the others).
+    pub vs_count: [u16; 3],
+    /// Per phase: the VS-open counter.
+    pub vs_open_count: [u16; 3],
+    /// Per phase: the VS-stuck counter.
+    pub vs_stuck_count: [u16; 3],
+    /// Per phase: consecutive non-finite VS readings (saturating).
+    pub vs_bad: [u16; 3],
     /// What the monitor has isolated (latched).
     pub isolated: Isolation,
+}
+
+impl SupplyState {
+    /// The largest of the counters of one phase's VS, and the phase.
+    fn vs_max(&self) -> (u16, usize) {
+        let mut best = (0, 0);
+        for (k, ((&c, &o), &t)) in self
+            .vs_count
+            .iter()
+            .zip(&self.vs_open_count)
+            .zip(&self.vs_stuck_count)
+            .enumerate()
+        {
+            let m = c.max(o).max(t);
+            if m > best.0 {
+                best = (m, k);
+            }
+        }
+        best
+    }
 }
 
 impl<F: Float> SupplyMonitor<F> {
@@ -161,6 +270,15 @@ impl<F: Float> SupplyMonitor<F> {
         if p.agree_rel >= one {
             return Err(ParamError::Range("agree_rel", "below 1"));
         }
+        positive("phase_abs_v", p.phase_abs_v)?;
+        positive("phase_rel", p.phase_rel)?;
+        if p.phase_rel >= one {
+            return Err(ParamError::Range("phase_rel", "below 1"));
+        }
+        positive("v_short_ratio", p.v_short_ratio)?;
+        if p.v_short_ratio >= one {
+            return Err(ParamError::Range("v_short_ratio", "below 1"));
+        }
         let n_stuck = samples("n_stuck", p.n_stuck, 10_000)?;
         if n_stuck < 2 {
             return Err(ParamError::Range("n_stuck", "at least 2"));
@@ -170,6 +288,7 @@ impl<F: Float> SupplyMonitor<F> {
             p,
             n_stuck,
             count_th,
+            n_bad: count_th.div_ceil(2),
         })
     }
 
@@ -184,6 +303,26 @@ impl<F: Float> SupplyMonitor<F> {
     pub fn step(&self, s: &mut SupplyState, x: &MonInputs<F>) -> MonitorOutput<F> {
         let p = &self.p;
         let svs = x.supply_v;
+        // A sensor that reads no number for `n_bad` samples in a row is
+        // lost, whatever the link delivers.
+        s.svs_bad = if svs.is_finite() {
+            0
+        } else {
+            s.svs_bad.saturating_add(1)
+        };
+        if s.svs_bad >= self.n_bad {
+            s.isolated.set_sensor(Sensor::Svs, SensorFault::Open);
+        }
+        for ((bad, &v), &sensor) in s.vs_bad.iter_mut().zip(&x.v_abc_v).zip(&Sensor::VS) {
+            *bad = if v.is_finite() {
+                0
+            } else {
+                bad.saturating_add(1)
+            };
+            if *bad >= self.n_bad {
+                s.isolated.set_sensor(sensor, SensorFault::Open);
+            }
+        }
         let finite = svs.is_finite()
             && x.v_abc_v
                 .iter()
@@ -204,6 +343,7 @@ impl<F: Float> SupplyMonitor<F> {
         // inputs whole (a replayed log with the supply column alone, often
         // a constant, tells nothing of the sensor).
         let (mut open, mut stuck) = (Evidence::Hold, Evidence::Hold);
+        let (mut vs_open, mut vs_stuck) = ([Evidence::Hold; 3], [Evidence::Hold; 3]);
         if finite && seq_ok {
             let b = bits(svs);
             if s.last_svs == Some(b) {
@@ -222,11 +362,48 @@ impl<F: Float> SupplyMonitor<F> {
                     stuck = Evidence::Health;
                 }
             }
+            // Each VS alone: open (exactly 0) and stuck (unchanged) tell
+            // something only while its fresh demand is not small, and a
+            // stuck VS only while that demand moves.
+            for (((((last, last_d), n), (o, t)), &v), &d) in s
+                .last_vs
+                .iter_mut()
+                .zip(s.last_vd.iter_mut())
+                .zip(s.vs_unchanged.iter_mut())
+                .zip(vs_open.iter_mut().zip(vs_stuck.iter_mut()))
+                .zip(&x.v_abc_v)
+                .zip(&x.v_demand_abc_v)
+            {
+                let b = bits(v);
+                *n = if *last == Some(b) {
+                    n.saturating_add(1)
+                } else {
+                    0
+                };
+                *last = Some(b);
+                let moved = last_d.is_some_and(|l| l != bits(d));
+                *last_d = Some(bits(d));
+                let demanded = fresh && d.abs() >= p.v_floor_v;
+                if v == F::ZERO {
+                    if demanded {
+                        *o = Evidence::Fault;
+                    }
+                } else {
+                    *o = Evidence::Health;
+                    if *n == 0 {
+                        *t = Evidence::Health;
+                    } else if demanded && moved && n.saturating_add(1) >= self.n_stuck {
+                        *t = Evidence::Fault;
+                    }
+                }
+            }
         }
-        // The gain.
+        // The gain, and each phase against the others.
         let (mut supply, mut svs_ev, mut g_out) = (Evidence::Hold, Evidence::Hold, F::ZERO);
+        let mut vs_ev = [Evidence::Hold; 3];
         let mut u = F::ZERO;
         if finite && fresh && svs > F::ZERO {
+            let one = F::from_f64(1.0);
             let pg = phase_gain(
                 &x.v_abc_v,
                 &x.v_demand_abc_v,
@@ -235,16 +412,95 @@ impl<F: Float> SupplyMonitor<F> {
                 p.agree_abs_v,
                 p.agree_rel,
             );
+            // Each phase used on its own: `tol` its tolerance, `ok1`
+            // within it of gain 1 (the SVS's), `off1` beyond it.
+            let mut tol = [F::ZERO; 3];
+            let mut ok1 = [false; 3];
+            let mut off1 = [false; 3];
+            for ((((t, (o, f)), &used), &v), &d) in tol
+                .iter_mut()
+                .zip(ok1.iter_mut().zip(off1.iter_mut()))
+                .zip(&pg.used)
+                .zip(&x.v_abc_v)
+                .zip(&x.v_demand_abc_v)
+            {
+                *t = p.phase_abs_v + p.phase_rel * d.abs();
+                if used {
+                    *o = (v - d).abs() <= *t;
+                    *f = !*o;
+                }
+            }
+            // Whether every used phase but `k` is within its tolerance of
+            // gain 1 and beyond it of gain `r` (at least one such phase).
+            let others_refute = |k: usize, r: F| {
+                let mut n = 0;
+                for (j, ((((&used, &o), &t), &v), &d)) in pg
+                    .used
+                    .iter()
+                    .zip(&ok1)
+                    .zip(&tol)
+                    .zip(&x.v_abc_v)
+                    .zip(&x.v_demand_abc_v)
+                    .enumerate()
+                {
+                    if j == k || !used {
+                        continue;
+                    }
+                    if !o || (v - r * d).abs() <= t {
+                        return false;
+                    }
+                    n += 1;
+                }
+                n > 0
+            };
             if pg.agree && pg.vd2 >= p.v_norm_min_v * p.v_norm_min_v {
                 g_out = pg.g;
-                u = (pg.g - F::from_f64(1.0)).abs();
+                u = (pg.g - one).abs();
                 let consistent = u <= p.gain_tol;
                 let low = svs < p.v_breakdown_v;
+                // An SVS fault needs two phases or more each off gain 1 on
+                // its own, and no phase within its tolerance of 1 that
+                // refutes the common gain: one phase off (a VS fault) is
+                // not the SVS, however much it weighs in `g`.
+                let n_off = off1.iter().filter(|&&f| f).count();
+                let refuted = ok1
+                    .iter()
+                    .zip(&tol)
+                    .zip(&x.v_abc_v)
+                    .zip(&x.v_demand_abc_v)
+                    .any(|(((&o, &t), &v), &d)| o && (v - pg.g * d).abs() > t);
                 (supply, svs_ev) = match (consistent, low) {
                     (true, true) => (Evidence::Fault, Evidence::Hold),
                     (true, false) => (Evidence::Health, Evidence::Health),
-                    (false, _) => (Evidence::Hold, Evidence::Fault),
+                    (false, _) if n_off >= 2 && !refuted => (Evidence::Hold, Evidence::Fault),
+                    (false, _) => (Evidence::Hold, Evidence::Hold),
                 };
+            }
+            // One VS against the others: its phase off gain 1, reading at
+            // least `v_short_ratio` of its demand with its sign (not a
+            // shorted coil, not an inverted output), and every other used
+            // phase on gain 1 and off the gain `r` this phase would give
+            // the SVS (the SVS is consistent with the others, so the phase
+            // is wrong). Health: the phase within its tolerance of 1.
+            for (k, ((((e, &used), (&o, &f)), &v), &d)) in vs_ev
+                .iter_mut()
+                .zip(&pg.used)
+                .zip(ok1.iter().zip(&off1))
+                .zip(&x.v_abc_v)
+                .zip(&x.v_demand_abc_v)
+                .enumerate()
+            {
+                if !used {
+                    continue;
+                }
+                if o {
+                    *e = Evidence::Health;
+                } else if f {
+                    let r = v / d;
+                    if r >= p.v_short_ratio && others_refute(k, r) {
+                        *e = Evidence::Fault;
+                    }
+                }
             }
         }
         if update(&mut s.open_count, open, self.count_th) {
@@ -266,6 +522,32 @@ impl<F: Float> SupplyMonitor<F> {
         if update(&mut s.supply_count, supply, self.count_th) {
             s.isolated.supply = true;
         }
+        for (((((c, co), ct), (&e, (&eo, &et))), (&v, &n)), &sensor) in s
+            .vs_count
+            .iter_mut()
+            .zip(s.vs_open_count.iter_mut())
+            .zip(s.vs_stuck_count.iter_mut())
+            .zip(vs_ev.iter().zip(vs_open.iter().zip(&vs_stuck)))
+            .zip(x.v_abc_v.iter().zip(&s.vs_unchanged))
+            .zip(&Sensor::VS)
+        {
+            if update(co, eo, self.count_th) {
+                s.isolated.set_sensor(sensor, SensorFault::Open);
+            }
+            if update(ct, et, self.count_th) {
+                s.isolated.set_sensor(sensor, SensorFault::Stuck);
+            }
+            if update(c, e, self.count_th) {
+                let kind = if v == F::ZERO {
+                    SensorFault::Open
+                } else if n.saturating_add(1) >= self.n_stuck {
+                    SensorFault::Stuck
+                } else {
+                    SensorFault::Bias
+                };
+                s.isolated.set_sensor(sensor, kind);
+            }
+        }
         let mut signals = [F::ZERO; MAX_SIGNALS];
         if let Some(v) = signals.first_mut() {
             *v = g_out;
@@ -277,7 +559,8 @@ impl<F: Float> SupplyMonitor<F> {
                 .supply_count
                 .max(s.svs_count)
                 .max(s.open_count)
-                .max(s.stuck_count),
+                .max(s.stuck_count)
+                .max(s.vs_max().0),
             flag: !s.isolated.is_none(),
         }
     }
@@ -341,9 +624,24 @@ impl<F: Float> Monitor<F> for SupplyMonitor<F> {
             doc: "phases' agreement on a common gain, relative part",
         },
         ParamInfo {
+            key: "phase_abs_v",
+            unit: "V",
+            doc: "one phase's own tolerance around a gain, absolute part",
+        },
+        ParamInfo {
+            key: "phase_rel",
+            unit: "-",
+            doc: "one phase's own tolerance around a gain, relative part",
+        },
+        ParamInfo {
+            key: "v_short_ratio",
+            unit: "-",
+            doc: "phase voltage below this fraction of its demand: tells nothing of its VS",
+        },
+        ParamInfo {
             key: "n_stuck",
             unit: "-",
-            doc: "samples unchanged bit for bit that make the SVS stuck",
+            doc: "samples unchanged bit for bit that make the SVS or a VS stuck",
         },
         ParamInfo {
             key: "count_th",
@@ -415,8 +713,22 @@ impl<F: Float> Monitor<F> for SupplyMonitor<F> {
     fn latch(&self, state: &mut SupplyState) {
         // Name what has started to count; with nothing counted, the SVS
         // (a wrong SVS is the fault a restart must not forget).
-        if state.supply_count > state.svs_count.max(state.open_count).max(state.stuck_count) {
+        let svs = state.svs_count.max(state.open_count).max(state.stuck_count);
+        let (vs, k) = state.vs_max();
+        if state.supply_count > svs.max(vs) {
             state.isolated.supply = true;
+        } else if vs > svs {
+            let at = |c: &[u16; 3]| c.get(k).copied().unwrap_or(0);
+            let kind = if at(&state.vs_open_count) >= vs {
+                SensorFault::Open
+            } else if at(&state.vs_stuck_count) >= vs {
+                SensorFault::Stuck
+            } else {
+                SensorFault::Bias
+            };
+            if let Some(&sensor) = Sensor::VS.get(k) {
+                state.isolated.set_sensor(sensor, kind);
+            }
         } else if state.open_count > 0 {
             state.isolated.set_sensor(Sensor::Svs, SensorFault::Open);
         } else if state.stuck_count > 0 {
@@ -437,6 +749,9 @@ impl<F: Float> SupplyMonitor<F> {
             "gain_tol" => &mut p.gain_tol,
             "agree_abs_v" => &mut p.agree_abs_v,
             "agree_rel" => &mut p.agree_rel,
+            "phase_abs_v" => &mut p.phase_abs_v,
+            "phase_rel" => &mut p.phase_rel,
+            "v_short_ratio" => &mut p.v_short_ratio,
             "n_stuck" => &mut p.n_stuck,
             "count_th" => &mut p.count_th,
             _ => return None,
@@ -493,11 +808,20 @@ pub(crate) mod tests {
     /// sample.
     fn run(
         n: u32,
+        f: impl FnMut(&mut Rng, u32, bool) -> MonInputs<f64>,
+    ) -> (SupplyState, Option<u32>) {
+        run_seeded(0x5eed, n, f)
+    }
+
+    /// [`run`] with the noise of seed `seed`.
+    fn run_seeded(
+        seed: u64,
+        n: u32,
         mut f: impl FnMut(&mut Rng, u32, bool) -> MonInputs<f64>,
     ) -> (SupplyState, Option<u32>) {
         let m = monitor();
         let mut s = SupplyState::default();
-        let mut rng = Rng(0x5eed);
+        let mut rng = Rng(seed);
         let mut first = None;
         for k in 0..n {
             let o = m.step(&mut s, &f(&mut rng, k, k >= 100));
@@ -621,6 +945,251 @@ pub(crate) mod tests {
         assert_eq!(s.isolated, svs(SensorFault::Stuck));
     }
 
+    fn vs(k: usize, f: SensorFault) -> Isolation {
+        let mut i = Isolation::NONE;
+        i.set_sensor(Sensor::VS[k], f);
+        i
+    }
+
+    /// A drive with phase c demanded almost nothing (below the floor):
+    /// two phases used, one of them often dominant.
+    fn drive2(rng: &mut Rng, k: u32, v_bus: f64, svs: Option<f64>, amp: f64) -> MonInputs<f64> {
+        let mut x = drive(rng, k, v_bus, svs, amp, 1.0);
+        x.v_demand_abc_v[2] = 0.3 * x.v_demand_abc_v[2] / amp;
+        x.v_abc_v[2] = rng.sensor(x.v_demand_abc_v[2], 0.05, 80.0 / 4096.0);
+        x
+    }
+
+    const SEEDS: [u64; 4] = [1, 2, 0xdead, 0x5eed_0001];
+
+    #[test]
+    fn healthy_drives_at_several_seeds_name_no_vs() {
+        for seed in SEEDS {
+            for (bus, amp) in [(28.0, 20.0), (22.0, 8.0), (29.0, 3.0)] {
+                let (s, first) =
+                    run_seeded(seed, 20_000, |r, k, _| drive(r, k, bus, None, amp, 1.0));
+                assert_eq!(first, None, "seed {seed} bus {bus} amp {amp}: {s:?}");
+                let (s, first) = run_seeded(seed, 20_000, |r, k, _| drive2(r, k, bus, None, amp));
+                assert_eq!(
+                    first, None,
+                    "two phases, seed {seed} bus {bus} amp {amp}: {s:?}"
+                );
+            }
+            // The terminal voltages a little behind the demands (the link's
+            // latency, a fifth of a sample), at speed.
+            let (s, first) = run_seeded(seed, 20_000, |r, k, _| {
+                let mut x = drive(r, k, 28.0, None, 20.0, 1.0);
+                let late = drive(&mut Rng(r.0), k, 28.0, Some(x.supply_v), 20.0, 1.0);
+                let th = 0.05 * f64::from(k) + 0.01;
+                let tau = core::f64::consts::TAU;
+                x.v_demand_abc_v = [0.0, 1.0, 2.0].map(|j: f64| 20.0 * (th - j * tau / 3.0).sin());
+                x.v_abc_v = late.v_abc_v;
+                x
+            });
+            assert_eq!(first, None, "late, seed {seed}: {s:?}");
+        }
+    }
+
+    #[test]
+    fn a_vs_bias_is_the_vs_not_the_svs() {
+        for seed in SEEDS {
+            // Three phases used, each phase, both signs.
+            for k in 0..3 {
+                for b in [5.0, -5.0] {
+                    let (s, first) = run_seeded(seed, 400, |r, n, f| {
+                        let mut x = drive(r, n, 28.0, None, 12.0, 1.0);
+                        if f {
+                            x.v_abc_v[k] += b;
+                        }
+                        x
+                    });
+                    assert_eq!(
+                        s.isolated,
+                        vs(k, SensorFault::Bias),
+                        "seed {seed} k {k} b {b}"
+                    );
+                    assert!(first.unwrap() < 225, "{first:?}");
+                }
+            }
+            // Two phases used (the supply monitor's old misisolation): the
+            // biased phase often dominates the common gain.
+            for k in 0..2 {
+                let (s, first) = run_seeded(seed, 600, |r, n, f| {
+                    let mut x = drive2(r, n, 28.0, None, 12.0);
+                    if f {
+                        x.v_abc_v[k] += 5.0;
+                    }
+                    x
+                });
+                assert_eq!(
+                    s.isolated,
+                    vs(k, SensorFault::Bias),
+                    "two phases, seed {seed} k {k}"
+                );
+                assert!(first.unwrap() < 225, "{first:?}");
+            }
+            // An SVS bias is still the SVS's, on two phases as on three.
+            let (s, _) = run_seeded(seed, 600, |r, n, f| {
+                let svs = f.then(|| r.sensor(33.0, 0.05, 0.01));
+                drive2(r, n, 28.0, svs, 12.0)
+            });
+            assert_eq!(
+                s.isolated,
+                svs(SensorFault::Bias),
+                "two phases, seed {seed}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_vs_stuck_or_open_is_named_so() {
+        for seed in SEEDS {
+            let mut held = None;
+            let (s, first) = run_seeded(seed, 400, |r, n, f| {
+                let mut x = drive(r, n, 28.0, None, 12.0, 1.0);
+                if f {
+                    x.v_abc_v[1] = *held.get_or_insert(x.v_abc_v[1]);
+                }
+                x
+            });
+            assert_eq!(s.isolated, vs(1, SensorFault::Stuck), "seed {seed}");
+            assert!(first.unwrap() < 160, "{first:?}");
+            let (s, first) = run_seeded(seed, 400, |r, n, f| {
+                let mut x = drive(r, n, 28.0, None, 12.0, 1.0);
+                if f {
+                    x.v_abc_v[2] = 0.0;
+                }
+                x
+            });
+            assert_eq!(s.isolated, vs(2, SensorFault::Open), "seed {seed}");
+            assert!(first.unwrap() < 160, "{first:?}");
+        }
+        // A frozen VS while its demand stands still tells nothing.
+        let (s, _) = run(2_000, |r, n, f| {
+            let mut x = drive(r, n, 28.0, None, 12.0, 1.0);
+            if f {
+                x.v_demand_abc_v = [6.0, -3.0, -3.0];
+                x.v_abc_v = [6.0, r.sensor(-3.0, 0.05, 0.02), -3.0];
+            }
+            x
+        });
+        assert!(s.isolated.is_none(), "{s:?}");
+    }
+
+    #[test]
+    fn what_breaks_one_phase_is_not_named_a_vs_fault() {
+        // One phase applying the opposite of its demand, or reading about
+        // 0 (a shorted coil), at several seeds; a stale link while one
+        // phase's voltage jumps.
+        for seed in SEEDS {
+            for k in 0..3 {
+                let (s, _) = run_seeded(seed, 2_000, |r, n, f| {
+                    let mut x = drive(r, n, 28.0, None, 12.0, 1.0);
+                    if f {
+                        x.v_abc_v[k] = -x.v_abc_v[k];
+                    }
+                    x
+                });
+                assert!(s.isolated.is_none(), "inverted {k}, seed {seed}: {s:?}");
+                let (s, _) = run_seeded(seed, 2_000, |r, n, f| {
+                    let mut x = drive(r, n, 28.0, None, 12.0, 1.0);
+                    if f {
+                        x.v_abc_v[k] = r.sensor(0.02, 0.05, 80.0 / 4096.0);
+                    }
+                    x
+                });
+                assert!(s.isolated.is_none(), "shorted {k}, seed {seed}: {s:?}");
+            }
+            let (s, _) = run_seeded(seed, 2_000, |r, n, f| {
+                let mut x = drive(r, n, 28.0, None, 12.0, 1.0);
+                if f {
+                    x.link_seq = 7.0;
+                    x.v_abc_v[0] += 5.0;
+                }
+                x
+            });
+            assert!(s.isolated.is_none(), "stale, seed {seed}: {s:?}");
+        }
+    }
+
+    #[test]
+    fn a_sensor_that_reads_no_number_for_good_is_open() {
+        let m = monitor();
+        let n_bad = 25;
+        // The SVS, then each VS: open after `n_bad` bad samples in a row.
+        for sensor in [None, Some(0), Some(1), Some(2)] {
+            let mut s = SupplyState::default();
+            let mut rng = Rng(11);
+            for k in 0..300u32 {
+                let mut x = drive(&mut rng, k, 28.0, None, 12.0, 1.0);
+                if k >= 100 {
+                    match sensor {
+                        None => x.supply_v = f64::NAN,
+                        Some(j) => x.v_abc_v[j] = f64::NAN,
+                    }
+                }
+                m.step(&mut s, &x);
+                let want = match sensor {
+                    None => svs(SensorFault::Open),
+                    Some(j) => vs(j, SensorFault::Open),
+                };
+                let got = if k + 1 >= 100 + n_bad {
+                    want
+                } else {
+                    Isolation::NONE
+                };
+                assert_eq!(s.isolated, got, "{sensor:?} at {k}");
+            }
+        }
+        // Bad runs one short of it, and bad demands (the link's, for good),
+        // name nothing.
+        let mut s = SupplyState::default();
+        let mut rng = Rng(12);
+        for k in 0..5_000u32 {
+            let mut x = drive(&mut rng, k, 28.0, None, 12.0, 1.0);
+            if k % 50 < n_bad - 1 {
+                x.supply_v = f64::NAN;
+                x.v_abc_v[1] = f64::INFINITY;
+            }
+            if k >= 3_000 {
+                x.v_demand_abc_v = [f64::NAN; 3];
+            }
+            m.step(&mut s, &x);
+        }
+        assert!(s.isolated.is_none(), "{s:?}");
+    }
+
+    #[test]
+    fn interleaved_bad_samples_hide_no_fault() {
+        // A VS bias with its own VS, or the SVS, not a number every other
+        // sample; an SVS bias with a VS bad every third sample.
+        for bad in [Some(1), None] {
+            let (s, _) = run(1_000, |r, n, f| {
+                let mut x = drive(r, n, 28.0, None, 12.0, 1.0);
+                if f {
+                    x.v_abc_v[1] += 5.0;
+                }
+                if n % 2 == 0 {
+                    match bad {
+                        Some(j) => x.v_abc_v[j] = f64::NAN,
+                        None => x.supply_v = f64::NAN,
+                    }
+                }
+                x
+            });
+            assert_eq!(s.isolated, vs(1, SensorFault::Bias), "{bad:?}");
+        }
+        let (s, _) = run(1_000, |r, n, f| {
+            let svs = f.then(|| r.sensor(33.0, 0.05, 0.01));
+            let mut x = drive(r, n, 28.0, svs, 12.0, 1.0);
+            if n % 3 == 0 {
+                x.v_abc_v[2] = f64::NAN;
+            }
+            x
+        });
+        assert_eq!(s.isolated, svs(SensorFault::Bias));
+    }
+
     #[test]
     fn parameters_are_validated_by_name() {
         let p = SupplyParams::<f64>::default_params();
@@ -632,6 +1201,9 @@ pub(crate) mod tests {
             ("gain_tol", 1.0),
             ("agree_abs_v", -1.0),
             ("agree_rel", 2.0),
+            ("phase_abs_v", 0.0),
+            ("phase_rel", 1.0),
+            ("v_short_ratio", -0.1),
             ("n_stuck", 1.0),
             ("n_stuck", 3.5),
             ("count_th", 0.0),

@@ -31,6 +31,15 @@ const ISOLATED_FAST: &[&str] = &[
     "sensor_open:cs_b1",
     "sensor_stuck:cs_c1",
     "sensor_open:cs_c1",
+    "sensor_bias:vs_a",
+    "sensor_stuck:vs_a",
+    "sensor_open:vs_a",
+    "sensor_bias:vs_b",
+    "sensor_stuck:vs_b",
+    "sensor_open:vs_b",
+    "sensor_bias:vs_c",
+    "sensor_stuck:vs_c",
+    "sensor_open:vs_c",
     "sensor_open:resolver",
     "sensor_bias:rvdt1",
     "sensor_stuck:rvdt1",
@@ -58,12 +67,10 @@ const ISOLATED_LATE: &[&str] = &[
     "sensor_open:cs_c2",
 ];
 
-/// The faults taken for another: a phase-voltage sensor's bias skews the
-/// phases' common gain the supply monitor reads the SVS by.
-const MISISOLATED: &[(&str, &str)] = &[
-    ("sensor_bias:vs_b", "sensor_bias:svs"),
-    ("sensor_bias:vs_c", "sensor_bias:svs"),
-];
+/// The faults taken for another: none (a phase-voltage sensor's bias,
+/// once taken for an SVS bias through the phases' common gain, is named
+/// as itself: the supply monitor judges each phase on its own).
+const MISISOLATED: &[(&str, &str)] = &[];
 
 fn identity(r: &MatrixRow) -> String {
     r.fault.map_or_else(|| "none".into(), |f| f.identity())

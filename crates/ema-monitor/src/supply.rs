@@ -229,6 +229,7 @@ pub struct SupplyState {
 
 impl SupplyState {
     /// The largest of the counters of one phase's VS, and the phase.
+    #[inline(always)]
     fn vs_max(&self) -> (u16, usize) {
         let mut best = (0, 0);
         for (k, ((&c, &o), &t)) in self

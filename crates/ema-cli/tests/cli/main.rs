@@ -1,6 +1,7 @@
 //! Integration tests of the `ema` binary: one test binary, one module per
 //! subcommand, with the shared helpers in `util`.
 
+mod faults;
 mod monitor;
 mod readme;
 mod reproduce;

@@ -1,7 +1,7 @@
 //! The MON lane as flight software instantiates the monitor library: the
-//! project's lane (`StandardLane`: the OLM, the ILM and the current
-//! monitor) in `f32` at
-//! Table 1, one concrete step per 4 ms sample.
+//! project's lane (`StandardLane`: the OLM and ILM PTMs, which detect, and
+//! the nine isolators of the paper's list and the jam isolator, which name
+//! the fault) in `f32` at Table 1, one concrete step per 4 ms sample.
 //!
 //! `ema-monitor` is generic, so building it alone for the target compiles
 //! none of its step code; the code is generated where the types become
@@ -67,9 +67,10 @@ impl MonLane {
     }
 
     /// The mode after the last sample: `FailSafe` once a PTM has flagged
-    /// (every bridge to short its coil), `FailOperative` while a coil is
-    /// isolated ([`MonLane::isolation`] names it: its bridge to switch
-    /// off).
+    /// or a fault no reconfiguration tolerates is isolated (every bridge to
+    /// short its coil), `FailOperative` while a tolerated fault is
+    /// isolated ([`MonLane::isolation`] names it: a coil's bridge to switch
+    /// off, a sensor to drop).
     pub fn mode(&self) -> Mode {
         self.lane.mode()
     }
@@ -79,7 +80,7 @@ impl MonLane {
         self.lane.isolation()
     }
 
-    /// Raises and latches every flag: a detected fault restored from
+    /// Raises and latches the PTMs' flags: a detected fault restored from
     /// non-volatile memory after a restart ([`ema_monitor::Ptm::latch`]).
     pub fn latch(&mut self) {
         self.lane.latch();
@@ -158,8 +159,9 @@ mod tests {
         // The PTMs' inputs only, every other input NaN: a monitor never
         // lets a non-finite sample hide a fault, so the lane names the
         // sensors it reads NaN from and the link it receives none from;
-        // the PTMs, whose inputs are valid, raise nothing (fail-operative,
-        // not fail-safe).
+        // the PTMs, whose inputs are valid, raise nothing, but RVDT2 and
+        // the link lost leave the lane without the output's position:
+        // fail-safe.
         let mut lane = MonLane::table1().expect("Table 1 is valid");
         for _ in 0..100 {
             lane.step(&MonInputs::ptm(0.0, 0.0, 28.0));
@@ -168,7 +170,8 @@ mod tests {
         let i = lane.isolation();
         assert!(i.link_loss);
         assert!(i.sensor_fault(ema_monitor::Sensor::Rvdt2).is_some());
-        assert_eq!(lane.mode(), Mode::FailOperative);
+        assert!(i.position_lost());
+        assert_eq!(lane.mode(), Mode::FailSafe);
     }
 
     #[test]

@@ -581,7 +581,7 @@ pub trait MonitorList<F: Float>: Copy + Debug {
     fn detected(states: &Self::States) -> bool;
     /// What the isolators have isolated, together.
     fn isolation(states: &Self::States) -> Isolation;
-    /// Raises and latches every flag.
+    /// Raises and latches every detector's flag ([`MonLane::latch`]).
     fn latch(&self, states: &mut Self::States);
     /// Clears every monitor's state through its own [`Monitor::reset`].
     fn reset(&self, states: &mut Self::States);
@@ -665,7 +665,11 @@ macro_rules! monitor_list {
             }
 
             fn latch(&self, states: &mut Self::States) {
-                $( self.$i.latch(&mut states.$i); )+
+                $(
+                    if matches!($m::ROLE, Role::Detector) {
+                        self.$i.latch(&mut states.$i);
+                    }
+                )+
             }
 
             fn reset(&self, states: &mut Self::States) {
@@ -694,6 +698,7 @@ pub struct MonLane<F: Float, L: MonitorList<F>> {
     monitors: L,
     states: L::States,
     mode: Mode,
+    isolation: Isolation,
 }
 
 impl<F: Float, L: MonitorList<F>> MonLane<F, L> {
@@ -704,6 +709,7 @@ impl<F: Float, L: MonitorList<F>> MonLane<F, L> {
             monitors,
             states: L::States::default(),
             mode: Mode::Normal,
+            isolation: Isolation::NONE,
         }
     }
 
@@ -719,14 +725,15 @@ impl<F: Float, L: MonitorList<F>> MonLane<F, L> {
         &self.states
     }
 
-    /// One sample of every monitor, then of the mode logic
-    /// ([`Mode::next`]).
+    /// One sample of every monitor, then of the isolation (latched: what
+    /// the isolators name joins what the lane has isolated, and a
+    /// sensor's first isolation stands, whichever monitor names it later)
+    /// and of the mode logic ([`Mode::next`]).
     #[inline(always)]
     pub fn step(&mut self, inputs: &MonInputs<F>) -> L::Outputs {
         let out = self.monitors.step(&mut self.states, inputs);
-        self.mode = self
-            .mode
-            .next(L::detected(&self.states), &L::isolation(&self.states));
+        self.isolation = self.isolation.union(&L::isolation(&self.states));
+        self.mode = self.mode.next(L::detected(&self.states), &self.isolation);
         out
     }
 
@@ -736,10 +743,10 @@ impl<F: Float, L: MonitorList<F>> MonLane<F, L> {
         self.mode
     }
 
-    /// What the isolators have isolated (latched).
+    /// What the lane has isolated (latched, [`MonLane::step`]).
     #[must_use]
     pub fn isolation(&self) -> Isolation {
-        L::isolation(&self.states)
+        self.isolation
     }
 
     /// Whether any monitor's flag is raised (latched).
@@ -748,20 +755,31 @@ impl<F: Float, L: MonitorList<F>> MonLane<F, L> {
         L::any_flag(&self.states)
     }
 
-    /// Raises and latches every flag: a detected fault restored from
-    /// non-volatile memory after a restart ([`crate::Ptm::latch`]).
+    /// Raises and latches the detectors' (PTMs') flags: a detected fault
+    /// restored from non-volatile memory after a restart
+    /// ([`crate::Ptm::latch`]); the mode becomes fail-safe. The isolators
+    /// are left as they are: what they had named is restored by
+    /// [`MonLane::restore_isolation`].
     pub fn latch(&mut self) {
         self.monitors.latch(&mut self.states);
-        self.mode = self
-            .mode
-            .next(L::detected(&self.states), &L::isolation(&self.states));
+        self.mode = self.mode.next(L::detected(&self.states), &self.isolation);
+    }
+
+    /// Restores what the lane had isolated before a restart (from
+    /// non-volatile memory, as [`MonLane::isolation`] gave it): it joins
+    /// what is isolated now, and the mode follows.
+    pub fn restore_isolation(&mut self, isolation: &Isolation) {
+        self.isolation = self.isolation.union(isolation);
+        self.mode = self.mode.next(L::detected(&self.states), &self.isolation);
     }
 
     /// Clears every monitor, each through its own [`Monitor::reset`] (with
-    /// the actuator at rest: see [`crate::Ptm::step`]).
+    /// the actuator at rest: see [`crate::Ptm::step`]), and the lane's
+    /// isolation.
     pub fn reset(&mut self) {
         self.monitors.reset(&mut self.states);
         self.mode = Mode::Normal;
+        self.isolation = Isolation::NONE;
     }
 
     /// The states, to change them (a warm restart:
@@ -902,6 +920,53 @@ mod tests {
                 s.name()
             );
         }
+        // A restart: the lane cleared, the PTMs' flag and the isolation
+        // restored from what the lane gave before it; latching invents
+        // no isolation.
+        l.reset();
+        l.latch();
+        assert_eq!(l.mode(), Mode::FailSafe);
+        assert!(l.isolation().is_none(), "{:?}", l.isolation());
+        l.reset();
+        l.restore_isolation(&i);
+        assert_eq!(l.isolation(), i);
+        assert_eq!(l.mode(), Mode::FailSafe, "RVDT2 and the link lost");
+        l.reset();
+        l.restore_isolation(&want);
+        assert_eq!(l.mode(), Mode::FailOperative);
+        assert_eq!(l.isolation(), want);
+    }
+
+    /// The lane latches what was isolated: a sensor's first isolation
+    /// stands, whichever monitor names it later or in another way.
+    #[test]
+    fn the_lane_keeps_a_sensor_s_first_isolation() {
+        let mut a = Isolation::NONE;
+        a.set_sensor(Sensor::Rvdt2, SensorFault::Stuck);
+        let mut b = Isolation::NONE;
+        b.set_sensor(Sensor::Rvdt2, SensorFault::Open);
+        let lane = StandardLane::<f64>::new(
+            &LaneParams::table1(),
+            &StandardLane::<f64>::default_params(),
+        )
+        .unwrap();
+        let mut l = MonLane::new(lane);
+        l.restore_isolation(&a);
+        l.restore_isolation(&b);
+        assert_eq!(
+            l.isolation().sensor_fault(Sensor::Rvdt2),
+            Some(SensorFault::Stuck)
+        );
+        let x = MonInputs::ptm(0.0, 0.0, 28.0);
+        for _ in 0..30 {
+            l.step(&x);
+        }
+        // The transducer monitor names RVDT2 open now; the lane keeps it
+        // stuck.
+        assert_eq!(
+            l.isolation().sensor_fault(Sensor::Rvdt2),
+            Some(SensorFault::Stuck)
+        );
     }
 
     #[test]

@@ -93,6 +93,11 @@ pub struct MatrixRow {
     /// Each monitor's first flag, s from the injection, in the lane's
     /// order: `(name, latency)`.
     pub monitors: Vec<(&'static str, Option<f64>)>,
+    /// Whether what was isolated at the end is a fault the design
+    /// tolerates ([`ema_monitor::Isolation::intolerable`] not): such a
+    /// row should end in `fail_operative`, and one that ends in
+    /// `fail_safe` lost the actuator to a PTM flag all the same.
+    pub tolerated: bool,
 }
 
 impl MatrixRow {
@@ -142,6 +147,10 @@ impl MatrixRow {
             }
             Some(f) => isolated_as == f.identity(),
         };
+        let tolerated = r
+            .mode_changes
+            .last()
+            .is_some_and(|c| !c.isolation.is_none() && !c.isolation.intolerable());
         Self {
             fault,
             ptm_latency_s,
@@ -150,6 +159,7 @@ impl MatrixRow {
             final_mode,
             correct,
             monitors,
+            tolerated,
         }
     }
 }

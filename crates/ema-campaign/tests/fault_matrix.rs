@@ -1,7 +1,8 @@
 //! The detection and isolation matrix on the reference actuator, averaged
-//! fidelity, seed 0, as `docs/fault-tolerance.md` reports it: which faults
-//! are isolated as themselves and how fast, which are taken for another
-//! (pinned, so a change that mends or breaks one says so), and that no
+//! fidelity, seed 0, as `docs/isolation.md` reports it: which faults are
+//! isolated as themselves and how fast, which are taken for another, which
+//! tolerated faults still end in fail-safe (pinned, so a change that mends
+//! or breaks one says so), and that no
 //! monitor trips in normal operation, at several seeds and in both
 //! fidelities.
 
@@ -72,6 +73,17 @@ const ISOLATED_LATE: &[&str] = &[
 /// as itself: the supply monitor judges each phase on its own).
 const MISISOLATED: &[(&str, &str)] = &[];
 
+/// The faults isolated as themselves, tolerated by the design, that still
+/// end in fail-safe: a PTM flags after the reconfiguration (the pull-up
+/// on two coils with coil c shorted; the CON lane on RVDT2 over the link
+/// through the next abrupt manoeuvre).
+const TOLERATED_YET_FAIL_SAFE: &[&str] = &[
+    "short_coil:c",
+    "sensor_bias:rvdt1",
+    "sensor_stuck:rvdt1",
+    "sensor_open:rvdt1",
+];
+
 fn identity(r: &MatrixRow) -> String {
     r.fault.map_or_else(|| "none".into(), |f| f.identity())
 }
@@ -121,6 +133,22 @@ fn the_matrix_isolates_what_the_design_can_and_nothing_as_something_else() {
         .map(|(a, b)| (a.to_string(), b.to_string()))
         .collect();
     assert_eq!(wrong, expected);
+    // Every tolerated fault isolated as itself ends fail-operative, but
+    // the documented ones.
+    let lost: Vec<String> = rows
+        .iter()
+        .filter(|r| r.correct && r.tolerated && r.final_mode == Mode::FailSafe)
+        .map(identity)
+        .collect();
+    assert_eq!(lost, TOLERATED_YET_FAIL_SAFE);
+    for r in rows.iter().filter(|r| r.correct && r.fault.is_some()) {
+        let want = if !r.tolerated || TOLERATED_YET_FAIL_SAFE.contains(&identity(r).as_str()) {
+            Mode::FailSafe
+        } else {
+            Mode::FailOperative
+        };
+        assert_eq!(r.final_mode, want, "{}", identity(r));
+    }
     // A lost link is told apart from a sensor fault, and tolerated.
     let link = row("link_loss");
     assert_eq!(link.isolated_as, "link_loss");

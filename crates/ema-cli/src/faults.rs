@@ -101,7 +101,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     out.commit()?;
 
     let c = MatrixCounts::of(&rows);
-    let mut text = String::new();
+    let mut text = format!(
+        "{:<28} {:<14} {:<30} {}\n",
+        "fault", "final mode", "isolated as", "first flags, s after the injection"
+    );
     for r in &rows {
         let flags: Vec<String> = r
             .monitors
@@ -121,11 +124,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ));
     }
     text.push_str(&format!(
-        "{} faults at {INJECTION_S} s: {} isolated as themselves, {} as another fault (*), {} detected \
-         but not isolated, {} unseen; {} monitor flags in normal operation\n\
+        "* isolated as another fault\n\
+         {} faults at {INJECTION_S} s: {} isolated as themselves ({} tolerated yet ending in fail_safe), \
+         {} as another fault (*), {} detected but not isolated, {} unseen; {} monitor flags in normal operation\n\
          {} runs in {wall_s:.2} s ({} fidelity, seed {})\nwrote {} and {}\n",
         rows.len() - 1,
         c.isolated,
+        c.tolerated_fail_safe,
         c.misisolated,
         c.detected_only,
         c.unseen,

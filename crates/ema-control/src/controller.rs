@@ -263,11 +263,7 @@ impl ControlParams {
         // at zero and so the most speed at the voltage limit), q gets what
         // is left of the circle (or the reverse with `q_axis_priority`),
         // the zero sequence what is left of the magnitude.
-        let v_bus = if m.supply_v > self.v_bus_min_v {
-            m.supply_v
-        } else {
-            self.v_bus_min_v
-        };
+        let v_bus = self.bus_voltage_v(m.supply_v);
         let v_max = self.m_max * v_bus;
         let rest = |v: f64| (v_max * v_max - v * v).max(0.0).sqrt();
         let (vd, vq) = if self.q_axis_priority {
@@ -513,7 +509,7 @@ mod tests {
                     theta_rvdt2_link_rad: rvdt,
                 };
                 let o = p.step(&mut s, &m, demand);
-                let vmax = p.m_max * vbus.max(p.v_bus_min_v);
+                let vmax = p.m_max * p.bus_voltage_v(vbus);
                 for k in 0..3 {
                     prop_assert!(o.duty_abc[k].abs() <= 1.0);
                     prop_assert!(o.v_abc_v[k].abs() <= vmax * (1.0 + 1e-12));

@@ -152,8 +152,13 @@ pub struct ControlParams {
     /// `omega_e T_s` (1.5: one sample of computational delay plus half a
     /// period to the middle of the period the voltage is applied in).
     pub delay_compensation_samples: f64,
-    /// Floor of the measured bus voltage used to compute duties, V.
+    /// The least plausible SVS reading, V: below it (or not a number) the
+    /// SVS is taken as lost and the duties are computed on the nominal
+    /// supply ([`ControlParams::bus_voltage_v`]).
     pub v_bus_min_v: f64,
+    /// The nominal supply, V: the bus the duties are computed on when the
+    /// SVS is lost (the plant's nominal supply).
+    pub v_bus_nominal_v: f64,
     /// Corner frequency of a first-order low-pass on the measured speed,
     /// Hz; 0 (the default) for none: the speed is the plain difference of
     /// the resolver angle over the speed period.
@@ -219,6 +224,7 @@ impl ControlParams {
             q_axis_priority: false,
             delay_compensation_samples: 1.5,
             v_bus_min_v: 1.0,
+            v_bus_nominal_v: d.nominal_supply_v,
             speed_filter_hz: 0.0,
         };
         p.validate()?;
@@ -228,6 +234,22 @@ impl ControlParams {
     /// Current-loop sample time `T_s`, s.
     pub fn sample_time_s(&self) -> f64 {
         1.0 / self.sample_rate_hz
+    }
+
+    /// The bus voltage the duties are computed on, V: the SVS reading
+    /// `supply_v` where it is plausible (a number at least `v_bus_min_v`),
+    /// else the nominal supply. A lost SVS (open, reading 0 V) thus leaves
+    /// the drive at its nominal gain instead of at a duty the floor makes
+    /// 28 times too large, so the actuator keeps tracking until the MON
+    /// lane isolates the sensor; a real bus that low cannot drive it
+    /// anyway.
+    #[inline]
+    pub fn bus_voltage_v(&self, supply_v: f64) -> f64 {
+        if supply_v >= self.v_bus_min_v {
+            supply_v
+        } else {
+            self.v_bus_nominal_v
+        }
     }
 
     /// Checks every field; the error names the key as in a configuration file.
@@ -285,6 +307,7 @@ impl ControlParams {
             ));
         }
         check_pos("v_bus_min_v", self.v_bus_min_v)?;
+        check_pos("v_bus_nominal_v", self.v_bus_nominal_v)?;
         check_nonneg("speed_filter_hz", self.speed_filter_hz)?;
         // Discrete stability of the current loop with one sample of delay:
         // i[k+1] = i[k] + (T_s / L) v[k-1] closes as z^2 - z + k_p T_s / L,
@@ -411,7 +434,8 @@ pub struct ControlConfig {
     pub delay_compensation_samples: Option<f64>,
     /// Resolver alignment offset, electrical rad (default 0).
     pub resolver_offset_rad: Option<f64>,
-    /// Floor of the bus voltage used for duties, V (default 1).
+    /// The least plausible SVS reading, V (default 1): below it the duties
+    /// are computed on the nominal supply.
     pub v_bus_min_v: Option<f64>,
     /// First-order low-pass on the measured speed, Hz (default 0: none).
     pub speed_filter_hz: Option<f64>,

@@ -83,11 +83,7 @@ impl ControlParams {
         let pp = f64::from(self.pole_pairs);
         let theta_e = pp * m.theta_resolver_rad + self.resolver_offset_rad;
         let omega_e = pp * s.omega_m_meas_rad_s;
-        let v_bus = if m.supply_v > self.v_bus_min_v {
-            m.supply_v
-        } else {
-            self.v_bus_min_v
-        };
+        let v_bus = self.bus_voltage_v(m.supply_v);
         let mut out = ConOutput {
             omega_md_rad_s: s.omega_md_rad_s,
             omega_m_meas_rad_s: s.omega_m_meas_rad_s,

@@ -10,6 +10,7 @@
 use std::fmt::Write as _;
 
 use ema_campaign::matrix::{INJECTION_S, MatrixRow};
+use ema_monitor::Mode;
 
 use crate::report::html_escape;
 
@@ -38,6 +39,9 @@ pub struct MatrixCounts {
     pub unseen: usize,
     /// Monitors that flagged in normal operation.
     pub false_alarms: usize,
+    /// Faults isolated as themselves, tolerated by the design, that still
+    /// end in `fail_safe` (a PTM flagged before or after the isolation).
+    pub tolerated_fail_safe: usize,
 }
 
 impl MatrixCounts {
@@ -48,7 +52,12 @@ impl MatrixCounts {
             let flagged = r.monitors.iter().filter(|(_, l)| l.is_some()).count();
             match r.fault {
                 None => c.false_alarms += flagged,
-                Some(_) if r.correct => c.isolated += 1,
+                Some(_) if r.correct => {
+                    c.isolated += 1;
+                    if r.tolerated && r.final_mode == Mode::FailSafe {
+                        c.tolerated_fail_safe += 1;
+                    }
+                }
                 Some(_) if !r.isolated_as.is_empty() => c.misisolated += 1,
                 Some(_) if flagged > 0 => c.detected_only += 1,
                 Some(_) => c.unseen += 1,
@@ -168,19 +177,21 @@ pub fn section_html(rows: &[MatrixRow], svg: &str) -> String {
     let faults = rows.iter().filter(|r| r.fault.is_some()).count();
     format!(
         "<h2>The detection and isolation matrix</h2>\n<p>Every fault kind once, injected at \
-         {INJECTION_S} s on the trainer profile (<code>ema faults</code>): of {faults} faults, \
-         {} isolated as themselves, {} isolated as another fault, {} detected but not isolated, \
-         {} seen by no monitor; {} monitor flags in normal operation. Green: isolated as the \
-         injected fault; red: isolated as another; grey: not isolated. A cell is the monitor's \
-         first flag, s after the injection.</p>\n<figure>{svg}</figure>\n",
-        c.isolated, c.misisolated, c.detected_only, c.unseen, c.false_alarms
+         {INJECTION_S} s on the trainer profile (<code>ema faults</code>), one run each at the \
+         campaign's seed and fidelity: of {faults} faults, {} isolated as themselves ({} of them \
+         tolerated by the design yet ending in <code>fail_safe</code>: a PTM flagged too), {} \
+         isolated as another fault, {} detected but not isolated, {} seen by no monitor; {} \
+         monitor flags in normal operation. Green: isolated as the injected fault; red: isolated \
+         as another; grey: not isolated. A cell is the monitor's first flag, s after the \
+         injection. Another injection time or seed can give another row: see the project's \
+         isolation page.</p>\n<figure>{svg}</figure>\n",
+        c.isolated, c.tolerated_fail_safe, c.misisolated, c.detected_only, c.unseen, c.false_alarms
     )
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use ema_monitor::Mode;
     use ema_sim::FaultKind;
 
     fn row(fault: Option<FaultKind>, isolated: &str, correct: bool, l: Option<f64>) -> MatrixRow {
@@ -192,6 +203,7 @@ mod tests {
             final_mode: Mode::FailOperative,
             correct,
             monitors: vec![("olm", None), ("coil", l)],
+            tolerated: true,
         }
     }
 
@@ -212,6 +224,7 @@ mod tests {
                 detected_only: 1,
                 unseen: 1,
                 false_alarms: 0,
+                tolerated_fail_safe: 0,
             }
         );
         let svg = render(&rows);

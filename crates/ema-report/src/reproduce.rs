@@ -824,6 +824,7 @@ mod tests {
             final_mode: ema_monitor::Mode::FailSafe,
             correct: true,
             monitors: vec![("olm", Some(0.05)), ("jam", Some(0.04))],
+            tolerated: false,
         }];
         let data = SectionData {
             design_map: None,

@@ -53,15 +53,12 @@ fn a_run_writes_the_table_and_the_figure_as_one_set() {
     assert_eq!(rows.len(), 57, "{csv}");
     let cols = head.split(',').count();
     assert!(rows.iter().all(|r| r.split(',').count() == cols), "{csv}");
-    assert!(
     let none = rows
         .iter()
         .find(|r| r.starts_with("none,"))
         .expect("a row for normal operation");
     assert!(none.starts_with("none,false,,,,normal,true,"), "{none}");
     assert!(none.split(',').skip(7).all(str::is_empty), "{none}");
-        "{csv}"
-    );
     assert!(
         rows.iter()
             .any(|r| r.starts_with("jam,true,") && r.contains(",jam,")),

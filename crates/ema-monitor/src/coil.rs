@@ -19,8 +19,15 @@
 //!   Nor may the CON lane's sensor of the coil, received over the link
 //!   ([`MonInputs::i_con_abc_a`]), read current: then the MON lane's own
 //!   sensor is lost, not the coil (the cross-lane current monitor names
-//!   it); a replayed log without the link's columns has NaN there, which
-//!   leaves the rule as it was.
+//!   it). That reading is consulted in fresh frames only (the watchdog's
+//!   rule, [`crate::cross::LinkWatch`]: both link counters valid, the frame
+//!   counter advanced by a step, the CON lane's alive counter moved); in a
+//!   stale one (a lost link, a hung CON lane, garbage or replayed frames)
+//!   it is the CON sensor's reading of some time ago, and the coil is
+//!   judged without it, as with no CON sensor: a coil lost after a link
+//!   loss is still isolated (the demands are then the last the CON lane
+//!   sent). A replayed log without the link's columns has NaN there and
+//!   in the counters, which leaves the rule as it was.
 //!   An open coil (or its lost bridge
 //!   connection) draws no current whatever the bridge applies; a coil
 //!   shorted at its terminals isolates its bridge, so its line current is
@@ -57,13 +64,17 @@
 //!
 //! Each coil has an open and a short counter, up by 2 on evidence, down by
 //! 1 on health, within `[0, count_th]` (the fault detection logic of the
-//! PTMs, Figure 3); a counter that reaches `count_th` isolates that fault on
-//! that coil, latched. The monitor's flag is raised by any isolation; its
+//! PTMs, Figure 3; saturating, so a corrupted restored counter neither
+//! wraps nor panics); a counter that reaches `count_th` isolates that fault
+//! on that coil, latched, unless the coil is already isolated as the other:
+//! the first isolation of a coil stands (a coil is lost either way), so no
+//! coil is named both open and shorted. The monitor's flag is raised by any isolation; its
 //! residual `u` is the largest missing fraction `1 - |i| / |i_d|` over the
 //! coils demanded at least the floor (its threshold, `1 - i_zero_a /
 //! i_floor_a`, is where a coil demanded the floor shows evidence), its
 //! counter the largest of the six.
 
+use crate::cross::{LinkWatch, down, up};
 use crate::lane::{Input, LaneParams, MAX_SIGNALS, MonInputs, Monitor, MonitorOutput};
 use crate::lane::{ParamInfo, Role, Signal};
 use crate::mode::Isolation;
@@ -114,8 +125,11 @@ pub struct CoilMonitor<F> {
 
 /// The current monitor's state: a counter per coil and class, and the
 /// isolations (latched).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct CoilState {
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct CoilState<F> {
+    /// The link's freshness (the shared rule): the CON lane's sensors are
+    /// consulted in fresh frames only.
+    pub link: LinkWatch<F>,
     /// Open-coil counters per coil.
     pub open_count: [u16; 3],
     /// Short-coil counters per coil.
@@ -162,7 +176,8 @@ impl<F: Float> CoilMonitor<F> {
 
     /// One sample (module doc).
     #[inline]
-    pub fn step(&self, s: &mut CoilState, x: &MonInputs<F>) -> MonitorOutput<F> {
+    pub fn step(&self, s: &mut CoilState<F>, x: &MonInputs<F>) -> MonitorOutput<F> {
+        let fresh = s.link.fresh(x);
         let mut u_max = F::ZERO;
         let mut bad_any = false;
         let flowing = x.i_abc_a.map(|i| i.abs() >= self.p.i_floor_a);
@@ -196,11 +211,12 @@ impl<F: Float> CoilMonitor<F> {
                 // The CON lane's sensor of the same coil (over the link):
                 // where it carries the current, the MON lane's sensor is
                 // the one that reads none (the cross-lane current
-                // monitor's to isolate), not the coil.
-                let con_flows = x
-                    .i_con_abc_a
-                    .get(k)
-                    .is_some_and(|c| c.is_finite() && c.abs() >= self.p.i_zero_a);
+                // monitor's to isolate), not the coil. In a fresh frame
+                // only: a stale one's is old (module doc).
+                let con_flows = fresh
+                    && x.i_con_abc_a
+                        .get(k)
+                        .is_some_and(|c| c.is_finite() && c.abs() >= self.p.i_zero_a);
                 if i.abs() < self.p.i_zero_a && (!others_flow || con_flows) {
                     0
                 } else if i.abs() < self.p.i_zero_a {
@@ -223,18 +239,20 @@ impl<F: Float> CoilMonitor<F> {
             };
             if let (Some(o), Some(sh)) = (s.open_count.get_mut(k), s.short_count.get_mut(k)) {
                 match evidence {
-                    1 => *o = (*o + 2).min(self.count_th),
-                    2 => *sh = (*sh + 2).min(self.count_th),
+                    1 => up(o, self.count_th),
+                    2 => up(sh, self.count_th),
                     3 => {
-                        *o = o.saturating_sub(1);
-                        *sh = sh.saturating_sub(1);
+                        down(o);
+                        down(sh);
                     }
                     _ => {}
                 }
-                if *o >= self.count_th {
+                // The first isolation of a coil stands (module doc).
+                let open = s.isolated.open_coil.get(k).copied().unwrap_or(false);
+                let short = s.isolated.short_coil.get(k).copied().unwrap_or(false);
+                if *o >= self.count_th && !short {
                     s.isolated.set_open_coil(k);
-                }
-                if *sh >= self.count_th {
+                } else if *sh >= self.count_th && !open {
                     s.isolated.set_short_coil(k);
                 }
             }
@@ -256,7 +274,7 @@ impl<F: Float> CoilMonitor<F> {
 }
 
 impl<F: Float> Monitor<F> for CoilMonitor<F> {
-    type State = CoilState;
+    type State = CoilState<F>;
     type Params = CoilParams<F>;
 
     const NAME: &'static str = "coil";
@@ -346,7 +364,7 @@ impl<F: Float> Monitor<F> for CoilMonitor<F> {
     }
 
     #[inline(always)]
-    fn step(&self, state: &mut CoilState, x: &MonInputs<F>) -> MonitorOutput<F> {
+    fn step(&self, state: &mut CoilState<F>, x: &MonInputs<F>) -> MonitorOutput<F> {
         CoilMonitor::step(self, state, x)
     }
 
@@ -371,17 +389,17 @@ impl<F: Float> Monitor<F> for CoilMonitor<F> {
     }
 
     #[inline(always)]
-    fn flag(state: &CoilState) -> bool {
+    fn flag(state: &CoilState<F>) -> bool {
         !state.isolated.is_none()
     }
 
     #[inline(always)]
-    fn isolation(state: &CoilState) -> Isolation {
+    fn isolation(state: &CoilState<F>) -> Isolation {
         state.isolated
     }
 
     #[inline(always)]
-    fn latch(&self, state: &mut CoilState) {
+    fn latch(&self, state: &mut CoilState<F>) {
         // A latched flag with nothing named would be an isolation of
         // nothing: latch as lost every coil whose counters have started.
         for k in 0..3 {
@@ -424,7 +442,7 @@ mod tests {
         }
     }
 
-    fn run(lost: Option<usize>, v_lost: f64, n: usize) -> (CoilState, usize) {
+    fn run(lost: Option<usize>, v_lost: f64, n: usize) -> (CoilState<f64>, usize) {
         let m = monitor();
         let mut s = CoilState::default();
         let mut first = usize::MAX;
@@ -563,6 +581,78 @@ mod tests {
             m.step(&mut s, &x);
         }
         assert_eq!(s.isolated.short_coil, [false, true, false]);
+    }
+
+    #[test]
+    fn a_coil_lost_after_a_link_loss_is_isolated() {
+        let m = monitor();
+        for lost_link in [false, true] {
+            let mut s = CoilState::default();
+            for j in 0..400_u32 {
+                let mut x = sample(0.0, None, 1.0);
+                x.i_demand_abc_a = [0.5, 1.0, -0.5];
+                x.v_demand_abc_v = [5.0, 10.0, -5.0];
+                x.v_abc_v = x.v_demand_abc_v;
+                x.i_con_abc_a = [0.5, 1.0, -0.5];
+                x.i_abc_a = [0.5, if j < 150 { 1.0 } else { 0.0 }, -0.5];
+                // The link's counters frozen (from the start, or from
+                // sample 100: the CON readings then hold their last value).
+                let k = if lost_link { j.min(100) } else { 7 };
+                (x.link_seq, x.con_alive) = (f64::from(k), f64::from(k));
+                m.step(&mut s, &x);
+            }
+            let mut want = Isolation::NONE;
+            want.set_open_coil(1);
+            assert_eq!(s.isolated, want, "{lost_link}");
+        }
+        // With fresh frames, the CON sensor that reads the current defers
+        // to the cross-lane current monitor: nothing here.
+        let mut s = CoilState::default();
+        for j in 0..400_u32 {
+            let mut x = sample(0.0, None, 1.0);
+            x.i_demand_abc_a = [0.5, 1.0, -0.5];
+            x.i_con_abc_a = [0.5, 1.0, -0.5];
+            x.i_abc_a = [0.5, 0.0, -0.5];
+            (x.link_seq, x.con_alive) = (f64::from(j), f64::from(j));
+            m.step(&mut s, &x);
+        }
+        assert!(s.isolated.is_none());
+    }
+
+    #[test]
+    fn a_coil_is_never_named_both_open_and_shorted() {
+        let m = monitor();
+        let mut s = CoilState::default();
+        for j in 0..200 {
+            let mut x = sample(0.0, None, 1.0);
+            x.i_demand_abc_a = [0.5, 1.0, -0.5];
+            x.i_abc_a = [0.5, if j % 2 == 0 { 5.0 } else { 0.0 }, -0.5];
+            m.step(&mut s, &x);
+        }
+        assert_eq!(
+            s.isolated.short_coil,
+            [false, true, false],
+            "the first stands"
+        );
+        assert_eq!(s.isolated.open_coil, [false; 3]);
+        // A corrupted restored counter neither wraps nor panics.
+        let mut s = CoilState {
+            open_count: [u16::MAX; 3],
+            short_count: [u16::MAX - 1; 3],
+            ..CoilState::default()
+        };
+        let mut x = sample(0.0, None, 1.0);
+        x.i_demand_abc_a = [0.5, 1.0, -0.5];
+        x.i_abc_a = [0.5, 0.0, 5.0];
+        m.step(&mut s, &x);
+        assert_eq!(s.open_count[1], 10);
+        assert_eq!(s.short_count[2], 10);
+        for k in 0..3 {
+            assert!(
+                !(s.isolated.open_coil[k] && s.isolated.short_coil[k]),
+                "{k}"
+            );
+        }
     }
 
     #[test]

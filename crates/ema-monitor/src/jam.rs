@@ -13,8 +13,9 @@
 //!   first 4 ms): it does not stand still for long.
 //! - **Evidence of health:** the output moves, or the error is small, or
 //!   the current is below the limit.
-//! - **A bad sample** (a non-finite input), or a stale link (`link_seq`
-//!   not moving), holds the counter and is not remembered: a jam shows
+//! - **A bad sample** (a non-finite input), or a stale link (not fresh by
+//!   the watchdog's rule, [`crate::cross::LinkWatch`]: both counters valid,
+//!   `link_seq` advanced by a step, `con_alive` moved), holds the counter and is not remembered: a jam shows
 //!   again in the next valid samples, and the PTMs count every bad sample
 //!   of their own inputs. An input non-finite for good keeps this monitor
 //!   from naming a jam, and others catch the case: a non-finite demand or
@@ -32,6 +33,7 @@
 //! `[0, count_th]`) isolates `jam` when it reaches `count_th`, latched.
 //! Its residual `u` is the current demand's amplitude over the limit.
 
+use crate::cross::{LinkWatch, down, up};
 use crate::lane::{Input, LaneParams, MAX_SIGNALS, MonInputs, Monitor, MonitorOutput};
 use crate::lane::{ParamInfo, Role, Signal};
 use crate::mode::Isolation;
@@ -80,16 +82,12 @@ pub struct JamMonitor<F> {
 pub struct JamState<F> {
     /// The last valid feedback.
     pub last_feedback: Option<F>,
-    /// The last valid link frame counter's bits.
-    pub last_seq: Option<u64>,
+    /// The link's freshness (the shared rule).
+    pub link: LinkWatch<F>,
     /// The counter.
     pub count: u16,
     /// Whether it has isolated a jam (latched).
     pub isolated: bool,
-}
-
-fn bits<F: Float>(x: F) -> u64 {
-    Float::bits(x)
 }
 
 impl<F: Float> JamMonitor<F> {
@@ -117,11 +115,7 @@ impl<F: Float> JamMonitor<F> {
     #[inline]
     pub fn step(&self, s: &mut JamState<F>, x: &MonInputs<F>) -> MonitorOutput<F> {
         let p = &self.p;
-        let seq_ok = x.link_seq.is_finite();
-        let fresh = seq_ok && s.last_seq.is_some_and(|b| b != bits(x.link_seq));
-        if seq_ok {
-            s.last_seq = Some(bits(x.link_seq));
-        }
+        let fresh = s.link.fresh(x);
         let [a, b, c] = x.i_demand_abc_a;
         let amp2 = (a * a + b * b + c * c) * F::from_f64(2.0 / 3.0);
         let finite =
@@ -138,9 +132,9 @@ impl<F: Float> JamMonitor<F> {
                 let still = (x.theta_feedback_rad - last).abs() < p.still_rad;
                 let err = (x.theta_demand_rad - x.theta_feedback_rad).abs() > p.err_rad;
                 if still && err && amp2 >= limit * limit {
-                    s.count = (s.count + 2).min(self.count_th);
+                    up(&mut s.count, self.count_th);
                 } else {
-                    s.count = s.count.saturating_sub(1);
+                    down(&mut s.count);
                 }
             }
             s.last_feedback = Some(x.theta_feedback_rad);
@@ -290,6 +284,7 @@ mod tests {
         MonInputs {
             i_demand_abc_a: i,
             link_seq: f64::from(k % 65536),
+            con_alive: f64::from(k % 65536),
             ..MonInputs::ptm(demand, feedback, 28.0)
         }
     }

@@ -28,8 +28,9 @@
 //!
 //! RVDT2 is the MON lane's own; RVDT1 and the resolver are the CON lane's,
 //! over the link, and their checks hold (no counter moves) while the link's
-//! data are stale (the link's frame counter or the CON lane's alive counter
-//! unchanged since the previous sample, [`crate::XCurrentMonitor`]): their
+//! data are stale (not fresh by the watchdog's rule: both counters valid,
+//! the frame counter advanced by a step, the alive counter moved,
+//! [`crate::cross::LinkWatch`]): their
 //! frozen values satisfy the identity or not as they did, and a link loss
 //! is never taken for a transducer fault.
 //!
@@ -40,13 +41,16 @@
 //! winding with every other sample NaN is still named).
 //!
 //! **A transducer lost to non-finite readings** is named `sensor_open`:
-//! one whose identity is non-finite for `ceil(count_th / 2)` consecutive
-//! samples (default 5, 20 ms: as many as an open winding's evidence needs
-//! from a counter at 0) is isolated open, latched; a finite identity
-//! restarts its run. This monitor owns the three transducers' non-finite
+//! each has a bad-sample counter, up 2 on a non-finite identity, down 1
+//! on a finite one ([`crate::cross::bad_count`], leaky as the evidence
+//! counters are), and one that reaches `count_th` is isolated open,
+//! latched: a steady non-finite stream in `ceil(count_th / 2)` samples
+//! (default 5, 20 ms: as many as an open winding's evidence needs from a
+//! counter at 0), and one non-finite on more than one sample in three
+//! (four in five, one in two) too. This monitor owns the three transducers' non-finite
 //! streams: the cross-lane position monitor holds while an RVDT's sum is
 //! broken or not finite ([`crate::XPositionMonitor`]), so one NaN stream
-//! is named once, here. RVDT2's run counts every sample; RVDT1's and the
+//! is named once, here. RVDT2's counter counts every sample; RVDT1's and the
 //! resolver's count the fresh samples only and hold over stale ones: a
 //! fresh frame was sent by the link and written by a live CON lane, so a
 //! non-finite value in it is the CON lane's transducer's (as for the
@@ -59,7 +63,7 @@
 //! residual `u` is the largest of the three breaks, each over its tolerance
 //! (threshold 1); the signals are the breaks themselves.
 
-use crate::cross::{LinkWatch, bad_run_limit, count_threshold, down, track_bad, up};
+use crate::cross::{LinkWatch, bad_count, count_threshold, down, up};
 use crate::lane::{Input, LaneParams, MAX_SIGNALS, MonInputs, Monitor, MonitorOutput};
 use crate::lane::{ParamInfo, Role, Signal};
 use crate::mode::{Isolation, Sensor, SensorFault};
@@ -109,8 +113,9 @@ pub struct TransducerState<F> {
     pub link: LinkWatch<F>,
     /// Open counters, `[rvdt1, rvdt2, resolver]`.
     pub open_count: [u16; 3],
-    /// For how many samples in a row (RVDT1 and the resolver: fresh ones)
-    /// each identity has been non-finite, up to `ceil(count_th / 2)`.
+    /// Each identity's bad-sample counter (RVDT1 and the resolver: over
+    /// fresh samples), up 2 on a non-finite one, down 1 on a finite one,
+    /// up to `count_th`.
     pub bad_run: [u16; 3],
     /// What the monitor has isolated (latched).
     pub isolated: Isolation,
@@ -164,7 +169,7 @@ impl<F: Float> TransducerMonitor<F> {
             if let Some(sig) = signals.get_mut(k) {
                 *sig = b;
             }
-            if track_bad(run, b.is_finite(), bad_run_limit(self.count_th)) {
+            if bad_count(run, b.is_finite(), self.count_th) {
                 s.isolated.set_sensor(sensor, SensorFault::Open);
             }
             if !b.is_finite() {
@@ -194,13 +199,9 @@ impl<F: Float> TransducerMonitor<F> {
 }
 
 impl<F: Float> TransducerMonitor<F> {
-    /// The largest counter (a run of non-finite identities counts 2 a
-    /// sample, as evidence does).
+    /// The largest counter, the bad-sample counters included.
     fn count(&self, s: &TransducerState<F>) -> u16 {
-        let runs = s
-            .bad_run
-            .iter()
-            .map(|r| r.saturating_mul(2).min(self.count_th));
+        let runs = s.bad_run.iter().map(|r| (*r).min(self.count_th));
         s.open_count.iter().copied().chain(runs).max().unwrap_or(0)
     }
 }
@@ -493,15 +494,16 @@ pub(crate) mod tests {
     #[test]
     fn bad_samples_hold_and_hide_nothing() {
         let m = TransducerMonitor::new(TransducerParams::<f64>::default_params()).unwrap();
-        // Every other sample bad, on each input in turn: nothing named.
+        // Every third sample bad, on each input in turn: nothing named (one
+        // in two would be a transducer lost to non-finite readings).
         let mut s = TransducerState::default();
         let mut rng = Rng(3);
         m.step(&mut s, &healthy(&mut rng, 0));
         for j in 1..6000 {
             let mut x = healthy(&mut rng, j);
-            if j % 2 == 0 {
-                let v = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY][j / 2 % 3];
-                match j / 10 % 6 {
+            if j % 3 == 0 {
+                let v = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY][j / 3 % 3];
+                match j / 12 % 6 {
                     0 => x.rvdt1_v[0] = v,
                     1 => x.rvdt1_v[1] = v,
                     2 => x.rvdt2_v[0] = v,
@@ -599,17 +601,20 @@ pub(crate) mod tests {
             want.set_sensor(Sensor::Rvdt2, SensorFault::Open);
             assert_eq!(s.isolated, want);
         }
-        // Four in a row, then a finite identity: the run restarts.
-        let mut s = TransducerState::default();
-        let mut rng = Rng(8);
-        for j in 0..1000 {
-            let mut x = healthy(&mut rng, j);
-            if j % 5 != 0 {
-                x.resolver_sc[1] = f64::NAN;
+        // Four in five, one in two: named all the same (the counter is
+        // leaky); one in three: not.
+        for (every, bad_of, named) in [(5, 4, true), (2, 1, true), (3, 1, false)] {
+            let mut s = TransducerState::default();
+            let mut rng = Rng(8);
+            for j in 0..1000 {
+                let mut x = healthy(&mut rng, j);
+                if j % every < bad_of {
+                    x.resolver_sc[1] = f64::NAN;
+                }
+                m.step(&mut s, &x);
             }
-            m.step(&mut s, &x);
+            assert_eq!(s.isolated.is_none(), !named, "{bad_of} in {every}");
         }
-        assert!(s.isolated.is_none());
         let mut s = TransducerState::default();
         s.bad_run[0] = 1;
         m.latch(&mut s);

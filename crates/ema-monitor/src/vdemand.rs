@@ -23,8 +23,8 @@
 //! - **Hold**: otherwise. One phase alone off is a short at its terminals
 //!   (they read about 0: a ratio near 0, not off; the current monitor
 //!   isolates it) or a VS fault, not corrupted outputs; so are two phases
-//!   reading about 0. Also held: a stale link (`link_seq` unchanged or
-//!   not a number: the demands are old, the terminal voltages new), an
+//!   reading about 0. Also held: a stale link (not fresh by the
+//!   watchdog's rule: the demands are old, the terminal voltages new), an
 //!   SVS reading below `v_svs_min_v` or not finite (the CON lane cannot
 //!   normalise and clamps its duties: the supply monitor's), a bad sample.
 //!
@@ -41,14 +41,18 @@
 //! names corrupted outputs (they would engage the fail-safe mode), and a
 //! VS non-finite for good cannot hide them on the other two phases (the
 //! VS itself is the supply monitor's to name). **A voltage demand lost to
-//! non-finite values** is corrupted CON output: a demand of any phase
-//! non-finite in `ceil(count_th / 2)` consecutive fresh frames (default
-//! 10, 40 ms, as for evidence from a counter at 0) isolates
-//! `con_output_error`; a fresh frame (both link counters valid and moving)
-//! was written by a live CON lane, so what it carries as its demand is
-//! what it commands its bridges; stale frames hold the run (a link that
-//! delivers garbage, or none, is the watchdog's, [`crate::WatchdogMonitor`]),
-//! a finite demand restarts it. An SVS that is non-finite or low for good
+//! non-finite values** is corrupted CON output: a bad-demand counter, up
+//! 2 on a fresh frame with a demand of any phase non-finite and down 1 on
+//! a fresh one without ([`crate::cross::bad_count`]), isolates
+//! `con_output_error` at `count_th` (a steady stream in `ceil(count_th /
+//! 2)` fresh frames, default 10, 40 ms, as for evidence from a counter at
+//! 0; also a demand non-finite in more than one fresh frame in three, one
+//! in two included); a fresh frame (both link counters valid, `link_seq`
+//! advanced by a step, `con_alive` moved: the watchdog's rule,
+//! [`crate::cross::LinkWatch`]) was written by a live CON lane, so what it
+//! carries as its demand is what it commands its bridges; stale frames
+//! hold the counter (a link that delivers garbage, or none, or replays old
+//! frames, is the watchdog's, [`crate::WatchdogMonitor`]). An SVS that is non-finite or low for good
 //! holds this monitor (the CON lane cannot normalise its duties: the
 //! supply monitor names the SVS); corrupted outputs then drive the
 //! actuator away from its demand and the PTMs engage the fail-safe mode,
@@ -63,12 +67,12 @@
 //! The residual `u` is the number of phases off (threshold 1: two or more
 //! are evidence).
 
-use crate::cross::{bad_run_limit, track_bad};
+use crate::cross::{LinkWatch, bad_count};
 use crate::lane::{Input, LaneParams, MAX_SIGNALS, MonInputs, Monitor, MonitorOutput};
 use crate::lane::{ParamInfo, Role, Signal};
 use crate::mode::Isolation;
 use crate::params::positive;
-use crate::persist::{Evidence, bits, count_threshold, phase_gain, update};
+use crate::persist::{Evidence, count_threshold, phase_gain, update};
 use crate::{Float, ParamError};
 
 /// The voltage-demand monitor's parameters (`[monitor.vdemand]`).
@@ -118,16 +122,14 @@ pub struct VdemandMonitor<F> {
 }
 
 /// The voltage-demand monitor's state.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct VdemandState {
-    /// The bits of the last valid `link_seq`.
-    pub last_seq: Option<u64>,
-    /// The bits of the last valid `con_alive`.
-    pub last_alive: Option<u64>,
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct VdemandState<F> {
+    /// The link's freshness (the shared rule).
+    pub link: LinkWatch<F>,
     /// The counter.
     pub count: u16,
-    /// Fresh frames in a row with a non-finite voltage demand, up to
-    /// `ceil(count_th / 2)`.
+    /// The bad-demand counter: up 2 on a fresh frame with a non-finite
+    /// voltage demand, down 1 on a fresh one without, up to `count_th`.
     pub bad_run: u16,
     /// What the monitor has isolated (latched).
     pub isolated: Isolation,
@@ -165,19 +167,12 @@ impl<F: Float> VdemandMonitor<F> {
 
     /// One sample (module doc).
     #[inline]
-    pub fn step(&self, s: &mut VdemandState, x: &MonInputs<F>) -> MonitorOutput<F> {
+    pub fn step(&self, s: &mut VdemandState<F>, x: &MonInputs<F>) -> MonitorOutput<F> {
         let p = &self.p;
-        // Fresh: the link delivered a new frame (its counter moved) and the
-        // CON lane wrote it (its alive counter moved): a hung CON lane's
-        // resent buffer is not a demand of now.
-        let seq_ok = x.link_seq.is_finite() && x.con_alive.is_finite();
-        let fresh = seq_ok
-            && s.last_seq.is_some_and(|b| b != bits(x.link_seq))
-            && s.last_alive.is_some_and(|b| b != bits(x.con_alive));
-        if seq_ok {
-            s.last_seq = Some(bits(x.link_seq));
-            s.last_alive = Some(bits(x.con_alive));
-        }
+        // Fresh: the link delivered a new frame (its counter advanced) and
+        // the CON lane wrote it (its alive counter moved): a hung CON
+        // lane's resent buffer is not a demand of now.
+        let fresh = s.link.fresh(x);
         let finite = x
             .v_abc_v
             .iter()
@@ -185,7 +180,7 @@ impl<F: Float> VdemandMonitor<F> {
             .all(|v| v.is_finite());
         // A voltage demand lost to non-finite values (module doc).
         let demand_ok = x.v_demand_abc_v.iter().all(|v| v.is_finite());
-        if fresh && track_bad(&mut s.bad_run, demand_ok, bad_run_limit(self.count_th)) {
+        if fresh && bad_count(&mut s.bad_run, demand_ok, self.count_th) {
             s.isolated.con_output_error = true;
         }
         // A phase with a non-finite voltage or demand is left out: a
@@ -231,7 +226,7 @@ impl<F: Float> VdemandMonitor<F> {
         MonitorOutput {
             signals: [F::ZERO; MAX_SIGNALS],
             u: if finite { u } else { F::NAN },
-            count: s.count.max(s.bad_run.saturating_mul(2).min(self.count_th)),
+            count: s.count.max(s.bad_run.min(self.count_th)),
             flag: !s.isolated.is_none(),
         }
     }
@@ -254,7 +249,7 @@ impl<F: Float> VdemandMonitor<F> {
 }
 
 impl<F: Float> Monitor<F> for VdemandMonitor<F> {
-    type State = VdemandState;
+    type State = VdemandState<F>;
     type Params = VdemandParams<F>;
 
     const NAME: &'static str = "vdemand";
@@ -340,7 +335,7 @@ impl<F: Float> Monitor<F> for VdemandMonitor<F> {
     }
 
     #[inline(always)]
-    fn step(&self, state: &mut VdemandState, x: &MonInputs<F>) -> MonitorOutput<F> {
+    fn step(&self, state: &mut VdemandState<F>, x: &MonInputs<F>) -> MonitorOutput<F> {
         VdemandMonitor::step(self, state, x)
     }
 
@@ -363,17 +358,17 @@ impl<F: Float> Monitor<F> for VdemandMonitor<F> {
     }
 
     #[inline(always)]
-    fn flag(state: &VdemandState) -> bool {
+    fn flag(state: &VdemandState<F>) -> bool {
         !state.isolated.is_none()
     }
 
     #[inline(always)]
-    fn isolation(state: &VdemandState) -> Isolation {
+    fn isolation(state: &VdemandState<F>) -> Isolation {
         state.isolated
     }
 
     #[inline(always)]
-    fn latch(&self, state: &mut VdemandState) {
+    fn latch(&self, state: &mut VdemandState<F>) {
         state.isolated.con_output_error = true;
     }
 }
@@ -392,7 +387,7 @@ mod tests {
     fn run(
         n: u32,
         mut f: impl FnMut(&mut Rng, u32, bool) -> MonInputs<f64>,
-    ) -> (VdemandState, Option<u32>) {
+    ) -> (VdemandState<f64>, Option<u32>) {
         let m = monitor();
         let mut s = VdemandState::default();
         let mut rng = Rng(0xfeed);
@@ -560,15 +555,18 @@ mod tests {
             });
             assert!(s.isolated.is_none(), "case {case}");
         }
-        // Nine in a row, then a finite demand: the run restarts.
-        let (s, _) = run(20_000, |r, k, f| {
-            let mut x = drive(r, k, 28.0, None, 12.0, 1.0);
-            if f && k % 10 != 0 {
-                x.v_demand_abc_v[1] = f64::NAN;
-            }
-            x
-        });
-        assert!(s.isolated.is_none());
+        // Four in five, one in two: named all the same (the counter is
+        // leaky); one in three: not.
+        for (every, bad_of, named) in [(5, 4, true), (2, 1, true), (3, 1, false)] {
+            let (s, _) = run(20_000, |r, k, f| {
+                let mut x = drive(r, k, 28.0, None, 12.0, 1.0);
+                if f && k % every < bad_of {
+                    x.v_demand_abc_v[1] = f64::NAN;
+                }
+                x
+            });
+            assert_eq!(s.isolated.con_output_error, named, "{bad_of} in {every}");
+        }
     }
 
     #[test]

@@ -7,12 +7,16 @@
 //! MON sample while its software runs). Per sample, each compared bit for
 //! bit with its value at the last valid sample:
 //!
-//! - `link_seq` unchanged: evidence of a lost link (`link_loss`); changed
-//!   (by any amount: a skipped frame is a live link): health.
-//! - `link_seq` changed and `con_alive` unchanged: evidence of a hung CON
+//! - `link_seq` unchanged: evidence of a lost link (`link_loss`).
+//!   Advanced by 1 to 4 (mod 65536, [`crate::cross::LINK_MAX_ADVANCE`];
+//!   one more per bad sample in between: up to three lost frames are a
+//!   live link): health. Any other change, a step back or a jump (a link
+//!   replaying old frames, garbage that happens to be in range): evidence
+//!   of a lost link too, and the alive counter tells nothing.
+//! - `link_seq` advanced and `con_alive` unchanged: evidence of a hung CON
 //!   lane (`lane_hang:con`): the link hardware keeps sending the last
-//!   buffer the CON lane wrote. Both changed: health. `link_seq`
-//!   unchanged: the alive counter tells nothing (the frame is stale) and
+//!   buffer the CON lane wrote. Both moved: health. `link_seq` not
+//!   advanced: the alive counter tells nothing (the frame is stale) and
 //!   its counter holds.
 //!
 //! Each fault has a counter, up 2 on evidence and down 1 on health, within
@@ -24,34 +28,39 @@
 //! duties stay frozen, is named before the PTMs see the runaway it causes.
 //!
 //! A bad sample (a counter that is not finite or outside `[0, 65536)`; a
-//! fractional one is taken as it is, the sender counts in whole numbers)
-//! holds both counters and is not remembered: the next valid sample is
-//! compared with the last valid one, so a frozen counter interleaved with
-//! bad samples still shows as frozen and a bad sample cannot hide a stall;
-//! it reports a NaN residual. **A counter lost to bad values** is a stall
-//! as well: `link_seq` bad for `ceil(count_th / 2)` consecutive samples
-//! (default 10, the stall that isolates) is a lost link (`link_loss`: no
-//! frame the link's hardware counted arrives); `con_alive` bad for as many
-//! consecutive samples while `link_seq` is valid is a hung CON lane
-//! (`lane_hang:con`: the frames arrive, the CON lane's software does not
-//! count in them); while `link_seq` is bad the alive counter's run holds,
-//! as its counter does. A valid value restarts the run. So a link that
-//! delivers garbage for good is named as lost, never as a failed CON-lane
-//! sensor: the cross-lane monitors take a frame's data as the CON lane's
-//! only when both counters are valid and moving (`LinkWatch`). A replay
-//! without the link's columns does not run this monitor (its columns are
-//! missing); a lane fed NaN there names the link lost.
+//! fractional one is taken as it is, the sender counts in whole numbers,
+//! and one off the step is a jump) holds both counters and is not
+//! remembered: the next valid sample is compared with the last valid one,
+//! so a frozen counter interleaved with bad samples still shows as frozen
+//! and a bad sample cannot hide a stall; it reports a NaN residual. **A
+//! counter lost to bad values** is a stall as well: each counter has a
+//! bad-sample counter, leaky like the evidence counters (up 2 on a bad
+//! value, down 1 on a valid one, [`crate::cross::bad_count`]), and
+//! `link_seq`'s reaching `count_th` (a steady bad stream: `ceil(count_th /
+//! 2)` samples, default 10, the stall that isolates; also a counter bad on
+//! more than one sample in three, one in two included) is a lost link
+//! (`link_loss`: no frame the link's hardware counted arrives);
+//! `con_alive`'s, counted only while `link_seq` is valid, is a hung CON
+//! lane (`lane_hang:con`: the frames arrive, the CON lane's software does
+//! not count in them); while `link_seq` is bad the alive counter's holds,
+//! as its evidence counter does. So a link that delivers garbage is named
+//! as lost, never as a failed CON-lane sensor: the cross-lane monitors
+//! take a frame's data as the CON lane's only when it is fresh by the same
+//! rule, both counters valid, `link_seq` advanced and `con_alive` moved
+//! ([`crate::cross::LinkWatch`]). A replay without the link's columns does
+//! not run this monitor (its columns are missing); a lane fed NaN there
+//! names the link lost.
 //!
 //! The monitor's residual `u` is the number of samples since
-//! `link_seq` last changed (its threshold `count_th / 2`, the stall that
+//! `link_seq` last advanced (its threshold `count_th / 2`, the stall that
 //! isolates), its counter the larger of the two. The CON lane's own
 //! watchdog of the MON lane is outside this library.
 
-use crate::cross::{bad_run_limit, track_bad};
+use crate::cross::{LinkWatch, SeqStep, bad_count, counter_is_valid};
 use crate::lane::{Input, LaneParams, MAX_SIGNALS, MonInputs, Monitor, MonitorOutput};
 use crate::lane::{ParamInfo, Role, Signal};
 use crate::mode::{Isolation, Lane};
-use crate::persist::{Evidence, bits, count_threshold, update};
+use crate::persist::{Evidence, count_threshold, update};
 use crate::{Float, ParamError};
 
 /// The watchdog's parameters (`[monitor.watchdog]`).
@@ -80,29 +89,22 @@ pub struct WatchdogMonitor<F> {
 }
 
 /// The watchdog's state.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct WatchdogState {
-    /// The bits of the last valid `[link_seq, con_alive]`, if any.
-    pub last: Option<[u64; 2]>,
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct WatchdogState<F> {
+    /// The last valid `[link_seq, con_alive]`, if any (the shared rule).
+    pub link: LinkWatch<F>,
     /// The link-loss counter.
     pub link_count: u16,
     /// The CON-lane hang counter.
     pub hang_count: u16,
-    /// Samples since `link_seq` last changed (saturating).
+    /// Samples since `link_seq` last advanced (saturating).
     pub stalled: u16,
-    /// Bad values in a row of `[link_seq, con_alive]` (the latter while
-    /// `link_seq` is valid), up to `ceil(count_th / 2)`.
+    /// The bad-sample counters of `[link_seq, con_alive]` (the latter while
+    /// `link_seq` is valid), up 2 on a bad value, down 1 on a valid one,
+    /// up to `count_th`.
     pub bad_run: [u16; 2],
     /// What the monitor has isolated (latched).
     pub isolated: Isolation,
-}
-
-/// A frame counter as the link sends it: a number in `[0, 65536)` (a
-/// whole one; the range is checked, the step in whole numbers is the
-/// sender's).
-#[inline(always)]
-fn counter_is_valid<F: Float>(x: F) -> bool {
-    x.is_finite() && x >= F::ZERO && x < F::from_u16(u16::MAX) + F::from_u16(1)
 }
 
 impl<F: Float> WatchdogMonitor<F> {
@@ -120,41 +122,29 @@ impl<F: Float> WatchdogMonitor<F> {
 
     /// One sample (module doc).
     #[inline]
-    pub fn step(&self, s: &mut WatchdogState, x: &MonInputs<F>) -> MonitorOutput<F> {
+    pub fn step(&self, s: &mut WatchdogState<F>, x: &MonInputs<F>) -> MonitorOutput<F> {
         let (seq_ok, alive_ok) = (counter_is_valid(x.link_seq), counter_is_valid(x.con_alive));
         let valid = seq_ok && alive_ok;
         // Counters lost to bad values (module doc).
-        let limit = bad_run_limit(self.count_th);
         let [seq_run, alive_run] = &mut s.bad_run;
-        if track_bad(seq_run, seq_ok, limit) {
+        if bad_count(seq_run, seq_ok, self.count_th) {
             s.isolated.link_loss = true;
         }
-        if seq_ok && track_bad(alive_run, alive_ok, limit) {
+        if seq_ok && bad_count(alive_run, alive_ok, self.count_th) {
             s.isolated.set_lane_hang(Lane::Con);
         }
-        let now = [bits(x.link_seq), bits(x.con_alive)];
-        let (link, hang) = match (valid, s.last) {
-            (true, Some([seq, alive])) => {
-                let seq_moved = now[0] != seq;
-                let alive_moved = now[1] != alive;
-                s.stalled = if seq_moved {
-                    0
-                } else {
-                    s.stalled.saturating_add(1)
-                };
-                if !seq_moved {
-                    (Evidence::Fault, Evidence::Hold)
-                } else if alive_moved {
-                    (Evidence::Health, Evidence::Health)
-                } else {
-                    (Evidence::Health, Evidence::Fault)
-                }
-            }
-            _ => (Evidence::Hold, Evidence::Hold),
+        let (step, alive_moved) = s.link.step(x);
+        let (link, hang) = match step {
+            SeqStep::Bad => (Evidence::Hold, Evidence::Hold),
+            SeqStep::Stalled | SeqStep::Jumped => (Evidence::Fault, Evidence::Hold),
+            SeqStep::Advanced if alive_moved => (Evidence::Health, Evidence::Health),
+            SeqStep::Advanced => (Evidence::Health, Evidence::Fault),
         };
-        if valid {
-            s.last = Some(now);
-        }
+        s.stalled = match step {
+            SeqStep::Bad => s.stalled,
+            SeqStep::Advanced => 0,
+            SeqStep::Stalled | SeqStep::Jumped => s.stalled.saturating_add(1),
+        };
         if update(&mut s.link_count, link, self.count_th) {
             s.isolated.link_loss = true;
         }
@@ -175,15 +165,15 @@ impl<F: Float> WatchdogMonitor<F> {
 }
 
 impl<F: Float> WatchdogMonitor<F> {
-    /// The larger run of bad counters as a counter: 2 a sample, as a stall.
-    fn run_count(&self, s: &WatchdogState) -> u16 {
+    /// The larger bad-sample counter.
+    fn run_count(&self, s: &WatchdogState<F>) -> u16 {
         let [a, b] = s.bad_run;
-        a.max(b).saturating_mul(2).min(self.count_th)
+        a.max(b).min(self.count_th)
     }
 }
 
 impl<F: Float> Monitor<F> for WatchdogMonitor<F> {
-    type State = WatchdogState;
+    type State = WatchdogState<F>;
     type Params = WatchdogParams<F>;
 
     const NAME: &'static str = "watchdog";
@@ -220,7 +210,7 @@ impl<F: Float> Monitor<F> for WatchdogMonitor<F> {
     }
 
     #[inline(always)]
-    fn step(&self, state: &mut WatchdogState, x: &MonInputs<F>) -> MonitorOutput<F> {
+    fn step(&self, state: &mut WatchdogState<F>, x: &MonInputs<F>) -> MonitorOutput<F> {
         WatchdogMonitor::step(self, state, x)
     }
 
@@ -240,17 +230,17 @@ impl<F: Float> Monitor<F> for WatchdogMonitor<F> {
     }
 
     #[inline(always)]
-    fn flag(state: &WatchdogState) -> bool {
+    fn flag(state: &WatchdogState<F>) -> bool {
         !state.isolated.is_none()
     }
 
     #[inline(always)]
-    fn isolation(state: &WatchdogState) -> Isolation {
+    fn isolation(state: &WatchdogState<F>) -> Isolation {
         state.isolated
     }
 
     #[inline(always)]
-    fn latch(&self, state: &mut WatchdogState) {
+    fn latch(&self, state: &mut WatchdogState<F>) {
         // A latched flag names what has started to count; with nothing
         // counted the link is the likelier loss (it stops both counters).
         let [seq_run, alive_run] = state.bad_run;
@@ -281,7 +271,7 @@ mod tests {
 
     /// Runs `n` samples from counters near the wrap; after `fault_at`,
     /// the link (`link`) or the alive counter (`!link`) freezes.
-    fn run(n: u32, fault_at: u32, link: bool) -> (WatchdogState, Option<u32>) {
+    fn run(n: u32, fault_at: u32, link: bool) -> (WatchdogState<f64>, Option<u32>) {
         let m = monitor();
         let mut s = WatchdogState::default();
         let mut first = None;
@@ -363,12 +353,12 @@ mod tests {
             assert_eq!(o.u.is_nan(), k % 2 == 0);
         }
         assert!(s.isolated.link_loss);
-        // A live link with every other sample's counters bad: nothing.
+        // A live link with every third sample's counters bad: nothing.
         let mut s = WatchdogState::default();
         for k in 0..10_000 {
             let mut x = frame(k, 3 * k);
-            if k % 2 == 0 {
-                match k / 2 % 4 {
+            if k % 3 == 0 {
+                match k / 3 % 4 {
                     0 => x.link_seq = f64::NAN,
                     1 => x.con_alive = f64::INFINITY,
                     2 => x.link_seq = -1.0,
@@ -436,22 +426,60 @@ mod tests {
             m.step(&mut s, &MonInputs::ptm(0.0, 0.0, 28.0));
         }
         assert!(s.isolated.link_loss && s.isolated.lane_hang == [false; 2]);
-        // Nine bad frames in ten: the run restarts at each valid one.
-        let mut s = WatchdogState::default();
-        for k in 0..10_000 {
-            let mut x = frame(k, k);
-            if k % 10 != 0 {
-                x.link_seq = f64::NAN;
+        // Bad frames four in five, or one in two: the bad-sample counter
+        // is leaky, the link is lost all the same; one in three: nothing.
+        for (every, bad_of, named) in [(5, 4, true), (2, 1, true), (3, 1, false)] {
+            let mut s = WatchdogState::default();
+            for k in 0..10_000 {
+                let mut x = frame(k, k);
+                if k % every < bad_of {
+                    x.link_seq = f64::NAN;
+                }
+                m.step(&mut s, &x);
             }
-            m.step(&mut s, &x);
+            let want = Isolation {
+                link_loss: named,
+                ..Isolation::NONE
+            };
+            assert_eq!(s.isolated, want, "{bad_of} in {every}");
         }
-        assert!(s.isolated.is_none());
         let mut s = WatchdogState {
             bad_run: [0, 1],
             ..WatchdogState::default()
         };
         m.latch(&mut s);
         assert_eq!(s.isolated.lane_hang, [true, false]);
+    }
+
+    #[test]
+    fn a_link_replaying_old_frames_is_lost() {
+        let m = monitor();
+        // Two frames replayed: a step back every other sample.
+        let mut s = WatchdogState::default();
+        for j in 0..2000 {
+            m.step(&mut s, &frame(j % 2, j % 2));
+        }
+        let want = Isolation {
+            link_loss: true,
+            ..Isolation::NONE
+        };
+        assert_eq!(s.isolated, want);
+        // Counters in range that jump about: lost too.
+        let mut s = WatchdogState::default();
+        let mut rng = Rng(3);
+        for _ in 0..2000 {
+            let seq = (rng.uniform() * 65535.0) as u32;
+            m.step(&mut s, &frame(seq, seq));
+        }
+        assert_eq!(s.isolated, want);
+        // A live link that loses up to three frames at a time: nothing.
+        let mut s = WatchdogState::default();
+        let mut rng = Rng(11);
+        let mut seq = 65_000_u32;
+        for _ in 0..100_000 {
+            seq += 1 + (rng.uniform() * 3.99) as u32 * u32::from(rng.uniform() < 0.1);
+            assert!(!m.step(&mut s, &frame(seq, seq)).flag);
+        }
     }
 
     #[test]

@@ -50,9 +50,12 @@
 //!   the link's data are stale, and for a bad sample.
 //!
 //! **The link.** The CON lane's readings come over the cross-lane link. Its
-//! data are fresh when the link's frame counter and the CON lane's alive
-//! counter have both changed since the previous sample; otherwise (a lost
-//! link, a hung CON lane, the first sample) they hold their last values,
+//! data are fresh when both link counters are valid, the link's frame
+//! counter has advanced by a step and the CON lane's alive counter has
+//! changed since the last valid sample (the watchdog's rule,
+//! [`crate::cross::LinkWatch`]); otherwise (a lost link, a hung CON lane, a
+//! link replaying old frames or delivering garbage, the first sample) they
+//! are not the CON lane's readings of now,
 //! and the monitor holds, so a link loss or a lane hang is never taken for
 //! a sensor fault (the runs of unchanged readings are counted over fresh
 //! samples only).
@@ -68,19 +71,22 @@
 //! lane sees the bad sample ([`Monitor::sample_is_valid`]).
 //!
 //! **A sensor lost to non-finite readings** is named `sensor_open`: a
-//! sensor whose reading is non-finite for `ceil(count_th / 2)` consecutive
-//! samples (default 5, 20 ms: as many as an open sensor's evidence needs
-//! from a counter at 0) is isolated open, whatever its twin reads, latched;
-//! a finite reading restarts its run. This monitor owns the six current
+//! each sensor has a bad-sample counter, up 2 on a non-finite reading,
+//! down 1 on a finite one ([`crate::cross::bad_count`], leaky as the
+//! evidence counters are), and one that reaches `count_th` is isolated
+//! open, whatever its twin reads, latched: a steady non-finite stream in
+//! `ceil(count_th / 2)` samples (default 5, 20 ms: as many as an open
+//! sensor's evidence needs from a counter at 0), and a sensor non-finite
+//! on more than one sample in three (four in five, one in two) too. This monitor owns the six current
 //! sensors: no other names them (the current monitor and the PSU
 //! temperature monitor hold on a non-finite current). A MON-lane sensor's
-//! run counts every sample. A CON-lane sensor's counts the fresh samples
-//! only, and holds over stale ones: a fresh frame carries a frame counter
-//! that moved and an alive counter that moved (both finite), so it was
+//! counter counts every sample. A CON-lane sensor's counts the fresh
+//! samples only, and holds over stale ones: a fresh frame carries valid
+//! counters, a frame counter one step on and an alive counter that moved, so it was
 //! sent by the link and written by a live CON lane, and a non-finite
 //! current in it is what the CON lane's sensor read, the CON sensor's
-//! fault; a link that delivers garbage, or none, leaves the counters
-//! stale or non-finite, which the watchdog names (`link_loss`,
+//! fault; a link that delivers garbage, or none, or old frames, leaves the
+//! frames stale, which the watchdog names (`link_loss`,
 //! `lane_hang:con`, [`crate::WatchdogMonitor`]), and never a CON sensor
 //! (nor does a replay without the link's columns, NaN there).
 //!
@@ -94,7 +100,7 @@
 //! `i_tol_a`), the counter the largest.
 
 use crate::cross::{
-    LinkWatch, bad_run_limit, bits, count_threshold, down, sample_count, track_bad, track_run, up,
+    LinkWatch, bad_count, bits, count_threshold, down, sample_count, track_run, up,
 };
 use crate::lane::{Input, LaneParams, MAX_SIGNALS, MonInputs, Monitor, MonitorOutput};
 use crate::lane::{ParamInfo, Role, Signal};
@@ -150,8 +156,9 @@ pub struct XCurrentState<F> {
     pub stuck_count: [[u16; 2]; 3],
     /// Bias counters (a bias of either sensor: they cannot be told apart).
     pub bias_count: [u16; 3],
-    /// For how many samples in a row each reading has been non-finite
-    /// (a CON-lane one: fresh samples), up to `ceil(count_th / 2)`.
+    /// Each reading's bad-sample counter (a CON-lane one: over fresh
+    /// samples), up 2 on a non-finite reading, down 1 on a finite one, up
+    /// to `count_th`.
     pub bad_run: [[u16; 2]; 3],
     /// The phases with a mismatch flagged but not attributed (latched).
     pub unattributed: [bool; 3],
@@ -220,7 +227,7 @@ impl<F: Float> XCurrentMonitor<F> {
                 for (((r, &f), &counts), &sensor) in
                     runs.iter_mut().zip(&finite).zip(&lane_fresh).zip(&names)
                 {
-                    if counts && track_bad(r, f, bad_run_limit(th)) {
+                    if counts && bad_count(r, f, th) {
                         s.isolated.set_sensor(sensor, SensorFault::Open);
                     }
                 }
@@ -320,14 +327,9 @@ impl<F: Float> XCurrentMonitor<F> {
         }
     }
 
-    /// The largest counter (a run of non-finite readings counts 2 a
-    /// sample, as evidence does).
+    /// The largest counter, the bad-sample counters included.
     fn count(&self, s: &XCurrentState<F>) -> u16 {
-        let runs = s
-            .bad_run
-            .iter()
-            .flatten()
-            .map(|r| r.saturating_mul(2).min(self.count_th));
+        let runs = s.bad_run.iter().flatten().map(|r| (*r).min(self.count_th));
         s.open_count
             .iter()
             .chain(s.stuck_count.iter())
@@ -693,13 +695,13 @@ mod tests {
         assert_eq!(s.isolated, want);
         x.i_abc_a[1] = f64::NAN;
         assert!(!m.sample_is_valid(&x));
-        // A stuck CS_a1 with every other sample of its twin NaN likewise.
+        // A stuck CS_a1 with every third sample of its twin NaN likewise.
         let mut s = XCurrentState::default();
         let frozen = drive(0).i_con_abc_a[0] + 0.5;
         for j in 1..400 {
             let mut x = drive(j);
             x.i_con_abc_a[0] = frozen;
-            if j % 2 == 0 {
+            if j % 3 == 0 {
                 x.i_abc_a[0] = f64::NAN;
             }
             m.step(&mut s, &x);
@@ -740,16 +742,20 @@ mod tests {
                 }
             }
         }
-        // Four in a row, then a finite reading: the run restarts.
-        let mut s = XCurrentState::default();
-        for j in 0..1000 {
-            let mut x = drive(j);
-            if j % 5 != 0 {
-                x.i_abc_a[2] = f64::NAN;
+        // Four in five, one in two: named all the same (the counter is
+        // leaky); one in three: not.
+        for (every, bad_of, named) in [(5, 4, true), (2, 1, true), (3, 1, false)] {
+            let mut s = XCurrentState::default();
+            for j in 0..1000 {
+                let mut x = drive(j);
+                if j % every < bad_of {
+                    x.i_abc_a[2] = f64::NAN;
+                }
+                m.step(&mut s, &x);
             }
-            m.step(&mut s, &x);
+            let got = s.isolated.sensor_fault(Sensor::CsC2);
+            assert_eq!(got.is_some(), named, "{bad_of} in {every}");
         }
-        assert!(!s.flag);
         // Both sensors of a phase lost: both named.
         let mut s = XCurrentState::default();
         for j in 0..20 {
@@ -801,9 +807,11 @@ mod tests {
             assert_eq!(s.bad_run, [[0; 2]; 3]);
         }
         // A NaN run that started fresh holds over stale frames, and goes on
-        // once the frames are fresh again: 3 fresh, 100 stale, 2 fresh.
+        // once the frames are fresh again: 3 fresh, 100 stale, then the
+        // first frame of the resumed link, a jump from the frozen counter
+        // (stale too), and 2 fresh.
         let mut s = XCurrentState::default();
-        for j in 0..110 {
+        for j in 0..111 {
             let mut x = drive(j);
             if j >= 5 {
                 x.i_con_abc_a[2] = f64::NAN;
@@ -813,7 +821,7 @@ mod tests {
             }
             m.step(&mut s, &x);
             let named = s.isolated.sensor_fault(Sensor::CsC1).is_some();
-            assert_eq!(named, j >= 109, "{j}");
+            assert_eq!(named, j >= 110, "{j}");
         }
     }
 

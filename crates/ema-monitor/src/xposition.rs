@@ -47,8 +47,9 @@
 //! is the mismatch `|theta_1 - theta_2|`, rad (threshold `pos_tol_rad`).
 //!
 //! **The link.** RVDT1 and the resolver come over the link; while its data
-//! are stale (the link's frame counter or the CON lane's alive counter
-//! unchanged since the previous sample) the monitor holds, so a link loss is
+//! are stale (not fresh by the watchdog's rule, [`crate::cross::LinkWatch`]:
+//! both counters valid, the frame counter advanced by a step, the alive
+//! counter moved) the monitor holds, so a link loss is
 //! never taken for a stuck RVDT1, and it drops the resolver's unwrapping
 //! (the motor may turn more than pi between two fresh samples) and its
 //! anchor, which are rebuilt once the link delivers and the RVDTs agree.
@@ -62,7 +63,8 @@
 //! non-finite is still named). A non-finite resolver sample drops the
 //! anchor, like a stale one. **A transducer lost to non-finite readings**
 //! is not this monitor's to name: the transducer monitor names it open
-//! after `ceil(count_th / 2)` consecutive non-finite samples
+//! when its leaky bad-sample counter reaches `count_th` (a steady stream:
+//! `ceil(count_th / 2)` non-finite samples)
 //! ([`crate::TransducerMonitor`]), and this monitor holds on a non-finite
 //! RVDT as on a broken sum, so one NaN stream is named once.
 

@@ -15,9 +15,10 @@
 //!   the current is below the limit.
 //! - **A bad sample** (a non-finite input), or a stale link (not fresh by
 //!   the watchdog's rule, [`crate::cross::LinkWatch`]: both counters valid,
-//!   `link_seq` advanced by a step, `con_alive` moved), holds the counter and is not remembered: a jam shows
-//!   again in the next valid samples, and the PTMs count every bad sample
-//!   of their own inputs. An input non-finite for good keeps this monitor
+//!   `link_seq` advanced by a step, `con_alive` moved: a hung CON lane's
+//!   resent demands are old), holds the counter and is not remembered: a
+//!   jam shows again in the next valid samples, and the PTMs count every
+//!   bad sample of their own inputs. An input non-finite for good keeps this monitor
 //!   from naming a jam, and others catch the case: a non-finite demand or
 //!   feedback is an exceedance of both PTMs at every sample, which engage
 //!   the fail-safe mode (the mode a named jam gives) within `lat / 2`
@@ -30,7 +31,8 @@
 //!   fault's name is lost, not the fail-safe mode.
 //!
 //! The counter (up 2 on evidence, down 1 on health, within
-//! `[0, count_th]`) isolates `jam` when it reaches `count_th`, latched.
+//! `[0, count_th]`, saturating: a corrupted restored counter neither wraps
+//! nor panics) isolates `jam` when it reaches `count_th`, latched.
 //! Its residual `u` is the current demand's amplitude over the limit.
 
 use crate::cross::{LinkWatch, down, up};

@@ -52,9 +52,9 @@
 //! [`crate::cross::LinkWatch`]) was written by a live CON lane, so what it
 //! carries as its demand is what it commands its bridges; stale frames
 //! hold the counter (a link that delivers garbage, or none, or replays old
-//! frames, is the watchdog's, [`crate::WatchdogMonitor`]). An SVS that is non-finite or low for good
-//! holds this monitor (the CON lane cannot normalise its duties: the
-//! supply monitor names the SVS); corrupted outputs then drive the
+//! frames, is the watchdog's, [`crate::WatchdogMonitor`]). An SVS that is
+//! non-finite or low for good holds this monitor (the CON lane cannot
+//! normalise its duties: the supply monitor names the SVS); corrupted outputs then drive the
 //! actuator away from its demand and the PTMs engage the fail-safe mode,
 //! the mode `con_output_error` would give.
 //!

@@ -55,10 +55,9 @@
 //! changed since the last valid sample (the watchdog's rule,
 //! [`crate::cross::LinkWatch`]); otherwise (a lost link, a hung CON lane, a
 //! link replaying old frames or delivering garbage, the first sample) they
-//! are not the CON lane's readings of now,
-//! and the monitor holds, so a link loss or a lane hang is never taken for
-//! a sensor fault (the runs of unchanged readings are counted over fresh
-//! samples only).
+//! are not the CON lane's readings of now, and the monitor holds, so a
+//! link loss or a lane hang is never taken for a sensor fault (the runs of
+//! unchanged readings are counted over fresh samples only).
 //!
 //! **A bad sample** (a non-finite reading of either sensor of a phase)
 //! holds that phase's counters, is not remembered (the runs of unchanged
@@ -70,20 +69,21 @@
 //! (an open sensor with every other sample NaN is still named), and the
 //! lane sees the bad sample ([`Monitor::sample_is_valid`]).
 //!
-//! **A sensor lost to non-finite readings** is named `sensor_open`: a
-//! each sensor has a bad-sample counter, up 2 on a non-finite reading,
-//! down 1 on a finite one ([`crate::cross::bad_count`], leaky as the
-//! evidence counters are), and one that reaches `count_th` is isolated
-//! open, whatever its twin reads, latched: a steady non-finite stream in
+//! **A sensor lost to non-finite readings** is named `sensor_open`: each
+//! sensor has a bad-sample counter, up 2 on a non-finite reading, down 1
+//! on a finite one ([`crate::cross::bad_count`], leaky as the evidence
+//! counters are), and one that reaches `count_th` is isolated open,
+//! whatever its twin reads, latched: a steady non-finite stream in
 //! `ceil(count_th / 2)` samples (default 5, 20 ms: as many as an open
 //! sensor's evidence needs from a counter at 0), and a sensor non-finite
-//! on more than one sample in three (four in five, one in two) too. This monitor owns the six current
-//! sensors: no other names them (the current monitor and the PSU
-//! temperature monitor hold on a non-finite current). A MON-lane sensor's
-//! counter counts every sample. A CON-lane sensor's counts the fresh
-//! samples only, and holds over stale ones: a fresh frame carries valid
-//! counters, a frame counter one step on and an alive counter that moved, so it was
-//! sent by the link and written by a live CON lane, and a non-finite
+//! on more than one sample in three (four in five, one in two) too. This
+//! monitor owns the six current sensors: no other names them (the current
+//! monitor and the PSU temperature monitor hold on a non-finite current).
+//! A MON-lane sensor's counter counts every sample. A CON-lane sensor's
+//! counts the fresh samples only, and holds over stale ones: a fresh frame
+//! carries valid counters, a frame counter a step on and an alive counter
+//! that moved, so it was sent by the link and written by a live CON lane,
+//! and a non-finite
 //! current in it is what the CON lane's sensor read, the CON sensor's
 //! fault; a link that delivers garbage, or none, or old frames, leaves the
 //! frames stale, which the watchdog names (`link_loss`,

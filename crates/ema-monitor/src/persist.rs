@@ -16,12 +16,17 @@ pub(crate) enum Evidence {
     Health,
 }
 
-/// The counter threshold `count_th`, validated: an integer from 1 to 1000.
+/// The counter threshold `count_th`, validated: an integer from 3 to 1000.
+///
+/// At least 3: a counter goes up 2 on evidence, so a threshold of 1 or 2
+/// would let one sample isolate; at most 1000 (2 s at 4 ms: 500 samples of
+/// evidence), beyond which detection is too late to engage the fail-safe
+/// mode.
 pub(crate) fn count_threshold<F: Float>(key: &'static str, x: F) -> Result<u16, ParamError> {
     positive(key, x)?;
     let c = x.to_f64();
-    if !(c <= 1000.0 && c == f64::from(c as u16)) {
-        return Err(ParamError::Range(key, "an integer from 1 to 1000"));
+    if !((3.0..=1000.0).contains(&c) && c == f64::from(c as u16)) {
+        return Err(ParamError::Range(key, "an integer from 3 to 1000"));
     }
     Ok(c as u16)
 }

@@ -10,7 +10,8 @@
 //! nominal bus, so an SVS fault cannot move the model). The MON lane has
 //! no ambient sensor: the PSU starts at ambient, so the ambient and the
 //! model's initial temperature are the mean of the first `n_init` valid TS
-//! readings (a fixed ambient would take a hot day for a cooling loss).
+//! readings (a bad sample takes no part; a fixed ambient would take a hot
+//! day for a cooling loss).
 //!
 //! The residual `r = TS - T_model` is low-passed twice: fast (`tau_fast_s`,
 //! 0.128 s: TS noise 0.2 degC becomes 0.025) and slow (`tau_slow_s`,
@@ -42,19 +43,25 @@
 //! its fault; the step's counter names the TS `Open` if it reads 0,
 //! `Stuck` if frozen, `Bias` otherwise.
 //!
-//! A bad sample (a non-finite TS) holds every counter, is not remembered
-//! (a frozen TS interleaved with bad samples still counts as frozen) and
-//! reports a NaN residual; a non-finite current holds the last valid loss
-//! in the model (a loss of 0 would let the PSU heat above the model and
-//! count as a cooling loss). Neither can hide a fault: evidence held
-//! stays, and the fault shows again in the next valid samples. **A TS lost
-//! to non-finite readings** is named `sensor_open:ts`: a TS non-finite for
-//! `ceil(count_th / 2)` consecutive samples (default 25, 100 ms: as many as
-//! an open TS's evidence needs from a counter at 0), from the first sample
-//! on (before the ambient is known too), is isolated open, latched; a
-//! finite reading restarts the run. This monitor owns the TS (no other
-//! reads it); the currents it reads are the cross-lane current monitor's
-//! to name ([`crate::XCurrentMonitor`]).
+//! A bad sample (a TS reading that is no temperature: non-finite, or
+//! outside [`TS_RANGE_C`], -60 to +150 degC) holds every counter, is not
+//! remembered (a frozen TS interleaved with bad samples still counts as
+//! frozen), takes no part in the ambient and reports a NaN residual; a bad
+//! current (non-finite, or beyond [`I_MAX_A`], 1000 A) or a loss that
+//! comes out non-finite holds the last valid loss in the model (a loss of 0
+//! would let the PSU heat above the model and count as a cooling loss), and
+//! a model or filter update that would not be finite is not taken: the
+//! model's state is always finite, so one hostile sample cannot blind it.
+//! Neither can hide a fault: evidence held stays, and the fault shows
+//! again in the next valid samples. **A TS lost to bad readings** is named
+//! `sensor_open:ts` by a leaky bad-run counter, up 2 on a bad reading, down
+//! 1 on a good one, within `[0, count_th]`: a TS bad for `ceil(count_th /
+//! 2)` consecutive samples (default 25, 100 ms: as many as an open TS's
+//! evidence needs from a counter at 0), or bad more often than one sample
+//! in three for long enough, from the first sample on (before the ambient
+//! is known too), is isolated open, latched. This monitor owns the TS (no
+//! other reads it); the currents it reads are the cross-lane current
+//! monitor's to name ([`crate::XCurrentMonitor`]).
 //!
 //! What it cannot tell apart: a cooling loss from a TS drifting up slower
 //! than the physics (both read as heating: it names `cooling_loss`); a
@@ -66,13 +73,29 @@
 //! The residual `u` is the slow residual, degC (threshold `heat_c`); the
 //! signals are the model's temperature and the fast residual.
 
-use crate::cross::{bad_run_limit, track_bad};
 use crate::lane::{Input, LaneParams, MAX_SIGNALS, MonInputs, Monitor, MonitorOutput};
 use crate::lane::{ParamInfo, Role, Signal};
 use crate::mode::{Isolation, Sensor, SensorFault};
 use crate::params::positive;
 use crate::persist::{Evidence, bits, count_threshold, samples, update};
 use crate::{Float, ParamError};
+
+/// The largest coil current the loss model takes, A: far beyond any
+/// current sensor of a flight-control EMA's drive (the reference
+/// actuator's peak is a few amperes); a reading beyond it is no current.
+pub const I_MAX_A: f64 = 1000.0;
+
+/// The TS readings that can be a temperature, degC: from -60 to +150
+/// (beyond the PSU's storage and junction ranges; MIL-STD-810 cold soak is
+/// -51 degC). A reading outside is a bad sample, as a non-finite one is.
+pub const TS_RANGE_C: [f64; 2] = [-60.0, 150.0];
+
+/// Whether a TS reading can be a temperature ([`TS_RANGE_C`]; false for
+/// a non-finite one).
+#[inline(always)]
+fn plausible<F: Float>(ts: F) -> bool {
+    ts >= F::from_f64(TS_RANGE_C[0]) && ts <= F::from_f64(TS_RANGE_C[1])
+}
 
 /// The PSU temperature monitor's parameters (`[monitor.psutemp]`).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -101,7 +124,7 @@ pub struct PsuTempParams<F> {
     pub open_margin_c: F,
     /// Samples unchanged bit for bit that make the TS stuck (2 to 10000).
     pub n_stuck: F,
-    /// The counter value that isolates a fault (an integer, 1 to 1000).
+    /// The counter value that isolates a fault (an integer, 3 to 1000).
     pub count_th: F,
 }
 
@@ -145,7 +168,7 @@ pub struct PsuTempMonitor<F> {
 /// The PSU temperature monitor's state.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct PsuTempState<F> {
-    /// Valid TS samples seen, up to `n_init`.
+    /// Plausible TS samples seen, up to `n_init`.
     pub seen: u16,
     /// Their sum, then (once `seen == n_init`) unused.
     pub sum: F,
@@ -153,17 +176,18 @@ pub struct PsuTempState<F> {
     pub ambient: F,
     /// The model's temperature, degC.
     pub model: F,
-    /// The last valid loss, W.
+    /// The last valid loss, W (finite).
     pub power: F,
     /// The fast and slow residuals, degC.
     pub fast: F,
     /// See [`PsuTempState::fast`].
     pub slow: F,
-    /// The bits of the last finite TS reading.
+    /// The bits of the last plausible TS reading.
     pub last_ts: Option<u64>,
     /// Valid samples since the TS reading last changed (saturating).
     pub unchanged: u16,
-    /// Non-finite TS readings in a row, up to `ceil(count_th / 2)`.
+    /// The bad-run counter of the TS (up 2 on a bad reading, down 1 on a
+    /// good one, within `[0, count_th]`).
     pub bad_run: u16,
     /// The step (bias), open, stuck and cooling-loss counters.
     pub step_count: u16,
@@ -241,21 +265,33 @@ impl<F: Float> PsuTempMonitor<F> {
     pub fn step(&self, s: &mut PsuTempState<F>, x: &MonInputs<F>) -> MonitorOutput<F> {
         let p = &self.p;
         let ts = x.psu_temp_c;
-        // The loss, held over a bad current.
-        if x.i_abc_a.iter().all(|i| i.is_finite()) {
+        // The loss, held over a bad current (non-finite or beyond
+        // `I_MAX_A`) and over a loss that is not a finite number.
+        if x.i_abc_a.iter().all(|i| i.abs() <= F::from_f64(I_MAX_A)) {
             let (mut sq, mut ab) = (F::ZERO, F::ZERO);
             for &i in &x.i_abc_a {
                 sq = sq + i * i;
                 ab = ab + i.abs();
             }
-            s.power = p.k_cond_ohm * sq + p.k_sw_w_per_a * ab + p.p0_w;
+            let power = p.k_cond_ohm * sq + p.k_sw_w_per_a * ab + p.p0_w;
+            if power.is_finite() {
+                s.power = power;
+            }
         }
         let ready = s.seen >= self.n_init;
         if ready {
-            s.model = s.model + self.dt_c * (s.power - (s.model - s.ambient) * self.inv_r);
+            let model = s.model + self.dt_c * (s.power - (s.model - s.ambient) * self.inv_r);
+            if model.is_finite() {
+                s.model = model;
+            }
         }
-        let finite = ts.is_finite();
-        if track_bad(&mut s.bad_run, finite, bad_run_limit(self.count_th)) {
+        let finite = plausible(ts);
+        let ev = if finite {
+            Evidence::Health
+        } else {
+            Evidence::Fault
+        };
+        if update(&mut s.bad_run, ev, self.count_th) {
             s.isolated.set_sensor(Sensor::Ts, SensorFault::Open);
         }
         let (mut step, mut open, mut stuck, mut cooling) = (
@@ -287,8 +323,11 @@ impl<F: Float> PsuTempMonitor<F> {
                 }
             } else {
                 let r = ts - s.model;
-                s.fast = s.fast + self.a_fast * (r - s.fast);
-                s.slow = s.slow + self.a_slow * (r - s.slow);
+                let fast = s.fast + self.a_fast * (r - s.fast);
+                let slow = s.slow + self.a_slow * (r - s.slow);
+                if fast.is_finite() && slow.is_finite() {
+                    (s.fast, s.slow) = (fast, slow);
+                }
                 let gap = (s.fast - s.slow).abs();
                 let half = F::from_f64(0.5);
                 step = if gap > p.step_c {
@@ -348,7 +387,7 @@ impl<F: Float> PsuTempMonitor<F> {
                 .max(s.open_count)
                 .max(s.stuck_count)
                 .max(s.cooling_count)
-                .max(s.bad_run.saturating_mul(2).min(self.count_th)),
+                .max(s.bad_run),
             flag: !s.isolated.is_none(),
         }
     }
@@ -479,7 +518,7 @@ impl<F: Float> Monitor<F> for PsuTempMonitor<F> {
 
     #[inline(always)]
     fn sample_is_valid(&self, x: &MonInputs<F>) -> bool {
-        x.psu_temp_c.is_finite()
+        plausible(x.psu_temp_c)
     }
 
     #[inline(always)]
@@ -659,7 +698,7 @@ mod tests {
         for k in 0..200 {
             let x = MonInputs {
                 i_abc_a: [0.5, -0.2, -0.3],
-                psu_temp_c: if k % 2 == 0 { f64::NAN } else { 25.1 },
+                psu_temp_c: if k % 3 == 0 { f64::NAN } else { 25.1 },
                 ..MonInputs::ptm(0.0, 0.0, 28.0)
             };
             m.step(&mut s, &x);
@@ -696,29 +735,97 @@ mod tests {
             assert_eq!(s.isolated, ts(SensorFault::Open), "{bad} at {at}");
             assert_eq!(first, Some(at + 24), "{bad} at {at}");
         }
-        // 24 in a row, then a finite reading: the run restarts; so does
-        // the latch name a run that had started.
-        let mut s = PsuTempState::default();
-        let mut rng = Rng(14);
-        for k in 0..20_000 {
-            let x = MonInputs {
-                i_abc_a: [0.5, -0.2, -0.3],
-                psu_temp_c: if k % 25 == 0 {
-                    rng.sensor(25.0, 0.2, 0.1)
-                } else {
-                    f64::NAN
-                },
-                ..MonInputs::ptm(0.0, 0.0, 28.0)
+        // The bad-run counter is leaky: 24 in a row then a good reading,
+        // or 4 bad in every 5, is a lost TS; 1 bad in 3 is not.
+        for (period, bad_of, named) in [(25, 24, true), (5, 4, true), (3, 1, false)] {
+            let mut s = PsuTempState::default();
+            let mut rng = Rng(14);
+            for k in 0..20_000 {
+                let x = MonInputs {
+                    i_abc_a: [0.5, -0.2, -0.3],
+                    psu_temp_c: if k % period < bad_of {
+                        f64::NAN
+                    } else {
+                        rng.sensor(25.0, 0.2, 0.1)
+                    },
+                    ..MonInputs::ptm(0.0, 0.0, 28.0)
+                };
+                m.step(&mut s, &x);
+            }
+            let want = if named {
+                ts(SensorFault::Open)
+            } else {
+                Isolation::NONE
             };
-            m.step(&mut s, &x);
+            assert_eq!(s.isolated, want, "{bad_of} of {period}: {s:?}");
         }
-        assert!(s.isolated.is_none(), "{s:?}");
         let mut s = PsuTempState {
             bad_run: 1,
             ..PsuTempState::default()
         };
         m.latch(&mut s);
         assert_eq!(s.isolated, ts(SensorFault::Open));
+    }
+
+    /// A 5 mK/s rise of the TS over the model (no current: the model
+    /// stays at the ambient) in f32, with `spike` hostile samples: the
+    /// first flagged sample and what is isolated.
+    fn rise(spike: bool) -> (PsuTempState<f32>, Option<u32>) {
+        let m = PsuTempMonitor::<f32>::new(PsuTempParams::default_params(), 0.004).unwrap();
+        let mut s = PsuTempState::default();
+        let mut first = None;
+        let mut rng = Rng(0x5eed);
+        for k in 0..150_000_u32 {
+            let t = 0.004 * f64::from(k);
+            let mut x = MonInputs {
+                i_abc_a: [0.0; 3],
+                psu_temp_c: rng.sensor(25.0 + 5e-3 * (t - 1.0).max(0.0), 0.2, 0.1) as f32,
+                ..MonInputs::ptm(0.0, 0.0, 28.0)
+            };
+            if spike {
+                match k {
+                    // Start-up: two TS readings that are no temperature.
+                    3 | 4 => x.psu_temp_c = 3e38,
+                    // Running: a current whose square overflows, currents
+                    // beyond `I_MAX_A`, TS readings of either sign at the
+                    // top of the range.
+                    1_000 => x.i_abc_a = [2e19, 0.0, 0.0],
+                    1_001 => x.i_abc_a = [1e4, -1e4, 1e4],
+                    2_000 => x.psu_temp_c = 3e38,
+                    2_001 => x.psu_temp_c = -3e38,
+                    2_002 => x.psu_temp_c = f32::MAX,
+                    _ => {}
+                }
+            }
+            let o = m.step(&mut s, &x);
+            assert!(
+                s.model.is_finite()
+                    && s.ambient.is_finite()
+                    && s.fast.is_finite()
+                    && s.slow.is_finite()
+                    && s.power.is_finite(),
+                "{k}: {s:?}"
+            );
+            if o.flag && first.is_none() {
+                first = Some(k);
+            }
+        }
+        (s, first)
+    }
+
+    #[test]
+    fn hostile_finite_samples_never_poison_the_model() {
+        let want = Isolation {
+            cooling_loss: true,
+            ..Isolation::NONE
+        };
+        let (control, at) = rise(false);
+        assert_eq!(control.isolated, want, "{control:?}");
+        let (spiked, at_spiked) = rise(true);
+        assert_eq!(spiked.isolated, want, "{spiked:?}");
+        assert!((spiked.ambient - 25.0).abs() < 0.1, "{spiked:?}");
+        let (a, b) = (at.unwrap(), at_spiked.unwrap());
+        assert!(a.abs_diff(b) < 2_000, "{a} {b}");
     }
 
     #[test]
@@ -737,6 +844,7 @@ mod tests {
             ("open_margin_c", -1.0),
             ("n_stuck", 1.0),
             ("count_th", 5000.0),
+            ("count_th", 2.0),
         ] {
             let mut q = p;
             assert!(PsuTempMonitor::<f64>::set_param(&mut q, key, v));

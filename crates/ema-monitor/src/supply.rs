@@ -73,7 +73,8 @@
 //! bridge's voltage, `vs = vd`: nothing wrong); corrupted CON outputs
 //! (`con_output_error` negates every phase: no phase is on 1, and a phase
 //! of the opposite sign is held); a stale link (`link_seq` unchanged or a
-//! hung CON lane's `con_alive` unchanged: every gain test holds); the
+//! hung CON lane's `con_alive` unchanged, or either not a counter: finite
+//! and in `[0, 65536)`, the watchdog's rule: every gain test holds); the
 //! link's latency (the frame carries the demand of the period the VS
 //! averages; a lag of a fifth of a sample at full speed stays within the
 //! tolerances); an SVS fault (every phase off by the same gain: no phase
@@ -81,22 +82,30 @@
 //!
 //! Counters go up 2 on evidence, down 1 on health, within `[0, count_th]`
 //! (default 50: 25 samples, 100 ms, longer than the bus's normal
-//! transients, so a transient dip isolates nothing, and one sample never
-//! names a fault). The gain tests hold while the link is stale and when
+//! transients, so a transient dip isolates nothing; `count_th` is at
+//! least 3, so one sample never names a fault). The gain tests hold while the link is stale and when
 //! no gain can be taken (the actuator at rest demands too little): a
 //! breakdown at rest is not isolated until the actuator moves (the PTMs
 //! watch the tracking meanwhile), nor is a VS fault.
 //!
-//! A bad sample (a non-finite SVS, VS or demand) holds every counter and
-//! reports a NaN residual; a non-finite reading is not remembered, so a
+//! A bad sample (a non-finite SVS, VS or demand) reports a NaN residual,
+//! and each judgement takes only the inputs it needs: a phase whose VS or
+//! demand is not finite is left out of the gain and of the phase
+//! judgements (as a phase not used), so the other phases are still
+//! judged; the SVS's open and stuck tests need only a finite SVS (and
+//! valid link counters); every gain test needs a finite SVS. What is not
+//! judged holds its counter. A non-finite reading is not remembered, so a
 //! frozen sensor interleaved with bad samples still counts towards stuck.
-//! A sensor that reads no number for `ceil(count_th / 2)` samples in a row
-//! (25, 100 ms, as long as a counter takes from 0) is isolated as open
-//! (`sensor_open:svs`, `sensor_open:vs_k`), whatever else the sample holds:
-//! a NaN for good never hides a lost sensor, and interleaved bad samples
-//! hide no fault (the evidence held stays, and the fault shows again in
-//! the next valid samples). A non-finite demand is the link's business,
-//! not a sensor's: it holds, and names no sensor.
+//! A sensor that reads no number is isolated as open (`sensor_open:svs`,
+//! `sensor_open:vs_k`) by its leaky bad-run counter, up 2 on a non-finite
+//! reading, down 1 on a finite one, within `[0, count_th]`, whatever else
+//! the sample holds: non-finite for `ceil(count_th / 2)` samples in a row
+//! (25, 100 ms, as long as a counter takes from 0), or more often than one
+//! sample in three for long enough. A NaN for good never hides a lost
+//! sensor, and interleaved bad samples hide no fault (the evidence held
+//! stays, and the fault shows again in the next valid samples). A
+//! non-finite demand is the link's business, not a sensor's: its phase is
+//! left out, and it names no sensor.
 //!
 //! What it cannot tell apart: an SVS bias below `gain_tol` of the bus
 //! (about 2.2 V) is not seen (the CON lane's voltages are then off by less
@@ -122,6 +131,23 @@ use crate::mode::{Isolation, Sensor, SensorFault};
 use crate::params::positive;
 use crate::persist::{Evidence, bits, count_threshold, phase_gain, samples, update};
 use crate::{Float, ParamError};
+
+/// A link counter as the watchdog takes it: finite and in `[0, 65536)`.
+#[inline(always)]
+fn counter_ok<F: Float>(x: F) -> bool {
+    x.is_finite() && x >= F::ZERO && x < F::from_u16(u16::MAX) + F::from_u16(1)
+}
+
+/// What a reading says to its bad-run counter: a non-finite one is
+/// evidence (up 2), a finite one health (down 1).
+#[inline(always)]
+fn bad_evidence(finite: bool) -> Evidence {
+    if finite {
+        Evidence::Health
+    } else {
+        Evidence::Fault
+    }
+}
 
 /// The supply monitor's parameters (`[monitor.supply]`).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -150,7 +176,7 @@ pub struct SupplyParams<F> {
     pub v_short_ratio: F,
     /// Samples unchanged bit for bit that make a sensor stuck (2 to 10000).
     pub n_stuck: F,
-    /// The counter value that isolates a fault (an integer, 1 to 1000).
+    /// The counter value that isolates a fault (an integer, 3 to 1000).
     pub count_th: F,
 }
 
@@ -181,9 +207,6 @@ pub struct SupplyMonitor<F> {
     p: SupplyParams<F>,
     n_stuck: u16,
     count_th: u16,
-    /// Consecutive non-finite readings that make a sensor open:
-    /// `ceil(count_th / 2)`.
-    n_bad: u16,
 }
 
 /// The supply monitor's state.
@@ -206,7 +229,8 @@ pub struct SupplyState {
     pub open_count: u16,
     /// The SVS-stuck counter.
     pub stuck_count: u16,
-    /// Consecutive non-finite SVS readings (saturating).
+    /// The SVS's bad-run counter (up 2 on a non-finite reading, down 1 on
+    /// a finite one, within `[0, count_th]`).
     pub svs_bad: u16,
     /// Per phase `[a, b, c]`: the bits of the last finite VS reading.
     pub last_vs: [Option<u64>; 3],
@@ -221,7 +245,7 @@ pub struct SupplyState {
     pub vs_open_count: [u16; 3],
     /// Per phase: the VS-stuck counter.
     pub vs_stuck_count: [u16; 3],
-    /// Per phase: consecutive non-finite VS readings (saturating).
+    /// Per phase: the VS's bad-run counter (as [`SupplyState::svs_bad`]).
     pub vs_bad: [u16; 3],
     /// What the monitor has isolated (latched).
     pub isolated: Isolation,
@@ -289,7 +313,6 @@ impl<F: Float> SupplyMonitor<F> {
             p,
             n_stuck,
             count_th,
-            n_bad: count_th.div_ceil(2),
         })
     }
 
@@ -304,35 +327,32 @@ impl<F: Float> SupplyMonitor<F> {
     pub fn step(&self, s: &mut SupplyState, x: &MonInputs<F>) -> MonitorOutput<F> {
         let p = &self.p;
         let svs = x.supply_v;
-        // A sensor that reads no number for `n_bad` samples in a row is
-        // lost, whatever the link delivers.
-        s.svs_bad = if svs.is_finite() {
-            0
-        } else {
-            s.svs_bad.saturating_add(1)
-        };
-        if s.svs_bad >= self.n_bad {
+        // A sensor that reads no number is lost by a leaky bad-run
+        // counter (up 2 on a non-finite reading, down 1 on a finite one, at
+        // `count_th`: `ceil(count_th / 2)` in a row), whatever the link
+        // delivers.
+        let svs_ok = svs.is_finite();
+        if update(&mut s.svs_bad, bad_evidence(svs_ok), self.count_th) {
             s.isolated.set_sensor(Sensor::Svs, SensorFault::Open);
         }
         for ((bad, &v), &sensor) in s.vs_bad.iter_mut().zip(&x.v_abc_v).zip(&Sensor::VS) {
-            *bad = if v.is_finite() {
-                0
-            } else {
-                bad.saturating_add(1)
-            };
-            if *bad >= self.n_bad {
+            if update(bad, bad_evidence(v.is_finite()), self.count_th) {
                 s.isolated.set_sensor(sensor, SensorFault::Open);
             }
         }
-        let finite = svs.is_finite()
-            && x.v_abc_v
-                .iter()
-                .chain(x.v_demand_abc_v.iter())
-                .all(|v| v.is_finite());
+        // Each phase judged on its own inputs: a phase whose VS or demand
+        // is not finite is left out (as a phase not used), the others are
+        // still judged.
+        let mut ph_ok = [false; 3];
+        for ((o, &v), &d) in ph_ok.iter_mut().zip(&x.v_abc_v).zip(&x.v_demand_abc_v) {
+            *o = v.is_finite() && d.is_finite();
+        }
+        let finite = svs_ok && ph_ok.iter().all(|&o| o);
         // Fresh: the link delivered a new frame (its counter moved) and the
         // CON lane wrote it (its alive counter moved): a hung CON lane's
-        // resent buffer is not a demand of now.
-        let seq_ok = x.link_seq.is_finite() && x.con_alive.is_finite();
+        // resent buffer is not a demand of now. A counter is valid as the
+        // watchdog's rule has it: finite and in `[0, 65536)`.
+        let seq_ok = counter_ok(x.link_seq) && counter_ok(x.con_alive);
         let fresh = seq_ok
             && s.last_seq.is_some_and(|b| b != bits(x.link_seq))
             && s.last_alive.is_some_and(|b| b != bits(x.con_alive));
@@ -340,12 +360,12 @@ impl<F: Float> SupplyMonitor<F> {
             s.last_seq = Some(bits(x.link_seq));
             s.last_alive = Some(bits(x.con_alive));
         }
-        // The SVS alone: open and stuck, judged only with the monitor's
-        // inputs whole (a replayed log with the supply column alone, often
+        // The SVS alone: open and stuck, judged with a finite SVS and valid
+        // link counters (a replayed log with the supply column alone, often
         // a constant, tells nothing of the sensor).
         let (mut open, mut stuck) = (Evidence::Hold, Evidence::Hold);
         let (mut vs_open, mut vs_stuck) = ([Evidence::Hold; 3], [Evidence::Hold; 3]);
-        if finite && seq_ok {
+        if svs_ok && seq_ok {
             let b = bits(svs);
             if s.last_svs == Some(b) {
                 s.unchanged = s.unchanged.saturating_add(1);
@@ -363,10 +383,13 @@ impl<F: Float> SupplyMonitor<F> {
                     stuck = Evidence::Health;
                 }
             }
-            // Each VS alone: open (exactly 0) and stuck (unchanged) tell
-            // something only while its fresh demand is not small, and a
-            // stuck VS only while that demand moves.
-            for (((((last, last_d), n), (o, t)), &v), &d) in s
+        }
+        if seq_ok {
+            // Each VS alone, with its VS and demand finite: open (exactly 0)
+            // and stuck (unchanged) tell something only while its fresh
+            // demand is not small, and a stuck VS only while that demand
+            // moves.
+            for ((((((last, last_d), n), (o, t)), &v), &d), &ok) in s
                 .last_vs
                 .iter_mut()
                 .zip(s.last_vd.iter_mut())
@@ -374,7 +397,11 @@ impl<F: Float> SupplyMonitor<F> {
                 .zip(vs_open.iter_mut().zip(vs_stuck.iter_mut()))
                 .zip(&x.v_abc_v)
                 .zip(&x.v_demand_abc_v)
+                .zip(&ph_ok)
             {
+                if !ok {
+                    continue;
+                }
                 let b = bits(v);
                 *n = if *last == Some(b) {
                     n.saturating_add(1)
@@ -403,11 +430,25 @@ impl<F: Float> SupplyMonitor<F> {
         let (mut supply, mut svs_ev, mut g_out) = (Evidence::Hold, Evidence::Hold, F::ZERO);
         let mut vs_ev = [Evidence::Hold; 3];
         let mut u = F::ZERO;
-        if finite && fresh && svs > F::ZERO {
+        if svs_ok && fresh && svs > F::ZERO {
             let one = F::from_f64(1.0);
+            // A phase whose VS or demand is not finite is demanded 0 here
+            // (below `v_floor_v`: not used).
+            let (mut vs, mut vd) = ([F::ZERO; 3], [F::ZERO; 3]);
+            for ((((a, b), &v), &d), &ok) in vs
+                .iter_mut()
+                .zip(vd.iter_mut())
+                .zip(&x.v_abc_v)
+                .zip(&x.v_demand_abc_v)
+                .zip(&ph_ok)
+            {
+                if ok {
+                    (*a, *b) = (v, d);
+                }
+            }
             let pg = phase_gain(
-                &x.v_abc_v,
-                &x.v_demand_abc_v,
+                &vs,
+                &vd,
                 p.v_floor_v,
                 p.v_sat_ratio * svs,
                 p.agree_abs_v,
@@ -422,8 +463,8 @@ impl<F: Float> SupplyMonitor<F> {
                 .iter_mut()
                 .zip(ok1.iter_mut().zip(off1.iter_mut()))
                 .zip(&pg.used)
-                .zip(&x.v_abc_v)
-                .zip(&x.v_demand_abc_v)
+                .zip(&vs)
+                .zip(&vd)
             {
                 *t = p.phase_abs_v + p.phase_rel * d.abs();
                 if used {
@@ -440,8 +481,8 @@ impl<F: Float> SupplyMonitor<F> {
                     .iter()
                     .zip(&ok1)
                     .zip(&tol)
-                    .zip(&x.v_abc_v)
-                    .zip(&x.v_demand_abc_v)
+                    .zip(&vs)
+                    .zip(&vd)
                     .enumerate()
                 {
                     if j == k || !used {
@@ -467,8 +508,8 @@ impl<F: Float> SupplyMonitor<F> {
                 let refuted = ok1
                     .iter()
                     .zip(&tol)
-                    .zip(&x.v_abc_v)
-                    .zip(&x.v_demand_abc_v)
+                    .zip(&vs)
+                    .zip(&vd)
                     .any(|(((&o, &t), &v), &d)| o && (v - pg.g * d).abs() > t);
                 (supply, svs_ev) = match (consistent, low) {
                     (true, true) => (Evidence::Fault, Evidence::Hold),
@@ -487,8 +528,8 @@ impl<F: Float> SupplyMonitor<F> {
                 .iter_mut()
                 .zip(&pg.used)
                 .zip(ok1.iter().zip(&off1))
-                .zip(&x.v_abc_v)
-                .zip(&x.v_demand_abc_v)
+                .zip(&vs)
+                .zip(&vd)
                 .enumerate()
             {
                 if !used {
@@ -1142,13 +1183,14 @@ pub(crate) mod tests {
                 assert_eq!(s.isolated, got, "{sensor:?} at {k}");
             }
         }
-        // Bad runs one short of it, and bad demands (the link's, for good),
-        // name nothing.
+        // A bad run one short of it, then one bad sample in three (the
+        // leaky counter's break-even), and bad demands (the link's, for
+        // good), name nothing.
         let mut s = SupplyState::default();
         let mut rng = Rng(12);
         for k in 0..5_000u32 {
             let mut x = drive(&mut rng, k, 28.0, None, 12.0, 1.0);
-            if k % 50 < n_bad - 1 {
+            if (100..100 + n_bad - 1).contains(&k) || (k >= 1_000 && k % 3 == 0) {
                 x.supply_v = f64::NAN;
                 x.v_abc_v[1] = f64::INFINITY;
             }
@@ -1162,15 +1204,16 @@ pub(crate) mod tests {
 
     #[test]
     fn interleaved_bad_samples_hide_no_fault() {
-        // A VS bias with its own VS, or the SVS, not a number every other
-        // sample; an SVS bias with a VS bad every third sample.
+        // A VS bias with its own VS, or the SVS, not a number every third
+        // sample (more often, the sensor is named lost); an SVS bias with a
+        // VS bad every third sample.
         for bad in [Some(1), None] {
             let (s, _) = run(1_000, |r, n, f| {
                 let mut x = drive(r, n, 28.0, None, 12.0, 1.0);
                 if f {
                     x.v_abc_v[1] += 5.0;
                 }
-                if n % 2 == 0 {
+                if n % 3 == 0 {
                     match bad {
                         Some(j) => x.v_abc_v[j] = f64::NAN,
                         None => x.supply_v = f64::NAN,
@@ -1192,6 +1235,83 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn one_non_finite_phase_does_not_blind_the_others() {
+        // The SVS frozen at 28.0 V with VS_a not a number for good: VS_a
+        // open, the SVS stuck.
+        let (s, _) = run(2_000, |r, n, f| {
+            let mut x = drive(r, n, 28.0, f.then_some(28.0), 12.0, 1.0);
+            if f {
+                x.v_abc_v[0] = f64::NAN;
+            }
+            x
+        });
+        let mut want = svs(SensorFault::Stuck);
+        want.set_sensor(Sensor::VS[0], SensorFault::Open);
+        assert_eq!(s.isolated, want, "{s:?}");
+        // A VS bias of phase b with the demand of phase a not a number for
+        // good: b is still judged against c and the SVS.
+        let (s, _) = run(2_000, |r, n, f| {
+            let mut x = drive(r, n, 28.0, None, 12.0, 1.0);
+            if f {
+                x.v_demand_abc_v[0] = f64::NAN;
+                x.v_abc_v[1] += 5.0;
+            }
+            x
+        });
+        assert_eq!(s.isolated, vs(1, SensorFault::Bias), "{s:?}");
+        // An SVS bias with VS_c not a number for good: two phases judge it.
+        let (s, _) = run(2_000, |r, n, f| {
+            let svs = f.then(|| r.sensor(33.0, 0.05, 0.01));
+            let mut x = drive(r, n, 28.0, svs, 12.0, 1.0);
+            if f {
+                x.v_abc_v[2] = f64::NAN;
+            }
+            x
+        });
+        let mut want = svs(SensorFault::Bias);
+        want.set_sensor(Sensor::VS[2], SensorFault::Open);
+        assert_eq!(s.isolated, want, "{s:?}");
+    }
+
+    #[test]
+    fn a_garbage_link_is_never_fresh() {
+        // Link counters that move but are out of `[0, 65536)`: no VS fault,
+        // no SVS fault, no breakdown judged (every gain test holds).
+        for garbage in [|j: f64| -1.0 - j, |j: f64| 65_536.0 + j] {
+            let (s, _) = run(2_000, |r, n, f| {
+                let svs = f.then(|| r.sensor(33.0, 0.05, 0.01));
+                let mut x = drive(r, n, 28.0, svs, 12.0, 1.0);
+                x.link_seq = garbage(f64::from(n));
+                x.con_alive = x.link_seq;
+                x
+            });
+            assert!(s.isolated.is_none(), "{s:?}");
+            assert_eq!(s.svs_count, 0, "{s:?}");
+        }
+    }
+
+    #[test]
+    fn a_sensor_bad_four_samples_in_five_is_named_open() {
+        for sensor in [None, Some(0), Some(2)] {
+            let (s, _) = run(2_000, |r, n, f| {
+                let mut x = drive(r, n, 28.0, None, 12.0, 1.0);
+                if f && n % 5 != 0 {
+                    match sensor {
+                        None => x.supply_v = f64::NAN,
+                        Some(j) => x.v_abc_v[j] = f64::NAN,
+                    }
+                }
+                x
+            });
+            let want = match sensor {
+                None => svs(SensorFault::Open),
+                Some(j) => vs(j, SensorFault::Open),
+            };
+            assert_eq!(s.isolated, want, "{sensor:?}: {s:?}");
+        }
+    }
+
+    #[test]
     fn parameters_are_validated_by_name() {
         let p = SupplyParams::<f64>::default_params();
         for (key, v) in [
@@ -1208,6 +1328,7 @@ pub(crate) mod tests {
             ("n_stuck", 1.0),
             ("n_stuck", 3.5),
             ("count_th", 0.0),
+            ("count_th", 2.0),
         ] {
             let mut q = p;
             assert!(SupplyMonitor::<f64>::set_param(&mut q, key, v));

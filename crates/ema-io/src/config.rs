@@ -861,7 +861,7 @@ mod tests {
         );
         assert_eq!(
             resolve_err("[monitor]\nlat = 0\n"),
-            "key `monitor.lat`: parameter `lat` must be at least 1"
+            "key `monitor.lat`: parameter `lat` must be an integer from 3 to 1000"
         );
         assert_eq!(
             resolve_err("[monitor]\nlat = -3\n"),

@@ -3,6 +3,13 @@
 use crate::params::positive;
 use crate::{Float, ParamError};
 
+/// The least counter threshold `lat` [`Fdl::new`] takes: 3 (a counter
+/// that goes up 2 per exceedance then needs two of them).
+const LAT_MIN: u16 = 3;
+
+/// The largest counter threshold `lat` [`Fdl::new`] takes: 1000.
+const LAT_MAX: u16 = 1000;
+
 /// The fault detection logic of Figure 3, identical for both PTMs: a
 /// fault-state counter driven by the normalised residual of eq. (1), and a
 /// latched fault flag.
@@ -55,7 +62,12 @@ impl FdlState {
 
 impl<F: Float> Fdl<F> {
     /// Builds the FDL, refusing a non-finite or non-positive `u_th`, a
-    /// `u_th` of 1 or more, and `lat == 0`.
+    /// `u_th` of 1 or more, and a `lat` outside 3 to 1000.
+    ///
+    /// The counter goes up 2 per exceedance, so a `lat` of 1 or 2 would
+    /// flag on one sample (a single noise spike, or one bad sample, would
+    /// engage the fail-safe mode); beyond 1000 (500 exceedances, 2 s at
+    /// 4 ms; Table 1's is 40) detection comes too late to matter.
     ///
     /// `u = 1` is an error of a whole end stroke `theta_sat`, half the
     /// travel: with the prediction held within `±theta_sat`, a threshold
@@ -67,8 +79,8 @@ impl<F: Float> Fdl<F> {
         if u_th >= F::from_f64(1.0) {
             return Err(ParamError::TooLarge("u_th"));
         }
-        if lat == 0 {
-            return Err(ParamError::ZeroLatency);
+        if !(LAT_MIN..=LAT_MAX).contains(&lat) {
+            return Err(ParamError::Range("lat", "an integer from 3 to 1000"));
         }
         Ok(Self { u_th, lat })
     }
@@ -154,18 +166,19 @@ mod tests {
         let (c, f) = run(&fdl, &[1.0, 1.0, 1.0, 1.0, 0.0]);
         assert_eq!(&c[..5], &[2, 4, 5, 5, 4]);
         assert_eq!(&f[..5], &[false, false, true, true, true]);
-        // lat = 1: one exceedance is enough.
-        let fdl = Fdl::new(0.5, 1).unwrap();
-        let (c, f) = run(&fdl, &[1.0]);
-        assert_eq!((c[0], f[0]), (1, true));
-        // lat = u16::MAX: no overflow.
-        let fdl = Fdl::new(0.5, u16::MAX).unwrap();
+        // lat = 3, the least: two exceedances, never one.
+        let fdl = Fdl::new(0.5, 3).unwrap();
+        let (c, f) = run(&fdl, &[1.0, 1.0]);
+        assert_eq!((c[0], f[0]), (2, false));
+        assert_eq!((c[1], f[1]), (3, true));
+        // lat = 1000, the largest: capped there.
+        let fdl = Fdl::new(0.5, 1000).unwrap();
         let mut s = FdlState {
-            count: u16::MAX - 1,
+            count: 999,
             flag: false,
         };
         fdl.update(&mut s, 1.0);
-        assert_eq!((s.count(), s.flag()), (u16::MAX, true));
+        assert_eq!((s.count(), s.flag()), (1000, true));
     }
 
     #[test]
@@ -195,7 +208,13 @@ mod tests {
             ParamError::TooLarge("u_th")
         );
         assert!(Fdl::new(0.999, 40).is_ok());
-        assert_eq!(Fdl::new(0.004, 0).unwrap_err(), ParamError::ZeroLatency);
+        // One sample must never flag, and a flag must come in time.
+        for lat in [0, 1, 2, 1001, u16::MAX] {
+            let e = Fdl::new(0.004, lat).unwrap_err();
+            assert_eq!(e, ParamError::Range("lat", "an integer from 3 to 1000"));
+            assert_eq!(e.field(), "lat");
+        }
+        assert!(Fdl::new(0.004, 3).is_ok() && Fdl::new(0.004, 1000).is_ok());
         let fdl = Fdl::new(0.004_f64, 40).unwrap();
         assert_eq!((fdl.u_th(), fdl.lat()), (0.004, 40));
     }

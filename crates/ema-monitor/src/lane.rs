@@ -424,7 +424,10 @@ impl<F: Float> LaneParams<F> {
 ///
 /// Its step never fails, never panics, never allocates and runs in bounded
 /// time, and a bad sample (an input that is not finite, or out of its
-/// physical range) counts as an exceedance, so it can never hide a fault.
+/// physical range) can never hide a fault: for a PTM ([`Role::Detector`])
+/// it counts as an exceedance; an isolator holds what it cannot judge of
+/// it (the evidence counted stays, none is taken from the bad input) and
+/// names a signal it owns lost after a bounded run of bad samples.
 pub trait Monitor<F: Float>: Copy + Debug {
     /// Its state: plain data, `Default` is the state after a reset.
     type State: Copy + Default + Debug;
@@ -458,7 +461,7 @@ pub trait Monitor<F: Float>: Copy + Debug {
     /// One sample.
     fn step(&self, state: &mut Self::State, inputs: &MonInputs<F>) -> MonitorOutput<F>;
     /// Whether [`Monitor::step`] takes this sample as valid (a bad one
-    /// counts as an exceedance).
+    /// counts as an exceedance for a PTM, and is held by an isolator).
     fn sample_is_valid(&self, inputs: &MonInputs<F>) -> bool;
     /// Its threshold on `u`.
     fn u_th(&self) -> F;

@@ -68,7 +68,9 @@ pub enum SpeedLimitReading {
 }
 
 impl SpeedLimitReading {
-    /// Both readings, the default first.
+    /// Both readings, in the order a message lists their names
+    /// (`per_volt`, then `capped`); the default is
+    /// [`SpeedLimitReading::Capped`], the second.
     pub const ALL: [SpeedLimitReading; 2] = [SpeedLimitReading::PerVolt, SpeedLimitReading::Capped];
 
     /// Its name in a configuration file (`per_volt`, `capped`).
@@ -168,7 +170,7 @@ pub struct PredictorParams<F> {
     /// derives it from this (`omega_a_sat / 28 V`).
     pub omega_a_sat: F,
     /// How eq. (11) combines `k_v_omega` and `omega_a_sat` (default
-    /// [`SpeedLimitReading::PerVolt`]).
+    /// [`SpeedLimitReading::Capped`]).
     pub speed_limit_reading: SpeedLimitReading,
     /// Output acceleration saturation `alpha_aSAT`, rad/s² (eq. (19), ILM).
     pub alpha_sat: F,
@@ -326,10 +328,8 @@ pub enum ParamError {
     /// `p_a * t_m >= 1`: the ILM's second-order discrete position loop is
     /// unstable at the sample time `t_m` (see [`PredictorParams`]).
     UnstableIlmPositionLoop,
-    /// `lat == 0`: the fault detection logic would flag before any sample.
-    ZeroLatency,
     /// The named parameter is outside the range the second field states
-    /// (`"below 1"`, `"an integer from 1 to 1000"`).
+    /// (`"below 1"`, `"an integer from 3 to 1000"`).
     Range(&'static str, &'static str),
 }
 
@@ -346,7 +346,6 @@ impl ParamError {
             | ParamError::Unstable(f)
             | ParamError::Range(f, _) => f,
             ParamError::UnstableIlmPositionLoop => "p_a",
-            ParamError::ZeroLatency => "lat",
         }
     }
 }
@@ -374,7 +373,6 @@ impl fmt::Display for ParamError {
             ParamError::UnstableIlmPositionLoop => f.write_str(
                 "p_a * t_m must be below 1 for the ILM (its discrete position loop is unstable otherwise)",
             ),
-            ParamError::ZeroLatency => f.write_str("parameter `lat` must be at least 1"),
             ParamError::Range(name, range) => write!(f, "parameter `{name}` must be {range}"),
         }
     }

@@ -605,12 +605,13 @@ mod tests {
 
     #[test]
     fn reset_clears_the_flag_and_reinitialises() {
-        let ptm = Ptm::new(Olm::<f64>::table1(), Fdl::new(0.004, 2).unwrap());
+        let ptm = Ptm::new(Olm::<f64>::table1(), Fdl::new(0.004, 3).unwrap());
         let mut s = PtmState::default();
+        ptm.step(&mut s, 0.0, f64::NAN, 28.0);
         let out = ptm.step(&mut s, 0.0, f64::NAN, 28.0);
         assert!(out.flag);
         let out = ptm.step(&mut s, 0.0, 0.0, 28.0);
-        assert!(out.flag && out.count == 1);
+        assert!(out.flag && out.count == 2);
         ptm.reset(&mut s);
         assert_eq!(s, PtmState::default());
         let out = ptm.step(&mut s, 0.0, 0.2, 28.0);

@@ -408,7 +408,7 @@ fn bad_configs_are_refused_with_the_key() {
         (
             "lat zero",
             "[monitor]\nlat = 0\n",
-            &["cfg.toml: key `monitor.lat`: parameter `lat` must be at least 1"],
+            &["cfg.toml: key `monitor.lat`: parameter `lat` must be an integer from 3 to 1000"],
         ),
         (
             "lat range",

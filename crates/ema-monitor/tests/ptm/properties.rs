@@ -39,7 +39,7 @@ fn setup() -> impl Strategy<Value = Setup> {
     (
         0.05..1.0_f64,
         1e-4..0.2_f64,
-        1..=80_u16,
+        3..=80_u16,
         prop::sample::select(SpeedLimitReading::ALL.to_vec()),
     )
         .prop_map(|(theta_sat, u_th, lat, reading)| Setup {
@@ -182,7 +182,7 @@ proptest! {
     /// The flag needs ceil(lat / 2) exceedances: with every sample bad, it
     /// rises at exactly that sample.
     #[test]
-    fn all_bad_samples_flag_at_the_shortest_latency(lat in 1..=200_u16,
+    fn all_bad_samples_flag_at_the_shortest_latency(lat in 3..=200_u16,
         bad in prop_oneof![Just(f64::NAN), Just(f64::INFINITY), Just(f64::NEG_INFINITY)],
         which in 0..3_usize,
     ) {

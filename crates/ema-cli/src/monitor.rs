@@ -30,7 +30,7 @@ pub struct Args {
     pub output: Option<PathBuf>,
     /// Configuration (TOML): [monitor] sets what the monitors share (the
     /// Table 1 parameters, t_m = 0.004 s, lat = 40), [monitor.olm] and
-    /// [monitor.ilm] each PTM's u_th, [monitor.<name>] an isolator's
+    /// [monitor.ilm] each PTM's u_th, [monitor.NAME] an isolator's
     /// parameters (coil, xcurrent, transducer, xposition, supply, psutemp,
     /// watchdog, vdemand, jam); missing keys take Table 1's
     /// values. The same file as for `ema simulate`, checked whole as it

@@ -41,7 +41,7 @@ pub struct Args {
     pub seed: u64,
     /// Configuration file (TOML) with [plant], [control] and [monitor]
     /// sections ([monitor.olm] and [monitor.ilm] for each PTM's u_th,
-    /// [monitor.<name>] for an isolator's parameters: coil, xcurrent,
+    /// [monitor.NAME] for an isolator's parameters: coil, xcurrent,
     /// transducer, xposition, supply, psutemp, watchdog, vdemand, jam);
     /// missing keys take the reference actuator's values.
     #[arg(long, value_name = "FILE.toml")]

@@ -94,7 +94,7 @@ pub struct CoilParams<F> {
     pub v_short_ratio: F,
     /// Over-current threshold, A (> 0).
     pub i_over_a: F,
-    /// The counter value that isolates a fault (an integer, 1 to 1000).
+    /// The counter value that isolates a fault (an integer, 3 to 1000).
     pub count_th: F,
 }
 
@@ -156,15 +156,11 @@ impl<F: Float> CoilMonitor<F> {
         if p.i_over_a <= p.i_floor_a {
             return Err(ParamError::Range("i_over_a", "above i_floor_a"));
         }
-        positive("count_th", p.count_th)?;
-        let c = p.count_th.to_f64();
-        if !(c <= 1000.0 && c == f64::from(c as u16)) {
-            return Err(ParamError::Range("count_th", "an integer from 1 to 1000"));
-        }
+        let count_th = crate::persist::count_threshold("count_th", p.count_th)?;
         Ok(Self {
             p,
             u_th: one - p.i_zero_a / p.i_floor_a,
-            count_th: c as u16,
+            count_th,
         })
     }
 

@@ -130,16 +130,12 @@ pub fn down(c: &mut u16) {
     *c = c.saturating_sub(1);
 }
 
-/// Validates a counter threshold given as a real number: an integer from 1
-/// to 1000 (the key names it in the error).
+/// Validates a counter threshold given as a real number: an integer from 3
+/// to 1000 (the key names it in the error; [`crate::persist`]'s rule, the
+/// one of every isolator).
+#[inline]
 pub fn count_threshold<F: Float>(key: &'static str, v: F) -> Result<u16, ParamError> {
-    crate::params::positive(key, v)?;
-    let c = v.to_f64();
-    if c <= 1000.0 && c == f64::from(c as u16) {
-        Ok(c as u16)
-    } else {
-        Err(ParamError::Range(key, "an integer from 1 to 1000"))
-    }
+    crate::persist::count_threshold(key, v)
 }
 
 /// Validates a sample count given as a real number: an integer from 2 to
@@ -152,28 +148,6 @@ pub fn sample_count<F: Float>(key: &'static str, v: F) -> Result<u16, ParamError
     } else {
         Err(ParamError::Range(key, "an integer from 2 to 10000"))
     }
-}
-
-/// The consecutive non-finite samples of one signal that name it lost
-/// under the old rule of [`track_bad`]: `ceil(count_th / 2)`.
-#[inline(always)]
-pub const fn bad_run_limit(count_th: u16) -> u16 {
-    count_th.div_ceil(2)
-}
-
-/// The old rule of a run of non-finite readings: the run grows by 1
-/// (saturating at `limit`) on a non-finite one and restarts at 0 on a
-/// finite one; true when it has reached `limit`. Superseded by
-/// [`bad_count`] (a run that restarts on any finite sample never names a
-/// signal finite one sample in five); kept for a monitor not yet moved.
-#[inline(always)]
-pub fn track_bad(run: &mut u16, finite: bool, limit: u16) -> bool {
-    *run = if finite {
-        0
-    } else {
-        run.saturating_add(1).min(limit)
-    };
-    *run >= limit
 }
 
 /// One sample of a signal's bad-sample counter, leaky like the evidence
@@ -366,6 +340,11 @@ mod tests {
     fn helpers() {
         assert_eq!(count_threshold("k", 10.0_f64), Ok(10));
         assert!(count_threshold("k", 0.5_f64).is_err());
+        assert!(
+            count_threshold("k", 2.0_f64).is_err(),
+            "one sample would trip it"
+        );
+        assert_eq!(count_threshold("k", 3.0_f64), Ok(3));
         assert!(sample_count("k", 1.0_f64).is_err());
         assert_eq!(sample_count("k", 25.0_f32), Ok(25));
         let p = rvdt_position([4.0_f64, 2.0], 6.0, 0.1).unwrap();
@@ -377,15 +356,6 @@ mod tests {
             track_run(&mut run, &mut prev, x, 100);
             assert_eq!(run, want);
         }
-        assert_eq!(
-            [1, 2, 10, 11, 50, 1000].map(bad_run_limit),
-            [1, 1, 5, 6, 25, 500]
-        );
-        let mut r = 0;
-        let got: [bool; 7] =
-            [false, false, true, false, false, false, false].map(|f| track_bad(&mut r, f, 3));
-        assert_eq!(got, [false, false, false, false, false, true, true]);
-        assert_eq!(r, 3);
         let mut c = 9;
         up(&mut c, 10);
         assert_eq!(c, 10);

@@ -54,7 +54,7 @@ pub struct JamParams<F> {
     pub still_rad: F,
     /// A position error above this is an error, rad (> 0).
     pub err_rad: F,
-    /// The counter value that isolates (an integer, 1 to 1000).
+    /// The counter value that isolates (an integer, 3 to 1000).
     pub count_th: F,
 }
 
@@ -102,15 +102,8 @@ impl<F: Float> JamMonitor<F> {
         }
         positive("still_rad", p.still_rad)?;
         positive("err_rad", p.err_rad)?;
-        positive("count_th", p.count_th)?;
-        let c = p.count_th.to_f64();
-        if !(c <= 1000.0 && c == f64::from(c as u16)) {
-            return Err(ParamError::Range("count_th", "an integer from 1 to 1000"));
-        }
-        Ok(Self {
-            p,
-            count_th: c as u16,
-        })
+        let count_th = crate::persist::count_threshold("count_th", p.count_th)?;
+        Ok(Self { p, count_th })
     }
 
     /// One sample (module doc).

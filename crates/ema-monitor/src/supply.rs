@@ -132,11 +132,7 @@ use crate::params::positive;
 use crate::persist::{Evidence, bits, count_threshold, phase_gain, samples, update};
 use crate::{Float, ParamError};
 
-/// A link counter as the watchdog takes it: finite and in `[0, 65536)`.
-#[inline(always)]
-fn counter_ok<F: Float>(x: F) -> bool {
-    x.is_finite() && x >= F::ZERO && x < F::from_u16(u16::MAX) + F::from_u16(1)
-}
+use crate::cross::{LinkWatch, counter_is_valid as counter_ok};
 
 /// What a reading says to its bad-run counter: a non-finite one is
 /// evidence (up 2), a finite one health (down 1).
@@ -210,15 +206,13 @@ pub struct SupplyMonitor<F> {
 }
 
 /// The supply monitor's state.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct SupplyState {
-    /// The bits of the last finite SVS reading and of the last valid
-    /// `link_seq`.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SupplyState<F> {
+    /// The bits of the last finite SVS reading.
     pub last_svs: Option<u64>,
-    /// See [`SupplyState::last_svs`].
-    pub last_seq: Option<u64>,
-    /// The bits of the last valid `con_alive`.
-    pub last_alive: Option<u64>,
+    /// The link's counters, for the freshness of its frames (the rule of
+    /// every cross-lane monitor).
+    pub link: LinkWatch<F>,
     /// Valid samples since the SVS reading last changed (saturating).
     pub unchanged: u16,
     /// The breakdown counter.
@@ -251,7 +245,7 @@ pub struct SupplyState {
     pub isolated: Isolation,
 }
 
-impl SupplyState {
+impl<F> SupplyState<F> {
     /// The largest of the counters of one phase's VS, and the phase.
     #[inline(always)]
     fn vs_max(&self) -> (u16, usize) {
@@ -324,7 +318,7 @@ impl<F: Float> SupplyMonitor<F> {
 
     /// One sample (module doc).
     #[inline]
-    pub fn step(&self, s: &mut SupplyState, x: &MonInputs<F>) -> MonitorOutput<F> {
+    pub fn step(&self, s: &mut SupplyState<F>, x: &MonInputs<F>) -> MonitorOutput<F> {
         let p = &self.p;
         let svs = x.supply_v;
         // A sensor that reads no number is lost by a leaky bad-run
@@ -353,13 +347,7 @@ impl<F: Float> SupplyMonitor<F> {
         // resent buffer is not a demand of now. A counter is valid as the
         // watchdog's rule has it: finite and in `[0, 65536)`.
         let seq_ok = counter_ok(x.link_seq) && counter_ok(x.con_alive);
-        let fresh = seq_ok
-            && s.last_seq.is_some_and(|b| b != bits(x.link_seq))
-            && s.last_alive.is_some_and(|b| b != bits(x.con_alive));
-        if seq_ok {
-            s.last_seq = Some(bits(x.link_seq));
-            s.last_alive = Some(bits(x.con_alive));
-        }
+        let fresh = s.link.fresh(x);
         // The SVS alone: open and stuck, judged with a finite SVS and valid
         // link counters (a replayed log with the supply column alone, often
         // a constant, tells nothing of the sensor).
@@ -609,7 +597,7 @@ impl<F: Float> SupplyMonitor<F> {
 }
 
 impl<F: Float> Monitor<F> for SupplyMonitor<F> {
-    type State = SupplyState;
+    type State = SupplyState<F>;
     type Params = SupplyParams<F>;
 
     const NAME: &'static str = "supply";
@@ -718,7 +706,7 @@ impl<F: Float> Monitor<F> for SupplyMonitor<F> {
     }
 
     #[inline(always)]
-    fn step(&self, state: &mut SupplyState, x: &MonInputs<F>) -> MonitorOutput<F> {
+    fn step(&self, state: &mut SupplyState<F>, x: &MonInputs<F>) -> MonitorOutput<F> {
         SupplyMonitor::step(self, state, x)
     }
 
@@ -742,17 +730,17 @@ impl<F: Float> Monitor<F> for SupplyMonitor<F> {
     }
 
     #[inline(always)]
-    fn flag(state: &SupplyState) -> bool {
+    fn flag(state: &SupplyState<F>) -> bool {
         !state.isolated.is_none()
     }
 
     #[inline(always)]
-    fn isolation(state: &SupplyState) -> Isolation {
+    fn isolation(state: &SupplyState<F>) -> Isolation {
         state.isolated
     }
 
     #[inline(always)]
-    fn latch(&self, state: &mut SupplyState) {
+    fn latch(&self, state: &mut SupplyState<F>) {
         // Name what has started to count; with nothing counted, the SVS
         // (a wrong SVS is the fault a restart must not forget).
         let svs = state.svs_count.max(state.open_count).max(state.stuck_count);
@@ -851,7 +839,7 @@ pub(crate) mod tests {
     fn run(
         n: u32,
         f: impl FnMut(&mut Rng, u32, bool) -> MonInputs<f64>,
-    ) -> (SupplyState, Option<u32>) {
+    ) -> (SupplyState<f64>, Option<u32>) {
         run_seeded(0x5eed, n, f)
     }
 
@@ -860,7 +848,7 @@ pub(crate) mod tests {
         seed: u64,
         n: u32,
         mut f: impl FnMut(&mut Rng, u32, bool) -> MonInputs<f64>,
-    ) -> (SupplyState, Option<u32>) {
+    ) -> (SupplyState<f64>, Option<u32>) {
         let m = monitor();
         let mut s = SupplyState::default();
         let mut rng = Rng(seed);

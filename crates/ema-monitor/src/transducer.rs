@@ -82,7 +82,7 @@ pub struct TransducerParams<F> {
     pub sum_tol_v: F,
     /// The largest break of a healthy resolver's `sin^2 + cos^2`, in (0, 1).
     pub sc_tol: F,
-    /// The counter value that isolates a fault (an integer, 1 to 1000).
+    /// The counter value that isolates a fault (an integer, 3 to 1000).
     pub count_th: F,
 }
 

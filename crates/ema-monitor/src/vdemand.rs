@@ -93,7 +93,7 @@ pub struct VdemandParams<F> {
     pub agree_rel: F,
     /// An SVS reading below this: the CON lane cannot normalise, V (> 0).
     pub v_svs_min_v: F,
-    /// The counter value that isolates the fault (an integer, 1 to 1000).
+    /// The counter value that isolates the fault (an integer, 3 to 1000).
     pub count_th: F,
 }
 

@@ -66,7 +66,7 @@ use crate::{Float, ParamError};
 /// The watchdog's parameters (`[monitor.watchdog]`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WatchdogParams<F> {
-    /// The counter value that isolates a fault (an integer, 1 to 1000):
+    /// The counter value that isolates a fault (an integer, 3 to 1000):
     /// `count_th / 2` stalled samples in a row.
     pub count_th: F,
 }

@@ -116,7 +116,7 @@ pub struct XCurrentParams<F> {
     /// The samples a reading must be unchanged to be stuck (an integer, 2
     /// to 10000).
     pub stuck_samples: F,
-    /// The counter value that isolates a fault (an integer, 1 to 1000).
+    /// The counter value that isolates a fault (an integer, 3 to 1000).
     pub count_th: F,
 }
 

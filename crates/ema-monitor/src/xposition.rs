@@ -104,7 +104,7 @@ pub struct XPositionParams<F> {
     /// The samples a position must be unchanged to be stuck (an integer, 2
     /// to 10000).
     pub stuck_samples: F,
-    /// The counter value that isolates a fault (an integer, 1 to 1000).
+    /// The counter value that isolates a fault (an integer, 3 to 1000).
     pub count_th: F,
 }
 

@@ -76,9 +76,12 @@ const MISISOLATED: &[(&str, &str)] = &[];
 /// The faults isolated as themselves, tolerated by the design, that still
 /// end in fail-safe: a PTM flags after the reconfiguration (the pull-up
 /// on two coils with coil c shorted; the CON lane on RVDT2 over the link
-/// through the next abrupt manoeuvre).
+/// through the next abrupt manoeuvre), or before the isolation (an SVS
+/// reading 0 V is a bad sample of the PTMs' supply input, counted as an
+/// exceedance).
 const TOLERATED_YET_FAIL_SAFE: &[&str] = &[
     "short_coil:c",
+    "sensor_open:svs",
     "sensor_bias:rvdt1",
     "sensor_stuck:rvdt1",
     "sensor_open:rvdt1",

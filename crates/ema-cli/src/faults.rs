@@ -93,7 +93,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let wall_s = start.elapsed().as_secs_f64();
 
     let csv = matrix_csv(&rows);
-    let svg = fault_matrix::render(&rows);
+    let svg = fault_matrix::render(
+        &rows,
+        &format!("{} fidelity, seed {}", fidelity.as_str(), args.seed),
+    );
     out.stage(Path::new(CSV), |w| w.write_all(csv.as_bytes()))?;
     out.stage(Path::new(fault_matrix::FILE_NAME), |w| {
         w.write_all(svg.as_bytes())

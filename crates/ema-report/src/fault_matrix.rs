@@ -67,14 +67,30 @@ impl MatrixCounts {
     }
 }
 
-/// The figure.
-pub fn render(rows: &[MatrixRow]) -> String {
+/// A flag cell's fill: deeper the sooner the monitor flagged (within
+/// 0.5 s, within 2 s, later); a flag without a fault (normal operation, or
+/// before the injection) in red.
+fn flag_fill(fault: bool, l: f64) -> &'static str {
+    if !fault || l < 0.0 {
+        "#f4a582"
+    } else if l <= 0.5 {
+        "#4393c3"
+    } else if l <= 2.0 {
+        "#92c5de"
+    } else {
+        "#d1e5f0"
+    }
+}
+
+/// The figure, titled with `run` (what it was run on: `averaged
+/// fidelity, seed 0`).
+pub fn render(rows: &[MatrixRow], run: &str) -> String {
     let names: Vec<&str> = rows
         .first()
         .map(|r| r.monitors.iter().map(|(n, _)| *n).collect())
         .unwrap_or_default();
     let width = FAULT_W + CELL_W * names.len() + ISOLATED_W + MODE_W;
-    let height = HEAD_H + ROW_H * rows.len() + 8;
+    let height = HEAD_H + ROW_H * rows.len() + 8 + ROW_H * 2;
     let mut s = String::new();
     let _ = write!(
         s,
@@ -91,8 +107,9 @@ pub fn render(rows: &[MatrixRow]) -> String {
     };
     let _ = writeln!(
         s,
-        "<text x=\"4\" y=\"14\" font-weight=\"bold\">Fault at {INJECTION_S} s: each monitor's \
-         first flag, s after the injection</text>"
+        "<text x=\"4\" y=\"14\" font-weight=\"bold\">Fault at {INJECTION_S} s ({}): each \
+         monitor's first flag, s after the injection</text>",
+        html_escape(run)
     );
     let y_head = HEAD_H - 6;
     text(&mut s, 4, y_head, "start", "fault");
@@ -127,11 +144,7 @@ pub fn render(rows: &[MatrixRow]) -> String {
         for (k, (_, l)) in r.monitors.iter().enumerate() {
             if let Some(l) = l {
                 let x = FAULT_W + CELL_W * k;
-                let fill = if r.fault.is_none() || *l < 0.0 {
-                    "#f4a582"
-                } else {
-                    "#92c5de"
-                };
+                let fill = flag_fill(r.fault.is_some(), *l);
                 let _ = writeln!(
                     s,
                     "<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"{fill}\"/>",
@@ -159,14 +172,42 @@ pub fn render(rows: &[MatrixRow]) -> String {
             x_iso + 4,
             html_escape(&iso)
         );
-        text(
-            &mut s,
+        let mode_colour = match r.final_mode {
+            Mode::Normal => "#000000",
+            Mode::FailOperative => "#b35806",
+            Mode::FailSafe => "#b2182b",
+        };
+        let _ = writeln!(
+            s,
+            "<text x=\"{}\" y=\"{base}\" fill=\"{mode_colour}\">{}</text>",
             x_iso + ISOLATED_W + 4,
-            base,
-            "start",
-            r.final_mode.name(),
+            r.final_mode.name()
         );
     }
+    // The legend.
+    let y = HEAD_H + ROW_H * rows.len() + ROW_H + 4;
+    let mut x = 4;
+    for (fill, label) in [
+        ("#4393c3", "flag within 0.5 s"),
+        ("#92c5de", "within 2 s"),
+        ("#d1e5f0", "later"),
+        ("#f4a582", "a flag without the fault"),
+    ] {
+        let _ = writeln!(
+            s,
+            "<rect x=\"{x}\" y=\"{}\" width=\"12\" height=\"10\" fill=\"{fill}\"/>",
+            y - 9
+        );
+        text(&mut s, x + 16, y, "start", label);
+        x += 150;
+    }
+    text(
+        &mut s,
+        x,
+        y,
+        "start",
+        "isolated as: green the injected fault, red another, - none",
+    );
     s.push_str("</svg>\n");
     s
 }
@@ -227,7 +268,7 @@ mod tests {
                 tolerated_fail_safe: 0,
             }
         );
-        let svg = render(&rows);
+        let svg = render(&rows, "averaged fidelity, seed 0");
         assert!(svg.starts_with("<svg") && svg.ends_with("</svg>\n"));
         assert!(svg.contains(">link_loss<") && svg.contains(">0.300<"));
         let html = section_html(&rows, &svg);

@@ -419,7 +419,12 @@ where
     };
     let fault_matrix_html = match sections.fault_matrix {
         Some(rows) => {
-            let svg = fault_matrix::render(rows);
+            let run = format!(
+                "{} fidelity, seed {}",
+                info.cases.fidelity.as_str(),
+                info.cases.seed
+            );
+            let svg = fault_matrix::render(rows, &run);
             write_text(&layout.fault_matrix_svg_path(), &svg)?;
             write_text(
                 &layout.fault_matrix_csv_path(),

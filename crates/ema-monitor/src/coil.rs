@@ -23,11 +23,12 @@
 //!   rule, [`crate::cross::LinkWatch`]: both link counters valid, the frame
 //!   counter advanced by a step, the CON lane's alive counter moved); in a
 //!   stale one (a lost link, a hung CON lane, garbage or replayed frames)
-//!   it is the CON sensor's reading of some time ago, and the coil is
-//!   judged without it, as with no CON sensor: a coil lost after a link
-//!   loss is still isolated (the demands are then the last the CON lane
-//!   sent). A replayed log without the link's columns has NaN there and
-//!   in the counters, which leaves the rule as it was.
+//!   the CON sensor's reading and the demands are of some time ago, and
+//!   only the over-current is judged: a frozen demand would make a healthy
+//!   coil whose current has since fallen look lost. A coil lost after a
+//!   link loss (a second fault) is thus left to the PTMs. A replayed log
+//!   without the link's columns has NaN there and in the counters, and is
+//!   judged on its demands as given.
 //!   An open coil (or its lost bridge
 //!   connection) draws no current whatever the bridge applies; a coil
 //!   shorted at its terminals isolates its bridge, so its line current is
@@ -174,6 +175,10 @@ impl<F: Float> CoilMonitor<F> {
     #[inline]
     pub fn step(&self, s: &mut CoilState<F>, x: &MonInputs<F>) -> MonitorOutput<F> {
         let fresh = s.link.fresh(x);
+        // The demands are of now in a fresh frame, or where no link is
+        // given at all (a replayed log without the link's columns); in a
+        // stale frame they are the last the CON lane sent.
+        let demand_now = fresh || !(x.link_seq.is_finite() || x.con_alive.is_finite());
         let mut u_max = F::ZERO;
         let mut bad_any = false;
         let flowing = x.i_abc_a.map(|i| i.abs() >= self.p.i_floor_a);
@@ -197,7 +202,7 @@ impl<F: Float> CoilMonitor<F> {
                 0
             } else if i.abs() > self.p.i_over_a {
                 2
-            } else if !id.is_finite() {
+            } else if !id.is_finite() || !demand_now {
                 0
             } else if id.abs() >= self.p.i_floor_a {
                 let u = F::from_f64(1.0) - i.abs() / id.abs();
@@ -580,7 +585,7 @@ mod tests {
     }
 
     #[test]
-    fn a_coil_lost_after_a_link_loss_is_isolated() {
+    fn a_stale_link_names_no_coil_from_its_frozen_demands() {
         let m = monitor();
         for lost_link in [false, true] {
             let mut s = CoilState::default();
@@ -590,17 +595,34 @@ mod tests {
                 x.v_demand_abc_v = [5.0, 10.0, -5.0];
                 x.v_abc_v = x.v_demand_abc_v;
                 x.i_con_abc_a = [0.5, 1.0, -0.5];
+                // Coil b's current falls to nothing from sample 150: a
+                // lost coil with the link alive, the demand moved on with
+                // it lost (its frames frozen from the start or from sample
+                // 100, the demand the last one sent).
                 x.i_abc_a = [0.5, if j < 150 { 1.0 } else { 0.0 }, -0.5];
-                // The link's counters frozen (from the start, or from
-                // sample 100: the CON readings then hold their last value).
-                let k = if lost_link { j.min(100) } else { 7 };
+                let k = if lost_link { j.min(100) } else { j };
                 (x.link_seq, x.con_alive) = (f64::from(k), f64::from(k));
+                if !lost_link && j >= 150 {
+                    x.i_con_abc_a = x.i_abc_a;
+                }
                 m.step(&mut s, &x);
             }
             let mut want = Isolation::NONE;
-            want.set_open_coil(1);
+            if !lost_link {
+                want.set_open_coil(1);
+            }
             assert_eq!(s.isolated, want, "{lost_link}");
         }
+        // An over-current needs no demand: named on stale frames too.
+        let mut s = CoilState::default();
+        for _ in 0..20 {
+            let mut x = sample(0.0, None, 1.0);
+            x.i_demand_abc_a = [0.5, 1.0, -0.5];
+            x.i_abc_a = [0.5, 5.0, -0.5];
+            (x.link_seq, x.con_alive) = (3.0, 3.0);
+            m.step(&mut s, &x);
+        }
+        assert!(s.isolated.short_coil[1], "{:?}", s.isolated);
         // With fresh frames, the CON sensor that reads the current defers
         // to the cross-lane current monitor: nothing here.
         let mut s = CoilState::default();

@@ -77,6 +77,7 @@ fn a_run_writes_the_table_and_the_figure_as_one_set() {
     );
 
     let other = Dir::new();
+    std::fs::create_dir_all(other.join("m")).unwrap();
     other.write("m/fault_matrix.csv", "mine");
     let e = other.ema(args).error();
     assert!(e.contains("is not a file of an earlier ema run"), "{e}");

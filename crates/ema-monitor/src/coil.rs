@@ -26,9 +26,9 @@
 //!   the CON sensor's reading and the demands are of some time ago, and
 //!   only the over-current is judged: a frozen demand would make a healthy
 //!   coil whose current has since fallen look lost. A coil lost after a
-//!   link loss (a second fault) is thus left to the PTMs. A replayed log
-//!   without the link's columns has NaN there and in the counters, and is
-//!   judged on its demands as given.
+//!   link loss (a second fault) is thus left to the PTMs. Where no fresh
+//!   frame has come since the start (a replayed log without the link's
+//!   columns), there is no link: the demands are taken as given.
 //!   An open coil (or its lost bridge
 //!   connection) draws no current whatever the bridge applies; a coil
 //!   shorted at its terminals isolates its bridge, so its line current is
@@ -131,6 +131,10 @@ pub struct CoilState<F> {
     /// The link's freshness (the shared rule): the CON lane's sensors are
     /// consulted in fresh frames only.
     pub link: LinkWatch<F>,
+    /// Whether the link has delivered a fresh frame since the start: until
+    /// it has, there is no link (a replayed log without its columns) and
+    /// the demands are taken as given.
+    pub link_seen: bool,
     /// Open-coil counters per coil.
     pub open_count: [u16; 3],
     /// Short-coil counters per coil.
@@ -175,10 +179,12 @@ impl<F: Float> CoilMonitor<F> {
     #[inline]
     pub fn step(&self, s: &mut CoilState<F>, x: &MonInputs<F>) -> MonitorOutput<F> {
         let fresh = s.link.fresh(x);
-        // The demands are of now in a fresh frame, or where no link is
-        // given at all (a replayed log without the link's columns); in a
-        // stale frame they are the last the CON lane sent.
-        let demand_now = fresh || !(x.link_seq.is_finite() || x.con_alive.is_finite());
+        s.link_seen |= fresh;
+        // The demands are of now in a fresh frame, or where no link has
+        // ever delivered one (a replayed log without the link's columns);
+        // in a stale frame of a link seen live they are the last the CON
+        // lane sent.
+        let demand_now = fresh || !s.link_seen;
         let mut u_max = F::ZERO;
         let mut bad_any = false;
         let flowing = x.i_abc_a.map(|i| i.abs() >= self.p.i_floor_a);

@@ -83,12 +83,12 @@ fn manoeuvre_ptms_only(faults: &FaultSchedule) -> SimResult<Timeseries> {
     ema_sim::simulate(&cfg, &normal_manoeuvre(), faults, 2.0, &mut |_| {}).expect("valid run")
 }
 
-/// With the current monitor in the lane, a lost MON-lane current sensor
-/// reads as a coil that carries no current: it is isolated as an open coil
-/// and the drive reconfigured (telling the two apart needs the cross-lane
-/// current monitor, not yet in the lane).
+/// A lost MON-lane current sensor is named as the sensor, not taken for
+/// an open coil: the coil monitor defers to the CON lane's sensor of the
+/// same coil, which reads current, and the cross-lane current monitor
+/// names the MON lane's.
 #[test]
-fn a_lost_mon_lane_current_sensor_reads_as_an_open_coil() {
+fn a_lost_mon_lane_current_sensor_is_named_not_taken_for_an_open_coil() {
     let mut f = FaultSchedule::new();
     f.push(Fault {
         time_s: 0.5,
@@ -98,7 +98,7 @@ fn a_lost_mon_lane_current_sensor_reads_as_an_open_coil() {
     });
     let r = manoeuvre(&f);
     let first = r.mode_changes.first().expect("isolated");
-    assert_eq!(first.isolation_spec(), "open_coil:b");
+    assert_eq!(first.isolation_spec(), "sensor_open:cs_b2");
 }
 
 /// With the PTMs alone in the MON lane, its other sensors feed nothing.

@@ -130,14 +130,6 @@ pub fn down(c: &mut u16) {
     *c = c.saturating_sub(1);
 }
 
-/// Validates a counter threshold given as a real number: an integer from 3
-/// to 1000 (the key names it in the error; [`crate::persist`]'s rule, the
-/// one of every isolator).
-#[inline]
-pub fn count_threshold<F: Float>(key: &'static str, v: F) -> Result<u16, ParamError> {
-    crate::persist::count_threshold(key, v)
-}
-
 /// Validates a sample count given as a real number: an integer from 2 to
 /// 10000.
 pub fn sample_count<F: Float>(key: &'static str, v: F) -> Result<u16, ParamError> {
@@ -338,13 +330,13 @@ mod tests {
 
     #[test]
     fn helpers() {
-        assert_eq!(count_threshold("k", 10.0_f64), Ok(10));
-        assert!(count_threshold("k", 0.5_f64).is_err());
+        assert_eq!(crate::persist::count_threshold("k", 10.0_f64), Ok(10));
+        assert!(crate::persist::count_threshold("k", 0.5_f64).is_err());
         assert!(
-            count_threshold("k", 2.0_f64).is_err(),
+            crate::persist::count_threshold("k", 2.0_f64).is_err(),
             "one sample would trip it"
         );
-        assert_eq!(count_threshold("k", 3.0_f64), Ok(3));
+        assert_eq!(crate::persist::count_threshold("k", 3.0_f64), Ok(3));
         assert!(sample_count("k", 1.0_f64).is_err());
         assert_eq!(sample_count("k", 25.0_f32), Ok(25));
         let p = rvdt_position([4.0_f64, 2.0], 6.0, 0.1).unwrap();

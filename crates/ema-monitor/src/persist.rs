@@ -45,18 +45,11 @@ pub(crate) fn samples<F: Float>(key: &'static str, x: F, max: u16) -> Result<u16
 #[inline]
 pub(crate) fn update(count: &mut u16, e: Evidence, th: u16) -> bool {
     match e {
-        Evidence::Fault => *count = count.saturating_add(2).min(th),
-        Evidence::Health => *count = count.saturating_sub(1),
+        Evidence::Fault => crate::cross::up(count, th),
+        Evidence::Health => crate::cross::down(count),
         Evidence::Hold => {}
     }
     *count >= th
-}
-
-/// The bits of a sample, to tell a frozen signal (unchanged bit for bit)
-/// from a live one.
-#[inline]
-pub(crate) fn bits<F: Float>(x: F) -> u64 {
-    Float::bits(x)
 }
 
 /// The terminal voltages against the CON lane's voltage demands, over

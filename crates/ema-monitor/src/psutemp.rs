@@ -73,11 +73,12 @@
 //! The residual `u` is the slow residual, degC (threshold `heat_c`); the
 //! signals are the model's temperature and the fast residual.
 
+use crate::cross::bits;
 use crate::lane::{Input, LaneParams, MAX_SIGNALS, MonInputs, Monitor, MonitorOutput};
 use crate::lane::{ParamInfo, Role, Signal};
 use crate::mode::{Isolation, Sensor, SensorFault};
 use crate::params::positive;
-use crate::persist::{Evidence, bits, count_threshold, samples, update};
+use crate::persist::{Evidence, count_threshold, samples, update};
 use crate::{Float, ParamError};
 
 /// The largest coil current the loss model takes, A: far beyond any

@@ -129,10 +129,10 @@ use crate::lane::{Input, LaneParams, MAX_SIGNALS, MonInputs, Monitor, MonitorOut
 use crate::lane::{ParamInfo, Role, Signal};
 use crate::mode::{Isolation, Sensor, SensorFault};
 use crate::params::positive;
-use crate::persist::{Evidence, bits, count_threshold, phase_gain, samples, update};
+use crate::persist::{Evidence, count_threshold, phase_gain, samples, update};
 use crate::{Float, ParamError};
 
-use crate::cross::{LinkWatch, counter_is_valid as counter_ok};
+use crate::cross::{LinkWatch, bits, counter_is_valid as counter_ok};
 
 /// What a reading says to its bad-run counter: a non-finite one is
 /// evidence (up 2), a finite one health (down 1).

@@ -63,11 +63,12 @@
 //! residual `u` is the largest of the three breaks, each over its tolerance
 //! (threshold 1); the signals are the breaks themselves.
 
-use crate::cross::{LinkWatch, bad_count, count_threshold, down, up};
+use crate::cross::{LinkWatch, bad_count, down, up};
 use crate::lane::{Input, LaneParams, MAX_SIGNALS, MonInputs, Monitor, MonitorOutput};
 use crate::lane::{ParamInfo, Role, Signal};
 use crate::mode::{Isolation, Sensor, SensorFault};
 use crate::params::positive;
+use crate::persist::count_threshold;
 use crate::{Float, ParamError};
 
 /// The transducers it checks, in the order of its counters.

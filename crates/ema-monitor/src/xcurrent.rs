@@ -99,13 +99,12 @@
 //! `u` is the largest mismatch `|i_con - i_mon|`, A (its threshold
 //! `i_tol_a`), the counter the largest.
 
-use crate::cross::{
-    LinkWatch, bad_count, bits, count_threshold, down, sample_count, track_run, up,
-};
+use crate::cross::{LinkWatch, bad_count, bits, down, sample_count, track_run, up};
 use crate::lane::{Input, LaneParams, MAX_SIGNALS, MonInputs, Monitor, MonitorOutput};
 use crate::lane::{ParamInfo, Role, Signal};
 use crate::mode::{Isolation, Sensor, SensorFault};
 use crate::params::positive;
+use crate::persist::count_threshold;
 use crate::{Float, ParamError};
 
 /// The cross-lane current monitor's parameters (`[monitor.xcurrent]`).

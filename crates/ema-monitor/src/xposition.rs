@@ -68,11 +68,12 @@
 //! ([`crate::TransducerMonitor`]), and this monitor holds on a non-finite
 //! RVDT as on a broken sum, so one NaN stream is named once.
 
-use crate::cross::{LinkWatch, count_threshold, down, rvdt_position, sample_count, track_run, up};
+use crate::cross::{LinkWatch, down, rvdt_position, sample_count, track_run, up};
 use crate::lane::{Input, LaneParams, MAX_SIGNALS, MonInputs, Monitor, MonitorOutput};
 use crate::lane::{ParamInfo, Role, Signal};
 use crate::mode::{Isolation, Sensor, SensorFault};
 use crate::params::positive;
+use crate::persist::count_threshold;
 use crate::{Float, ParamError};
 
 /// The RVDTs, in the order of the counters.

@@ -11,6 +11,7 @@ use clap::{Parser, Subcommand};
 
 mod faults;
 mod monitor;
+mod montecarlo;
 mod reproduce;
 mod simulate;
 #[cfg(test)]
@@ -39,6 +40,11 @@ enum Command {
     Reproduce(reproduce::Args),
     /// Inject every fault kind once and write the detection and isolation matrix.
     Faults(faults::Args),
+    /// Dispersed runs for normal operation and each fault class: detection
+    /// probability, false alarms with confidence bounds, latencies, ROC.
+    Montecarlo(montecarlo::Args),
+    /// Tune a PTM's threshold u_th over dispersed normal runs and jams.
+    Tune(montecarlo::TuneArgs),
 }
 
 fn main() -> ExitCode {
@@ -68,6 +74,8 @@ fn main() -> ExitCode {
         Command::Simulate(args) => simulate::run(args),
         Command::Reproduce(args) => reproduce::run(args),
         Command::Faults(args) => faults::run(args),
+        Command::Montecarlo(args) => montecarlo::run(args),
+        Command::Tune(args) => montecarlo::tune(args),
     };
     match outcome {
         Ok(()) => ExitCode::SUCCESS,

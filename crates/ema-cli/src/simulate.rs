@@ -94,10 +94,26 @@ pub struct Args {
     /// added to the --case schedule. `--help` lists the kinds.
     #[arg(long = "fault", value_name = "SPEC", long_help = ema_sim::FaultKind::help())]
     pub faults: Vec<String>,
-    /// Position demand: `trainer` (three severe 10.4 s manoeuvres) or a CSV
-    /// file with columns time_s, theta_demand_rad [, manoeuvre_start].
-    #[arg(long, value_name = "trainer|FILE.csv", default_value = "trainer")]
+    /// Position demand: `trainer` (three severe 10.4 s manoeuvres),
+    /// `manoeuvre:SEED` (the 31.2 s manoeuvre `ema montecarlo` generates
+    /// from SEED) or a CSV file with columns time_s, theta_demand_rad [,
+    /// manoeuvre_start].
+    #[arg(
+        long,
+        value_name = "trainer|manoeuvre:SEED|FILE.csv",
+        default_value = "trainer"
+    )]
     pub profile: String,
+    /// Disperses the plant as `ema montecarlo` does for its run of seed
+    /// --seed: the configuration's [dispersion] section (the built-in one
+    /// without it) drawn from --seed.
+    #[arg(long)]
+    pub dispersed: bool,
+    /// A PTM's flag does not engage the fail-safe mode (the PTMs measured as
+    /// Table 2 and `ema montecarlo` measure them; the isolation and the
+    /// reconfiguration still act).
+    #[arg(long)]
+    pub no_fail_safe: bool,
     /// Simulated time, s [default: the profile's length].
     #[arg(long, value_name = "S", allow_hyphen_values = true)]
     pub duration: Option<String>,
@@ -173,11 +189,32 @@ pub(crate) fn run_with<L: MonitorList<f64>>(args: Args) -> anyhow::Result<()> {
         .map(duration_arg)
         .transpose()
         .context("--duration")?;
-    let (cfg, config_toml) =
+    let (mut cfg, config_toml) =
         load::config_or_reference_for::<L>(args.config.as_deref(), fidelity, args.seed)
             .context("--config")?;
+    if args.dispersed {
+        let d = load::dispersion(config_toml.as_deref(), args.config.as_deref(), &cfg.plant)
+            .context("--config")?;
+        let values = ema_campaign::montecarlo::draw_dispersion(&d, args.seed);
+        cfg.plant = d.apply(&cfg.plant, &values);
+    }
+    if args.no_fail_safe {
+        cfg.fail_safe_on_detection = false;
+    }
     let (profile, profile_name) = if args.profile == "trainer" {
         (profile::trainer(), "trainer".to_string())
+    } else if let Some(seed) = args.profile.strip_prefix("manoeuvre:") {
+        let seed: u64 = seed.parse().map_err(|_| {
+            anyhow::anyhow!(
+                "--profile {}: expected manoeuvre:SEED with SEED a whole number from 0 to {}",
+                args.profile,
+                u64::MAX
+            )
+        })?;
+        (
+            ema_campaign::manoeuvre::generate(seed),
+            args.profile.clone(),
+        )
     } else {
         let path = PathBuf::from(&args.profile);
         (
@@ -232,7 +269,8 @@ pub(crate) fn run_with<L: MonitorList<f64>>(args: Args) -> anyhow::Result<()> {
     // the earlier run's set (the other format's time series too). Nor may
     // an output replace an input the run read.
     let here = Path::new("");
-    let profile_path = (args.profile != "trainer").then(|| PathBuf::from(&args.profile));
+    let profile_path = (args.profile != "trainer" && !args.profile.starts_with("manoeuvre:"))
+        .then(|| PathBuf::from(&args.profile));
     let inputs: Vec<(&str, &Path)> = args
         .config
         .iter()

@@ -118,7 +118,9 @@ fn ema(args: &[&str]) -> anyhow::Result<()> {
     match cli.command {
         Command::Simulate(a) => crate::simulate::run_with::<ThreeMonitors>(a),
         Command::Monitor(a) => crate::monitor::run_with::<ThreeMonitors>(a),
-        Command::Reproduce(_) | Command::Faults(_) => unreachable!("not with a lane of its own"),
+        Command::Reproduce(_) | Command::Faults(_) | Command::Montecarlo(_) | Command::Tune(_) => {
+            unreachable!("not with a lane of its own")
+        }
     }
 }
 

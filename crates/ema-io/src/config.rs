@@ -73,6 +73,11 @@ pub struct EmaConfig<L: MonitorList<f64> = StandardLane<f64>> {
     /// `[monitor]`: the lane's shared keys and each monitor's section.
     #[serde(default)]
     pub monitor: MonitorConfig<L>,
+    /// `[dispersion]`: a campaign's dispersion model, as written (read by
+    /// [`crate::dispersion::Dispersion::from_table`]; the runs of one
+    /// simulation do not use it).
+    #[serde(default)]
+    pub dispersion: Option<toml::Table>,
 }
 
 impl<L: MonitorList<f64>> Default for EmaConfig<L> {
@@ -81,6 +86,7 @@ impl<L: MonitorList<f64>> Default for EmaConfig<L> {
             plant: Default::default(),
             control: Default::default(),
             monitor: Default::default(),
+            dispersion: None,
         }
     }
 }

@@ -14,6 +14,7 @@
 
 pub mod config;
 pub mod csvtext;
+pub mod dispersion;
 pub mod fsio;
 pub mod load;
 pub mod monitor_log;

@@ -44,6 +44,30 @@ pub enum SetupError {
     },
 }
 
+/// The dispersion model of a campaign on `plant`: the `[dispersion]`
+/// section of the configuration text `text` (a `--config` file's, `None`
+/// without one), or [`crate::dispersion::Dispersion::builtin`] where it has
+/// none; the error names the file and the key.
+pub fn dispersion(
+    text: Option<&str>,
+    path: Option<&Path>,
+    plant: &ema_plant::PlantParams,
+) -> Result<crate::dispersion::Dispersion, SetupError> {
+    let (Some(text), Some(path)) = (text, path) else {
+        return Ok(crate::dispersion::Dispersion::builtin());
+    };
+    let file = parse_file::<ema_monitor::StandardLane<f64>>(text, path)?;
+    match &file.dispersion {
+        None => Ok(crate::dispersion::Dispersion::builtin()),
+        Some(table) => crate::dispersion::Dispersion::from_table(table, plant).map_err(|message| {
+            SetupError::Invalid {
+                path: path.to_path_buf(),
+                message,
+            }
+        }),
+    }
+}
+
 /// The reference actuator with the Table 1 monitors.
 pub fn reference(fidelity: Fidelity, seed: u64) -> SimConfig {
     SimConfig::reference(fidelity, seed)

@@ -5,7 +5,9 @@ use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use arrow_array::{ArrayRef, BooleanArray, Float64Array, RecordBatch, StringArray, UInt32Array};
+use arrow_array::{
+    ArrayRef, BooleanArray, Float64Array, RecordBatch, StringArray, UInt32Array, UInt64Array,
+};
 use arrow_schema::{DataType, Field, Schema};
 use ema_sim::{
     CommandProfile, EnergyLedger, Fault, FaultSchedule, Fidelity, FirstFlag, RunStats, SimResult,
@@ -230,6 +232,100 @@ pub fn parquet_bytes(ts: &Timeseries) -> Result<Vec<u8>, OutputError> {
     writer.write(&batch).map_err(pq)?;
     writer.close().map_err(pq)?;
     Ok(buf)
+}
+
+/// A column of a table of records (a campaign's runs, one row each).
+#[derive(Debug, Clone, PartialEq)]
+pub enum TableColumn {
+    /// A float column; `None` is null.
+    F64(Vec<Option<f64>>),
+    /// An index or seed column.
+    U64(Vec<u64>),
+    /// A text column.
+    Text(Vec<String>),
+    /// A flag column.
+    Bool(Vec<bool>),
+}
+
+/// A table of records encoded as a Parquet file, in memory (float columns
+/// nullable, the others not).
+pub fn table_parquet(cols: Vec<(String, TableColumn)>) -> Result<Vec<u8>, OutputError> {
+    let mut fields = Vec::with_capacity(cols.len());
+    let mut arrays: Vec<ArrayRef> = Vec::with_capacity(cols.len());
+    for (name, c) in cols {
+        let (ty, nullable, array): (DataType, bool, ArrayRef) = match c {
+            TableColumn::F64(v) => (DataType::Float64, true, Arc::new(Float64Array::from(v))),
+            TableColumn::U64(v) => (DataType::UInt64, false, Arc::new(UInt64Array::from(v))),
+            TableColumn::Text(v) => (DataType::Utf8, false, Arc::new(StringArray::from(v))),
+            TableColumn::Bool(v) => (DataType::Boolean, false, Arc::new(BooleanArray::from(v))),
+        };
+        fields.push(Field::new(name, ty, nullable));
+        arrays.push(array);
+    }
+    let pq = |e: parquet::errors::ParquetError| OutputError::Parquet(e.to_string());
+    let batch = RecordBatch::try_new(Arc::new(Schema::new(fields)), arrays)
+        .map_err(|e| OutputError::Parquet(e.to_string()))?;
+    let props = WriterProperties::builder()
+        .set_compression(Compression::SNAPPY)
+        .set_created_by(format!("ema {}", env!("CARGO_PKG_VERSION")))
+        .build();
+    let mut buf = Vec::new();
+    let mut writer = ArrowWriter::try_new(&mut buf, batch.schema(), Some(props)).map_err(pq)?;
+    writer.write(&batch).map_err(pq)?;
+    writer.close().map_err(pq)?;
+    Ok(buf)
+}
+
+/// The time series as a record batch with a first column `run` (every row
+/// `run`): one run of a campaign's file of kept series.
+pub fn run_batch(ts: &Timeseries, run: u64) -> Result<RecordBatch, OutputError> {
+    let b = to_record_batch(ts)?;
+    let mut fields: Vec<Field> = vec![Field::new("run", DataType::UInt64, false)];
+    fields.extend(b.schema().fields().iter().map(|f| f.as_ref().clone()));
+    let mut arrays: Vec<ArrayRef> = vec![Arc::new(UInt64Array::from(vec![run; b.num_rows()]))];
+    arrays.extend(b.columns().iter().cloned());
+    RecordBatch::try_new(Arc::new(Schema::new(fields)), arrays)
+        .map_err(|e| OutputError::Parquet(e.to_string()))
+}
+
+/// Record batches of one schema as a Parquet file, in memory (none: a file
+/// of the one column `run` and no row).
+pub fn batches_parquet(batches: &[RecordBatch]) -> Result<Vec<u8>, OutputError> {
+    let pq = |e: parquet::errors::ParquetError| OutputError::Parquet(e.to_string());
+    let schema = batches.first().map_or_else(
+        || {
+            Arc::new(Schema::new(vec![Field::new(
+                "run",
+                DataType::UInt64,
+                false,
+            )]))
+        },
+        RecordBatch::schema,
+    );
+    let props = WriterProperties::builder()
+        .set_compression(Compression::SNAPPY)
+        .set_created_by(format!("ema {}", env!("CARGO_PKG_VERSION")))
+        .build();
+    let mut buf = Vec::new();
+    let mut writer = ArrowWriter::try_new(&mut buf, schema, Some(props)).map_err(pq)?;
+    for b in batches {
+        writer.write(b).map_err(pq)?;
+    }
+    writer.close().map_err(pq)?;
+    Ok(buf)
+}
+
+/// The record batches of a Parquet file's bytes.
+pub fn parquet_batches(bytes: Vec<u8>) -> Result<Vec<RecordBatch>, OutputError> {
+    use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+    let pq = |e: parquet::errors::ParquetError| OutputError::Parquet(e.to_string());
+    let reader = ParquetRecordBatchReaderBuilder::try_new(bytes::Bytes::from(bytes))
+        .map_err(pq)?
+        .build()
+        .map_err(pq)?;
+    reader
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| OutputError::Parquet(e.to_string()))
 }
 
 /// Writes the time series to `path` as Parquet, atomically.

@@ -27,17 +27,19 @@ pub struct PilotMove {
     pub level_rad: f64,
 }
 
-/// The defining numbers of the trainer profile.
+/// The defining numbers of the trainer profile (and of any profile made
+/// the same way: a pilot input of ramps and holds through the command
+/// filter, as a campaign's generated manoeuvres are).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TrainerDesign {
+pub struct TrainerDesign<'a> {
     /// Start times of the manoeuvres, s. The aircraft is trimmed (input 0)
     /// at each start and the input starts to move right there.
-    pub manoeuvre_starts_s: [f64; 3],
+    pub manoeuvre_starts_s: &'a [f64],
     /// Length of each manoeuvre, s; the profile lasts
-    /// `manoeuvre_starts_s[2] + manoeuvre_length_s`.
+    /// the last start plus `manoeuvre_length_s`.
     pub manoeuvre_length_s: f64,
     /// The pilot input of one manoeuvre, in time order, ending at trim (0).
-    pub moves: &'static [PilotMove],
+    pub moves: &'a [PilotMove],
     /// Natural frequency of the command filter, Hz.
     pub filter_natural_hz: f64,
     /// Damping ratio of the command filter.
@@ -58,8 +60,8 @@ pub struct TrainerDesign {
 /// and back at 4.0 s, a smaller pull-up to -19 % at 5.5 s and a slow
 /// return to trim from 7.0 s, then trim held until the next manoeuvre. See
 /// `docs/profile.md` for the resulting speeds and accelerations.
-pub const TRAINER: TrainerDesign = TrainerDesign {
-    manoeuvre_starts_s: [0.0, 10.4, 20.8],
+pub const TRAINER: TrainerDesign<'static> = TrainerDesign {
+    manoeuvre_starts_s: &[0.0, 10.4, 20.8],
     manoeuvre_length_s: 10.4,
     moves: &[
         PilotMove {
@@ -111,10 +113,10 @@ pub struct TrainerKinematics {
     pub accel_rad_s2: Vec<f64>,
 }
 
-impl TrainerDesign {
+impl TrainerDesign<'_> {
     /// Length of the profile, s.
     pub fn duration_s(&self) -> f64 {
-        self.manoeuvre_starts_s[2] + self.manoeuvre_length_s
+        self.manoeuvre_starts_s.last().copied().unwrap_or(0.0) + self.manoeuvre_length_s
     }
 
     /// The pilot input at `t_s` (s from the profile start), rad.
@@ -145,6 +147,13 @@ impl TrainerDesign {
     /// `theta'' = w_n^2 (x - theta) - 2 zeta w_n theta'`, integrated by RK4
     /// with `substeps` steps per sample, from rest at trim.
     pub fn build(&self) -> TrainerKinematics {
+        self.build_with(|t| self.pilot_input_rad(t))
+    }
+
+    /// [`TrainerDesign::build`] with the pilot input `input` (s from the
+    /// profile start to rad) in place of [`TrainerDesign::pilot_input_rad`]
+    /// (a faster form of the same input, for a long list of moves).
+    pub fn build_with(&self, input: impl Fn(f64) -> f64) -> TrainerKinematics {
         let w_n = 2.0 * std::f64::consts::PI * self.filter_natural_hz;
         let zeta = self.filter_damping;
         let accel =
@@ -163,17 +172,13 @@ impl TrainerDesign {
             time_s.push(t);
             theta_demand_rad.push(theta);
             speed_rad_s.push(omega);
-            accel_rad_s2.push(accel(self.pilot_input_rad(t), theta, omega));
+            accel_rad_s2.push(accel(input(t), theta, omega));
             if k == n {
                 break;
             }
             for j in 0..self.substeps {
                 let t0 = t + f64::from(j) * h;
-                let (x0, xm, x1) = (
-                    self.pilot_input_rad(t0),
-                    self.pilot_input_rad(t0 + 0.5 * h),
-                    self.pilot_input_rad(t0 + h),
-                );
+                let (x0, xm, x1) = (input(t0), input(t0 + 0.5 * h), input(t0 + h));
                 let (k1t, k1w) = (omega, accel(x0, theta, omega));
                 let (k2t, k2w) = (
                     omega + 0.5 * h * k1w,

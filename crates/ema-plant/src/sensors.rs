@@ -144,6 +144,14 @@ macro_rules! sensors {
                 }
             }
 
+            /// The error model of the sensor `id`, to change it (a
+            /// campaign's dispersion of the sensor errors).
+            pub fn get_mut(&mut self, id: SensorId) -> &mut SensorParams {
+                match id {
+                    $( SensorId::$variant => &mut self.$name, )*
+                }
+            }
+
             /// The sensor named `name` on the command line (`svs`, `cs_a1`, ...).
             pub fn by_name(&self, name: &str) -> Option<&SensorParams> {
                 name.parse::<SensorId>().ok().map(|id| self.get(id))

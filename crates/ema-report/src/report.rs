@@ -379,7 +379,7 @@ pub struct Report<'a> {
     pub fault_matrix_html: Option<&'a str>,
 }
 
-const CSS: &str = "body{font-family:sans-serif;max-width:1250px;margin:2em auto;padding:0 1em;color:#222}\
+pub(crate) const CSS: &str = "body{font-family:sans-serif;max-width:1250px;margin:2em auto;padding:0 1em;color:#222}\
 table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:4px 8px;text-align:right}\
 th{background:#eee}td.l,th.l{text-align:left}td.bad{background:#fde2e1}td.ok{background:#e5f5e0}\
 figure{margin:2em 0}figure svg{max-width:100%;height:auto}figcaption{font-style:italic;margin-top:.3em}\

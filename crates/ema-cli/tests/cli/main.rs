@@ -3,6 +3,7 @@
 
 mod faults;
 mod monitor;
+mod montecarlo;
 mod readme;
 mod reproduce;
 mod simulate;

@@ -5,7 +5,7 @@
 #
 # Settings (environment, exported to the job; defaults in brackets):
 #   EMA           the ema binary [ema, from PATH]
-#   EMA_RUNS      --runs N, the whole campaign's [100000]
+#   EMA_RUNS      --runs N, runs per class [20000]
 #   EMA_SEED      the campaign's seed [0]
 #   EMA_FAULTS    --faults KINDS [unset: ema's default]
 #   EMA_FIDELITY  averaged or switching [averaged]
@@ -50,7 +50,7 @@ is_count "$shards" || fail "shard count '$shards' is not a positive integer"
 ((task <= shards)) || fail "array task $task is above the shard count $shards"
 
 ema=${EMA:-ema}
-runs=${EMA_RUNS:-100000}
+runs=${EMA_RUNS:-20000}
 seed=${EMA_SEED:-0}
 faults=${EMA_FAULTS:-}
 fidelity=${EMA_FIDELITY:-averaged}

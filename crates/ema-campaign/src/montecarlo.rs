@@ -26,7 +26,8 @@
 //!   the fault, and `u_quiet_window` up to [`DETECTION_WINDOW_S`] after it.
 //!   A higher threshold never flags earlier, so at any `u_th` the run
 //!   false-alarms iff `u_th < u_quiet_pre` (normal operation: `u_quiet`),
-//!   detects iff `u_quiet_pre <= u_th < u_quiet`, and detects within the
+//!   flags at all iff `u_th < u_quiet`, detects (a first flag at or after
+//!   the fault) iff `u_quiet_pre <= u_th < u_quiet`, and detects within the
 //!   window iff `u_quiet_pre <= u_th < u_quiet_window`. The ROC and the
 //!   tuning need nothing else.
 
@@ -67,6 +68,12 @@ pub const DEFAULT_FAULTS: &[&str] = &["open_coil", "short_coil", "supply", "jam"
 /// The injection times of a fault other than a jam, s: uniform over the
 /// manoeuvre but its first and last 3 s.
 pub const FAULT_WINDOW_S: (f64, f64) = (3.0, MANOEUVRE_S - 3.0);
+
+/// The demanded speed at a jam's instant, at least, rad/s: 30 % of the
+/// rated 1.047 rad/s. The paper's 100 ms criterion is for a jam in motion
+/// (with Table 1's counter, 20 exceedances of 4 ms, the residual must pass
+/// `u_th` within 20 ms of the jam, which only a moving demand does).
+pub const JAM_SPEED_RAD_S: f64 = 0.3;
 
 /// The seed of run `index` of the campaign of seed `seed`: SplitMix64 of
 /// the two, so neighbouring runs and campaigns share nothing.
@@ -143,18 +150,19 @@ pub fn profile_arg(d: &Dispersion, seed: u64) -> String {
     }
 }
 
-/// Rounds `x` to `step`.
-fn round_to(x: f64, step: f64) -> f64 {
-    (x / step).round() * step
+/// Rounds `x` to `1 / per_unit` (a division last, so 14.014 is the
+/// double nearest 14.014 and prints so).
+fn round_to(x: f64, per_unit: f64) -> f64 {
+    (x * per_unit).round() / per_unit
 }
 
 /// The fault of a run of class `kind` (a [`FaultKind::KINDS`] name) and
 /// seed `seed`, on `profile`: one of the matrix's faults of that kind
 /// (every phase, sensor or lane equally likely), of a random size (a
 /// remaining fraction uniform in 0.5-0.9, a bias 0.5 to 2 times the
-/// matrix's, of either sign), at a random time: a jam within 0.05-0.3 s of
-/// a manoeuvre start (in motion: a jam at rest shows only at the next
-/// move), any other fault uniform in [`FAULT_WINDOW_S`]. Times are rounded
+/// matrix's, of either sign), at a random time: a jam at a sample where the
+/// demand moves at [`JAM_SPEED_RAD_S`] or more (a jam at rest shows only at
+/// the next move), any other fault uniform in [`FAULT_WINDOW_S`]. Times are rounded
 /// to 1 ms and sizes to 0.001 (biases to 3 significant digits), so the
 /// spec that replays the run writes them exactly.
 pub fn draw_fault(kind: &str, seed: u64, profile: &CommandProfile) -> Option<Fault> {
@@ -169,7 +177,7 @@ pub fn draw_fault(kind: &str, seed: u64, profile: &CommandProfile) -> Option<Fau
     let pick =
         ((uniform(&mut r, 0.0, 1.0) * candidates.len() as f64) as usize).min(candidates.len() - 1);
     let mut f = candidates[pick];
-    let frac = round_to(uniform(&mut r, 0.5, 0.9), 1e-3);
+    let frac = round_to(uniform(&mut r, 0.5, 0.9), 1e3);
     match &mut f {
         FaultKind::Magnet { remaining }
         | FaultKind::Supply { remaining }
@@ -181,26 +189,31 @@ pub fn draw_fault(kind: &str, seed: u64, profile: &CommandProfile) -> Option<Fau
             } else {
                 1.0
             };
-            let digits = 10f64.powi(m.log10().floor() as i32 - 2);
-            *bias = sign * round_to(m, digits);
+            let per_unit = 10f64.powi(2 - m.log10().floor() as i32);
+            *bias = sign * round_to(m, per_unit);
         }
         _ => {}
     }
     let time_s = if f == FaultKind::Jam {
-        let starts: Vec<f64> = profile
-            .manoeuvre_starts_s
-            .iter()
-            .copied()
-            .filter(|&s| s >= 1.0 && s < profile.duration_s() - 1.0)
+        // In motion: a sample where the demand moves at JAM_SPEED_RAD_S or
+        // more, all of them equally likely.
+        let (t, y) = (&profile.time_s, &profile.theta_demand_rad);
+        let moving: Vec<f64> = (1..t.len())
+            .filter(|&k| {
+                t[k] >= 1.0
+                    && t[k] <= profile.duration_s() - 1.0
+                    && ((y[k] - y[k - 1]) / (t[k] - t[k - 1])).abs() >= JAM_SPEED_RAD_S
+            })
+            .map(|k| t[k])
             .collect();
-        let k = ((uniform(&mut r, 0.0, 1.0) * starts.len() as f64) as usize)
-            .min(starts.len().saturating_sub(1));
-        starts.get(k).copied().unwrap_or(FAULT_WINDOW_S.0) + uniform(&mut r, 0.05, 0.3)
+        let k = ((uniform(&mut r, 0.0, 1.0) * moving.len() as f64) as usize)
+            .min(moving.len().saturating_sub(1));
+        moving.get(k).copied().unwrap_or(FAULT_WINDOW_S.0)
     } else {
         uniform(&mut r, FAULT_WINDOW_S.0, FAULT_WINDOW_S.1)
     };
     Some(Fault {
-        time_s: round_to(time_s, 1e-3),
+        time_s: round_to(time_s, 1e3),
         kind: f,
     })
 }
@@ -266,6 +279,27 @@ impl Campaign {
     /// The number of runs.
     pub fn total(&self) -> u64 {
         self.runs * self.classes.len() as u64
+    }
+
+    /// Why `r` cannot be run `r.index` of this campaign (its seed or class
+    /// is not the one the index gives), if it cannot: a record read back
+    /// from a file is checked so.
+    pub fn check_record(seed: u64, classes: &[String], r: &RunRecord) -> Result<(), String> {
+        let want_seed = run_seed(seed, r.index);
+        let want_class = &classes[(r.index % classes.len().max(1) as u64) as usize];
+        if r.seed != want_seed {
+            return Err(format!(
+                "run {}: its seed is {}, the campaign's run {} has {want_seed}",
+                r.index, r.seed, r.index
+            ));
+        }
+        if &r.class != want_class {
+            return Err(format!(
+                "run {}: its class is `{}`, the campaign's run {} is `{want_class}`",
+                r.index, r.class, r.index
+            ));
+        }
+        Ok(())
     }
 
     /// The class of run `index`.
@@ -410,9 +444,18 @@ impl Campaign {
         let any_before = monitors
             .iter()
             .any(|m| m.flag_s.is_some_and(|f| t_f.is_none_or(|t| f < t - 1e-9)));
+        // A fault is met when seen: a monitor's flag or an isolation (a
+        // hung MON lane is isolated by the CON lane's watchdog, no MON
+        // monitor flagging) at or after it.
+        let isolated_after = r
+            .mode_changes
+            .iter()
+            .any(|c| !c.isolation.is_none() && t_f.is_some_and(|t| c.time_s >= t - 1e-9));
         let met = match t_f {
             None => !any_before && isolated_as.is_empty(),
-            Some(_) => !any_before && monitors.iter().any(|m| m.latency_s.is_some()),
+            Some(_) => {
+                !any_before && (monitors.iter().any(|m| m.latency_s.is_some()) || isolated_after)
+            }
         };
         let record = RunRecord {
             index,
@@ -448,7 +491,7 @@ impl Campaign {
             c.push_str(&format!(" --fault {}@{}", f.kind, f.time_s));
         }
         if let Some(cfg) = &self.config_arg {
-            c.push_str(&format!(" --config {cfg}"));
+            c.push_str(&format!(" --config {}", shell_quote(cfg)));
         }
         c.push_str(&format!(" --out run-{}", s.index));
         c
@@ -467,6 +510,21 @@ pub struct MonitorMeta {
     pub u_th: f64,
     /// Its counter threshold.
     pub lat: u16,
+}
+
+/// `arg` as a POSIX shell reads it back as one word: as it is when it is
+/// made of safe characters only, else in single quotes (a quote inside as
+/// `'\''`).
+pub fn shell_quote(arg: &str) -> String {
+    let safe = !arg.is_empty()
+        && arg
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || "_./:@=,+-%".contains(c));
+    if safe {
+        arg.to_string()
+    } else {
+        format!("'{}'", arg.replace('\'', "'\\''"))
+    }
 }
 
 /// Everything one run of a campaign needs.
@@ -569,6 +627,10 @@ impl Thresholds {
     /// after it).
     pub fn detects(&self, u_th: f64) -> bool {
         self.quiet_pre <= u_th && u_th < self.quiet
+    }
+    /// Whether the run flags at all at `u_th` (before or after the fault).
+    pub fn flags(&self, u_th: f64) -> bool {
+        u_th < self.quiet
     }
     /// Whether it detects within [`DETECTION_WINDOW_S`].
     pub fn detects_in_window(&self, u_th: f64) -> bool {
@@ -729,14 +791,18 @@ pub fn num(x: Option<f64>) -> String {
     }
 }
 
-/// One point of a ROC curve.
+/// One point of a ROC curve: a fault run counts as detected when the
+/// detector flags at all (at a threshold low enough to flag before the
+/// fault, that flag is a false alarm too, which the normal runs measure),
+/// so both probabilities fall as the threshold rises. `summary.csv`'s
+/// detection is stricter: a first flag at or after the fault.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RocPoint {
     /// The threshold.
     pub u_th: f64,
     /// The false-alarm probability of a normal run at it.
     pub p_false_alarm: f64,
-    /// The detection probability of a fault run at it.
+    /// The probability that a fault run flags at it.
     pub p_detect: f64,
 }
 
@@ -812,7 +878,7 @@ pub fn roc(records: &[RunRecord], classes: &[String], infos: &[MonitorMeta]) -> 
                 .map(|&u| RocPoint {
                     u_th: u,
                     p_false_alarm: rate(&normal, &|t| t.false_alarm(u)),
-                    p_detect: rate(faulty, &|t| t.detects(u)),
+                    p_detect: rate(faulty, &|t| t.flags(u)),
                 })
                 .collect();
             curves.push(RocCurve {
@@ -898,11 +964,12 @@ mod tests {
                 let back: Fault = spec.parse().unwrap();
                 assert_eq!(back, f, "{spec}");
                 if kind == "jam" {
+                    let k = p.time_s.partition_point(|&t| t < f.time_s - 1e-9);
+                    let v = (p.theta_demand_rad[k] - p.theta_demand_rad[k - 1])
+                        / (p.time_s[k] - p.time_s[k - 1]);
                     assert!(
-                        p.manoeuvre_starts_s
-                            .iter()
-                            .any(|s| (f.time_s - s) >= 0.049 && (f.time_s - s) <= 0.301),
-                        "jam at {} not in motion",
+                        v.abs() >= JAM_SPEED_RAD_S,
+                        "jam at {} at {v} rad/s",
                         f.time_s
                     );
                 } else {
@@ -911,6 +978,14 @@ mod tests {
             }
         }
         assert!(draw_fault("no_such", 0, &p).is_none());
+    }
+
+    #[test]
+    fn shell_words_read_back() {
+        assert_eq!(shell_quote("examples/a.toml"), "examples/a.toml");
+        assert_eq!(shell_quote("my cfg.toml"), "'my cfg.toml'");
+        assert_eq!(shell_quote("a'b;$(x)"), "'a'\\''b;$(x)'");
+        assert_eq!(shell_quote(""), "''");
     }
 
     #[test]

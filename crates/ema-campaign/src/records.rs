@@ -289,6 +289,24 @@ mod tests {
         }
     }
 
+    proptest::proptest! {
+        /// Hostile text (a shard's `runs.csv` is input to `--merge`): an
+        /// error or records, never a panic; a table written back reads the
+        /// same.
+        #[test]
+        fn any_text_parses_or_is_refused(body in "[0-9a-z,.\"\n -]{0,400}") {
+            let layout = Layout {
+                draws: vec!["r_phase".into()],
+                monitors: vec![("olm".into(), true), ("coil".into(), false)],
+            };
+            let text = format!("{}\n{body}", layout.header().join(","));
+            if let Ok(recs) = layout.parse_csv(&text, "runs.csv") {
+                let again = layout.csv(&recs);
+                proptest::prop_assert_eq!(layout.parse_csv(&again, "runs.csv").unwrap(), recs);
+            }
+        }
+    }
+
     #[test]
     fn records_round_trip_exactly() {
         let layout = Layout {

@@ -3,8 +3,9 @@
 //! 100 ms", applied over many dispersed runs and manoeuvres instead of one.
 //!
 //! A tuning campaign is a Monte Carlo campaign ([`crate::montecarlo`]) of
-//! `runs` normal runs and `runs` jams, each jam injected in motion (0.05
-//! to 0.3 s after a manoeuvre start of the run's own manoeuvre). Each run
+//! `runs` normal runs and `runs` jams, each jam injected in motion (where
+//! the run's own manoeuvre demands at least
+//! [`crate::montecarlo::JAM_SPEED_RAD_S`]). Each run
 //! keeps the tuned detector's residual series; the rule is then exact:
 //!
 //! - no false alarm at `u_th` iff `u_th >= u_quiet` of every normal run and

@@ -9,8 +9,8 @@ use ema_campaign::montecarlo::{Campaign, DEFAULT_FAULTS, NORMAL, SummaryRow};
 use ema_io::load;
 use ema_report::mc_figures::McReportInfo;
 use ema_report::montecarlo::{
-    CAMPAIGN_JSON, Identity, McError, REPORT_HTML, RUNS_CSV, SUMMARY_CSV, TUNE_CSV, TUNE_SVG,
-    merge, run_montecarlo, run_tune,
+    CAMPAIGN_JSON, Identity, MAX_TOTAL_RUNS, McError, REPORT_HTML, RUNS_CSV, SUMMARY_CSV, TUNE_CSV,
+    TUNE_SVG, describe, merge, run_montecarlo, run_tune, shard_identity,
 };
 use ema_sim::{FaultKind, Fidelity};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -24,7 +24,10 @@ use crate::simulate::{FidelityArg, print_stdout};
 /// (detection probability and false-alarm rate with 95 % Clopper-Pearson
 /// bounds, latency percentiles), roc.csv, figures/roc.svg,
 /// figures/detection.svg, failed_runs.parquet (the time series of the runs
-/// that missed their expectation) and report.html.
+/// that missed their expectation), campaign.json and report.html. The
+/// [dispersion] section: `KEY = { dist = "normal", sd = 0.03, min = -0.09,
+/// max = 0.09 }` or `{ dist = "uniform", min = .., max = .. }` per
+/// quantity (docs/montecarlo.md lists them).
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Runs per class (normal operation and each fault kind).
@@ -60,7 +63,12 @@ pub struct Args {
     #[arg(long, value_name = "K/M", value_parser = shard_arg, conflicts_with = "merge")]
     pub shard: Option<(u64, u64)>,
     /// Merges the output directories of a campaign's shards into --out.
-    #[arg(long, value_name = "DIR", num_args = 1.., conflicts_with_all = ["runs", "faults", "config"])]
+    #[arg(
+        long,
+        value_name = "DIR",
+        num_args = 1..,
+        conflicts_with_all = ["runs", "faults", "config", "seed", "fidelity"]
+    )]
     pub merge: Vec<PathBuf>,
 }
 
@@ -123,6 +131,21 @@ fn runs_bar(message: &str) -> ProgressBar {
     bar
 }
 
+/// The build of this program: a hash of its executable (two builds of one
+/// version may run differently; a campaign's batches and shards must come
+/// from one).
+fn build_id() -> String {
+    let bytes = std::env::current_exe()
+        .and_then(std::fs::read)
+        .unwrap_or_default();
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in bytes {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
 fn command_line() -> String {
     let mut v: Vec<String> = std::env::args().collect();
     if let Some(first) = v.first_mut() {
@@ -159,7 +182,7 @@ fn campaign_of(
 /// The summary as the terminal shows it: the detectors and `any`.
 fn summary_text(rows: &[SummaryRow], detectors: &[String]) -> String {
     let mut s = format!(
-        "{:<14} {:<5} {:>6} {:>7}  {:<28} {:>9} {:>9} {:>9}\n",
+        "{:<17} {:<5} {:>6} {:>7}  {:<28} {:>9} {:>9} {:>9}\n",
         "class", "mon.", "runs", "flagged", "probability [95 % CI]", "upper95", "p50 s", "p99 s"
     );
     let pct = |x: f64| format!("{:.1}%", 100.0 * x);
@@ -169,7 +192,7 @@ fn summary_text(rows: &[SummaryRow], detectors: &[String]) -> String {
         .filter(|r| r.monitor == "any" || detectors.contains(&r.monitor))
     {
         s.push_str(&format!(
-            "{:<14} {:<5} {:>6} {:>7}  {:<28} {:>9} {:>9} {:>9}\n",
+            "{:<17} {:<5} {:>6} {:>7}  {:<28} {:>9} {:>9} {:>9}\n",
             r.class,
             r.monitor,
             r.runs,
@@ -196,6 +219,7 @@ fn map_err(e: McError) -> anyhow::Error {
     match e {
         McError::Run { .. } => anyhow::Error::new(e).context("simulation"),
         McError::File(_) => anyhow::Error::new(e).context("--out"),
+        McError::Input(_) => anyhow::Error::new(e).context("--merge"),
         other => anyhow::Error::new(other),
     }
 }
@@ -205,11 +229,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let start = std::time::Instant::now();
     let version = env!("CARGO_PKG_VERSION").to_string();
     if !args.merge.is_empty() {
+        let (campaign, dispersion) = shard_identity(&args.merge)
+            .map_or_else(|| (String::new(), String::new()), |id| describe(&id));
         let info = McReportInfo {
             version,
             command_line: command_line(),
-            campaign: format!("{} shards merged", args.merge.len()),
-            dispersion: "as the shards' campaign.json records".into(),
+            campaign: format!("{campaign}; merged from {} shards", args.merge.len()),
+            dispersion,
         };
         let bar = runs_bar("merging");
         let out = merge(&args.merge, &args.out, &info);
@@ -229,8 +255,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ));
     }
     let runs = args.runs.unwrap_or(0);
-    if runs == 0 {
-        anyhow::bail!("--runs: expected a whole number of runs per class >= 1");
+    if runs == 0 || runs > MAX_TOTAL_RUNS {
+        anyhow::bail!("--runs: expected 1 to {MAX_TOTAL_RUNS} runs per class, found {runs}");
     }
     let fidelity = Fidelity::from(args.fidelity);
     let (c, text) = campaign_of(
@@ -240,7 +266,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         fidelity,
         args.config.as_deref(),
     )?;
-    let id = Identity::of(&c, text.as_deref(), args.shard);
+    if c.total() > MAX_TOTAL_RUNS {
+        anyhow::bail!(
+            "--runs: {runs} runs per class of {} classes is {} runs, more than {MAX_TOTAL_RUNS}: \
+             run several campaigns with other seeds",
+            c.classes.len(),
+            c.total()
+        );
+    }
+    let id = Identity::of(&c, text.as_deref(), args.shard, &build_id());
     let inputs: Vec<(&str, &Path)> = args
         .config
         .iter()
@@ -282,6 +316,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let out = run_montecarlo(&c, &id, &args.out, args.resume, &inputs, &info, &progress);
     bar.finish_and_clear();
     let out = out.map_err(map_err)?;
+    for n in &out.notes {
+        eprintln!("ema: note: {n}");
+    }
     let wall = start.elapsed().as_secs_f64();
     let detectors = out.detectors.clone();
     let failed = out.records.iter().filter(|r| !r.met).count();

@@ -432,7 +432,7 @@ impl Dispersion {
                 if spec.apply == Apply::Relative && x <= -1.0 {
                     return Err(format!(
                         "key `dispersion.{}`: a relative deviation must be above -1 (the {} \
-                         stays positive), found {x}",
+                         keeps its sign), found {x}",
                         spec.key, spec.what
                     ));
                 }
@@ -454,6 +454,23 @@ impl Dispersion {
             }
         }
         Ok(())
+    }
+
+    /// The model in words, one entry a quantity (`r_phase: normal, mean 0,
+    /// sd 0.03, in [-0.09, 0.09]`), the manoeuvre first: what a campaign's
+    /// identity and report record of it.
+    pub fn describe(&self) -> Vec<String> {
+        let mut v = vec![format!("manoeuvre: {}", self.manoeuvre.as_str())];
+        for item in &self.items {
+            let key = PARAMS[item.param].key;
+            v.push(match item.dist {
+                Distribution::Normal { mean, sd, min, max } => {
+                    format!("{key}: normal, mean {mean}, sd {sd}, in [{min}, {max}]")
+                }
+                Distribution::Uniform { min, max } => format!("{key}: uniform in [{min}, {max}]"),
+            });
+        }
+        v
     }
 
     /// Every value a run draws, in order: one per quantity, one per
@@ -587,6 +604,36 @@ mod tests {
     fn parse(text: &str) -> Result<Dispersion, String> {
         let t: toml::Table = toml::from_str(text).unwrap();
         Dispersion::from_table(&t, &PlantParams::default())
+    }
+
+    proptest::proptest! {
+        /// Any table of keys and values: a model or an error naming a
+        /// `dispersion.` key, never a panic.
+        #[test]
+        fn any_section_is_a_model_or_an_error(
+            key in "(r_phase|l_phase|freeplay|supply_voltage|rvdt_bias|manoeuvre|x)",
+            dist in "(normal|uniform|cauchy)",
+            sd in proptest::num::f64::ANY,
+            min in proptest::num::f64::ANY,
+            max in proptest::num::f64::ANY,
+        ) {
+            let mut t = toml::Table::new();
+            let mut e = toml::Table::new();
+            e.insert("dist".into(), toml::Value::String(dist));
+            e.insert("sd".into(), toml::Value::Float(sd));
+            e.insert("min".into(), toml::Value::Float(min));
+            e.insert("max".into(), toml::Value::Float(max));
+            t.insert(key, toml::Value::Table(e));
+            match Dispersion::from_table(&t, &PlantParams::default()) {
+                Ok(d) => {
+                    for item in &d.items {
+                        let (lo, hi) = item.dist.bounds();
+                        proptest::prop_assert!(lo.is_finite() && hi.is_finite() && lo <= hi);
+                    }
+                }
+                Err(m) => proptest::prop_assert!(m.contains("dispersion."), "{}", m),
+            }
+        }
     }
 
     #[test]

@@ -52,7 +52,7 @@ pub fn roc_svg(curves: &[RocCurve], caption: &str) -> Result<String, FigureError
             chart
                 .configure_mesh()
                 .x_desc("false-alarm probability of a normal run")
-                .y_desc("detection probability of a fault run")
+                .y_desc("probability that a fault run flags")
                 .label_style(("sans-serif", 13))
                 .axis_desc_style(("sans-serif", 14))
                 .draw()?;
@@ -83,13 +83,21 @@ pub fn roc_svg(curves: &[RocCurve], caption: &str) -> Result<String, FigureError
                     )))?;
                 }
             }
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.9))
-                .border_style(BLACK)
-                .position(SeriesLabelPosition::LowerRight)
-                .label_font(("sans-serif", 13))
-                .draw()?;
+            if show.is_empty() {
+                chart.draw_series(std::iter::once(Text::new(
+                    "no fault class in the campaign: no ROC",
+                    (0.3, 0.5),
+                    ("sans-serif", 16),
+                )))?;
+            } else {
+                chart
+                    .configure_series_labels()
+                    .background_style(WHITE.mix(0.9))
+                    .border_style(BLACK)
+                    .position(SeriesLabelPosition::LowerRight)
+                    .label_font(("sans-serif", 13))
+                    .draw()?;
+            }
             root.present()
         };
         draw().map_err(|e| fail("roc.svg")(e.to_string()))?;
@@ -377,9 +385,10 @@ fail-safe mode. Every monitor's row is in <code>summary.csv</code>.</p>\
     h.push_str("</table>");
     let _ = write!(
         h,
-        "<h2>ROC</h2><p>Detection probability against false-alarm probability as the PTMs' \
-threshold <code>u_th</code> varies (the counter threshold fixed), computed from each run's \
-recorded residual, not by re-simulating; the cross marks the configured threshold. The points \
+        "<h2>ROC</h2><p>Detection probability (a fault run that flags at all) against \
+false-alarm probability (a normal run that flags) as the PTMs' threshold <code>u_th</code> \
+varies (the counter threshold fixed), computed from each run's recorded residual, not by \
+re-simulating; the cross marks the configured threshold. The points \
 are in <code>roc.csv</code>.</p><figure>{roc_svg}</figure>\
 <h2>Detection per fault class</h2><figure>{detection_svg}</figure>"
     );

@@ -40,7 +40,7 @@ use ema_campaign::montecarlo::{
 };
 use ema_campaign::records::Layout;
 use ema_campaign::tune::{TuneResult, TuneRun, analyse, tune_csv, tune_run};
-use ema_io::fsio::{FileError, write_atomic};
+use ema_io::fsio::FileError;
 use ema_io::outdir::OutDir;
 use ema_io::output::{OutputError, batches_parquet, parquet_batches, run_batch as series_batch};
 use ema_sim::SimError;
@@ -80,6 +80,10 @@ pub const MAX_KEPT_SERIES: usize = 20;
 pub struct Identity {
     /// The `ema` version.
     pub version: String,
+    /// The build that ran it (a hash of the program): two builds of one
+    /// version may run differently, and their batches or shards must not
+    /// mix.
+    pub build: String,
     /// The campaign's seed.
     pub seed: u64,
     /// Runs per class.
@@ -92,30 +96,90 @@ pub struct Identity {
     pub configuration: String,
     /// The dispersed values.
     pub draws: Vec<String>,
+    /// The dispersion model in words.
+    pub dispersion: Vec<String>,
     /// The monitors.
     pub monitors: Vec<MonitorMeta>,
     /// All runs of the campaign.
     pub total: u64,
     /// The slice, `[K, M]` (`None`: the whole campaign).
     pub shard: Option<[u64; 2]>,
+    /// In an output's `campaign.json`: the hash of its `runs.csv`, which a
+    /// merge checks (not a signature: it catches an edited or damaged
+    /// table, not a forger).
+    #[serde(default)]
+    pub runs_csv: Option<String>,
 }
+
+/// The most runs of a campaign (its records are held in memory to the
+/// end, about a kilobyte each).
+pub const MAX_TOTAL_RUNS: u64 = 2_000_000;
+/// The most shards of a campaign.
+pub const MAX_SHARDS: u64 = 100_000;
 
 impl Identity {
     /// The identity of `c` (configuration text `config_text`, slice
     /// `shard`).
-    pub fn of(c: &Campaign, config_text: Option<&str>, shard: Option<(u64, u64)>) -> Self {
+    pub fn of(
+        c: &Campaign,
+        config_text: Option<&str>,
+        shard: Option<(u64, u64)>,
+        build: &str,
+    ) -> Self {
         Self {
             version: env!("CARGO_PKG_VERSION").to_string(),
+            build: build.to_string(),
             seed: c.seed,
             runs: c.runs,
             classes: c.classes.clone(),
             fidelity: c.fidelity().as_str().to_string(),
             configuration: config_text.map_or_else(|| "builtin".to_string(), fnv1a),
             draws: c.draw_names(),
+            dispersion: c.dispersion.describe(),
             monitors: c.monitor_meta(),
             total: c.total(),
             shard: shard.map(|(k, m)| [k, m]),
+            runs_csv: None,
         }
+    }
+
+    /// Why it cannot be a campaign's identity, if it cannot (an identity
+    /// read from a file is checked so before anything is done with it).
+    pub fn check(&self) -> Result<(), String> {
+        let n = self.classes.len() as u64;
+        if self.classes.first().map(String::as_str) != Some(ema_campaign::montecarlo::NORMAL)
+            || self.classes[1..].iter().any(|c| {
+                !ema_sim::FaultKind::KINDS
+                    .iter()
+                    .any(|k| k.name == c.as_str())
+            })
+            || (1..self.classes.len()).any(|i| self.classes[..i].contains(&self.classes[i]))
+        {
+            return Err("its classes are not `none` and distinct fault kinds".into());
+        }
+        if self.runs.checked_mul(n) != Some(self.total) || self.total > MAX_TOTAL_RUNS {
+            return Err(format!(
+                "its total ({}) is not runs ({}) times classes ({n}), at most {MAX_TOTAL_RUNS}",
+                self.total, self.runs
+            ));
+        }
+        if let Some([k, m]) = self.shard
+            && !(m >= 1 && m <= MAX_SHARDS && (1..=m).contains(&k))
+        {
+            return Err(format!(
+                "its shard {k}/{m} is not 1 <= K <= M <= {MAX_SHARDS}"
+            ));
+        }
+        if self.draws.len() > 10_000 || self.monitors.len() > 1000 {
+            return Err("it lists too many values or monitors".into());
+        }
+        Ok(())
+    }
+
+    /// Its shard as written: `K/M`, or `the whole campaign`.
+    fn shard_text(&self) -> String {
+        self.shard
+            .map_or_else(|| "the whole campaign".into(), |[k, m]| format!("{k}/{m}"))
     }
 
     /// The run indices of its slice.
@@ -138,8 +202,8 @@ impl Identity {
     /// campaign).
     fn differences(&self, other: &Identity) -> Vec<&'static str> {
         let mut d = Vec::new();
-        if self.version != other.version {
-            d.push("version");
+        if self.version != other.version || self.build != other.build {
+            d.push("version or build");
         }
         if self.seed != other.seed {
             d.push("seed");
@@ -155,6 +219,7 @@ impl Identity {
         }
         if self.configuration != other.configuration
             || self.draws != other.draws
+            || self.dispersion != other.dispersion
             || self.monitors != other.monitors
         {
             d.push("configuration");
@@ -188,9 +253,12 @@ pub fn shard_range(total: u64, shard: Option<(u64, u64)>) -> Range<u64> {
 /// Why a campaign stopped.
 #[derive(Debug, thiserror::Error)]
 pub enum McError {
-    /// A file could not be read or written.
+    /// A file of the output directory could not be read or written.
     #[error(transparent)]
     File(#[from] FileError),
+    /// An input of `--merge` could not be read.
+    #[error("{0}")]
+    Input(FileError),
     /// A run failed.
     #[error("run {index}: {source}")]
     Run {
@@ -242,6 +310,9 @@ pub struct McOutcome {
     pub ran: u64,
     /// The lane's detectors.
     pub detectors: Vec<String>,
+    /// What the caller should be told (a campaign discarded, nothing to
+    /// resume).
+    pub notes: Vec<String>,
 }
 
 fn io_err(path: &Path) -> impl Fn(std::io::Error) -> McError + '_ {
@@ -275,12 +346,108 @@ fn batch_name(b: u64) -> String {
 
 /// Whether `name` is one of a campaign's own files in its work directory.
 fn is_work_file(name: &str) -> bool {
+    let batch = |n: &str| {
+        n.len() == 16
+            && n.starts_with("batch-")
+            && n.ends_with(".csv")
+            && n[6..12].bytes().all(|b| b.is_ascii_digit())
+    };
     name == CAMPAIGN_JSON
-        || (name.starts_with("batch-") && name.ends_with(".csv") && name.len() == 16)
+        || name == "campaign.json.part"
+        || batch(name)
+        || name.strip_suffix(".part").is_some_and(batch)
 }
 
-fn read_small(path: &Path) -> Result<String, McError> {
-    ema_io::fsio::read_text_input(path, "a campaign file").map_err(io_err(path))
+/// Reads one of the campaign's own files in its work directory: a
+/// regular file (not a link, a pipe or a device) of at most 16 MB.
+fn read_work(path: &Path) -> Result<String, McError> {
+    let m = std::fs::symlink_metadata(path).map_err(io_err(path))?;
+    if !m.file_type().is_file() || m.len() > 16 << 20 {
+        return Err(McError::Refused(format!(
+            "{}: is not a campaign's file (a regular file, not a link, of at most 16 MB)",
+            path.display()
+        )));
+    }
+    std::fs::read_to_string(path).map_err(io_err(path))
+}
+
+/// Reads an input of `--merge`: a regular file (links followed) of at
+/// most `max` bytes.
+fn read_input(path: &Path, max: u64) -> Result<Vec<u8>, McError> {
+    let err = |source| {
+        McError::Input(FileError {
+            path: path.to_path_buf(),
+            source,
+        })
+    };
+    let m = std::fs::metadata(path).map_err(err)?;
+    if !m.is_file() || m.len() > max {
+        return Err(McError::Refused(format!(
+            "{}: is not a shard's file (a regular file of at most {} MB)",
+            path.display(),
+            max >> 20
+        )));
+    }
+    std::fs::read(path).map_err(err)
+}
+
+fn input_text(path: &Path, max: u64) -> Result<String, McError> {
+    String::from_utf8(read_input(path, max)?)
+        .map_err(|_| McError::Refused(format!("{}: is not UTF-8 text", path.display())))
+}
+
+/// Writes one of the campaign's files in its work directory, atomically
+/// and without following a link: `NAME.part` is created anew (a stale one
+/// removed first), synced, and renamed over `NAME` (a link there is
+/// replaced, never followed).
+fn write_work(path: &Path, bytes: &[u8]) -> Result<(), McError> {
+    use std::io::Write;
+    let part = path.with_extension(format!(
+        "{}.part",
+        path.extension().and_then(|e| e.to_str()).unwrap_or("")
+    ));
+    if std::fs::symlink_metadata(&part).is_ok() {
+        std::fs::remove_file(&part).map_err(io_err(&part))?;
+    }
+    let mut f = std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&part)
+        .map_err(io_err(&part))?;
+    f.write_all(bytes)
+        .and_then(|()| f.sync_all())
+        .map_err(io_err(&part))?;
+    drop(f);
+    std::fs::rename(&part, path).map_err(io_err(path))?;
+    Ok(())
+}
+
+/// The trailer line that seals a batch: the hash of the text before it.
+const SEAL: &str = "# fnv1a64:";
+
+fn seal(text: &str) -> String {
+    format!(
+        "{text}{SEAL}{}\n",
+        fnv1a(text).trim_start_matches("fnv1a64:")
+    )
+}
+
+/// The text of a sealed batch, if its seal holds.
+fn unseal<'a>(text: &'a str, file: &Path) -> Result<&'a str, McError> {
+    let refused = || {
+        McError::Refused(format!(
+            "{}: its seal does not hold (the batch was changed or damaged): remove it to \
+             run its runs again",
+            file.display()
+        ))
+    };
+    let body_end = text.trim_end_matches('\n').rfind('\n').map_or(0, |i| i + 1);
+    let (body, last) = text.split_at(body_end);
+    let hash = last.trim_end().strip_prefix(SEAL).ok_or_else(refused)?;
+    if format!("fnv1a64:{hash}") != fnv1a(body) {
+        return Err(refused());
+    }
+    Ok(body)
 }
 
 /// The batches of the slice `range`: each `[start, end)`.
@@ -315,39 +482,50 @@ pub fn run_montecarlo(
     let all = batches(&range);
     let mut done: Vec<Option<Vec<RunRecord>>> = vec![None; all.len()];
     let id_path = work.join(CAMPAIGN_JSON);
-    let previous = if resume && id_path.exists() {
-        let text = read_small(&id_path)?;
-        Some(serde_json::from_str::<Identity>(&text).map_err(|e| {
+    let mut notes = Vec::new();
+    // What the work directory holds: an interrupted campaign's identity.
+    let previous = if std::fs::symlink_metadata(&id_path).is_ok() {
+        let text = read_work(&id_path)?;
+        let p = serde_json::from_str::<Identity>(&text).map_err(|e| {
             McError::Refused(format!(
                 "{}: not a campaign's identity ({e})",
                 id_path.display()
             ))
-        })?)
+        })?;
+        p.check().map_err(|e| {
+            McError::Refused(format!(
+                "{}: not a campaign's identity: {e}",
+                id_path.display()
+            ))
+        })?;
+        Some(p)
     } else {
         None
     };
-    match previous {
-        Some(p) => {
+    match (resume, previous) {
+        (true, Some(p)) => {
             let mut diff = id.differences(&p);
             if p.shard != id.shard {
                 diff.push("shard");
             }
             if !diff.is_empty() {
                 return Err(McError::Refused(format!(
-                    "{}: holds the batches of another campaign (its {} differ); run without \
+                    "{}: holds the batches of another campaign (its {} {}); run without \
                      --resume to start this one afresh",
                     out.display(),
-                    diff.join(", ")
+                    diff.join(", "),
+                    if diff.len() == 1 { "differs" } else { "differ" }
                 )));
             }
             for (k, b) in all.iter().enumerate() {
                 let p = work.join(batch_name(k as u64));
-                if !p.is_file() {
+                if std::fs::symlink_metadata(&p).is_err() {
                     continue;
                 }
-                let text = read_small(&p)?;
+                let text = read_work(&p)?;
+                let body = unseal(&text, &p)?;
                 let recs = layout
-                    .parse_csv(&text, &p.display().to_string())
+                    .parse_csv(body, &p.display().to_string())
                     .map_err(McError::Refused)?;
                 let want: Vec<u64> = b.clone().collect();
                 if recs.iter().map(|r| r.index).collect::<Vec<_>>() != want {
@@ -358,22 +536,45 @@ pub fn run_montecarlo(
                         b.end
                     )));
                 }
+                for r in &recs {
+                    Campaign::check_record(id.seed, &id.classes, r)
+                        .map_err(|e| McError::Refused(format!("{}: {e}", p.display())))?;
+                }
                 done[k] = Some(recs);
             }
         }
-        None => {
-            // Afresh: only the campaign's own files go.
-            let entries = std::fs::read_dir(&work).map_err(io_err(&work))?;
-            for e in entries.flatten() {
-                let name = e.file_name().to_string_lossy().to_string();
-                if is_work_file(&name) && e.file_type().is_ok_and(|t| t.is_file()) {
-                    std::fs::remove_file(e.path()).map_err(io_err(&e.path()))?;
+        (true, None) => notes.push(format!(
+            "nothing to resume in {}: the campaign starts afresh",
+            out.display()
+        )),
+        (false, previous) => {
+            // Afresh: an interrupted campaign's own files go (only where
+            // its identity says the directory is a campaign's).
+            if previous.is_some() {
+                let mut n = 0;
+                let entries = std::fs::read_dir(&work).map_err(io_err(&work))?;
+                for e in entries.flatten() {
+                    let name = e.file_name().to_string_lossy().to_string();
+                    if is_work_file(&name)
+                        && name != CAMPAIGN_JSON
+                        && e.file_type().is_ok_and(|t| t.is_file())
+                    {
+                        std::fs::remove_file(e.path()).map_err(io_err(&e.path()))?;
+                        n += usize::from(name.ends_with(".csv"));
+                    }
+                }
+                if n > 0 {
+                    notes.push(format!(
+                        "discarded the {n} committed batches of an interrupted campaign in {} \
+                         (--resume continues one)",
+                        out.display()
+                    ));
                 }
             }
         }
     }
     let id_json = serde_json::to_string_pretty(id).unwrap_or_default();
-    write_atomic(&id_path, |w| w.write_all(id_json.as_bytes()))?;
+    write_work(&id_path, id_json.as_bytes())?;
 
     let todo: Vec<u64> = all
         .iter()
@@ -395,10 +596,8 @@ pub fn run_montecarlo(
             if pending[k].len() as u64 == b.end - b.start {
                 let mut recs = std::mem::take(&mut pending[k]);
                 recs.sort_by_key(|r| r.index);
-                let text = layout.csv(&recs);
-                write_atomic(&work.join(batch_name(k as u64)), |w| {
-                    w.write_all(text.as_bytes())
-                })?;
+                let text = seal(&layout.csv(&recs));
+                write_work(&work.join(batch_name(k as u64)), text.as_bytes())?;
                 done[k] = Some(recs);
             }
             let n = finished.fetch_add(1, Ordering::Relaxed) + 1;
@@ -430,6 +629,7 @@ pub fn run_montecarlo(
     let _ = std::fs::remove_dir(&work);
     Ok(McOutcome {
         ran: todo.len() as u64,
+        notes,
         ..result
     })
 }
@@ -503,14 +703,19 @@ fn finish(
     )?;
     let det_svg = mc_figures::detection_svg(&rows, &detectors)?;
     let stage = |rel: &str, bytes: &[u8]| dir.stage(Path::new(rel), |w| w.write_all(bytes));
-    stage(RUNS_CSV, layout.csv(&records).as_bytes())?;
+    let runs_csv = layout.csv(&records);
+    stage(RUNS_CSV, runs_csv.as_bytes())?;
     stage(RUNS_PARQUET, &layout.parquet(&records)?)?;
     stage(SUMMARY_CSV, summary_csv(&rows).as_bytes())?;
     stage(ROC_CSV, roc_csv(&curves).as_bytes())?;
     stage(FAILED_PARQUET, &batches_parquet(&kept)?)?;
     stage(ROC_SVG, roc_svg.as_bytes())?;
     stage(DETECTION_SVG, det_svg.as_bytes())?;
-    let id_json = serde_json::to_string_pretty(id).unwrap_or_default();
+    let sealed = Identity {
+        runs_csv: Some(fnv1a(&runs_csv)),
+        ..id.clone()
+    };
+    let id_json = serde_json::to_string_pretty(&sealed).unwrap_or_default();
     stage(CAMPAIGN_JSON, id_json.as_bytes())?;
     let html = mc_figures::report_html(info, &rows, &detectors, &records, &roc_svg, &det_svg);
     stage(REPORT_HTML, html.as_bytes())?;
@@ -520,6 +725,7 @@ fn finish(
         roc: curves,
         ran: 0,
         detectors,
+        notes: Vec::new(),
     })
 }
 
@@ -532,9 +738,12 @@ pub fn merge(shards: &[PathBuf], out: &Path, info: &McReportInfo) -> Result<McOu
     let mut parts: Vec<(Identity, PathBuf)> = Vec::new();
     for d in shards {
         let p = d.join(CAMPAIGN_JSON);
-        let text = read_small(&p)?;
+        let text = input_text(&p, 1 << 20)?;
         let id: Identity = serde_json::from_str(&text).map_err(|e| {
             McError::Refused(format!("{}: not a campaign's identity ({e})", p.display()))
+        })?;
+        id.check().map_err(|e| {
+            McError::Refused(format!("{}: not a campaign's identity: {e}", p.display()))
         })?;
         parts.push((id, d.clone()));
     }
@@ -543,10 +752,11 @@ pub fn merge(shards: &[PathBuf], out: &Path, info: &McReportInfo) -> Result<McOu
         let diff = first.differences(id);
         if !diff.is_empty() {
             return Err(McError::Refused(format!(
-                "{} and {}: shards of different campaigns (their {} differ)",
+                "{} and {}: shards of different campaigns (their {} {})",
                 parts[0].1.display(),
                 d.display(),
-                diff.join(", ")
+                diff.join(", "),
+                if diff.len() == 1 { "differs" } else { "differ" }
             )));
         }
     }
@@ -556,27 +766,33 @@ pub fn merge(shards: &[PathBuf], out: &Path, info: &McReportInfo) -> Result<McOu
             parts[0].1.display()
         )));
     };
+    if parts.len() as u64 > 2 * m + 1 {
+        return Err(McError::Refused(format!(
+            "--merge: {} directories for {m} slices",
+            parts.len()
+        )));
+    }
     let mut seen = vec![0usize; m as usize + 1];
     for (id, d) in &parts {
         match id.shard {
-            Some([k, mm]) if mm == m && (1..=m).contains(&k) => seen[k as usize] += 1,
+            Some([k, mm]) if mm == m => seen[k as usize] += 1,
             _ => {
                 return Err(McError::Refused(format!(
-                    "{}: is not a slice of {m} (its shard is {:?})",
+                    "{}: is not a slice of {m} ({})",
                     d.display(),
-                    id.shard
+                    id.shard_text()
                 )));
             }
         }
     }
-    let missing: Vec<String> = (1..=m)
-        .filter(|&k| seen[k as usize] == 0)
-        .map(|k| format!("{k}/{m}"))
-        .collect();
-    let twice: Vec<String> = (1..=m)
-        .filter(|&k| seen[k as usize] > 1)
-        .map(|k| format!("{k}/{m}"))
-        .collect();
+    let list = |f: &dyn Fn(usize) -> bool| -> Vec<String> {
+        (1..=m)
+            .filter(|&k| f(seen[k as usize]))
+            .map(|k| format!("{k}/{m}"))
+            .take(20)
+            .collect()
+    };
+    let (missing, twice) = (list(&|n| n == 0), list(&|n| n > 1));
     if !missing.is_empty() || !twice.is_empty() {
         let mut why = Vec::new();
         if !missing.is_empty() {
@@ -601,6 +817,7 @@ pub fn merge(shards: &[PathBuf], out: &Path, info: &McReportInfo) -> Result<McOu
     parts.sort_by_key(|(id, _)| id.shard.map_or(0, |[k, _]| k));
     let whole = Identity {
         shard: None,
+        runs_csv: None,
         ..first.clone()
     };
     let layout = whole.layout();
@@ -609,7 +826,13 @@ pub fn merge(shards: &[PathBuf], out: &Path, info: &McReportInfo) -> Result<McOu
     let mut kept_runs = 0usize;
     for (id, d) in &parts {
         let p = d.join(RUNS_CSV);
-        let text = read_small_big(&p)?;
+        let text = input_text(&p, 4 << 30)?;
+        if id.runs_csv.as_deref() != Some(fnv1a(&text).as_str()) {
+            return Err(McError::Refused(format!(
+                "{}: is not the table its campaign.json records (changed or damaged)",
+                p.display()
+            )));
+        }
         let recs = layout
             .parse_csv(&text, &p.display().to_string())
             .map_err(McError::Refused)?;
@@ -620,14 +843,19 @@ pub fn merge(shards: &[PathBuf], out: &Path, info: &McReportInfo) -> Result<McOu
                 p.display()
             )));
         }
+        for r in &recs {
+            Campaign::check_record(id.seed, &id.classes, r)
+                .map_err(|e| McError::Refused(format!("{}: {e}", p.display())))?;
+        }
         // The kept series: the first failed runs over all slices.
         let failed_here: Vec<u64> = recs.iter().filter(|r| !r.met).map(|r| r.index).collect();
         let room = MAX_KEPT_SERIES.saturating_sub(kept_runs);
         if room > 0 && !failed_here.is_empty() {
             let last = failed_here[failed_here.len().min(room) - 1];
             let fp = d.join(FAILED_PARQUET);
-            let bytes = std::fs::read(&fp).map_err(io_err(&fp))?;
-            for b in parquet_batches(bytes)? {
+            let bytes = read_input(&fp, 4 << 30)?;
+            let named = |e: OutputError| McError::Refused(format!("{}: {e}", fp.display()));
+            for b in parquet_batches(bytes).map_err(named)? {
                 let runs = b
                     .column_by_name("run")
                     .and_then(|c| c.as_any().downcast_ref::<arrow_array::UInt64Array>())
@@ -648,15 +876,28 @@ pub fn merge(shards: &[PathBuf], out: &Path, info: &McReportInfo) -> Result<McOu
     Ok(result)
 }
 
-/// A table of a shard (it may be large: 100 MB at most).
-fn read_small_big(path: &Path) -> Result<String, McError> {
-    use std::io::Read;
-    let f = ema_io::fsio::open_input(path, "a campaign table").map_err(io_err(path))?;
-    let mut s = String::new();
-    f.take(100 << 20)
-        .read_to_string(&mut s)
-        .map_err(io_err(path))?;
-    Ok(s)
+/// What a report says of the campaign of `id` (its runs, classes, seed,
+/// fidelity, configuration and dispersion).
+pub fn describe(id: &Identity) -> (String, String) {
+    (
+        format!(
+            "{} runs per class of {} ({} runs), seed {}, {} fidelity, configuration {}",
+            id.runs,
+            id.classes.join(", "),
+            id.total,
+            id.seed,
+            id.fidelity,
+            id.configuration
+        ),
+        id.dispersion.join("; "),
+    )
+}
+
+/// The identity the shards in `dirs` record (the first's), for a merge's
+/// report.
+pub fn shard_identity(dirs: &[PathBuf]) -> Option<Identity> {
+    let p = dirs.first()?.join(CAMPAIGN_JSON);
+    serde_json::from_str(&input_text(&p, 1 << 20).ok()?).ok()
 }
 
 /// The tuning files.
@@ -736,5 +977,21 @@ mod tests {
         assert_eq!(batches(&(3..120)).len(), 3);
         assert!(is_work_file("batch-000001.csv") && !is_work_file("batch-1.csv"));
         assert!(!is_work_file("runs.csv"));
+    }
+
+    #[test]
+    fn a_changed_batch_breaks_its_seal() {
+        let p = Path::new("batch-000000.csv");
+        let text = seal("run,seed\n0,1\n");
+        assert_eq!(unseal(&text, p).unwrap(), "run,seed\n0,1\n");
+        for bad in [
+            text.replace("0,1", "0,2"),
+            text.replace("# fnv1a64:", "#"),
+            "run,seed\n0,1\n".to_string(),
+            String::new(),
+            format!("{text}1,1\n"),
+        ] {
+            assert!(unseal(&bad, p).is_err(), "{bad:?}");
+        }
     }
 }

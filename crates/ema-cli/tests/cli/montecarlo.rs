@@ -84,9 +84,16 @@ fn kill_and_resume_equals_one_run_and_shards_merge_to_it() {
         .stderr(Stdio::null())
         .spawn()
         .expect("run ema");
-    let first = dir.join("killed/.ema-montecarlo/batch-000000.csv");
+    // Batches finish in any order (the workers start at both ends).
+    let work = dir.join("killed/.ema-montecarlo");
+    let committed = || {
+        std::fs::read_dir(&work).is_ok_and(|d| {
+            d.flatten()
+                .any(|e| e.file_name().to_string_lossy().ends_with(".csv"))
+        })
+    };
     let start = Instant::now();
-    while !first.exists() {
+    while !committed() {
         assert!(
             start.elapsed() < Duration::from_secs(120),
             "no batch committed"
@@ -94,7 +101,7 @@ fn kill_and_resume_equals_one_run_and_shards_merge_to_it() {
         if child.try_wait().expect("wait").is_some() {
             panic!("the campaign ended before it could be killed");
         }
-        std::thread::sleep(Duration::from_millis(5));
+        std::thread::sleep(Duration::from_millis(2));
     }
     child.kill().expect("kill ema");
     let _ = child.wait();
@@ -103,12 +110,14 @@ fn kill_and_resume_equals_one_run_and_shards_merge_to_it() {
         "nothing committed before the end"
     );
     let run = dir.ema(campaign(&["--out", "killed", "--resume"])).ok();
-    assert!(run.stdout.contains("resumed)"), "{}", run.stdout);
-    assert!(
-        run.stdout.contains("(10 run now, 50 resumed)"),
-        "{}",
-        run.stdout
-    );
+    let resumed: u64 = run
+        .stdout
+        .split(" run now, ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .expect("the resumed count");
+    assert!((10..60).contains(&resumed), "{}", run.stdout);
     same_outputs(&dir, "whole", "killed");
 
     // Three shards, merged (given in any order).
@@ -346,4 +355,84 @@ fn a_tuned_threshold_really_gives_no_false_alarm_on_its_runs() {
         }
     }
     assert_eq!(n, 12);
+}
+
+/// Planted links are replaced, never followed; a changed batch or shard
+/// table, a forged identity and an absurd size are refused.
+#[cfg(unix)]
+#[test]
+fn hostile_work_files_and_shards_are_refused() {
+    let dir = Dir::new();
+    let victim = dir.write("victim.txt", "keep me\n");
+    std::fs::create_dir_all(dir.join("o/.ema-montecarlo")).unwrap();
+    for name in ["campaign.json", "batch-000000.csv"] {
+        std::os::unix::fs::symlink(&victim, dir.join("o/.ema-montecarlo").join(name)).unwrap();
+    }
+    let small = [
+        "montecarlo",
+        "--runs",
+        "1",
+        "--faults",
+        "none",
+        "--seed",
+        "4",
+    ];
+    // A link in an identity's place: refused, named.
+    let e = dir.ema(small.iter().chain(&["--out", "o"])).error();
+    assert!(
+        e.contains("campaign.json") && e.contains("not a link"),
+        "{e}"
+    );
+    // A link in a batch's place: replaced by the batch, not followed.
+    std::fs::remove_file(dir.join("o/.ema-montecarlo/campaign.json")).unwrap();
+    dir.ema(small.iter().chain(&["--out", "o"])).ok();
+    assert_eq!(dir.read("victim.txt"), "keep me\n");
+
+    // A shard whose table was edited, or whose identity was forged.
+    for k in ["1/2", "2/2"] {
+        let out = format!("s{}", &k[..1]);
+        dir.ema(small.iter().chain(&["--shard", k, "--out", out.as_str()]))
+            .ok();
+    }
+    let table = dir.read("s2/runs.csv");
+    dir.write("s2/runs.csv", &table.replacen(",none,", ",jam,", 1));
+    let e = dir
+        .ema(["montecarlo", "--merge", "s1", "s2", "--out", "m"])
+        .error();
+    assert!(
+        e.contains("s2/runs.csv") && e.contains("changed or damaged"),
+        "{e}"
+    );
+    dir.write("s2/runs.csv", &table);
+    let id = dir.read("s2/campaign.json");
+    for (from, to) in [
+        ("\"total\": 1", "\"total\": 18446744073709551615"),
+        (
+            "\"shard\": [\n    2,\n    2\n  ]",
+            "\"shard\": [\n    1,\n    18446744073709551615\n  ]",
+        ),
+    ] {
+        assert!(id.contains(from), "{id}");
+        dir.write("s2/campaign.json", &id.replace(from, to));
+        let e = dir
+            .ema(["montecarlo", "--merge", "s1", "s2", "--out", "m"])
+            .error();
+        assert!(e.contains("not a campaign's identity"), "{e}");
+    }
+    dir.write("s2/campaign.json", &id);
+    dir.ema(["montecarlo", "--merge", "s1", "s2", "--out", "m"])
+        .ok();
+
+    let e = dir
+        .ema([
+            "montecarlo",
+            "--runs",
+            "1418980313362273202",
+            "--faults",
+            "all",
+            "--out",
+            "w",
+        ])
+        .error();
+    assert!(e.contains("--runs"), "{e}");
 }

@@ -164,7 +164,7 @@ impl Identity {
             ));
         }
         if let Some([k, m]) = self.shard
-            && !(m >= 1 && m <= MAX_SHARDS && (1..=m).contains(&k))
+            && !((1..=MAX_SHARDS).contains(&m) && (1..=m).contains(&k))
         {
             return Err(format!(
                 "its shard {k}/{m} is not 1 <= K <= M <= {MAX_SHARDS}"

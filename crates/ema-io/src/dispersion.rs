@@ -644,11 +644,9 @@ mod tests {
         assert!(names.contains(&"rvdt_bias_rvdt1".to_string()));
         assert!(names.contains(&"current_sensor_bias_cs_c2".to_string()));
         assert_eq!(names.len(), d.draws().len());
-        assert_eq!(
-            names.len(),
-            17 + 1 + 1 + 1 + 5,
-            "RVDT bias and noise twice, six current sensors"
-        );
+        // 13 quantities of one draw; RVDT bias and noise twice each, six
+        // current sensors, one SVS.
+        assert_eq!(names.len(), 13 + 2 + 2 + 6 + 1);
     }
 
     #[test]

@@ -358,7 +358,7 @@ mod tests {
         assert_eq!(
             m,
             "c.toml, line 1, column 2: unknown field `monitr`, expected one of `plant`, \
-             `control`, `monitor`"
+             `control`, `monitor`, `dispersion`"
         );
         let m = e("[monitor]\np_a = -1.0\n");
         assert!(m.starts_with("c.toml: ") && m.contains("p_a"), "{m}");

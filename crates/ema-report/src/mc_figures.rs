@@ -334,6 +334,7 @@ pub fn report_html(
     records: &[RunRecord],
     roc_svg: &str,
     detection_svg: &str,
+    kept_series: usize,
 ) -> String {
     let e = html_escape;
     let mut h = String::new();
@@ -401,7 +402,7 @@ in <code>failed_runs.parquet</code> (the first {} by index); any run replays alo
 its command.</p><table><tr><th>run</th><th>class</th><th>fault</th><th>command</th></tr>",
         failed.len(),
         records.len(),
-        crate::montecarlo::MAX_KEPT_SERIES
+        kept_series
     );
     for r in failed.iter().take(30) {
         let _ = write!(

@@ -717,7 +717,15 @@ fn finish(
     };
     let id_json = serde_json::to_string_pretty(&sealed).unwrap_or_default();
     stage(CAMPAIGN_JSON, id_json.as_bytes())?;
-    let html = mc_figures::report_html(info, &rows, &detectors, &records, &roc_svg, &det_svg);
+    let html = mc_figures::report_html(
+        info,
+        &rows,
+        &detectors,
+        &records,
+        &roc_svg,
+        &det_svg,
+        MAX_KEPT_SERIES,
+    );
     stage(REPORT_HTML, html.as_bytes())?;
     Ok(McOutcome {
         records,

@@ -260,12 +260,12 @@ pub enum McError {
     #[error("{0}")]
     Input(FileError),
     /// A run failed.
-    #[error("run {index}: {source}")]
+    #[error("run {index}: {cause}")]
     Run {
         /// The run.
         index: u64,
-        /// Why.
-        source: SimError,
+        /// Why (in the message, so not also chained as its source).
+        cause: SimError,
     },
     /// A figure could not be drawn.
     #[error(transparent)]
@@ -609,7 +609,7 @@ pub fn run_montecarlo(
     outcome.map_err(|e| match e {
         BatchError::Run(i, source) => McError::Run {
             index: todo[i],
-            source,
+            cause: source,
         },
         BatchError::Reduce(_, e) => e,
     })?;
@@ -666,7 +666,7 @@ fn kept_series(
     .map_err(|e| match e {
         BatchError::Run(i, source) => McError::Run {
             index: failed[i],
-            source,
+            cause: source,
         },
         BatchError::Reduce(..) => unreachable!("the keeper refuses nothing"),
     })?;
@@ -951,7 +951,7 @@ pub fn run_tune(
     .map_err(|e| match e {
         BatchError::Run(i, source) => McError::Run {
             index: items[i],
-            source,
+            cause: source,
         },
         BatchError::Reduce(..) => unreachable!("the keeper refuses nothing"),
     })?;

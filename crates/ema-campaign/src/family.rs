@@ -15,7 +15,7 @@
 //!
 //! Each point's CON lane is designed for its plant (Table 1's poles and
 //! acceleration, the rate capped at 1.047 rad/s), its solver sub-step is
-//! the fault-tolerant design's 25 us or, where the winding is stiffer, the
+//! the fault-tolerant design's 50 us or, where the winding is stiffer, the
 //! plant's stability bound with a margin ([`design`]). Every point runs the
 //! paper's five cases in averaged fidelity, measured as Table 2 is
 //! ([`crate::cases::for_table2`]), keeping only the monitors' peaks
@@ -55,7 +55,7 @@ pub const NO_MARGIN_L_PHASE_H: f64 = 0.12;
 
 /// The reference actuator's solver sub-step, s: every point's, unless its
 /// plant needs a shorter one.
-pub const REFERENCE_MAX_SUBSTEP_S: f64 = 25e-6;
+pub const REFERENCE_MAX_SUBSTEP_S: f64 = 50e-6;
 
 /// A point's sub-step, where the base's is beyond its stability bound:
 /// this fraction of the bound validation accepts.

@@ -98,6 +98,60 @@ pub struct MatrixRow {
     /// row should end in `fail_operative`, and one that ends in
     /// `fail_safe` lost the actuator to a PTM flag all the same.
     pub tolerated: bool,
+    /// Whether the injected fault cannot be told from the one isolated
+    /// with these sensors: a sensor stuck at exactly the reading of an
+    /// open one (0, a current or phase voltage frozen between
+    /// manoeuvres) isolated as `sensor_open` of that sensor. Such a row is
+    /// not `correct` (the isolated fault is not the injected one), and not
+    /// a misisolation either.
+    pub indistinguishable: bool,
+}
+
+/// The recorded column of a sensor whose open signal reads 0 (a current
+/// or phase-voltage sensor), where a stuck one can read the same.
+pub fn zero_when_open_column(sensor: SensorId) -> Option<String> {
+    let name = sensor.as_str();
+    if name.starts_with("cs_") {
+        Some(format!("{name}_a"))
+    } else if name.starts_with("vs_") {
+        Some(format!("{name}_v"))
+    } else {
+        None
+    }
+}
+
+/// Keeps one column's reading at the first MON sample at or after a
+/// time (a stuck sensor's frozen value).
+#[derive(Debug, Clone)]
+pub struct ReadingAt {
+    column: String,
+    time_s: f64,
+    value: Option<f64>,
+}
+
+impl ReadingAt {
+    /// The reading of `column` at `time_s`.
+    pub fn new(column: String, time_s: f64) -> Self {
+        Self {
+            column,
+            time_s,
+            value: None,
+        }
+    }
+}
+
+impl ema_sim::Recorder for ReadingAt {
+    type Output = Option<f64>;
+    fn start(&mut self, _: &[ema_monitor::MonitorInfo<f64>], _: usize) {}
+    #[inline]
+    fn record(&mut self, row: &ema_sim::SampleRow, _: &[ema_monitor::MonitorOutput<f64>]) {
+        if self.value.is_none() && row.time_s >= self.time_s + 1e-9 {
+            self.value = row.get(&self.column);
+        }
+    }
+    fn finish(self) -> Option<f64> {
+        self.value
+    }
 }
 
 impl MatrixRow {
@@ -108,8 +162,14 @@ impl MatrixRow {
             .map_or_else(|| "none".to_string(), |f| f.to_string())
     }
 
-    /// The row of a finished run.
-    pub fn of<R>(fault: Option<FaultKind>, roles: &[Role], r: &SimResult<R>) -> Self {
+    /// The row of a finished run; `frozen` is a stuck sensor's reading
+    /// after the injection, where it was recorded.
+    pub fn of<R>(
+        fault: Option<FaultKind>,
+        roles: &[Role],
+        r: &SimResult<R>,
+        frozen: Option<f64>,
+    ) -> Self {
         let from = |t: Option<f64>| t.map(|t| t - INJECTION_S);
         let monitors: Vec<(&'static str, Option<f64>)> = r
             .first_flags
@@ -151,6 +211,12 @@ impl MatrixRow {
             .mode_changes
             .last()
             .is_some_and(|c| !c.isolation.is_none() && !c.isolation.intolerable());
+        let indistinguishable = match fault {
+            Some(FaultKind::SensorStuck { sensor }) => {
+                frozen == Some(0.0) && isolated_as == FaultKind::SensorOpen { sensor }.identity()
+            }
+            _ => false,
+        };
         Self {
             fault,
             ptm_latency_s,
@@ -160,6 +226,7 @@ impl MatrixRow {
             correct,
             monitors,
             tolerated,
+            indistinguishable,
         }
     }
 }
@@ -187,8 +254,13 @@ pub fn run_matrix(
                     kind: *kind,
                 });
             }
-            let r = ema_sim::simulate_with(cfg, profile, &schedule, duration, (), tick)?;
-            Ok(MatrixRow::of(*fault, &roles, &r))
+            let column = match fault {
+                Some(FaultKind::SensorStuck { sensor }) => zero_when_open_column(*sensor),
+                _ => None,
+            };
+            let recorder = ReadingAt::new(column.unwrap_or_default(), INJECTION_S);
+            let r = ema_sim::simulate_with(cfg, profile, &schedule, duration, recorder, tick)?;
+            Ok(MatrixRow::of(*fault, &roles, &r, r.record))
         },
         |_, _| Ok::<_, ()>(()),
         progress,

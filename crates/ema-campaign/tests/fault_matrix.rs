@@ -117,18 +117,38 @@ fn the_matrix_isolates_what_the_design_can_and_nothing_as_something_else() {
     };
     for id in ISOLATED_FAST {
         let r = row(id);
-        assert!(r.correct, "{id} isolated as `{}`", r.isolated_as);
+        assert!(
+            r.correct || r.indistinguishable,
+            "{id} isolated as `{}`",
+            r.isolated_as
+        );
         let l = r.isolation_latency_s.expect("an isolation");
         assert!((0.0..0.5).contains(&l), "{id} isolated after {l} s");
     }
     for id in ISOLATED_LATE {
         let r = row(id);
-        assert!(r.correct, "{id} isolated as `{}`", r.isolated_as);
+        assert!(
+            r.correct || r.indistinguishable,
+            "{id} isolated as `{}`",
+            r.isolated_as
+        );
+    }
+    // A stuck sensor taken for an open one only where it froze at the
+    // open reading.
+    for r in rows.iter().filter(|r| r.indistinguishable) {
+        assert!(
+            identity(r).starts_with("sensor_stuck:")
+                && r.isolated_as == identity(r).replace("stuck", "open"),
+            "{}",
+            identity(r)
+        );
     }
     // Exactly the documented faults are taken for another.
     let wrong: Vec<(String, String)> = rows
         .iter()
-        .filter(|r| r.fault.is_some() && !r.correct && !r.isolated_as.is_empty())
+        .filter(|r| {
+            r.fault.is_some() && !r.correct && !r.indistinguishable && !r.isolated_as.is_empty()
+        })
         .map(|r| (identity(r), r.isolated_as.clone()))
         .collect();
     let expected: Vec<(String, String)> = MISISOLATED

@@ -121,20 +121,29 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             if r.isolated_as.is_empty() {
                 "-".to_string()
             } else {
-                format!("{}{}", r.isolated_as, if r.correct { "" } else { " *" })
+                let mark = if r.correct {
+                    ""
+                } else if r.indistinguishable {
+                    " ="
+                } else {
+                    " *"
+                };
+                format!("{}{mark}", r.isolated_as)
             },
             flags.join(", ")
         ));
     }
     text.push_str(&format!(
-        "* isolated as another fault\n\
+        "* isolated as another fault; = as one these sensors cannot tell from it (stuck at the open reading)\n\
          {} faults at {INJECTION_S} s: {} isolated as themselves ({} tolerated yet ending in fail_safe), \
-         {} as another fault (*), {} detected but not isolated, {} unseen; {} monitor flags in normal operation\n\
+         {} as another fault (*), {} as an indistinguishable one (=), {} detected but not isolated, {} unseen; \
+         {} monitor flags in normal operation\n\
          {} runs in {wall_s:.2} s ({} fidelity, seed {})\nwrote {} and {}\n",
         rows.len() - 1,
         c.isolated,
         c.tolerated_fail_safe,
         c.misisolated,
+        c.indistinguishable,
         c.detected_only,
         c.unseen,
         c.false_alarms,

@@ -280,13 +280,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let c = MatrixCounts::of(&matrix.0);
     let text = format!(
         "{tables}fault matrix: {} faults in {:.2} s: {} isolated as themselves ({} tolerated yet ending in fail_safe), {} as another fault, \
-         {} detected but not isolated, {} unseen; {} monitor flags in normal operation\n\
+         {} as an indistinguishable one, {} detected but not isolated, {} unseen; {} monitor flags in normal operation\n\
          {} cases{} in {:.2} s (simulations {:.2} s, tables, figures and report {:.2} s; {} fidelity, seed {})\nreport: {}\n",
         matrix.0.len() - 1,
         matrix.1,
         c.isolated,
         c.tolerated_fail_safe,
         c.misisolated,
+        c.indistinguishable,
         c.detected_only,
         c.unseen,
         c.false_alarms,

@@ -247,7 +247,7 @@ impl Default for GearboxParams {
             efficiency_driving: 0.90,
             efficiency_backdriven: 0.85,
             j_output_kg_m2: 0.0,
-            loss_smoothing_speed_rad_s: 1.5,
+            loss_smoothing_speed_rad_s: 2.5,
         }
     }
 }
@@ -292,7 +292,7 @@ impl Default for SolverParams {
     fn default() -> Self {
         Self {
             scheme: Scheme::Heun,
-            max_substep_s: 25.0e-6,
+            max_substep_s: 50.0e-6,
         }
     }
 }

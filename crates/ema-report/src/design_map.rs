@@ -268,7 +268,7 @@ pub(crate) fn test_map() -> DesignMap {
                         l_phase_h: l,
                         voltage_margin: 1.0 / f,
                         short_circuit_current_a: 0.05538 * f / l,
-                        max_substep_s: 25e-6,
+                        max_substep_s: 50e-6,
                     },
                     rows: vec![],
                     checks,

@@ -33,6 +33,9 @@ pub struct MatrixCounts {
     pub isolated: usize,
     /// Faults isolated as another fault (or as more than themselves).
     pub misisolated: usize,
+    /// Faults isolated as one these sensors cannot tell from them (a
+    /// sensor stuck at its open reading, isolated as open).
+    pub indistinguishable: usize,
     /// Faults a monitor flagged without any isolation.
     pub detected_only: usize,
     /// Faults no monitor flagged.
@@ -58,6 +61,7 @@ impl MatrixCounts {
                         c.tolerated_fail_safe += 1;
                     }
                 }
+                Some(_) if r.indistinguishable => c.indistinguishable += 1,
                 Some(_) if !r.isolated_as.is_empty() => c.misisolated += 1,
                 Some(_) if flagged > 0 => c.detected_only += 1,
                 Some(_) => c.unseen += 1,
@@ -158,6 +162,7 @@ pub fn render(rows: &[MatrixRow], run: &str) -> String {
         }
         let (mark, colour) = match (r.fault, r.correct) {
             (_, true) => ("", "#1a9850"),
+            (Some(_), false) if r.indistinguishable => ("= ", "#b8860b"),
             (Some(_), false) if r.isolated_as.is_empty() => ("", "#777777"),
             _ => ("", "#d73027"),
         };
@@ -221,12 +226,19 @@ pub fn section_html(rows: &[MatrixRow], svg: &str) -> String {
          {INJECTION_S} s on the trainer profile (<code>ema faults</code>), one run each at the \
          campaign's seed and fidelity: of {faults} faults, {} isolated as themselves ({} of them \
          tolerated by the design yet ending in <code>fail_safe</code>: a PTM flagged too), {} \
-         isolated as another fault, {} detected but not isolated, {} seen by no monitor; {} \
+         isolated as another fault, {} as one these sensors cannot tell from it (a sensor stuck at \
+         its open reading, isolated as open; amber, marked =), {} detected but not isolated, {} seen by no monitor; {} \
          monitor flags in normal operation. Green: isolated as the injected fault; red: isolated \
          as another; grey: not isolated. A cell is the monitor's first flag, s after the \
          injection. Another injection time or seed can give another row: see the project's \
          isolation page.</p>\n<figure>{svg}</figure>\n",
-        c.isolated, c.tolerated_fail_safe, c.misisolated, c.detected_only, c.unseen, c.false_alarms
+        c.isolated,
+        c.tolerated_fail_safe,
+        c.misisolated,
+        c.indistinguishable,
+        c.detected_only,
+        c.unseen,
+        c.false_alarms
     )
 }
 
@@ -245,6 +257,7 @@ mod tests {
             correct,
             monitors: vec![("olm", None), ("coil", l)],
             tolerated: true,
+            indistinguishable: false,
         }
     }
 
@@ -256,12 +269,24 @@ mod tests {
             row(Some(FaultKind::LinkLoss), "jam", false, Some(0.1)),
             row(Some(FaultKind::ConOutputError), "", false, Some(0.3)),
             row(Some(FaultKind::Jam), "", false, None),
+            MatrixRow {
+                indistinguishable: true,
+                ..row(
+                    Some(FaultKind::SensorStuck {
+                        sensor: ema_sim::SensorId::CsA1,
+                    }),
+                    "sensor_open:cs_a1",
+                    false,
+                    Some(0.1),
+                )
+            },
         ];
         assert_eq!(
             MatrixCounts::of(&rows),
             MatrixCounts {
                 isolated: 1,
                 misisolated: 1,
+                indistinguishable: 1,
                 detected_only: 1,
                 unseen: 1,
                 false_alarms: 0,
@@ -273,7 +298,7 @@ mod tests {
         assert!(svg.contains(">link_loss<") && svg.contains(">0.300<"));
         let html = section_html(&rows, &svg);
         assert!(
-            html.contains("of 4 faults, 1 isolated as themselves"),
+            html.contains("of 5 faults, 1 isolated as themselves"),
             "{html}"
         );
     }

@@ -830,6 +830,7 @@ mod tests {
             correct: true,
             monitors: vec![("olm", Some(0.05)), ("jam", Some(0.04))],
             tolerated: false,
+            indistinguishable: false,
         }];
         let data = SectionData {
             design_map: None,

@@ -35,6 +35,17 @@ macro_rules! sample_columns {
             $( $(#[$tm])* pub $t: f64, )*
         }
 
+        impl SampleRow {
+            /// The column named `name`.
+            pub fn get(&self, name: &str) -> Option<f64> {
+                match name {
+                    $( stringify!($h) => Some(self.$h), )*
+                    $( stringify!($t) => Some(self.$t), )*
+                    _ => None,
+                }
+            }
+        }
+
         /// The [`SampleRow`]s of a run, one vector per column.
         #[derive(Debug, Clone, Default, PartialEq)]
         pub struct SampleSeries {

@@ -1,5 +1,5 @@
-//! Halving the plant's integration sub-step (averaged fidelity, 25 us,
-//! two sub-steps per PWM period, against 12.5 us and 6.25 us) changes the
+//! Halving the plant's integration sub-step (averaged fidelity, the
+//! default 50 us, one sub-step per PWM period, against 25 us and 12.5 us) changes the
 //! lever position by less than 1 urad at any MON sample over a normal
 //! manoeuvre (one RVDT count is 18 urad), and the change shrinks as the
 //! step does (the scheme converges). The
@@ -24,9 +24,9 @@ fn lever_with_substep(h_s: f64) -> Vec<f64> {
 
 #[test]
 fn halving_the_substep_changes_the_position_by_less_than_1_urad() {
-    let a = lever_with_substep(25e-6);
-    let b = lever_with_substep(12.5e-6);
-    let c = lever_with_substep(6.25e-6);
+    let a = lever_with_substep(50e-6);
+    let b = lever_with_substep(25e-6);
+    let c = lever_with_substep(12.5e-6);
     let max_ab = a
         .iter()
         .zip(&b)
@@ -38,7 +38,7 @@ fn halving_the_substep_changes_the_position_by_less_than_1_urad() {
         .map(|(x, y)| (x - y).abs())
         .fold(0.0, f64::max);
     println!(
-        "max |theta(25 us) - theta(12.5 us)| = {max_ab:.3e} rad; max |theta(12.5 us) - theta(6.25 us)| = {max_bc:.3e} rad"
+        "max |theta(50 us) - theta(25 us)| = {max_ab:.3e} rad; max |theta(25 us) - theta(12.5 us)| = {max_bc:.3e} rad"
     );
     assert!(max_ab < 1e-6, "{max_ab}");
     assert!(max_bc < 1e-6, "{max_bc}");

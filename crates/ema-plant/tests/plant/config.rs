@@ -95,10 +95,10 @@ fn an_unstable_substep_is_rejected() {
     assert!(e.expected.contains("scheme"), "{e}");
     let e = resolve("[solver]\nscheme = \"rk4\"\nmax_substep_s = 200e-6\n").unwrap_err();
     assert!(e.expected.contains("Rk4"), "{e}");
-    // RK4's larger stability region accepts 60 us, Heun's does not (its
-    // bound is about 43 us for the reference winding).
-    assert!(resolve("[solver]\nscheme = \"rk4\"\nmax_substep_s = 60e-6\n").is_ok());
-    assert!(resolve("[solver]\nscheme = \"heun\"\nmax_substep_s = 60e-6\n").is_err());
+    // RK4's larger stability region accepts 90 us, Heun's does not (its
+    // bound is about 72 us for the reference winding).
+    assert!(resolve("[solver]\nscheme = \"rk4\"\nmax_substep_s = 90e-6\n").is_ok());
+    assert!(resolve("[solver]\nscheme = \"heun\"\nmax_substep_s = 90e-6\n").is_err());
     // A stiffer end stop at the default sub-step, too.
     let e = resolve("[structure]\nstop_stiffness_nm_per_rad = 1e12\n").unwrap_err();
     assert_eq!(e.key, "plant.solver.max_substep_s");

@@ -26,6 +26,10 @@ use crate::batch::{BatchError, run_batch_collect};
 /// first injection (the manoeuvre after it starts at once).
 pub const INJECTION_S: f64 = 10.4;
 
+/// The matrix's column of the CON lane's watchdog of the MON lane (after
+/// the MON lane's monitors): when it found the MON lane hung.
+pub const CON_WATCHDOG: &str = "con_watchdog";
+
 /// The bias a `sensor_bias` row injects on `sensor`, in its unit: well
 /// above its noise and error budget, well inside its range.
 pub fn matrix_bias(sensor: SensorId) -> f64 {
@@ -91,7 +95,8 @@ pub struct MatrixRow {
     /// operation: nothing isolated).
     pub correct: bool,
     /// Each monitor's first flag, s from the injection, in the lane's
-    /// order: `(name, latency)`.
+    /// order, then the CON lane's watchdog of the MON lane
+    /// ([`CON_WATCHDOG`]): `(name, latency)`.
     pub monitors: Vec<(&'static str, Option<f64>)>,
     /// Whether what was isolated at the end is a fault the design
     /// tolerates ([`ema_monitor::Isolation::intolerable`] not): such a
@@ -171,11 +176,19 @@ impl MatrixRow {
         frozen: Option<f64>,
     ) -> Self {
         let from = |t: Option<f64>| t.map(|t| t - INJECTION_S);
-        let monitors: Vec<(&'static str, Option<f64>)> = r
+        let mut monitors: Vec<(&'static str, Option<f64>)> = r
             .first_flags
             .iter()
             .map(|f| (f.monitor, from(f.time_s)))
             .collect();
+        // The CON lane's own watchdog of the MON lane: the only source of a
+        // `lane_hang:mon` isolation, which no MON-lane monitor can flag.
+        let con_watchdog = r
+            .mode_changes
+            .iter()
+            .find(|c| c.isolation.lane_hang[ema_monitor::Lane::Mon as usize])
+            .and_then(|c| from(Some(c.time_s)));
+        monitors.push((CON_WATCHDOG, con_watchdog));
         // A detection is a flag at or after the injection; one before it
         // is a false alarm (its monitor's column shows it, negative).
         let ptm_latency_s = r

@@ -77,14 +77,17 @@ fn kill_and_resume_equals_one_run_and_shards_merge_to_it() {
     // The runs below are the same campaign run again in pieces: each
     // equal to this one is also its determinism.
     // Killed once its first batch is committed, then resumed.
+    // One worker, so the runs finish in index order and the kill lands
+    // between the first batch's commit and the second's (with two, both
+    // can commit within a few milliseconds of each other).
     let mut child = Command::new(env!("CARGO_BIN_EXE_ema"))
         .args(campaign(&["--out", "killed"]))
+        .env("RAYON_NUM_THREADS", "1")
         .current_dir(dir.path())
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
         .expect("run ema");
-    // Batches finish in any order (the workers start at both ends).
     let work = dir.join("killed/.ema-montecarlo");
     let committed = || {
         std::fs::read_dir(&work).is_ok_and(|d| {
@@ -117,7 +120,7 @@ fn kill_and_resume_equals_one_run_and_shards_merge_to_it() {
         .and_then(|r| r.split(' ').next())
         .and_then(|n| n.parse().ok())
         .expect("the resumed count");
-    assert!((10..60).contains(&resumed), "{}", run.stdout);
+    assert_eq!(resumed, 50, "{}", run.stdout);
     same_outputs(&dir, "whole", "killed");
 
     // Three shards, merged (given in any order).

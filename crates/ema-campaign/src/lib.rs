@@ -5,7 +5,8 @@
 //! the paper's campaign run case by case on it ([`campaign`]), the map
 //! of a family of designs around it ([`family`]), and Monte Carlo
 //! campaigns ([`montecarlo`]: dispersed runs, generated manoeuvres
-//! ([`manoeuvre`]), their table ([`records`]) and statistics ([`stats`])), and the threshold tuning on them ([`tune`]).
+//! ([`manoeuvre`]), their table ([`records`]) and statistics ([`stats`])), and the threshold tuning on them ([`tune`]); one run as `ema simulate`
+//! makes it ([`single`]).
 //!
 //! It reads and writes through `ema-io`; the figures, tables and report it
 //! feeds are `ema-report`'s.
@@ -19,6 +20,7 @@ pub mod matrix;
 pub mod metrics;
 pub mod montecarlo;
 pub mod records;
+pub mod single;
 pub mod stats;
 pub mod thresholds;
 pub mod tune;

@@ -6,11 +6,12 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use ema_campaign::cases::Case;
+use ema_campaign::single::{self, ProfileSpec, Request};
 use ema_io::outdir::OutDir;
-use ema_io::output::{self, Format, RunDescription, Summary};
-use ema_io::{load, profile, rundir};
+use ema_io::output::{self, Format};
+use ema_io::rundir;
 use ema_monitor::{MonitorList, StandardLane};
-use ema_sim::{Fault, FaultSchedule, Fidelity};
+use ema_sim::Fidelity;
 use indicatif::{ProgressBar, ProgressStyle};
 
 /// A test case preset on the command line.
@@ -168,6 +169,11 @@ pub fn print_stdout(text: &str) -> anyhow::Result<()> {
     }
 }
 
+/// A request's error as the command line shows it: the flag, then why.
+fn flag_error(e: single::RequestError) -> anyhow::Error {
+    anyhow::Error::from_boxed(e.cause).context(e.flag)
+}
+
 /// Runs `ema simulate` on the project's MON lane.
 pub fn run(args: Args) -> anyhow::Result<()> {
     run_with::<StandardLane<f64>>(args)
@@ -177,91 +183,28 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 pub(crate) fn run_with<L: MonitorList<f64>>(args: Args) -> anyhow::Result<()> {
     let fidelity = Fidelity::from(args.fidelity);
     // Everything is validated before the simulation starts.
-    let extra: Vec<Fault> = args
-        .faults
-        .iter()
-        .map(|s| s.parse::<Fault>())
-        .collect::<Result<_, _>>()
-        .context("--fault")?;
     let duration = args
         .duration
         .as_deref()
         .map(duration_arg)
         .transpose()
         .context("--duration")?;
-    let (mut cfg, config_toml) =
-        load::config_or_reference_for::<L>(args.config.as_deref(), fidelity, args.seed)
-            .context("--config")?;
-    if args.dispersed {
-        let d = load::dispersion(config_toml.as_deref(), args.config.as_deref(), &cfg.plant)
-            .context("--config")?;
-        let values = ema_campaign::montecarlo::draw_dispersion(&d, args.seed);
-        cfg.plant = d.apply(&cfg.plant, &values);
-    }
-    if args.no_fail_safe {
-        cfg.fail_safe_on_detection = false;
-    }
-    let (profile, profile_name) = if args.profile == "trainer" {
-        (profile::trainer(), "trainer".to_string())
-    } else if let Some(seed) = args.profile.strip_prefix("manoeuvre:") {
-        let seed: u64 = seed.parse().map_err(|_| {
-            anyhow::anyhow!(
-                "--profile {}: expected manoeuvre:SEED with SEED a whole number from 0 to {}",
-                args.profile,
-                u64::MAX
-            )
-        })?;
-        (
-            ema_campaign::manoeuvre::generate(seed),
-            args.profile.clone(),
-        )
-    } else {
-        let path = PathBuf::from(&args.profile);
-        (
-            profile::load_csv(&path).context("--profile")?,
-            path.display().to_string(),
-        )
+    let request = Request {
+        case: Case::from(args.case),
+        faults: args.faults.clone(),
+        profile: ProfileSpec::parse(&args.profile).map_err(flag_error)?,
+        duration_s: duration,
+        seed: args.seed,
+        fidelity,
+        config: args.config.clone(),
+        dispersed: args.dispersed,
+        no_fail_safe: args.no_fail_safe,
     };
-    let theta_sat = cfg.plant.structure.theta_sat_rad;
-    if let Some(peak) = profile::beyond_end_stroke(&profile, theta_sat) {
-        eprintln!(
-            "ema: warning: --profile demands up to {} rad, beyond the end stroke \
-             ±{theta_sat:.3} rad: the actuator will sit on its end stop there",
-            if peak.abs() < 1e6 {
-                format!("{peak:.3}")
-            } else {
-                ema_num::Num(peak).to_string()
-            }
-        );
-    }
-    let case = Case::from(args.case);
-    let mut schedule: FaultSchedule = case.schedule();
-    for f in &extra {
-        schedule.push(*f);
-    }
-    for w in schedule.overlaps() {
+    let prepared = single::prepare::<L>(&request).map_err(flag_error)?;
+    for w in &prepared.warnings {
         eprintln!("ema: warning: {w}");
     }
-    let duration_s = duration.unwrap_or_else(|| profile.duration_s());
-    // The run length comes from --duration or from the profile: a length
-    // the loop would refuse is that flag's error, found now.
-    ema_sim::run_periods(&cfg, duration_s).with_context(|| match duration {
-        Some(_) => "--duration".to_string(),
-        None => format!("--profile {profile_name} (its length is the run length)"),
-    })?;
-    let late: Vec<&Fault> = schedule
-        .faults()
-        .iter()
-        .filter(|f| f.time_s >= duration_s)
-        .collect();
-    for f in &late {
-        eprintln!(
-            "ema: warning: the fault {} is at or after the end of the run ({} s): \
-             it is not injected",
-            f.message(),
-            ema_num::Num(duration_s)
-        );
-    }
+    let duration_s = prepared.duration_s;
     let format = Format::from(args.format);
     // The output directory, locked for this run, checked against what an
     // earlier run wrote there (nothing of the user's is replaced), before
@@ -269,8 +212,10 @@ pub(crate) fn run_with<L: MonitorList<f64>>(args: Args) -> anyhow::Result<()> {
     // the earlier run's set (the other format's time series too). Nor may
     // an output replace an input the run read.
     let here = Path::new("");
-    let profile_path = (args.profile != "trainer" && !args.profile.starts_with("manoeuvre:"))
-        .then(|| PathBuf::from(&args.profile));
+    let profile_path = match &request.profile {
+        ProfileSpec::Csv(p) => Some(p.clone()),
+        _ => None,
+    };
     let inputs: Vec<(&str, &Path)> = args
         .config
         .iter()
@@ -281,27 +226,11 @@ pub(crate) fn run_with<L: MonitorList<f64>>(args: Args) -> anyhow::Result<()> {
         OutDir::open(&args.out, &rundir::run_outputs(here, format), &inputs).context("--out")?;
 
     let bar = progress_bar("simulating");
-    let result = ema_sim::simulate(&cfg, &profile, &schedule, duration_s, &mut |f| {
+    let run = single::run(&prepared, &mut |f| {
         bar.set_position((f.clamp(0.0, 1.0) * 1000.0) as u64);
     });
     bar.finish_and_clear();
-    let result = result.context("simulation")?;
-
-    let configuration = load::configuration_json(&cfg);
-    let summary = Summary::new(
-        &RunDescription {
-            case: (case != Case::Normal || extra.is_empty()).then_some(case.as_str()),
-            profile_name: &profile_name,
-            profile: &profile,
-            duration_s,
-            fidelity,
-            seed: args.seed,
-            configuration: &configuration,
-            config_toml: config_toml.as_deref(),
-            faults: &schedule,
-        },
-        &result,
-    );
+    let (result, summary) = run.map_err(flag_error)?;
     rundir::stage_run(&out, here, &result.record, format, &summary)?;
     out.commit()?;
     let ts_path = args.out.join(format.file_name());

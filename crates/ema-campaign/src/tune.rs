@@ -119,6 +119,12 @@ pub struct TuneResult {
     /// The smallest threshold at which some jam is no longer detected
     /// within 100 ms (the rule holds on `[u_min, u_max)`).
     pub u_max: f64,
+    /// The run that sets `u_min`: below it, this run flags before any
+    /// fault (the margin against false alarms is nil there by design).
+    pub u_min_run: Option<u64>,
+    /// The jam run that sets `u_max`: from it on, this jam is caught
+    /// later than 100 ms.
+    pub u_max_run: Option<u64>,
     /// The sweep, by increasing threshold (the chosen and the configured
     /// values among its points).
     pub rows: Vec<TuneRow>,
@@ -183,21 +189,30 @@ pub fn row(runs: &[TuneRun], u_th: f64, lat: u16) -> TuneRow {
 pub fn analyse(runs: &[TuneRun], monitor: &str, lat: u16, configured: f64) -> TuneResult {
     let normal = runs.iter().filter(|r| r.class == NORMAL).count() as u64;
     let jams = runs.len() as u64 - normal;
-    let u_min = runs
+    // Each bound and the run that sets it (the first of equals).
+    let lower = |r: &TuneRun| {
+        if r.fault_time_s.is_some() {
+            r.thresholds.quiet_pre
+        } else {
+            r.thresholds.quiet
+        }
+    };
+    let min_run = runs
         .iter()
-        .map(|r| {
-            if r.fault_time_s.is_some() {
-                r.thresholds.quiet_pre
-            } else {
-                r.thresholds.quiet
-            }
-        })
-        .fold(0.0, f64::max);
-    let u_max = runs
+        .filter(|r| lower(r) > 0.0)
+        .reduce(|a, b| if lower(b) > lower(a) { b } else { a });
+    let u_min = min_run.map_or(0.0, lower);
+    let max_run = runs
         .iter()
         .filter(|r| r.fault_time_s.is_some())
-        .map(|r| r.thresholds.quiet_window)
-        .fold(f64::INFINITY, f64::min);
+        .reduce(|a, b| {
+            if b.thresholds.quiet_window < a.thresholds.quiet_window {
+                b
+            } else {
+                a
+            }
+        });
+    let u_max = max_run.map_or(f64::INFINITY, |r| r.thresholds.quiet_window);
     let chosen = (u_min < u_max && u_min.is_finite()).then_some(u_min);
     let g = grid(
         configured,
@@ -212,6 +227,8 @@ pub fn analyse(runs: &[TuneRun], monitor: &str, lat: u16, configured: f64) -> Tu
         chosen,
         u_min,
         u_max,
+        u_min_run: min_run.map(|r| r.index),
+        u_max_run: max_run.map(|r| r.index),
         rows,
     }
 }
@@ -284,6 +301,9 @@ mod tests {
         let t = analyse(&runs, "olm", lat, 0.004);
         let chosen = t.chosen.unwrap();
         assert_eq!(chosen, 0.002);
+        // Both runs have index 0 here: the normal run sets the floor, the
+        // jam the ceiling.
+        assert_eq!((t.u_min_run, t.u_max_run), (Some(0), Some(0)));
         // At the chosen value: no false alarm, the jam within 100 ms.
         let r = row(&runs, chosen, lat);
         assert_eq!((r.false_alarms, r.jams_late), (0, 0));

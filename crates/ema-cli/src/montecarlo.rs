@@ -432,8 +432,24 @@ pub fn tune(args: TuneArgs) -> anyhow::Result<()> {
             t.u_min, t.u_max, t.configured_u_th
         ),
     };
+    // The runs that set the two edges, to look at or replay (`ema
+    // simulate` with the command `runs.csv` of `ema montecarlo --runs N
+    // --faults jam` with the same seed records for that index).
+    let edges = format!(
+        "the floor set by run {} ({}), the ceiling by run {} (a jam); each replays as run i of \
+         `ema montecarlo --runs {} --faults jam --seed {}`\n",
+        t.u_min_run.map_or("-".into(), |i| i.to_string()),
+        t.u_min_run.map_or("-", |i| if c.class_of(i) == NORMAL {
+            "normal operation"
+        } else {
+            "a jam, before it"
+        }),
+        t.u_max_run.map_or("-".into(), |i| i.to_string()),
+        args.runs,
+        args.seed
+    );
     print_stdout(&format!(
-        "{verdict}{} normal runs and {} jams in {:.2} s; wrote {} and {} in {}\n",
+        "{verdict}{edges}{} normal runs and {} jams in {:.2} s; wrote {} and {} in {}\n",
         t.runs.0,
         t.runs.1,
         start.elapsed().as_secs_f64(),

@@ -384,15 +384,6 @@ impl Campaign {
         )?;
         let (peaks, residuals) = r.record;
         let infos = self.monitors();
-        let samples_before = |t: Option<f64>| -> usize {
-            match t {
-                None => usize::MAX,
-                Some(t) => residuals.time_s.partition_point(|&x| x < t - 1e-9),
-            }
-        };
-        let pre_end = samples_before(t_f);
-        // The window holds the sample at exactly 100 ms: "within".
-        let window_end = samples_before(t_f.map(|t| t + DETECTION_WINDOW_S + 2e-9));
         let mut monitors = Vec::with_capacity(infos.len());
         let mut det = 0;
         for (k, info) in infos.iter().enumerate() {
@@ -406,19 +397,7 @@ impl Campaign {
             let thresholds = if info.role == Role::Detector {
                 let u = &residuals.u[det];
                 det += 1;
-                let whole = quiet_threshold(u, info.lat);
-                match t_f {
-                    None => Some(Thresholds {
-                        quiet_pre: whole,
-                        quiet: whole,
-                        quiet_window: whole,
-                    }),
-                    Some(_) => Some(Thresholds {
-                        quiet_pre: quiet_threshold(&u[..pre_end.min(u.len())], info.lat),
-                        quiet: whole,
-                        quiet_window: quiet_threshold(&u[..window_end.min(u.len())], info.lat),
-                    }),
-                }
+                Some(Thresholds::of(u, &residuals.time_s, t_f, info.lat))
             } else {
                 None
             };
@@ -619,6 +598,28 @@ pub struct Thresholds {
 }
 
 impl Thresholds {
+    /// The thresholds of the residual series `u` sampled at `time_s`, of
+    /// counter threshold `lat`, with a fault at `fault_s` (none: normal
+    /// operation, every threshold over the whole run). Before the fault is
+    /// every sample earlier than it; the window holds the sample at
+    /// exactly [`DETECTION_WINDOW_S`] after it ("within").
+    pub fn of(u: &[f64], time_s: &[f64], fault_s: Option<f64>, lat: u16) -> Self {
+        let whole = quiet_threshold(u, lat);
+        let Some(t) = fault_s else {
+            return Self {
+                quiet_pre: whole,
+                quiet: whole,
+                quiet_window: whole,
+            };
+        };
+        let before = |t: f64| time_s.partition_point(|&x| x < t - 1e-9).min(u.len());
+        Self {
+            quiet_pre: quiet_threshold(&u[..before(t)], lat),
+            quiet: whole,
+            quiet_window: quiet_threshold(&u[..before(t + DETECTION_WINDOW_S + 2e-9)], lat),
+        }
+    }
+
     /// Whether the run false-alarms at `u_th` (a flag before the fault).
     pub fn false_alarm(&self, u_th: f64) -> bool {
         u_th < self.quiet_pre

@@ -21,7 +21,7 @@
 
 use ema_sim::{FaultSchedule, SimError};
 
-use crate::montecarlo::{Campaign, NORMAL, Residuals, Thresholds, quiet_threshold};
+use crate::montecarlo::{Campaign, NORMAL, Residuals, Thresholds};
 use crate::thresholds::first_flag;
 
 /// One run of a tuning campaign: the tuned detector's residual series.
@@ -58,23 +58,7 @@ pub fn tune_run(c: &Campaign, index: u64, detector: usize, lat: u16) -> Result<T
     let mut res = r.record;
     let u = std::mem::take(&mut res.u[detector]);
     let t_f = s.fault.map(|f| f.time_s);
-    let upto = |t: f64| res.time_s.partition_point(|&x| x < t - 1e-9).min(u.len());
-    let whole = quiet_threshold(&u, lat);
-    let thresholds = match t_f {
-        None => Thresholds {
-            quiet_pre: whole,
-            quiet: whole,
-            quiet_window: whole,
-        },
-        Some(t) => Thresholds {
-            quiet_pre: quiet_threshold(&u[..upto(t)], lat),
-            quiet: whole,
-            quiet_window: quiet_threshold(
-                &u[..upto(t + crate::montecarlo::DETECTION_WINDOW_S + 2e-9)],
-                lat,
-            ),
-        },
-    };
+    let thresholds = Thresholds::of(&u, &res.time_s, t_f, lat);
     Ok(TuneRun {
         index,
         class: s.class,
@@ -256,20 +240,7 @@ mod tests {
 
     fn run(class: &str, fault: Option<f64>, u: Vec<f64>, lat: u16) -> TuneRun {
         let time_s: Vec<f64> = (0..u.len()).map(|k| k as f64 * 0.004).collect();
-        let upto = |t: f64| time_s.partition_point(|&x| x < t - 1e-9);
-        let whole = quiet_threshold(&u, lat);
-        let thresholds = match fault {
-            None => Thresholds {
-                quiet_pre: whole,
-                quiet: whole,
-                quiet_window: whole,
-            },
-            Some(t) => Thresholds {
-                quiet_pre: quiet_threshold(&u[..upto(t)], lat),
-                quiet: whole,
-                quiet_window: quiet_threshold(&u[..upto(t + 0.1 + 2e-9)], lat),
-            },
-        };
+        let thresholds = Thresholds::of(&u, &time_s, fault, lat);
         TuneRun {
             index: 0,
             class: class.into(),

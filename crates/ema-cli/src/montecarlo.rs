@@ -10,7 +10,7 @@ use ema_io::load;
 use ema_report::mc_figures::McReportInfo;
 use ema_report::montecarlo::{
     CAMPAIGN_JSON, Identity, MAX_TOTAL_RUNS, McError, REPORT_HTML, RUNS_CSV, SUMMARY_CSV, TUNE_CSV,
-    TUNE_SVG, describe, merge, run_montecarlo, run_tune, shard_identity,
+    TUNE_SVG, describe, fnv1a64, merge, run_montecarlo, run_tune, shard_identity,
 };
 use ema_sim::{FaultKind, Fidelity};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -138,12 +138,7 @@ fn build_id() -> String {
     let bytes = std::env::current_exe()
         .and_then(std::fs::read)
         .unwrap_or_default();
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in bytes {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    format!("{h:016x}")
+    format!("{:016x}", fnv1a64(&bytes))
 }
 
 fn command_line() -> String {

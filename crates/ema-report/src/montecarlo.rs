@@ -228,14 +228,21 @@ impl Identity {
     }
 }
 
-/// FNV-1a (64 bits) of a configuration's text, as `fnv1a64:<hex>`.
-fn fnv1a(text: &str) -> String {
+/// FNV-1a (64 bits) of `bytes`: the hash of a configuration, a table, a
+/// batch, and of the program for its build id (not a signature: it
+/// catches a change or damage, not a forger).
+pub fn fnv1a64(bytes: &[u8]) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in text.bytes() {
+    for &b in bytes {
         h ^= u64::from(b);
         h = h.wrapping_mul(0x0000_0100_0000_01b3);
     }
-    format!("fnv1a64:{h:016x}")
+    h
+}
+
+/// [`fnv1a64`] of a text, as `fnv1a64:<hex>`.
+fn fnv1a(text: &str) -> String {
+    format!("fnv1a64:{:016x}", fnv1a64(text.as_bytes()))
 }
 
 /// The run indices of the K-th of M slices of `total` runs (all without a

@@ -11,6 +11,7 @@
 
 use std::path::PathBuf;
 
+use ema_io::load::ConfigSource;
 use ema_io::output::{RunDescription, Summary};
 use ema_io::{load, profile};
 use ema_monitor::MonitorList;
@@ -66,8 +67,8 @@ pub struct Request {
     pub seed: u64,
     /// The fidelity.
     pub fidelity: Fidelity,
-    /// The configuration file.
-    pub config: Option<PathBuf>,
+    /// The configuration (a file, or a text).
+    pub config: Option<ConfigSource>,
     /// Whether the plant is dispersed as a campaign's run of this seed.
     pub dispersed: bool,
     /// Whether a PTM's flag leaves the fail-safe mode off.
@@ -87,7 +88,8 @@ pub struct RequestError {
 }
 
 impl RequestError {
-    fn new(
+    /// The error `cause` of the flag `flag`.
+    pub fn new(
         flag: impl Into<String>,
         cause: impl Into<Box<dyn std::error::Error + Send + Sync>>,
     ) -> Self {
@@ -139,11 +141,15 @@ pub fn prepare<L: MonitorList<f64>>(req: &Request) -> Result<Prepared<L>, Reques
         ));
     }
     let (mut cfg, config_toml) =
-        load::config_or_reference_for::<L>(req.config.as_deref(), req.fidelity, req.seed)
+        load::config_from::<L>(req.config.as_ref(), req.fidelity, req.seed)
             .map_err(|e| RequestError::new("--config", e))?;
     if req.dispersed {
-        let d = load::dispersion(config_toml.as_deref(), req.config.as_deref(), &cfg.plant)
-            .map_err(|e| RequestError::new("--config", e))?;
+        let d = load::dispersion(
+            config_toml.as_deref(),
+            req.config.as_ref().map(ConfigSource::path),
+            &cfg.plant,
+        )
+        .map_err(|e| RequestError::new("--config", e))?;
         let values = crate::montecarlo::draw_dispersion(&d, req.seed);
         cfg.plant = d.apply(&cfg.plant, &values);
     }

@@ -4,15 +4,15 @@
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
-use anyhow::Context;
-use ema_campaign::montecarlo::{Campaign, DEFAULT_FAULTS, NORMAL, SummaryRow};
-use ema_io::load;
+use ema_campaign::montecarlo::{NORMAL, SummaryRow};
+use ema_io::load::ConfigSource;
 use ema_report::mc_figures::McReportInfo;
+use ema_report::mc_plan::{McPlan, McRequest, campaign_of, plan};
 use ema_report::montecarlo::{
-    CAMPAIGN_JSON, Identity, MAX_TOTAL_RUNS, McError, REPORT_HTML, RUNS_CSV, SUMMARY_CSV, TUNE_CSV,
-    TUNE_SVG, describe, fnv1a64, merge, run_montecarlo, run_tune, shard_identity,
+    CAMPAIGN_JSON, McError, REPORT_HTML, RUNS_CSV, SUMMARY_CSV, TUNE_CSV, TUNE_SVG, describe,
+    fnv1a64, merge, run_montecarlo, run_tune, shard_identity,
 };
-use ema_sim::{FaultKind, Fidelity};
+use ema_sim::Fidelity;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use crate::simulate::{FidelityArg, print_stdout};
@@ -88,29 +88,6 @@ fn shard_arg(s: &str) -> anyhow::Result<(u64, u64)> {
     Ok((k, m))
 }
 
-/// The fault kinds of `--faults`.
-fn fault_kinds(arg: Option<&str>) -> anyhow::Result<Vec<String>> {
-    Ok(match arg.map(str::trim) {
-        None => DEFAULT_FAULTS.iter().map(|s| s.to_string()).collect(),
-        Some("none") => Vec::new(),
-        Some("all") => FaultKind::KINDS
-            .iter()
-            .map(|k| k.name.to_string())
-            .collect(),
-        Some(list) => list
-            .split(',')
-            .map(|s| s.trim().to_string())
-            .map(|s| {
-                if s.is_empty() {
-                    anyhow::bail!("an empty kind in `{list}`")
-                } else {
-                    Ok(s)
-                }
-            })
-            .collect::<anyhow::Result<_>>()?,
-    })
-}
-
 /// A progress bar of `n` runs on standard error, hidden when it is not a
 /// terminal.
 fn runs_bar(message: &str) -> ProgressBar {
@@ -149,29 +126,9 @@ fn command_line() -> String {
     v.join(" ")
 }
 
-/// The configuration and the campaign of the arguments.
-fn campaign_of(
-    runs: u64,
-    seed: u64,
-    faults: Option<&str>,
-    fidelity: Fidelity,
-    config: Option<&Path>,
-) -> anyhow::Result<(Campaign, Option<String>)> {
-    let (cfg, text) = load::config_or_reference(config, fidelity, 0).context("--config")?;
-    let dispersion = load::dispersion(text.as_deref(), config, &cfg.plant).context("--config")?;
-    ema_sim::run_periods(&cfg, ema_campaign::manoeuvre::MANOEUVRE_S).context("--config")?;
-    let kinds = fault_kinds(faults).context("--faults")?;
-    let c = Campaign::new(
-        runs,
-        seed,
-        &kinds,
-        &cfg,
-        dispersion,
-        config.map(|p| p.display().to_string()),
-    )
-    .map_err(anyhow::Error::msg)
-    .context("--faults")?;
-    Ok((c, text))
+/// A request's error as the command line shows it: the flag, then why.
+fn flag_error(e: ema_campaign::single::RequestError) -> anyhow::Error {
+    anyhow::Error::from_boxed(e.cause).context(e.flag)
 }
 
 /// The summary as the terminal shows it: the detectors and `any`.
@@ -249,60 +206,24 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.out.display()
         ));
     }
-    let runs = args.runs.unwrap_or(0);
-    if runs == 0 || runs > MAX_TOTAL_RUNS {
-        anyhow::bail!("--runs: expected 1 to {MAX_TOTAL_RUNS} runs per class, found {runs}");
-    }
-    let fidelity = Fidelity::from(args.fidelity);
-    let (c, text) = campaign_of(
-        runs,
-        args.seed,
-        args.faults.as_deref(),
-        fidelity,
-        args.config.as_deref(),
-    )?;
-    if c.total() > MAX_TOTAL_RUNS {
-        anyhow::bail!(
-            "--runs: {runs} runs per class of {} classes is {} runs, more than {MAX_TOTAL_RUNS}: \
-             run several campaigns with other seeds",
-            c.classes.len(),
-            c.total()
-        );
-    }
-    let id = Identity::of(&c, text.as_deref(), args.shard, &build_id());
+    let request = McRequest {
+        runs: args.runs.unwrap_or(0),
+        seed: args.seed,
+        faults: args.faults.clone(),
+        fidelity: Fidelity::from(args.fidelity),
+        config: args.config.clone().map(ConfigSource::File),
+        shard: args.shard,
+    };
+    let McPlan {
+        campaign: c,
+        identity: id,
+        info,
+    } = plan(&request, &build_id(), command_line()).map_err(flag_error)?;
     let inputs: Vec<(&str, &Path)> = args
         .config
         .iter()
         .map(|p| ("--config", p.as_path()))
         .collect();
-    let range = id.range();
-    let info = McReportInfo {
-        version,
-        command_line: command_line(),
-        campaign: format!(
-            "{} runs per class of {} ({} runs{}), seed {}, {} fidelity, {}",
-            runs,
-            c.classes.join(", "),
-            c.total(),
-            args.shard.map_or(String::new(), |(k, m)| format!(
-                "; this is slice {k}/{m}: runs {}..{}",
-                range.start, range.end
-            )),
-            args.seed,
-            fidelity.as_str(),
-            args.config
-                .as_ref()
-                .map_or("the reference actuator".to_string(), |p| format!(
-                    "configuration {}",
-                    p.display()
-                ))
-        ),
-        dispersion: if c.draw_names().is_empty() {
-            "nothing".into()
-        } else {
-            c.draw_names().join(", ")
-        },
-    };
     let bar = runs_bar("runs");
     let progress = |done: u64, total: u64| {
         bar.set_length(total);
@@ -391,8 +312,9 @@ pub fn tune(args: TuneArgs) -> anyhow::Result<()> {
         args.seed,
         Some("jam"),
         fidelity,
-        args.config.as_deref(),
-    )?;
+        args.config.clone().map(ConfigSource::File).as_ref(),
+    )
+    .map_err(flag_error)?;
     let monitor = match args.monitor {
         MonitorArg::Olm => "olm",
         MonitorArg::Ilm => "ilm",

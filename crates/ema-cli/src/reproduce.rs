@@ -6,13 +6,11 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use anyhow::Context;
 use ema_campaign::cases::Case;
-use ema_campaign::family::{self, FamilyGrid};
-use ema_campaign::matrix::{matrix_faults, run_matrix};
-use ema_io::{load, profile};
+use ema_campaign::family::FamilyGrid;
+use ema_io::load::ConfigSource;
 use ema_report::fault_matrix::MatrixCounts;
-use ema_report::info::{campaign_info, other_reading};
+use ema_report::paper;
 use ema_report::report::table2_terminal_under;
-use ema_report::reproduce::{OutLayout, SectionData, Sections, run_campaign};
 use ema_sim::Fidelity;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 
@@ -118,59 +116,30 @@ fn command_line() -> String {
         .join(" ")
 }
 
+/// A request's error as the command line shows it: the flag, then why.
+fn flag_error(e: ema_campaign::single::RequestError) -> anyhow::Error {
+    anyhow::Error::from_boxed(e.cause).context(e.flag)
+}
+
 /// Runs `ema reproduce`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let fidelity = Fidelity::from(args.fidelity);
-    // A bad --config or an unwritable --out is reported before any simulation.
-    let (mut cfg, config_toml) =
-        load::config_or_reference(args.config.as_deref(), fidelity, args.seed)
-            .context("--config")?;
-    // The same file with eq. 11 read the other way, for the second Table 2.
-    let other = cfg.monitor.lane().predictor.speed_limit_reading.other();
-    let mut cfg_other = load::with_speed_limit_reading_for(
-        config_toml.as_deref(),
-        args.config.as_deref().unwrap_or(std::path::Path::new("")),
-        other,
-        fidelity,
-        args.seed,
-    )
-    .context("--config")?;
-    // The detection and isolation matrix runs the actuator as it flies:
-    // a PTM's flag engages the fail-safe mode.
-    let cfg_matrix = cfg.clone();
-    // Table 2 measures each PTM as the paper does: one PTM's flag does not
-    // put the actuator the other watches into fail-safe (the isolation and
-    // the reconfiguration after a coil fault still act).
-    ema_campaign::cases::for_table2(&mut cfg);
-    ema_campaign::cases::for_table2(&mut cfg_other);
-    let inputs: Vec<(&str, &std::path::Path)> = args
-        .config
-        .iter()
-        .map(|c| ("--config", c.as_path()))
-        .collect();
-    let profile = profile::trainer();
-    let duration_s = profile.duration_s();
-    // What the configuration allows over the campaign's run length, before
-    // the output directory is touched.
-    ema_sim::run_periods(&cfg, duration_s).context("--config")?;
-    // The design map's grid and designs, checked as well before anything
-    // is touched.
+    // The design map's grid, checked before anything else is.
     let grid = match &args.design_map_grid {
         Some(text) => parse_grid(text).context("--design-map-grid")?,
         None => FamilyGrid::standard(),
     };
-    if args.design_map {
-        family::designs(&grid, args.seed, &profile)?;
-    }
-    let mut info = campaign_info(&cfg, env!("CARGO_PKG_VERSION").to_string(), command_line());
-    info.cases.config_toml = config_toml;
-    info.variants.push(other_reading(&cfg, &cfg_other));
-    let sections = Sections {
-        design_map: args.design_map,
-        fault_matrix: true,
-    };
-    let (layout, out) =
-        OutLayout::prepare(&args.out, &inputs, &info.variant_names(), sections).context("--out")?;
+    // A bad --config or an unwritable --out is reported before any
+    // simulation.
+    let prepared = paper::prepare(&paper::Request {
+        out: args.out.clone(),
+        fidelity,
+        seed: args.seed,
+        config: args.config.clone().map(ConfigSource::File),
+        design_map: args.design_map.then_some(grid),
+        command_line: command_line(),
+    })
+    .map_err(flag_error)?;
 
     let multi = MultiProgress::with_draw_target(if std::io::stderr().is_terminal() {
         ProgressDrawTarget::stderr()
@@ -182,59 +151,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     )
     .map(|s| s.progress_chars("=> "))
     .unwrap_or_else(|_| ProgressStyle::default_bar());
-
-    // The design map first, on a bar of its own (all its runs together).
-    let map = if args.design_map {
-        let n = family::map_runs(&grid);
+    // One bar for the design map's runs together, one for the matrix's,
+    // one per case run.
+    let group = |message: &str, n: usize| {
         let bar = multi.add(ProgressBar::new(1000 * n as u64));
         bar.set_style(style.clone());
-        bar.set_message("map");
+        bar.set_message(message.to_string());
         let done: Vec<AtomicU64> = (0..n).map(|_| AtomicU64::new(0)).collect();
-        let progress = |i: usize, f: f64| {
-            if let Some(d) = done.get(i) {
-                d.store((f.clamp(0.0, 1.0) * 1000.0) as u64, Ordering::Relaxed);
-            }
-            bar.set_position(done.iter().map(|d| d.load(Ordering::Relaxed)).sum());
-        };
-        let map = family::run_family(&grid, args.seed, &profile, &progress);
-        bar.finish_and_clear();
-        Some(map?)
-    } else {
-        None
+        (bar, done)
     };
-
-    // The detection and isolation matrix, on a bar of its own.
-    let matrix = {
-        let n = matrix_faults().len() + 1;
-        let bar = multi.add(ProgressBar::new(1000 * n as u64));
-        bar.set_style(style.clone());
-        bar.set_message("faults");
-        let done: Vec<AtomicU64> = (0..n).map(|_| AtomicU64::new(0)).collect();
-        let progress = |i: usize, f: f64| {
-            if let Some(d) = done.get(i) {
-                d.store((f.clamp(0.0, 1.0) * 1000.0) as u64, Ordering::Relaxed);
-            }
-            bar.set_position(done.iter().map(|d| d.load(Ordering::Relaxed)).sum());
-        };
-        let start = std::time::Instant::now();
-        let rows = run_matrix(&cfg_matrix, &profile, &progress);
-        bar.finish_and_clear();
-        let rows = rows.map_err(|(fault, e)| {
-            anyhow::Error::new(e).context(match fault {
-                Some(f) => format!("fault matrix: fault {f}"),
-                None => "fault matrix: normal operation".to_string(),
-            })
-        })?;
-        (rows, start.elapsed().as_secs_f64())
-    };
-
-    // One bar per run: the cases, then the cases under the other reading.
-    let variants: Vec<Option<&'static str>> = std::iter::once(None)
-        .chain(info.variant_names().into_iter().map(Some))
-        .collect();
-    let bars: Vec<((Option<&'static str>, Case), ProgressBar)> = variants
-        .iter()
-        .flat_map(|&v| Case::ALL.map(|c| (v, c)))
+    let map_bar = prepared.map_runs().map(|n| group("map", n));
+    let matrix_bar = group("faults", prepared.matrix_runs());
+    let bars: Vec<((Option<&'static str>, Case), ProgressBar)> = prepared
+        .case_runs()
+        .into_iter()
         .map(|(v, c)| {
             let bar = multi.add(ProgressBar::new(1000));
             bar.set_style(style.clone());
@@ -245,31 +175,42 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             ((v, c), bar)
         })
         .collect();
-    let progress = |variant: Option<&'static str>, case: Case, f: f64| {
+    let tick = |group: Option<&(ProgressBar, Vec<AtomicU64>)>, i: usize, f: f64| {
+        if let Some((bar, done)) = group
+            && let Some(d) = done.get(i)
+        {
+            d.store((f.clamp(0.0, 1.0) * 1000.0) as u64, Ordering::Relaxed);
+            bar.set_position(done.iter().map(|d| d.load(Ordering::Relaxed)).sum());
+        }
+    };
+    let case = |variant: Option<&'static str>, case: Case, f: f64| {
         if let Some((_, bar)) = bars.iter().find(|(run, _)| *run == (variant, case)) {
             bar.set_position((f.clamp(0.0, 1.0) * 1000.0) as u64);
         }
     };
-
-    let outcome = run_campaign(
-        &info,
-        &profile,
-        &layout,
-        out,
-        |variant, _case, schedule, tick| {
-            let cfg = if variant.is_some() { &cfg_other } else { &cfg };
-            ema_sim::simulate(cfg, &profile, schedule, duration_s, tick)
-        },
-        &progress,
-        SectionData {
-            design_map: map.as_ref(),
-            fault_matrix: Some(&matrix.0),
+    let outcome = paper::run(
+        prepared,
+        &paper::Progress {
+            map: &|i, f| tick(map_bar.as_ref(), i, f),
+            matrix: &|i, f| tick(Some(&matrix_bar), i, f),
+            case: &case,
         },
     );
-    for (_, bar) in &bars {
+    for bar in map_bar
+        .iter()
+        .chain(std::iter::once(&matrix_bar))
+        .map(|(b, _)| b)
+        .chain(bars.iter().map(|(_, b)| b))
+    {
         bar.finish_and_clear();
     }
-    let outcome = outcome?;
+    let paper::Reproduction {
+        outcome,
+        matrix,
+        matrix_wall_s,
+        map,
+        info,
+    } = outcome.map_err(flag_error)?;
     let mut tables = table2_terminal_under(&outcome.rows, &info.table2_under);
     for v in &info.variants {
         if let Some((_, rows)) = outcome.variant_rows.iter().find(|(n, _)| *n == v.name) {
@@ -277,13 +218,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             tables.push_str(&table2_terminal_under(rows, &v.under));
         }
     }
-    let c = MatrixCounts::of(&matrix.0);
+    let c = MatrixCounts::of(&matrix);
     let text = format!(
         "{tables}fault matrix: {} faults in {:.2} s: {} isolated as themselves ({} tolerated yet ending in fail_safe), {} as another fault, \
          {} as an indistinguishable one, {} detected but not isolated, {} unseen; {} monitor flags in normal operation\n\
          {} cases{} in {:.2} s (simulations {:.2} s, tables, figures and report {:.2} s; {} fidelity, seed {})\nreport: {}\n",
-        matrix.0.len() - 1,
-        matrix.1,
+        matrix.len() - 1,
+        matrix_wall_s,
         c.isolated,
         c.tolerated_fail_safe,
         c.misisolated,

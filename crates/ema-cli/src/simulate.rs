@@ -196,7 +196,7 @@ pub(crate) fn run_with<L: MonitorList<f64>>(args: Args) -> anyhow::Result<()> {
         duration_s: duration,
         seed: args.seed,
         fidelity,
-        config: args.config.clone(),
+        config: args.config.clone().map(ema_io::load::ConfigSource::File),
         dispersed: args.dispersed,
         no_fail_safe: args.no_fail_safe,
     };

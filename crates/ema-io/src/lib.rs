@@ -17,6 +17,7 @@ pub mod csvtext;
 pub mod dispersion;
 pub mod fsio;
 pub mod load;
+pub mod monitor_arrays;
 pub mod monitor_log;
 pub mod outdir;
 pub mod output;

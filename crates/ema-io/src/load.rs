@@ -115,6 +115,73 @@ pub fn config_or_reference(
     config_or_reference_for(path, fidelity, seed)
 }
 
+/// Where a configuration comes from: a file, or a text held in memory (a
+/// caller's own table, such as the Python bindings' dict), named `label`
+/// in errors as a file is named by its path.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ConfigSource {
+    /// A TOML file.
+    File(PathBuf),
+    /// A TOML text.
+    Text {
+        /// What errors call it.
+        label: PathBuf,
+        /// The text.
+        text: String,
+    },
+}
+
+impl ConfigSource {
+    /// The file, or the label of the text.
+    #[must_use]
+    pub fn path(&self) -> &Path {
+        match self {
+            Self::File(path) => path,
+            Self::Text { label, .. } => label,
+        }
+    }
+
+    /// The file, if the configuration is one.
+    #[must_use]
+    pub fn file(&self) -> Option<&Path> {
+        match self {
+            Self::File(path) => Some(path),
+            Self::Text { .. } => None,
+        }
+    }
+
+    /// The TOML text: the file's as read, or the text.
+    pub fn read(&self) -> Result<String, SetupError> {
+        match self {
+            Self::File(path) => read_config_text(path).map_err(|source| SetupError::Read {
+                path: path.clone(),
+                source,
+            }),
+            Self::Text { text, .. } => Ok(text.clone()),
+        }
+    }
+}
+
+/// [`config_or_reference_for`] from a file or a text: the configuration
+/// and its text, or the reference actuator without one.
+pub fn config_from<L: MonitorList<f64>>(
+    source: Option<&ConfigSource>,
+    fidelity: Fidelity,
+    seed: u64,
+) -> Result<(SimConfig<L>, Option<String>), SetupError> {
+    match source {
+        Some(source) => {
+            let text = source.read()?;
+            let cfg = parse_config_for(&text, source.path(), fidelity, seed)?;
+            Ok((cfg, Some(text)))
+        }
+        None => Ok((
+            SimConfig::reference_with(MonitorSetup::default(), fidelity, seed),
+            None,
+        )),
+    }
+}
+
 /// [`config_or_reference`] for the MON lane of the monitors `L`.
 pub fn config_or_reference_for<L: MonitorList<f64>>(
     path: Option<&Path>,

@@ -259,7 +259,7 @@ pub enum LogError {
 
 /// `x` to six significant digits: a difference of two time stamps without
 /// its rounding noise (0.0001, not 0.00010000000000000026).
-fn significant(x: f64) -> f64 {
+pub fn significant(x: f64) -> f64 {
     format!("{x:.5e}").parse::<f64>().unwrap_or(x)
 }
 
@@ -676,6 +676,36 @@ fn parse_field(
         })
 }
 
+/// What is wrong with a time stamp, if anything ([`time_fault`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TimeFault {
+    /// NaN or infinite.
+    NonFinite,
+    /// Not after the previous one.
+    NotIncreasing,
+    /// Not `t_m` after the previous one within 1 %: the spacing found, s.
+    Spacing(f64),
+}
+
+/// Time must be finite, increase, and advance by `t_m` within
+/// [`SPACING_TOLERANCE`]: `time_s` after `previous_s` (`None` for the
+/// first sample).
+#[inline]
+pub fn time_fault(time_s: f64, previous_s: Option<f64>, t_m: f64) -> Option<TimeFault> {
+    if !time_s.is_finite() {
+        return Some(TimeFault::NonFinite);
+    }
+    let previous_s = previous_s?;
+    let spacing_s = time_s - previous_s;
+    if spacing_s <= 0.0 {
+        return Some(TimeFault::NotIncreasing);
+    }
+    if (spacing_s - t_m).abs() > SPACING_TOLERANCE * t_m {
+        return Some(TimeFault::Spacing(spacing_s));
+    }
+    None
+}
+
 /// Time must be finite, increase, and advance by `t_m` within 1 %.
 #[inline]
 fn check_time(
@@ -686,39 +716,32 @@ fn check_time(
     index: usize,
     path: &Path,
 ) -> Result<(), LogError> {
-    if !time_s.is_finite() {
-        return Err(LogError::NonFiniteTime {
-            path: path.to_path_buf(),
+    let path = || path.to_path_buf();
+    match time_fault(time_s, previous_s, t_m) {
+        None => Ok(()),
+        Some(TimeFault::NonFinite) => Err(LogError::NonFiniteTime {
+            path: path(),
             line,
             index,
             value: time_s,
-        });
-    }
-    let Some(previous_s) = previous_s else {
-        return Ok(());
-    };
-    let spacing_s = time_s - previous_s;
-    if spacing_s <= 0.0 {
-        return Err(LogError::NotIncreasing {
-            path: path.to_path_buf(),
+        }),
+        Some(TimeFault::NotIncreasing) => Err(LogError::NotIncreasing {
+            path: path(),
             line,
             index,
-            previous_s,
+            previous_s: previous_s.unwrap_or(f64::NAN),
             time_s,
-        });
-    }
-    if (spacing_s - t_m).abs() > SPACING_TOLERANCE * t_m {
-        return Err(LogError::Spacing {
-            path: path.to_path_buf(),
+        }),
+        Some(TimeFault::Spacing(spacing_s)) => Err(LogError::Spacing {
+            path: path(),
             line,
             index,
-            previous_s,
+            previous_s: previous_s.unwrap_or(f64::NAN),
             time_s,
             spacing_s,
             t_m_s: t_m,
-        });
+        }),
     }
-    Ok(())
 }
 
 /// Appends one output row: the time, then each monitor's signals, `u`,

@@ -11,6 +11,8 @@ pub mod fault_matrix;
 pub mod figures;
 pub mod info;
 pub mod mc_figures;
+pub mod mc_plan;
 pub mod montecarlo;
+pub mod paper;
 pub mod report;
 pub mod reproduce;

@@ -257,7 +257,7 @@ impl OutLayout {
     }
 
     /// `table2.csv`, or `table2_<variant>.csv`.
-    fn table2_name(variant: Option<&str>) -> String {
+    pub fn table2_name(variant: Option<&str>) -> String {
         variant.map_or_else(|| "table2.csv".to_string(), |v| format!("table2_{v}.csv"))
     }
 

@@ -1,0 +1,95 @@
+//! Errors as Python sees them: the message the command line prints, as a
+//! `ValueError`, or a `FileNotFoundError` / `OSError` when a file is the
+//! cause.
+
+use std::error::Error;
+
+use ema_campaign::single::RequestError;
+use ema_io::load::SetupError;
+use pyo3::PyErr;
+use pyo3::exceptions::{PyFileNotFoundError, PyOSError, PyValueError};
+
+/// The exception of an error whose message is `message` and whose chain
+/// of causes is `cause`.
+fn exception(message: String, cause: Option<&(dyn Error + 'static)>) -> PyErr {
+    let mut next = cause;
+    while let Some(e) = next {
+        if let Some(io) = e.downcast_ref::<std::io::Error>() {
+            return if io.kind() == std::io::ErrorKind::NotFound {
+                PyFileNotFoundError::new_err(message)
+            } else {
+                PyOSError::new_err(message)
+            };
+        }
+        next = e.source();
+    }
+    PyValueError::new_err(message)
+}
+
+/// `e` and its causes, as the command line prints them: joined by `: `.
+pub fn chain(e: &(dyn Error + 'static)) -> String {
+    let mut s = e.to_string();
+    let mut next = e.source();
+    while let Some(c) = next {
+        s.push_str(": ");
+        s.push_str(&c.to_string());
+        next = c.source();
+    }
+    s
+}
+
+/// An error of one of the libraries, without a flag.
+pub fn plain(e: &(dyn Error + 'static)) -> PyErr {
+    exception(chain(e), Some(e))
+}
+
+/// A bad argument: `ValueError(message)`.
+pub fn value(message: impl Into<String>) -> PyErr {
+    PyValueError::new_err(message.into())
+}
+
+/// A request's error, as the command line prints it: the flag, then why.
+/// Where the configuration was a dict (`dict_toml` its TOML text), a
+/// parse error names the key instead of a line of that text.
+pub fn request(e: RequestError, dict_toml: Option<&str>) -> PyErr {
+    let cause: &(dyn Error + 'static) = e.cause.as_ref();
+    let message = match (dict_toml, cause.downcast_ref::<SetupError>()) {
+        (Some(text), Some(SetupError::Parse { path, cause: toml })) => {
+            let key = toml.position.and_then(|(line, _)| key_of_line(text, line));
+            let why = match key {
+                Some(key) if !toml.message.starts_with("key `") => {
+                    format!("key `{key}`: {}", toml.message)
+                }
+                _ => toml.message.clone(),
+            };
+            format!("{}: {}: {why}", e.flag, path.display())
+        }
+        _ => format!("{}: {}", e.flag, chain(cause)),
+    };
+    exception(message, Some(cause))
+}
+
+/// The key that line `line` (from 1) of the TOML text `text` (as
+/// `toml::to_string` writes a table: `[a.b]` headers, `key = value`
+/// lines) sets or opens: `a.b.key`, or `a.b` for a header.
+pub fn key_of_line(text: &str, line: usize) -> Option<String> {
+    let mut table = String::new();
+    for (i, l) in text.lines().enumerate() {
+        let l = l.trim();
+        if let Some(header) = l.strip_prefix('[').and_then(|h| h.strip_suffix(']')) {
+            table = header.trim().to_string();
+        }
+        if i + 1 == line {
+            if l.starts_with('[') {
+                return Some(table);
+            }
+            let key = l.split('=').next()?.trim().trim_matches('"');
+            return Some(if table.is_empty() {
+                key.to_string()
+            } else {
+                format!("{table}.{key}")
+            });
+        }
+    }
+    None
+}

@@ -28,7 +28,8 @@ def main(runs=20, shards=4, seed=0, faults="jam", fidelity="averaged",
 
     import ema
 
-    work = pathlib.Path(work)
+    # Absolute: a worker's current directory is not the client's.
+    work = pathlib.Path(work).resolve()
     work.mkdir(parents=True, exist_ok=True)
     cluster = None
     if scheduler is None:
@@ -64,6 +65,8 @@ if __name__ == "__main__":
     p.add_argument("--work", default="mc-work")
     p.add_argument("--scheduler", help="address of a running Dask scheduler")
     p.add_argument("--workers", type=int, default=2, help="local workers without --scheduler")
+    p.add_argument("--timeout", type=float, help="seconds to wait for the shards")
     a = p.parse_args()
-    mc = main(a.runs, a.shards, a.seed, a.faults, a.fidelity, a.work, a.scheduler, a.workers)
+    mc = main(a.runs, a.shards, a.seed, a.faults, a.fidelity, a.work, a.scheduler, a.workers,
+              a.timeout)
     print(f"merged {mc.runs.num_rows} runs into {mc.out}")

@@ -40,11 +40,14 @@ pub fn run_batch<S, T, E, F, R, D>(
 where
     S: Sync,
     T: Send,
-    E: Send,
+    E: Send + From<ema_sim::SimError>,
     R: Fn(usize, &S, &mut dyn FnMut(f64)) -> Result<T, E> + Sync,
     D: FnMut(usize, T) -> Result<(), F>,
 {
     let stop = AtomicBool::new(false);
+    // An interrupt request (ema_sim::interrupt) starts no more runs; those
+    // under way stop with their error.
+    let epoch = ema_sim::interrupt::epoch();
     let (tx, rx) = mpsc::channel::<(usize, Result<T, E>)>();
     std::thread::scope(|scope| {
         let stop = &stop;
@@ -57,8 +60,12 @@ where
                     if stop.load(Ordering::Relaxed) {
                         return;
                     }
-                    let mut tick = |f: f64| progress(i, f);
-                    let result = run(i, item, &mut tick);
+                    let result = if ema_sim::interrupt::since(epoch) {
+                        Err(E::from(ema_sim::SimError::Interrupted))
+                    } else {
+                        let mut tick = |f: f64| progress(i, f);
+                        run(i, item, &mut tick)
+                    };
                     // The receiver is gone only after an error: nothing
                     // more is wanted.
                     let _ = tx.send((i, result));
@@ -90,7 +97,7 @@ pub fn run_batch_collect<S, T, E, F, R, K>(
 where
     S: Sync,
     T: Send,
-    E: Send,
+    E: Send + From<ema_sim::SimError>,
     R: Fn(usize, &S, &mut dyn FnMut(f64)) -> Result<T, E> + Sync,
     K: FnMut(usize, &T) -> Result<(), F>,
 {
@@ -113,6 +120,20 @@ mod tests {
     use super::*;
     use std::sync::Mutex;
 
+    /// A run's error in these tests (a batch's runs must be able to say
+    /// they were interrupted).
+    #[derive(Debug, PartialEq)]
+    enum RunError {
+        Diverged,
+        Sim,
+    }
+
+    impl From<ema_sim::SimError> for RunError {
+        fn from(_: ema_sim::SimError) -> Self {
+            RunError::Sim
+        }
+    }
+
     #[test]
     fn every_item_is_run_once_and_collected_in_order() {
         let items: Vec<u64> = (0..64).collect();
@@ -122,7 +143,7 @@ mod tests {
             &items,
             |i, &x, tick| {
                 tick(0.5);
-                Ok::<_, ()>((i, x * x))
+                Ok::<_, RunError>((i, x * x))
             },
             |i, v: &(usize, u64)| {
                 reduced.push(i);
@@ -155,19 +176,24 @@ mod tests {
                 // Each run takes a millisecond: the whole batch would take
                 // half a second on two cores, the error is seen in a few.
                 std::thread::sleep(std::time::Duration::from_millis(1));
-                if x == 3 { Err("diverged") } else { Ok(x) }
+                if x == 3 {
+                    Err(RunError::Diverged)
+                } else {
+                    Ok(x)
+                }
             },
             |_, _| Ok::<_, ()>(()),
             &|_, _| {},
         )
         .unwrap_err();
-        assert_eq!(err, BatchError::Run(3, "diverged"));
+        assert_eq!(err, BatchError::Run(3, RunError::Diverged));
+        assert_ne!(RunError::Diverged, RunError::Sim);
         // Runs stop being started once the error is seen (a few may have
         // been under way).
         assert!(started.load(Ordering::Relaxed) < 500);
         let err = run_batch(
             &items[..10],
-            |_, &x, _| Ok::<_, ()>(x),
+            |_, &x, _| Ok::<_, RunError>(x),
             |i, x| if x == 7 { Err(i) } else { Ok(()) },
             &|_, _| {},
         )

@@ -113,9 +113,9 @@ where
         .collect();
     let results = run_batch_collect(
         &runs,
-        |_, &(variant, case), tick| -> Result<CaseResult, E> {
+        |_, &(variant, case), tick| -> Result<CaseResult, Box<dyn Error + Send + Sync>> {
             let schedule = case.schedule();
-            let result = runner(variant, case, &schedule, tick)?;
+            let result = runner(variant, case, &schedule, tick).map_err(Into::into)?;
             Ok(CaseResult {
                 case,
                 schedule,
@@ -156,7 +156,7 @@ where
         BatchError::Run(i, source) => CampaignError::Run {
             case: runs[i].1.as_str(),
             variant: runs[i].0,
-            source: source.into(),
+            source,
         },
         BatchError::Reduce(_, e) => e,
     })?;

@@ -663,15 +663,32 @@ pub fn open_input(path: &Path, what: &str) -> io::Result<std::fs::File> {
     std::fs::File::open(path)
 }
 
+/// [`open_input`] for an input that must be a regular file (a
+/// configuration, a profile): a pipe or a device is refused before it is
+/// opened, which would wait for a writer that may never come.
+pub fn open_regular_input(path: &Path, what: &str) -> io::Result<std::fs::File> {
+    check_protected_symlinks(path)?;
+    let meta = std::fs::metadata(path)?;
+    if meta.is_dir() {
+        return Err(io::Error::other(format!("is a directory, expected {what}")));
+    }
+    if !meta.is_file() {
+        return Err(io::Error::other(format!(
+            "is not a regular file (a pipe, a socket or a device), expected {what}"
+        )));
+    }
+    std::fs::File::open(path)
+}
+
 /// The most bytes of a text input read whole (a configuration file).
 pub const MAX_TEXT_INPUT_BYTES: u64 = 16 << 20;
 
-/// Reads the text input `path` whole ([`open_input`]; `what` says what it
+/// Reads the text input `path` whole ([`open_regular_input`]; `what` says what it
 /// should be): at most [`MAX_TEXT_INPUT_BYTES`], so that `/dev/zero` or a
 /// runaway file is refused rather than read into memory.
 pub fn read_text_input(path: &Path, what: &str) -> io::Result<String> {
     use std::io::Read;
-    let file = open_input(path, what)?;
+    let file = open_regular_input(path, what)?;
     let mut bytes = Vec::new();
     file.take(MAX_TEXT_INPUT_BYTES + 1)
         .read_to_end(&mut bytes)?;
@@ -999,6 +1016,22 @@ pub fn is_same_file(a: &Path, b: &Path) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_pipe_as_a_configuration_is_refused_without_waiting() {
+        let dir = tempfile::tempdir().unwrap();
+        let fifo = dir.path().join("fifo");
+        let made = std::process::Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .is_ok_and(|s| s.success());
+        assert!(made, "mkfifo");
+        // No writer: opening it would block; it is refused first.
+        let e = read_text_input(&fifo, "a TOML configuration file").unwrap_err();
+        assert!(e.to_string().contains("is not a regular file"), "{e}");
+        let e = open_regular_input(dir.path(), "a CSV file").unwrap_err();
+        assert!(e.to_string().contains("is a directory"), "{e}");
+    }
 
     #[test]
     fn a_directory_in_an_outputs_place_is_refused() {
@@ -1491,12 +1524,22 @@ mod tests {
         );
     }
 
-    /// A text input is read whole only up to 16 MiB: `/dev/zero` is
-    /// refused, not read into memory.
+    /// A text input is read whole only up to 16 MiB, and only from a
+    /// regular file: `/dev/zero` is refused unopened, a large file unread
+    /// beyond the bound.
     #[cfg(unix)]
     #[test]
     fn a_text_input_is_bounded() {
         let e = read_text_input(Path::new("/dev/zero"), "a TOML configuration file").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "is not a regular file (a pipe, a socket or a device), expected a TOML \
+             configuration file"
+        );
+        let dir = tempfile::tempdir().unwrap();
+        let big = dir.path().join("big.toml");
+        std::fs::write(&big, vec![b'#'; (MAX_TEXT_INPUT_BYTES + 1) as usize]).unwrap();
+        let e = read_text_input(&big, "a TOML configuration file").unwrap_err();
         assert_eq!(
             e.to_string(),
             "is larger than 16 MiB: not a TOML configuration file"

@@ -104,23 +104,53 @@ pub fn check_times(time_s: &[f64], t_m: f64) -> Result<(), ArrayError> {
     Ok(())
 }
 
-/// Runs `ptm` from its reset state over the samples (as many as the
-/// shortest of the three inputs).
-pub fn run_ptm<P: Predictor<f64>>(
-    name: &'static str,
+/// Where one PTM's outputs go, a value per sample (each slice as long as
+/// the inputs): the caller's memory, such as NumPy arrays.
+#[derive(Debug)]
+pub struct PtmOut<'a> {
+    /// The predicted position, rad.
+    pub theta_rad: &'a mut [f64],
+    /// The normalised residual (NaN at a bad sample).
+    pub u: &'a mut [f64],
+    /// The fault-state counter.
+    pub count: &'a mut [u16],
+    /// The latched flag.
+    pub flag: &'a mut [bool],
+}
+
+impl PtmSeries {
+    /// Series of `n` samples for the PTM `name`, to be filled.
+    #[must_use]
+    pub fn zeros(name: &'static str, n: usize) -> Self {
+        Self {
+            name,
+            theta_rad: vec![0.0; n],
+            u: vec![0.0; n],
+            count: vec![0; n],
+            flag: vec![false; n],
+        }
+    }
+
+    /// The series as the outputs of a run.
+    pub fn out(&mut self) -> PtmOut<'_> {
+        PtmOut {
+            theta_rad: &mut self.theta_rad,
+            u: &mut self.u,
+            count: &mut self.count,
+            flag: &mut self.flag,
+        }
+    }
+}
+
+/// Runs `ptm` from its reset state over the samples into `out` (as many
+/// samples as the shortest input and output).
+pub fn run_ptm_into<P: Predictor<f64>>(
     ptm: &Ptm<f64, P>,
     demand: &[f64],
     feedback: &[f64],
     supply: &[f64],
-) -> PtmSeries {
-    let n = demand.len().min(feedback.len()).min(supply.len());
-    let mut out = PtmSeries {
-        name,
-        theta_rad: vec![0.0; n],
-        u: vec![0.0; n],
-        count: vec![0; n],
-        flag: vec![false; n],
-    };
+    out: PtmOut<'_>,
+) {
     let mut state = Default::default();
     let inputs = demand.iter().zip(feedback).zip(supply);
     let outputs = out
@@ -136,22 +166,43 @@ pub fn run_ptm<P: Predictor<f64>>(
         *count = o.count;
         *flag = o.flag;
     }
-    out
+}
+
+/// Runs `ptm` from its reset state over the samples (as many as the
+/// shortest of the three inputs).
+pub fn run_ptm<P: Predictor<f64>>(
+    name: &'static str,
+    ptm: &Ptm<f64, P>,
+    demand: &[f64],
+    feedback: &[f64],
+    supply: &[f64],
+) -> PtmSeries {
+    let n = demand.len().min(feedback.len()).min(supply.len());
+    let mut series = PtmSeries::zeros(name, n);
+    run_ptm_into(ptm, demand, feedback, supply, series.out());
+    series
 }
 
 /// Samples from which [`run_detectors`] runs its PTMs on two threads.
 pub const PARALLEL_FROM: usize = 100_000;
 
-/// The detectors of the project's lane (the OLM, then the ILM) on the
-/// arrays, as `ema monitor` runs them on a log with these columns; from
-/// [`PARALLEL_FROM`] samples, each on a thread of its own.
-pub fn run_detectors(
+/// The names of the detectors of the project's lane, in order: the OLM,
+/// then the ILM.
+#[must_use]
+pub fn detector_names(setup: &MonitorSetup<StandardLane<f64>>) -> [&'static str; 2] {
+    let infos = setup.info();
+    [infos[0].name, infos[1].name]
+}
+
+/// Checks the arrays: each input as long as the time, the time stamps as
+/// `ema monitor` checks a log's.
+pub fn check_arrays(
     setup: &MonitorSetup<StandardLane<f64>>,
     time_s: &[f64],
     demand_rad: &[f64],
     feedback_rad: &[f64],
     supply_v: &[f64],
-) -> Result<[PtmSeries; 2], ArrayError> {
+) -> Result<(), ArrayError> {
     for (name, x) in [
         ("theta_demand_rad", demand_rad),
         ("theta_feedback_rad", feedback_rad),
@@ -165,25 +216,66 @@ pub fn run_detectors(
             });
         }
     }
-    check_times(time_s, setup.t_m())?;
+    check_times(time_s, setup.t_m())
+}
+
+/// The detectors of the project's lane (the OLM into `olm`, the ILM into
+/// `ilm`) on the arrays, checked first ([`check_arrays`]), as `ema
+/// monitor` runs them on a log with these columns; from [`PARALLEL_FROM`]
+/// samples, each on a thread of its own (they are independent).
+pub fn run_detectors_into(
+    setup: &MonitorSetup<StandardLane<f64>>,
+    time_s: &[f64],
+    demand_rad: &[f64],
+    feedback_rad: &[f64],
+    supply_v: &[f64],
+    olm: PtmOut<'_>,
+    ilm: PtmOut<'_>,
+) -> Result<(), ArrayError> {
+    check_arrays(setup, time_s, demand_rad, feedback_rad, supply_v)?;
     let lane = setup.monitors();
-    let infos = setup.info();
-    let olm = || run_ptm(infos[0].name, &lane.0, demand_rad, feedback_rad, supply_v);
-    let ilm = || run_ptm(infos[1].name, &lane.1, demand_rad, feedback_rad, supply_v);
-    // Independent of each other: on two threads for a long series (a
-    // thread costs tens of microseconds: not worth it for a short one).
+    let run_olm = || run_ptm_into(&lane.0, demand_rad, feedback_rad, supply_v, olm);
+    let run_ilm = || run_ptm_into(&lane.1, demand_rad, feedback_rad, supply_v, ilm);
+    // A thread costs tens of microseconds: not worth it for a short series.
     if time_s.len() < PARALLEL_FROM {
-        return Ok([olm(), ilm()]);
+        run_olm();
+        run_ilm();
+        return Ok(());
     }
-    let (olm, ilm) = std::thread::scope(|s| {
-        let other = s.spawn(ilm);
-        let olm = olm();
-        (olm, other.join())
+    std::thread::scope(|s| {
+        let other = s.spawn(run_ilm);
+        run_olm();
+        if let Err(panic) = other.join() {
+            std::panic::resume_unwind(panic);
+        }
     });
-    match ilm {
-        Ok(ilm) => Ok([olm, ilm]),
-        Err(panic) => std::panic::resume_unwind(panic),
-    }
+    Ok(())
+}
+
+/// [`run_detectors_into`] into series of its own: the OLM's, then the
+/// ILM's.
+pub fn run_detectors(
+    setup: &MonitorSetup<StandardLane<f64>>,
+    time_s: &[f64],
+    demand_rad: &[f64],
+    feedback_rad: &[f64],
+    supply_v: &[f64],
+) -> Result<[PtmSeries; 2], ArrayError> {
+    let [a, b] = detector_names(setup);
+    let (mut olm, mut ilm) = (
+        PtmSeries::zeros(a, time_s.len()),
+        PtmSeries::zeros(b, time_s.len()),
+    );
+    run_detectors_into(
+        setup,
+        time_s,
+        demand_rad,
+        feedback_rad,
+        supply_v,
+        olm.out(),
+        ilm.out(),
+    )?;
+    Ok([olm, ilm])
 }
 
 #[cfg(test)]

@@ -442,6 +442,12 @@ impl OutDir {
         outputs: &[PathBuf],
         inputs: &[(&str, &Path)],
     ) -> Result<Self, FileError> {
+        if root.as_os_str().is_empty() {
+            return Err(fail(
+                PathBuf::from("\"\""),
+                "an empty path is no directory (`.` is the current one)",
+            ));
+        }
         let mut rel = Vec::with_capacity(outputs.len());
         for o in outputs {
             let p = manifest_path(o)
@@ -1281,6 +1287,15 @@ fn remove_staged(root: &Path, token: &str, dirs: &[String]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_empty_path_is_no_output_directory() {
+        let e = OutDir::open(Path::new(""), &outputs(), &[]).unwrap_err();
+        assert_eq!(
+            e.to_string() + ": " + &e.source.to_string(),
+            "\"\": an empty path is no directory (`.` is the current one)"
+        );
+    }
 
     fn outputs() -> Vec<PathBuf> {
         ["a.csv", "sub/b.json"].map(PathBuf::from).to_vec()

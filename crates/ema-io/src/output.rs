@@ -317,15 +317,34 @@ pub fn batches_parquet(batches: &[RecordBatch]) -> Result<Vec<u8>, OutputError> 
 
 /// The record batches of a Parquet file's bytes.
 pub fn parquet_batches(bytes: Vec<u8>) -> Result<Vec<RecordBatch>, OutputError> {
+    parquet_table(bytes).map(|(_, batches)| batches)
+}
+
+/// The schema and the record batches of a Parquet file's bytes (the schema
+/// even of a file without rows).
+pub fn parquet_table(
+    bytes: Vec<u8>,
+) -> Result<(arrow_schema::SchemaRef, Vec<RecordBatch>), OutputError> {
     use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
     let pq = |e: parquet::errors::ParquetError| OutputError::Parquet(e.to_string());
-    let reader = ParquetRecordBatchReaderBuilder::try_new(bytes::Bytes::from(bytes))
-        .map_err(pq)?
-        .build()
-        .map_err(pq)?;
-    reader
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| OutputError::Parquet(e.to_string()))
+    // The parquet crate panics on some damaged files (a negative column
+    // length in a footer): a damaged file is an error like any other.
+    std::panic::catch_unwind(move || {
+        let builder =
+            ParquetRecordBatchReaderBuilder::try_new(bytes::Bytes::from(bytes)).map_err(pq)?;
+        let schema = builder.schema().clone();
+        let batches = builder
+            .build()
+            .map_err(pq)?
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| OutputError::Parquet(e.to_string()))?;
+        Ok((schema, batches))
+    })
+    .unwrap_or_else(|_| {
+        Err(OutputError::Parquet(
+            "the file is damaged (its reader gave up)".to_string(),
+        ))
+    })
 }
 
 /// Writes the time series to `path` as Parquet, atomically.
@@ -517,6 +536,32 @@ pub fn write_summary(path: &Path, summary: &Summary) -> Result<(), OutputError> 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_damaged_parquet_file_is_an_error_not_a_panic() {
+        let bytes = table_parquet(vec![
+            (
+                "x".to_string(),
+                TableColumn::F64(vec![Some(1.0), None, Some(3.0)]),
+            ),
+            ("n".to_string(), TableColumn::U64(vec![1, 2, 3])),
+        ])
+        .unwrap();
+        let (schema, batches) = parquet_table(bytes.clone()).unwrap();
+        assert_eq!(schema.fields().len(), 2);
+        assert_eq!(batches[0].num_rows(), 3);
+        // Every byte of the footer set to each of a few values: each read
+        // gives a table or an error, never a panic out of the reader.
+        let footer = bytes.len().saturating_sub(300);
+        for at in footer..bytes.len() - 8 {
+            for v in [0u8, 0x7f, 0x80, 0xff] {
+                let mut damaged = bytes.clone();
+                damaged[at] = v;
+                let _ = parquet_table(damaged);
+            }
+        }
+        assert!(parquet_table(vec![0; 16]).is_err());
+    }
     use arrow_array::Array;
     use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 

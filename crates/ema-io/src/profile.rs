@@ -286,10 +286,11 @@ const COL_START: &str = "manoeuvre_start";
 /// and optionally `manoeuvre_start` (0 or 1: the rows where a manoeuvre
 /// starts). Without that column the profile is one manoeuvre starting at 0.
 pub fn load_csv(path: &Path) -> Result<CommandProfile, ProfileError> {
-    let file = crate::fsio::open_input(path, "a CSV file").map_err(|source| ProfileError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let file =
+        crate::fsio::open_regular_input(path, "a CSV file").map_err(|source| ProfileError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
     parse_csv(path, file)
 }
 

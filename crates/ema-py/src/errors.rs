@@ -70,26 +70,56 @@ pub fn request(e: RequestError, dict_toml: Option<&str>) -> PyErr {
 }
 
 /// The key that line `line` (from 1) of the TOML text `text` (as
-/// `toml::to_string` writes a table: `[a.b]` headers, `key = value`
-/// lines) sets or opens: `a.b.key`, or `a.b` for a header.
+/// `toml::to_string` writes a table: `[a.b]` and `[[a.b]]` headers, `key =
+/// value` lines, a key quoted where it must be) sets or opens: `a.b.key`,
+/// or `a.b` for a header.
 pub fn key_of_line(text: &str, line: usize) -> Option<String> {
     let mut table = String::new();
     for (i, l) in text.lines().enumerate() {
         let l = l.trim();
-        if let Some(header) = l.strip_prefix('[').and_then(|h| h.strip_suffix(']')) {
-            table = header.trim().to_string();
-        }
-        if i + 1 == line {
-            if l.starts_with('[') {
+        let header = l
+            .strip_prefix("[[")
+            .and_then(|h| h.strip_suffix("]]"))
+            .or_else(|| l.strip_prefix('[').and_then(|h| h.strip_suffix(']')));
+        if let Some(h) = header {
+            table = h.trim().to_string();
+            if i + 1 == line {
                 return Some(table);
             }
-            let key = l.split('=').next()?.trim().trim_matches('"');
+            continue;
+        }
+        if i + 1 == line {
+            let key = leading_key(l)?;
             return Some(if table.is_empty() {
-                key.to_string()
+                key
             } else {
                 format!("{table}.{key}")
             });
         }
     }
     None
+}
+
+/// The key a `key = value` line starts with (a quoted key in its quotes).
+fn leading_key(l: &str) -> Option<String> {
+    if let Some(rest) = l.strip_prefix('"') {
+        let mut key = String::new();
+        let mut escaped = false;
+        for c in rest.chars() {
+            match (escaped, c) {
+                (true, c) => {
+                    key.push(c);
+                    escaped = false;
+                }
+                (false, '\\') => escaped = true,
+                (false, '"') => return Some(format!("\"{key}\"")),
+                (false, c) => key.push(c),
+            }
+        }
+        None
+    } else if let Some(rest) = l.strip_prefix('\'') {
+        rest.split('\'').next().map(|k| format!("'{k}'"))
+    } else {
+        l.split('=').next().map(|k| k.trim().to_string())
+    }
 }

@@ -4,7 +4,8 @@
 //! `ema_io::monitor_arrays` for `monitor`, `ema_report::paper` for
 //! `reproduce`, `ema_report::montecarlo` for `montecarlo`), so both give
 //! the same results and the same messages; the GIL is released while
-//! they run.
+//! the simulations and campaigns run (not while the monitors read NumPy's
+//! memory).
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -50,6 +51,36 @@ fn case_of(s: &str) -> PyResult<Case> {
         })
 }
 
+/// A whole number from 0 to 2^64 - 1, for the flag `flag` (a seed, a
+/// count): a `ValueError` naming the flag otherwise.
+fn whole(obj: &Bound<'_, PyAny>, flag: &str) -> PyResult<u64> {
+    let found = || {
+        obj.repr()
+            .map_or_else(|_| "?".to_string(), |r| r.to_string())
+    };
+    if obj.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(errors::value(format!(
+            "{flag}: expected a whole number, found {}",
+            found()
+        )));
+    }
+    obj.extract::<u64>().map_err(|_| {
+        errors::value(format!(
+            "{flag}: expected a whole number from 0 to {}, found {}",
+            u64::MAX,
+            found()
+        ))
+    })
+}
+
+/// [`whole`] of an optional argument.
+fn whole_or(obj: Option<&Bound<'_, PyAny>>, flag: &str, default: u64) -> PyResult<u64> {
+    match obj.filter(|o| !o.is_none()) {
+        Some(o) => whole(o, flag),
+        None => Ok(default),
+    }
+}
+
 /// A list of strings, or one string (as one item, or split at commas
 /// where `split`).
 fn strings(obj: Option<&Bound<'_, PyAny>>, what: &str) -> PyResult<Vec<String>> {
@@ -61,6 +92,46 @@ fn strings(obj: Option<&Bound<'_, PyAny>>, what: &str) -> PyResult<Vec<String>> 
     }
     obj.extract::<Vec<String>>()
         .map_err(|_| errors::value(format!("{what}: expected a string or a list of strings")))
+}
+
+/// Runs `f` without the GIL, on a thread of its own, while the calling
+/// thread watches for Ctrl-C: Python runs its signal handlers on this
+/// thread (the main thread), and an exception one raises (the
+/// `KeyboardInterrupt`) asks the runs under way to stop
+/// ([`ema_sim::interrupt`]); it is raised once they have. Nothing is
+/// committed by a stopped run, and a campaign's finished batches stay
+/// resumable.
+fn interruptible<T: Send>(py: Python<'_>, f: impl FnOnce() -> T + Send) -> PyResult<T> {
+    let (value, raised) = py.detach(|| {
+        std::thread::scope(|s| {
+            let (tx, rx) = std::sync::mpsc::channel();
+            let worker = s.spawn(move || {
+                let _ = tx.send(());
+                f()
+            });
+            // The first message says the worker started; the channel closes
+            // when it ends.
+            let _ = rx.recv();
+            let mut raised = None;
+            let wait = std::time::Duration::from_millis(20);
+            while let Err(std::sync::mpsc::RecvTimeoutError::Timeout) = rx.recv_timeout(wait) {
+                if raised.is_none()
+                    && let Err(e) = Python::attach(|py| py.check_signals())
+                {
+                    ema_sim::interrupt::request();
+                    raised = Some(e);
+                }
+            }
+            (worker.join(), raised)
+        })
+    });
+    if let Some(e) = raised {
+        return Err(e);
+    }
+    match value {
+        Ok(v) => Ok(v),
+        Err(panic) => std::panic::resume_unwind(panic),
+    }
 }
 
 /// The run of `ema.simulate`.
@@ -96,6 +167,33 @@ impl Run {
     fn __repr__(&self) -> String {
         format!("ema.Run({} samples)", self.timeseries.get().num_rows())
     }
+
+    /// Pickled as its table, summary and warnings.
+    #[allow(clippy::type_complexity)]
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, (Py<Table>, String, Vec<String>))> {
+        let from = py.import("ema._ema")?.getattr("_run_from_parts")?;
+        Ok((
+            from,
+            (
+                self.timeseries.clone_ref(py),
+                self.summary_json.clone(),
+                self.warnings.clone(),
+            ),
+        ))
+    }
+}
+
+/// A run of its parts (what `Run.__reduce__` gives).
+#[pyfunction]
+fn _run_from_parts(timeseries: Py<Table>, summary_json: String, warnings: Vec<String>) -> Run {
+    Run {
+        timeseries,
+        summary_json,
+        warnings,
+    }
 }
 
 fn warn(py: Python<'_>, messages: &[String]) -> PyResult<()> {
@@ -103,7 +201,8 @@ fn warn(py: Python<'_>, messages: &[String]) -> PyResult<()> {
     for m in messages {
         let text = std::ffi::CString::new(m.replace('\0', " "))
             .map_err(|e| errors::value(e.to_string()))?;
-        PyErr::warn(py, &category, &text, 2)?;
+        // Level 1: the Python frame that called the function.
+        PyErr::warn(py, &category, &text, 1)?;
     }
     Ok(())
 }
@@ -111,9 +210,13 @@ fn warn(py: Python<'_>, messages: &[String]) -> PyResult<()> {
 /// Simulates the actuator, as `ema simulate` does with the same arguments.
 #[pyfunction]
 #[pyo3(signature = (
-    case="normal", faults=None, profile=None, duration=None, seed=0,
+    case="normal", faults=None, profile=None, duration=None, seed=None,
     fidelity="switching", config=None, dispersed=false, no_fail_safe=false
 ))]
+#[pyo3(
+    text_signature = "(case='normal', faults=None, profile=None, duration=None, seed=0, \
+    fidelity='switching', config=None, dispersed=False, no_fail_safe=False)"
+)]
 #[allow(clippy::too_many_arguments)]
 fn simulate(
     py: Python<'_>,
@@ -121,7 +224,7 @@ fn simulate(
     faults: Option<&Bound<'_, PyAny>>,
     profile: Option<&Bound<'_, PyAny>>,
     duration: Option<f64>,
-    seed: u64,
+    seed: Option<&Bound<'_, PyAny>>,
     fidelity: &str,
     config: Option<&Bound<'_, PyAny>>,
     dispersed: bool,
@@ -146,7 +249,7 @@ fn simulate(
         faults: strings(faults, "--fault")?,
         profile,
         duration_s: duration,
-        seed,
+        seed: whole_or(seed, "--seed", 0)?,
         fidelity: fidelity_of(fidelity)?,
         config: c.source.clone(),
         dispersed,
@@ -156,8 +259,7 @@ fn simulate(
     let prepared =
         single::prepare::<StandardLane<f64>>(&request).map_err(|e| errors::request(e, dict))?;
     warn(py, &prepared.warnings)?;
-    let (result, summary) = py
-        .detach(|| single::run(&prepared, &mut |_| {}))
+    let (result, summary) = interruptible(py, || single::run(&prepared, &mut |_| {}))?
         .map_err(|e| errors::request(e, dict))?;
     let batch = ema_io::output::to_record_batch(&result.record).map_err(|e| errors::plain(&e))?;
     let summary_json = serde_json::to_string(&summary).map_err(|e| errors::plain(&e))?;
@@ -168,22 +270,51 @@ fn simulate(
     })
 }
 
-/// A one-dimensional float64 array of `obj` (no copy where it is one).
+/// A one-dimensional float64 array of `obj` (no copy where it is one): an
+/// array of real numbers, whose masked samples (a NumPy masked array) are
+/// NaN, bad samples; complex numbers, dates, text and objects that are not
+/// numbers are refused.
 fn float_array<'py>(
     py: Python<'py>,
     obj: &Bound<'py, PyAny>,
     name: &str,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let np = py.import("numpy")?;
-    let kwargs = PyDict::new(py);
-    kwargs.set_item("dtype", np.getattr("float64")?)?;
-    let a = np
-        .call_method("ascontiguousarray", (obj,), Some(&kwargs))
+    if obj.is_none() {
+        return Err(errors::value(format!(
+            "`{name}`: expected an array, found None"
+        )));
+    }
+    let float64 = np.getattr("float64")?;
+    let mut a = np
+        .call_method1("asanyarray", (obj,))
         .map_err(|e| errors::value(format!("`{name}`: not an array of numbers: {e}")))?;
-    let a = a
-        .cast_into::<PyArray1<f64>>()
-        .map_err(|_| errors::value(format!("`{name}`: expected a one-dimensional array")))?;
-    Ok(a)
+    if a.is_instance(&np.getattr("ma")?.getattr("MaskedArray")?)? {
+        a = a
+            .call_method("astype", (&float64,), None)
+            .map_err(|e| errors::value(format!("`{name}`: not an array of numbers: {e}")))?
+            .call_method1("filled", (f64::NAN,))?;
+    }
+    let kind: String = a.getattr("dtype")?.getattr("kind")?.extract()?;
+    if !matches!(kind.as_str(), "f" | "i" | "u") {
+        let dtype = a.getattr("dtype")?.str()?.to_string();
+        return Err(errors::value(format!(
+            "`{name}`: expected real numbers (a float or integer array), found dtype {dtype}"
+        )));
+    }
+    let ndim: usize = a.getattr("ndim")?.extract()?;
+    if ndim != 1 {
+        return Err(errors::value(format!(
+            "`{name}`: expected a one-dimensional array, found {ndim} dimensions"
+        )));
+    }
+    let kwargs = PyDict::new(py);
+    kwargs.set_item("dtype", &float64)?;
+    let a = np
+        .call_method("ascontiguousarray", (a,), Some(&kwargs))
+        .map_err(|e| errors::value(format!("`{name}`: not an array of numbers: {e}")))?;
+    a.cast_into::<PyArray1<f64>>()
+        .map_err(|_| errors::value(format!("`{name}`: expected a one-dimensional array")))
 }
 
 /// Runs the PTMs on arrays, as `ema monitor` runs them on a log with these
@@ -215,19 +346,80 @@ fn monitor<'py>(
         .iter()
         .map(|v| v.as_slice().map_err(|e| errors::value(e.to_string())))
         .collect::<PyResult<_>>()?;
-    let series = py
-        .detach(|| ema_io::monitor_arrays::run_detectors(&setup, s[0], s[1], s[2], s[3]))
-        .map_err(|e| errors::value(e.to_string()))?;
-    let out = PyDict::new(py);
-    out.set_item("time_s", PyArray1::from_slice(py, s[0]))?;
-    for m in series {
-        out.set_item(
-            format!("{}_theta_rad", m.name),
-            PyArray1::from_vec(py, m.theta_rad),
+    // The outputs in NumPy's memory (which asks the kernel for huge pages
+    // for large arrays: an hour of samples is 34 MB of outputs, whose
+    // page faults cost more than the monitors on 4 kB pages).
+    let n = s[0].len();
+    let names = ema_io::monitor_arrays::detector_names(&setup);
+    let theta = [
+        PyArray1::<f64>::zeros(py, n, false),
+        PyArray1::<f64>::zeros(py, n, false),
+    ];
+    let u = [
+        PyArray1::<f64>::zeros(py, n, false),
+        PyArray1::<f64>::zeros(py, n, false),
+    ];
+    let count = [
+        PyArray1::<u16>::zeros(py, n, false),
+        PyArray1::<u16>::zeros(py, n, false),
+    ];
+    let flag = [
+        PyArray1::<bool>::zeros(py, n, false),
+        PyArray1::<bool>::zeros(py, n, false),
+    ];
+    {
+        let mut w_theta = [theta[0].readwrite(), theta[1].readwrite()];
+        let mut w_u = [u[0].readwrite(), u[1].readwrite()];
+        let mut w_count = [count[0].readwrite(), count[1].readwrite()];
+        let mut w_flag = [flag[0].readwrite(), flag[1].readwrite()];
+        let slice = |e: numpy::AsSliceError| errors::value(e.to_string());
+        let [t0, t1] = &mut w_theta;
+        let [u0, u1] = &mut w_u;
+        let [c0, c1] = &mut w_count;
+        let [f0, f1] = &mut w_flag;
+        let olm = ema_io::monitor_arrays::PtmOut {
+            theta_rad: t0.as_slice_mut().map_err(slice)?,
+            u: u0.as_slice_mut().map_err(slice)?,
+            count: c0.as_slice_mut().map_err(slice)?,
+            flag: f0.as_slice_mut().map_err(slice)?,
+        };
+        let ilm = ema_io::monitor_arrays::PtmOut {
+            theta_rad: t1.as_slice_mut().map_err(slice)?,
+            u: u1.as_slice_mut().map_err(slice)?,
+            count: c1.as_slice_mut().map_err(slice)?,
+            flag: f1.as_slice_mut().map_err(slice)?,
+        };
+        // With the GIL held: the inputs are NumPy's memory, which another
+        // Python thread could write while they are read (a few ms for an
+        // hour of samples; the two PTMs run on two threads of their own).
+        ema_io::monitor_arrays::run_detectors_into(&setup, s[0], s[1], s[2], s[3], olm, ilm)
+            .map_err(|e| errors::value(e.to_string()))?;
+    }
+    // What `ema monitor` warns of.
+    let bad = u[0]
+        .readonly()
+        .as_slice()
+        .map_or(0, |u| u.iter().filter(|x| x.is_nan()).count());
+    if n == 0 {
+        warn(py, &["ema.monitor: the arrays hold no samples".to_string()])?;
+    } else if bad > 0 {
+        warn(
+            py,
+            &[format!(
+                "ema.monitor: {bad} of {n} samples are bad (a value that is not finite, or a \
+                 supply at or below supply_min_v = {} V); each counts as an exceedance",
+                setup.lane().predictor.supply_min_v
+            )],
         )?;
-        out.set_item(format!("{}_u", m.name), PyArray1::from_vec(py, m.u))?;
-        out.set_item(format!("{}_count", m.name), PyArray1::from_vec(py, m.count))?;
-        out.set_item(format!("{}_flag", m.name), PyArray1::from_vec(py, m.flag))?;
+    }
+    let out = PyDict::new(py);
+    // A copy (NumPy's, in its memory), not the caller's array.
+    out.set_item("time_s", arrays[0].call_method0("copy")?)?;
+    for (k, name) in names.iter().enumerate() {
+        out.set_item(format!("{name}_theta_rad"), &theta[k])?;
+        out.set_item(format!("{name}_u"), &u[k])?;
+        out.set_item(format!("{name}_count"), &count[k])?;
+        out.set_item(format!("{name}_flag"), &flag[k])?;
     }
     Ok(out)
 }
@@ -269,26 +461,56 @@ impl Reproduction {
     }
 }
 
+/// The types of the columns of the project's CSV tables that are not
+/// floats (the others are, or flags, or text: [`table::csv_table`]), so
+/// that a table's schema does not depend on its values.
+fn kinds_of(file: &str) -> table::Kinds<'static> {
+    use arrow_schema::DataType::{Boolean, Int64, Utf8};
+    match file {
+        "summary.csv" => &[
+            ("class", Utf8),
+            ("monitor", Utf8),
+            ("runs", Int64),
+            ("flagged", Int64),
+        ],
+        "roc.csv" => &[("monitor", Utf8), ("class", Utf8)],
+        "fault_matrix.csv" => &[
+            ("fault", Utf8),
+            ("ptm_detected", Boolean),
+            ("isolated_as", Utf8),
+            ("final_mode", Utf8),
+            ("correct", Boolean),
+        ],
+        "design_map.csv" => &[("criteria_met", Int64)],
+        _ => &[("case", Utf8), ("monitor", Utf8), ("detected", Boolean)],
+    }
+}
+
 fn read_table(path: &Path) -> PyResult<Table> {
     let t = if path.extension().is_some_and(|e| e == "parquet") {
         table::parquet_table(path)
     } else {
-        table::csv_table(path)
+        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        table::csv_table(path, kinds_of(name))
     };
     t.map_err(|e| errors::plain(e.as_ref()))
 }
 
 /// Reruns the paper's campaign, as `ema reproduce` does, into `out`.
 #[pyfunction]
-#[pyo3(signature = (out=PathBuf::from("ema-report"), fidelity="switching", seed=0, config=None, design_map=false))]
+#[pyo3(signature = (out=PathBuf::from("ema-report"), fidelity="switching", seed=None, config=None, design_map=false))]
+#[pyo3(
+    text_signature = "(out='ema-report', fidelity='switching', seed=0, config=None, design_map=False)"
+)]
 fn reproduce(
     py: Python<'_>,
     out: PathBuf,
     fidelity: &str,
-    seed: u64,
+    seed: Option<&Bound<'_, PyAny>>,
     config: Option<&Bound<'_, PyAny>>,
     design_map: bool,
 ) -> PyResult<Reproduction> {
+    let seed = whole_or(seed, "--seed", 0)?;
     let c = config::extract(config)?;
     let dict = c.dict_toml.as_deref();
     let command_line = format!(
@@ -310,18 +532,17 @@ fn reproduce(
     })
     .map_err(|e| errors::request(e, dict))?;
     let none = |_: usize, _: f64| {};
-    let r = py
-        .detach(|| {
-            paper::run(
-                prepared,
-                &paper::Progress {
-                    map: &none,
-                    matrix: &none,
-                    case: &|_, _, _| {},
-                },
-            )
-        })
-        .map_err(|e| errors::request(e, dict))?;
+    let r = interruptible(py, || {
+        paper::run(
+            prepared,
+            &paper::Progress {
+                map: &none,
+                matrix: &none,
+                case: &|_, _, _| {},
+            },
+        )
+    })?
+    .map_err(|e| errors::request(e, dict))?;
     let other = r
         .info
         .variants
@@ -361,16 +582,20 @@ struct MonteCarlo {
     #[pyo3(get)]
     ran: u64,
     #[pyo3(get)]
+    missed: usize,
+    #[pyo3(get)]
     notes: Vec<String>,
 }
 
 #[pymethods]
 impl MonteCarlo {
     fn __repr__(&self) -> String {
+        let n = self.runs.get().num_rows();
         format!(
-            "ema.MonteCarlo({} runs, {} run now; out={:?})",
-            self.runs.get().num_rows(),
+            "ema.MonteCarlo({n} run{}, {} run now, {} missed their expectation; out={:?})",
+            if n == 1 { "" } else { "s" },
             self.ran,
+            self.missed,
             self.out
         )
     }
@@ -410,23 +635,44 @@ fn shard_of(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<(u64, u64)>> {
         return Ok(None);
     };
     let bad = || errors::value("--shard: expected (K, M) or \"K/M\", such as (3, 10)");
-    let (k, m) = match obj.cast::<PyString>() {
+    // The bounds (1 <= K <= M <= the most shards) are the plan's to check,
+    // as for the command line.
+    match obj.cast::<PyString>() {
         Ok(s) => {
             let s = s.extract::<String>()?;
             let (k, m) = s.split_once('/').ok_or_else(bad)?;
-            (
-                k.trim().parse::<u64>().map_err(|_| bad())?,
-                m.trim().parse::<u64>().map_err(|_| bad())?,
-            )
+            let k = k.parse::<u64>().map_err(|_| {
+                errors::value(format!(
+                    "--shard: K in K/M must be a whole number, found `{k}`"
+                ))
+            })?;
+            let m = m.parse::<u64>().map_err(|_| {
+                errors::value(format!(
+                    "--shard: M in K/M must be a whole number, found `{m}`"
+                ))
+            })?;
+            Ok(Some((k, m)))
         }
-        Err(_) => obj.extract::<(u64, u64)>().map_err(|_| bad())?,
-    };
-    if m == 0 || k == 0 || k > m {
-        return Err(errors::value(format!(
-            "--shard: expected 1 <= K <= M, found {k}/{m}"
-        )));
+        Err(_) => {
+            let (k, m): (Bound<'_, PyAny>, Bound<'_, PyAny>) = obj.extract().map_err(|_| bad())?;
+            Ok(Some((whole(&k, "--shard")?, whole(&m, "--shard")?)))
+        }
     }
-    Ok(Some((k, m)))
+}
+
+/// The directories of `merge=`: a list of paths (not one string).
+fn dirs_of(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Vec<PathBuf>>> {
+    let Some(obj) = obj.filter(|o| !o.is_none()) else {
+        return Ok(None);
+    };
+    if obj.is_instance_of::<PyString>() || obj.hasattr("__fspath__")? {
+        return Err(errors::value(
+            "--merge: expected a list of directories, found one path (merge=[dir, ...])",
+        ));
+    }
+    obj.extract::<Vec<PathBuf>>()
+        .map(Some)
+        .map_err(|_| errors::value("--merge: expected a list of directories"))
 }
 
 /// Runs a Monte Carlo campaign, as `ema montecarlo` does, into `out`; or
@@ -436,21 +682,27 @@ fn shard_of(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<(u64, u64)>> {
     runs=None, seed=None, faults=None, fidelity=None, config=None,
     out=PathBuf::from("ema-montecarlo"), resume=false, shard=None, merge=None
 ))]
+#[pyo3(
+    text_signature = "(runs=None, seed=None, faults=None, fidelity=None, config=None, \
+    out='ema-montecarlo', resume=False, shard=None, merge=None)"
+)]
 #[allow(clippy::too_many_arguments)]
 fn montecarlo(
     py: Python<'_>,
-    runs: Option<u64>,
-    seed: Option<u64>,
+    runs: Option<&Bound<'_, PyAny>>,
+    seed: Option<&Bound<'_, PyAny>>,
     faults: Option<&Bound<'_, PyAny>>,
     fidelity: Option<&str>,
     config: Option<&Bound<'_, PyAny>>,
     out: PathBuf,
     resume: bool,
     shard: Option<&Bound<'_, PyAny>>,
-    merge: Option<Vec<PathBuf>>,
+    merge: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<MonteCarlo> {
     let shard = shard_of(shard)?;
-    let outcome = if let Some(dirs) = merge {
+    let runs = runs.filter(|r| !r.is_none());
+    let seed = seed.filter(|s| !s.is_none());
+    let outcome = if let Some(dirs) = dirs_of(merge)? {
         let given: Vec<&str> = [
             ("runs", runs.is_some()),
             ("seed", seed.is_some()),
@@ -481,18 +733,28 @@ fn montecarlo(
             campaign: format!("{campaign}; merged from {} shards", dirs.len()),
             dispersion,
         };
-        py.detach(|| mc::merge(&dirs, &out, &info))
-            .map_err(mc_error)?
+        interruptible(py, || mc::merge(&dirs, &out, &info))?.map_err(mc_error)?
     } else {
         let faults = match faults.filter(|f| !f.is_none()) {
             None => None,
-            Some(f) => Some(strings(Some(f), "--faults")?.join(",")),
+            Some(f) => {
+                let kinds = strings(Some(f), "--faults")?;
+                // An empty list: no fault kind, normal operation only.
+                Some(if kinds.is_empty() {
+                    "none".to_string()
+                } else {
+                    kinds.join(",")
+                })
+            }
         };
         let c = config::extract(config)?;
         let dict = c.dict_toml.as_deref();
         let request = McRequest {
-            runs: runs.ok_or_else(|| errors::value("--runs: required (or merge=)"))?,
-            seed: seed.unwrap_or(0),
+            runs: whole(
+                runs.ok_or_else(|| errors::value("--runs: required (or merge=)"))?,
+                "--runs",
+            )?,
+            seed: whole_or(seed, "--seed", 0)?,
             faults,
             fidelity: fidelity_of(fidelity.unwrap_or("averaged"))?,
             config: c.source.clone(),
@@ -528,7 +790,7 @@ fn montecarlo(
             .map(|p| ("--config", p))
             .into_iter()
             .collect();
-        py.detach(|| {
+        interruptible(py, || {
             mc::run_montecarlo(
                 &campaign,
                 &identity,
@@ -538,7 +800,7 @@ fn montecarlo(
                 &info,
                 &|_, _| {},
             )
-        })
+        })?
         .map_err(mc_error)?
     };
     Ok(MonteCarlo {
@@ -546,6 +808,7 @@ fn montecarlo(
         summary: Py::new(py, read_table(&out.join(mc::SUMMARY_CSV))?)?,
         roc: Py::new(py, read_table(&out.join(mc::ROC_CSV))?)?,
         ran: outcome.ran,
+        missed: outcome.records.iter().filter(|r| !r.met).count(),
         notes: outcome.notes,
         out,
     })
@@ -559,6 +822,8 @@ fn _ema(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(monitor, m)?)?;
     m.add_function(wrap_pyfunction!(reproduce, m)?)?;
     m.add_function(wrap_pyfunction!(montecarlo, m)?)?;
+    m.add_function(wrap_pyfunction!(table::_table_from_ipc, m)?)?;
+    m.add_function(wrap_pyfunction!(_run_from_parts, m)?)?;
     m.add_class::<Table>()?;
     m.add_class::<Run>()?;
     m.add_class::<Reproduction>()?;

@@ -32,12 +32,21 @@ pub fn setup(
         Some(t) => toml::from_str(t).map_err(|e| crate::errors::value(format!("--config: {e}")))?,
         None => toml::Table::new(),
     };
-    let kwargs = config::extract(Some(params.as_any()))?;
-    let Some(ConfigSource::Text { text: kw, .. }) = kwargs.source else {
-        return Ok(cfg.monitor);
+    let flag = match name {
+        "olm" => "Olm",
+        _ => "Ilm",
     };
-    let kw: toml::Table =
-        toml::from_str(&kw).map_err(|e| crate::errors::value(format!("arguments: {e}")))?;
+    for (k, v) in params.iter() {
+        if v.is_instance_of::<PyDict>() {
+            return Err(crate::errors::value(format!(
+                "{flag}: keyword `{k}`: expected a value of the [monitor] section, found a dict \
+                 (a monitor's own section goes in config=)"
+            )));
+        }
+    }
+    let kw = config::toml_text(params.as_any(), flag, "keyword arguments")?;
+    let kw: toml::Table = toml::from_str(&kw)
+        .map_err(|e| crate::errors::value(format!("{flag}: keyword arguments: {e}")))?;
     let monitor = table
         .entry("monitor")
         .or_insert_with(|| toml::Value::Table(toml::Table::new()));
@@ -56,14 +65,14 @@ pub fn setup(
             monitor.insert(k, v);
         }
     }
-    let text =
-        toml::to_string(&table).map_err(|e| crate::errors::value(format!("arguments: {e}")))?;
+    let text = toml::to_string(&table)
+        .map_err(|e| crate::errors::value(format!("{flag}: keyword arguments: {e}")))?;
     let source = ConfigSource::Text {
-        label: "arguments".into(),
+        label: "keyword arguments".into(),
         text: text.clone(),
     };
     let (cfg, _) = load::config_from::<StandardLane<f64>>(Some(&source), Fidelity::Averaged, 0)
-        .map_err(|e| crate::errors::request(RequestError::new("--config", e), Some(&text)))?;
+        .map_err(|e| crate::errors::request(RequestError::new(flag, e), Some(&text)))?;
     Ok(cfg.monitor)
 }
 

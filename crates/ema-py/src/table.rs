@@ -16,7 +16,7 @@ use arrow_array::{
 use arrow_schema::{DataType, Field, Schema, SchemaRef};
 use numpy::{IntoPyArray, PyArray1};
 use pyo3::prelude::*;
-use pyo3::types::{PyCapsule, PyList};
+use pyo3::types::{PyBytes, PyCapsule, PyList};
 use pyo3_arrow::PyTable;
 
 /// A table of columns (Arrow record batches): `pyarrow.table(t)` and
@@ -82,6 +82,26 @@ impl Table {
         self.num_rows()
     }
 
+    /// Pickled as an Arrow IPC stream (for multiprocessing, Dask).
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, (Bound<'py, PyBytes>,))> {
+        let mut bytes = Vec::new();
+        {
+            let mut w = arrow_ipc::writer::StreamWriter::try_new(&mut bytes, &self.schema)
+                .map_err(|e| crate::errors::value(format!("cannot pickle the table: {e}")))?;
+            for b in &self.batches {
+                w.write(b)
+                    .map_err(|e| crate::errors::value(format!("cannot pickle the table: {e}")))?;
+            }
+            w.finish()
+                .map_err(|e| crate::errors::value(format!("cannot pickle the table: {e}")))?;
+        }
+        let from = py.import("ema._ema")?.getattr("_table_from_ipc")?;
+        Ok((from, (PyBytes::new(py, &bytes),)))
+    }
+
     fn __repr__(&self) -> String {
         let cols = self
             .schema
@@ -101,7 +121,8 @@ impl Table {
     }
 
     /// The column `name` as a NumPy array (numbers and flags; strings as a
-    /// list; a missing value is NaN in a float column, None in a list).
+    /// list; a missing number is NaN, in a float array, a missing string
+    /// None).
     fn column<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
         let Some((index, field)) = self.schema.column_with_name(name) else {
             return Err(crate::errors::value(format!(
@@ -110,27 +131,29 @@ impl Table {
             )));
         };
         let arrays: Vec<&ArrayRef> = self.batches.iter().map(|b| b.column(index)).collect();
+        let nulls = arrays.iter().any(|a| a.null_count() > 0);
+        // Whole numbers as they are; with a missing value, as floats with
+        // NaN there (never a made-up 0).
         macro_rules! numbers {
             ($t:ty, $n:ty) => {{
-                let mut v: Vec<$n> = Vec::with_capacity(self.num_rows());
-                for a in &arrays {
-                    v.extend_from_slice(a.as_primitive::<$t>().values());
+                if nulls {
+                    let v: Vec<f64> = arrays
+                        .iter()
+                        .flat_map(|a| a.as_primitive::<$t>().iter())
+                        .map(|x| x.map_or(f64::NAN, |x| x as f64))
+                        .collect();
+                    Ok(v.into_pyarray(py).into_any())
+                } else {
+                    let mut v: Vec<$n> = Vec::with_capacity(self.num_rows());
+                    for a in &arrays {
+                        v.extend_from_slice(a.as_primitive::<$t>().values());
+                    }
+                    Ok(v.into_pyarray(py).into_any())
                 }
-                Ok(v.into_pyarray(py).into_any())
             }};
         }
         match field.data_type() {
-            DataType::Float64 if arrays.iter().all(|a| a.null_count() == 0) => {
-                numbers!(Float64Type, f64)
-            }
-            DataType::Float64 => {
-                let v: Vec<f64> = arrays
-                    .iter()
-                    .flat_map(|a| a.as_primitive::<Float64Type>().iter())
-                    .map(|x| x.unwrap_or(f64::NAN))
-                    .collect();
-                Ok(PyArray1::from_vec(py, v).into_any())
-            }
+            DataType::Float64 => numbers!(Float64Type, f64),
             DataType::Float32 => numbers!(Float32Type, f32),
             DataType::Int8 => numbers!(Int8Type, i8),
             DataType::Int16 => numbers!(Int16Type, i16),
@@ -140,6 +163,10 @@ impl Table {
             DataType::UInt16 => numbers!(UInt16Type, u16),
             DataType::UInt32 => numbers!(UInt32Type, u32),
             DataType::UInt64 => numbers!(UInt64Type, u64),
+            DataType::Boolean if nulls => Err(crate::errors::value(format!(
+                "column `{name}` has missing flags, which a NumPy bool array cannot hold: read \
+                 it through pyarrow"
+            ))),
             DataType::Boolean => {
                 let v: Vec<bool> = arrays
                     .iter()
@@ -163,12 +190,31 @@ impl Table {
     }
 }
 
-/// The type a CSV column's fields fit: integers, floats, flags or text.
+/// A table of the bytes of an Arrow IPC stream (what `Table.__reduce__`
+/// writes).
+#[pyfunction]
+pub fn _table_from_ipc(bytes: &[u8]) -> PyResult<Table> {
+    let bad =
+        |e: arrow_schema::ArrowError| crate::errors::value(format!("not a pickled table: {e}"));
+    let reader =
+        arrow_ipc::reader::StreamReader::try_new(std::io::Cursor::new(bytes), None).map_err(bad)?;
+    let schema = reader.schema();
+    let batches = reader.collect::<Result<Vec<_>, _>>().map_err(bad)?;
+    Ok(Table::new(batches, schema))
+}
+
+/// The columns of a CSV file that are not floats, by name: the others are
+/// floats where their fields are numbers or empty, flags where they are
+/// `true`/`false`, text otherwise.
+pub type Kinds<'a> = &'a [(&'a str, DataType)];
+
+/// The type of a column not in the file's [`Kinds`]: floats if every field
+/// is a number or empty (an empty column too), flags, or text. Never
+/// integers: a column of whole numbers in one file may hold fractions in
+/// another, and a table's schema must not depend on its values.
 fn infer(fields: &[&str]) -> DataType {
     let present = || fields.iter().filter(|f| !f.is_empty());
-    if present().all(|f| f.parse::<i64>().is_ok()) {
-        DataType::Int64
-    } else if present().all(|f| f.parse::<f64>().is_ok()) {
+    if present().all(|f| f.parse::<f64>().is_ok()) {
         DataType::Float64
     } else if present().all(|f| *f == "true" || *f == "false") {
         DataType::Boolean
@@ -177,10 +223,13 @@ fn infer(fields: &[&str]) -> DataType {
     }
 }
 
-/// A CSV file the project wrote (a header, then rows), as a table: each
-/// column as integers, floats, flags or text, whichever all its fields
-/// are; an empty field is a missing value.
-pub fn csv_table(path: &Path) -> Result<Table, Box<dyn std::error::Error + Send + Sync>> {
+/// A CSV file the project wrote (a header, then rows), as a table: the
+/// columns of `kinds` of their type, the others inferred ([`infer`]); an
+/// empty field is a missing value.
+pub fn csv_table(
+    path: &Path,
+    kinds: Kinds<'_>,
+) -> Result<Table, Box<dyn std::error::Error + Send + Sync>> {
     let mut rdr = csv::Reader::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let header: Vec<String> = rdr
         .headers()
@@ -196,7 +245,10 @@ pub fn csv_table(path: &Path) -> Result<Table, Box<dyn std::error::Error + Send 
     let mut columns: Vec<ArrayRef> = Vec::with_capacity(header.len());
     for (i, name) in header.iter().enumerate() {
         let values: Vec<&str> = rows.iter().map(|r| r.get(i).unwrap_or("")).collect();
-        let t = infer(&values);
+        let t = kinds
+            .iter()
+            .find(|(n, _)| n == name)
+            .map_or_else(|| infer(&values), |(_, t)| t.clone());
         let some = |f: &&&str| !f.is_empty();
         let array: ArrayRef = match t {
             DataType::Int64 => Arc::new(

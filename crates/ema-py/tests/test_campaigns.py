@@ -33,6 +33,11 @@ def test_montecarlo_gives_the_cli_s_records(ema_bin, tmp_path):
     s = pa.table(mc.summary)
     assert s.num_rows > 0 and "probability" in s.column_names
     assert mc.ran == 9
+    assert mc.missed == sum(1 for r in pa.table(mc.runs)["met"].to_pylist() if not r)
+    none = ema.montecarlo(runs=2, faults=[], out=tmp_path / "none")
+    assert set(pa.table(none.runs)["class"].to_pylist()) == {"none"}
+    assert pa.table(none.summary).schema.field("latency_p50_s").type == pa.float64()
+    assert pa.table(none.summary).schema.field("runs").type == pa.int64()
     # Resumed (a finished campaign keeps no batches: it runs again), the
     # same tables.
     again = ema.montecarlo(runs=3, seed=5, faults="jam,supply", out=tmp_path / "py", resume=True)

@@ -1,6 +1,7 @@
 """Every error a user can cause: the exception type, and the message the
 command line prints."""
 
+import numpy as np
 import pytest
 
 import ema
@@ -72,3 +73,78 @@ def test_bad_arguments_are_value_errors():
         ema.montecarlo(runs=1, faults="nope")
     with pytest.raises(ValueError, match="--merge: cannot be used with runs="):
         ema.montecarlo(runs=1, merge=["a"])
+
+
+def test_hostile_dicts_are_refused_short():
+    d = {}
+    d["monitor"] = d
+    with pytest.raises(ValueError, match="nested deeper than 8 levels") as e:
+        ema.Olm(config=d)
+    assert len(str(e.value)) < 300
+    deep = x = {}
+    for _ in range(10_000):
+        x["a"] = {}
+        x = x["a"]
+    with pytest.raises(ValueError, match="nested deeper"):
+        ema.simulate(config=deep)
+    looped = []
+    looped.append(looped)
+    with pytest.raises(ValueError, match="nested deeper"):
+        ema.simulate(config={"monitor": {"lat": looped}})
+
+    class Sneaky:
+        def __init__(self, d):
+            self.d = d
+
+        def __float__(self):
+            self.d["more"] = 1.0
+            return 1.0
+
+    # A dict changed while it is read: read as it was (no crash).
+    changing = {}
+    changing["plant"] = {"motor": {"r_phase_ohm": Sneaky(changing)}}
+    run = ema.simulate(config=changing, duration=0.01, fidelity="averaged")
+    assert "r_phase_ohm = 1.0" in run.summary["config_toml"]
+
+
+def test_numpy_numbers_are_the_numbers_they_hold():
+    assert ema.Olm(lat=np.int64(50)).lat == 50
+    assert ema.Ilm(config={"monitor": {"lat": np.int32(41), "ilm": {"u_th": np.float32(0.003)}}}).lat == 41
+
+
+def test_whole_numbers_are_checked_and_named():
+    with pytest.raises(ValueError, match=r"--seed: expected a whole number from 0 to 18446744073709551615, found -1"):
+        ema.simulate(seed=-1)
+    with pytest.raises(ValueError, match="--seed"):
+        ema.simulate(seed=2**64)
+    with pytest.raises(ValueError, match="--runs: expected a whole number"):
+        ema.montecarlo(runs=-1)
+    with pytest.raises(ValueError, match="--seed"):
+        ema.reproduce(seed=-3)
+    with pytest.raises(ValueError, match=r"--shard: expected 1 <= K <= M <= 100000, found 1/100001"):
+        ema.montecarlo(runs=1, shard=(1, 100_001))
+    with pytest.raises(ValueError, match="K in K/M must be a whole number, found ` 1 `"):
+        ema.montecarlo(runs=1, shard=" 1 /2")
+
+
+def test_an_empty_out_writes_nothing(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(OSError, match='--out: "": an empty path is no directory'):
+        ema.montecarlo(runs=1, faults="none", out="")
+    with pytest.raises(OSError, match="--out"):
+        ema.reproduce(out="", fidelity="averaged")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_missing_shard_is_file_not_found(tmp_path):
+    with pytest.raises(FileNotFoundError, match="--merge: .*campaign.json: No such file"):
+        ema.montecarlo(merge=[tmp_path / "nope"], out=tmp_path / "o")
+    with pytest.raises(ValueError, match="a list of directories, found one path"):
+        ema.montecarlo(merge=str(tmp_path), out=tmp_path / "o")
+
+
+def test_keyword_arguments_are_named_as_such():
+    with pytest.raises(ValueError, match=r"^Olm: keyword arguments: key `monitor.olm.u_th`"):
+        ema.Olm(u_th=-1)
+    with pytest.raises(ValueError, match="Ilm: keyword `ilm`: expected a value"):
+        ema.Ilm(ilm={"u_th": 0.1})

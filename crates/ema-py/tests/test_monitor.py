@@ -11,6 +11,10 @@ from conftest import run_cli
 
 INPUTS = ["time_s", "theta_demand_rad", "theta_feedback_rad", "supply_voltage_v"]
 
+# The log below has three bad samples, which `ema.monitor` warns of (as
+# `ema monitor` does); the warning is tested once, below.
+pytestmark = pytest.mark.filterwarnings("ignore:ema.monitor. 3 of")
+
 
 @pytest.fixture(scope="module")
 def log():
@@ -114,5 +118,29 @@ def test_sequences_are_accepted_and_bad_arrays_named():
         ema.monitor([0.0, 0.0], [0.0] * 2, [0.0] * 2, [270.0] * 2)
     with pytest.raises(ValueError, match="one-dimensional"):
         ema.monitor(np.zeros((2, 2)), [0.0] * 2, [0.0] * 2, [270.0] * 2)
-    with pytest.raises(ValueError, match="`supply_voltage_v`: not an array of numbers"):
+    with pytest.raises(ValueError, match="`supply_voltage_v`: expected real numbers"):
         ema.monitor(t, [0.0] * 3, [0.0] * 3, ["a", "b", "c"])
+    with pytest.raises(ValueError, match="`theta_feedback_rad`: expected real numbers"):
+        ema.monitor(t, [0.0] * 3, np.zeros(3, dtype=complex), [270.0] * 3)
+    with pytest.raises(ValueError, match="`time_s`: expected real numbers"):
+        ema.monitor(np.arange(3).astype("datetime64[ms]"), [0.0] * 3, [0.0] * 3, [270.0] * 3)
+    with pytest.raises(ValueError, match="`theta_demand_rad`: expected an array, found None"):
+        ema.monitor(t, None, [0.0] * 3, [270.0] * 3)
+    with pytest.raises(ValueError, match="one-dimensional array, found 0 dimensions"):
+        ema.monitor(0.0, 0.0, 0.0, 270.0)
+    with pytest.warns(UserWarning, match="hold no samples"):
+        out = ema.monitor([], [], [], [])
+    assert len(out["olm_flag"]) == 0
+
+
+def test_a_masked_sample_is_a_bad_sample():
+    n = 400
+    t = np.arange(n) * 0.004
+    zeros = np.zeros(n)
+    mask = np.zeros(n, dtype=bool)
+    mask[100:] = True
+    feedback = np.ma.masked_array(zeros, mask=mask)
+    with pytest.warns(UserWarning, match="300 of 400 samples are bad"):
+        out = ema.monitor(t, zeros, feedback, np.full(n, 270.0))
+    assert out["olm_flag"][-1] and np.isnan(out["olm_u"][150])
+    assert not out["olm_flag"][:100].any()

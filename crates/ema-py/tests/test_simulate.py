@@ -96,3 +96,34 @@ def test_the_profile_takes_a_manoeuvre_and_a_file(tmp_path):
     csv.write_text("time_s,theta_demand_rad\n0,0\n0.5,0.05\n1,0.05\n")
     run = ema.simulate(profile=csv, fidelity="averaged")
     assert run.summary["duration_s"] == 1.0
+
+
+def test_runs_and_tables_pickle():
+    import pickle
+
+    run = ema.simulate(faults=["jam@0.2"], fidelity="averaged", duration=0.5)
+    again = pickle.loads(pickle.dumps(run))
+    same_bits(pa.table(again.timeseries), pa.table(run.timeseries))
+    assert again.summary == run.summary
+
+
+def test_ctrl_c_stops_a_run(tmp_path):
+    import os
+    import signal
+    import threading
+    import time
+
+    timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
+    start = time.perf_counter()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        ema.simulate(duration=600.0, fidelity="switching")
+    assert time.perf_counter() - start < 5.0
+    # A campaign stops too, and its output directory is not committed.
+    timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        ema.montecarlo(runs=200, faults="none", out=tmp_path / "mc")
+    assert not (tmp_path / "mc" / "runs.csv").exists()
+    # Runs started after the interrupt are not affected by it.
+    assert ema.simulate(duration=0.5, fidelity="averaged").timeseries.num_rows == 126

@@ -26,6 +26,7 @@ def two():
 
 def test_two_threads_simulate_in_parallel():
     one()  # warm
-    t1 = min(timed(one) for _ in range(2))
-    t2 = min(timed(two) for _ in range(2))
+    # The best of three of each: a busy machine slows some of them.
+    t1 = min(timed(one) for _ in range(3))
+    t2 = min(timed(two) for _ in range(3))
     assert t2 < 1.6 * t1, f"two threads {t2:.3f} s, one {t1:.3f} s"

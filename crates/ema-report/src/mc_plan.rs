@@ -9,7 +9,7 @@ use ema_io::load::{self, ConfigSource};
 use ema_sim::{FaultKind, Fidelity};
 
 use crate::mc_figures::McReportInfo;
-use crate::montecarlo::{Identity, MAX_TOTAL_RUNS};
+use crate::montecarlo::{Identity, MAX_SHARDS, MAX_TOTAL_RUNS};
 
 /// What a campaign is asked to be: the flags of `ema montecarlo` but for
 /// `--out`, `--resume` and `--merge`.
@@ -107,11 +107,11 @@ pub fn plan(req: &McRequest, build: &str, command_line: String) -> Result<McPlan
         ));
     }
     if let Some((k, m)) = req.shard
-        && (m == 0 || k == 0 || k > m)
+        && (m == 0 || k == 0 || k > m || m > MAX_SHARDS)
     {
         return Err(RequestError::new(
             "--shard",
-            format!("expected 1 <= K <= M, found {k}/{m}"),
+            format!("expected 1 <= K <= M <= {MAX_SHARDS}, found {k}/{m}"),
         ));
     }
     let (c, text) = campaign_of(

@@ -263,8 +263,8 @@ pub enum McError {
     /// A file of the output directory could not be read or written.
     #[error(transparent)]
     File(#[from] FileError),
-    /// An input of `--merge` could not be read.
-    #[error("{0}")]
+    /// An input of `--merge` could not be read (the file, then why).
+    #[error(transparent)]
     Input(FileError),
     /// A run failed.
     #[error("run {index}: {cause}")]

@@ -201,4 +201,7 @@ pub enum SimError {
         /// The first monitor sample at which the state was not finite, s.
         time_s: f64,
     },
+    /// The run was asked to stop ([`crate::interrupt::request`]).
+    #[error("interrupted")]
+    Interrupted,
 }

@@ -12,6 +12,7 @@
 mod config;
 pub mod design;
 mod faults;
+pub mod interrupt;
 mod profile;
 mod pwm;
 pub mod record;

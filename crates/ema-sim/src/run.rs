@@ -79,8 +79,8 @@ pub fn simulate_with<L: MonitorList<f64>, R: Recorder>(
     let setup = Setup::new(cfg, profile, faults, duration_s)?;
     recorder.start(&setup.monitors, setup.rows);
     let mut run = Run::new(cfg, profile, &setup);
-    if let Some(time_s) = run.go(cfg, profile, &setup, &mut recorder, progress) {
-        return Err(SimError::Diverged { time_s });
+    if let Some(stop) = run.go(cfg, profile, &setup, &mut recorder, progress) {
+        return Err(stop);
     }
     let wall_s = wall_start.elapsed().as_secs_f64();
     Ok(run.finish(cfg, &setup, recorder, wall_s))
@@ -434,7 +434,8 @@ impl<L: MonitorList<f64>> Run<L> {
         setup: &Setup,
         recorder: &mut R,
         progress: &mut dyn FnMut(f64),
-    ) -> Option<f64> {
+    ) -> Option<SimError> {
+        let epoch = crate::interrupt::epoch();
         let p = &cfg.plant;
         let t_pwm = setup.t_pwm_s;
         let f_pwm = p.drive.pwm_frequency_hz;
@@ -527,7 +528,9 @@ impl<L: MonitorList<f64>> Run<L> {
                     & y.i_abc_a.iter().all(|i| i.is_finite())
                     & y.psu_temp_c.is_finite();
                 if !finite {
-                    return Some(k as f64 / f_pwm);
+                    return Some(SimError::Diverged {
+                        time_s: k as f64 / f_pwm,
+                    });
                 }
                 let (r2, open2) = self
                     .sensors
@@ -735,6 +738,10 @@ impl<L: MonitorList<f64>> Run<L> {
             if to_progress == 0 {
                 progress(k as f64 / n as f64);
                 to_progress = progress_every;
+            }
+            // About every 0.1 s of simulated time.
+            if k % 2048 == 0 && crate::interrupt::since(epoch) {
+                return Some(SimError::Interrupted);
             }
             to_progress -= 1;
         }

@@ -250,9 +250,10 @@ fn an_output_pipe_is_written_without_blocking_on_the_checks() {
     assert_eq!(text.lines().count(), 2501);
 }
 
-/// An input with no line end (`/dev/zero`), or one line of more than
-/// 1 MiB, is refused, naming the line, without reading it into memory;
-/// so is a configuration file of more than 16 MiB.
+/// A log with no line end (`/dev/zero`), or one line of more than 1 MiB,
+/// is refused, naming the line, without reading it into memory; so is a
+/// configuration file of more than 16 MiB. A profile or a configuration
+/// must be a regular file (a device or a pipe is refused unread).
 #[test]
 fn endless_lines_and_inputs_are_refused() {
     let dir = Dir::new();
@@ -273,7 +274,8 @@ fn endless_lines_and_inputs_are_refused() {
     .error();
     assert_eq!(
         e,
-        "ema: error: --profile: /dev/zero: line 1 is longer than 1 MiB\n"
+        "ema: error: --profile: /dev/zero: is not a regular file (a pipe, a socket or a \
+         device), expected a CSV file\n"
     );
     let e = ema_within(
         dir.path(),
@@ -282,10 +284,21 @@ fn endless_lines_and_inputs_are_refused() {
     )
     .error();
     assert!(
-        e.starts_with("ema: error: --config: /dev/zero: is larger than 16 MiB"),
+        e.starts_with("ema: error: --config: /dev/zero: is not a regular file"),
         "{e}"
     );
-    assert_eq!(dir.files(), ["long.csv"]);
+    dir.write("big.toml", &format!("# {}\n", "x".repeat(17 << 20)));
+    let e = ema_within(
+        dir.path(),
+        60,
+        ["monitor", "--input", "long.csv", "--config", "big.toml"],
+    )
+    .error();
+    assert!(
+        e.starts_with("ema: error: --config: big.toml: is larger than 16 MiB"),
+        "{e}"
+    );
+    assert_eq!(dir.files(), ["big.toml", "long.csv"]);
 }
 
 /// An input (`--input`, `--config`, `--profile`) that is a symbolic link

@@ -1,6 +1,7 @@
 """Typed stubs of the extension module ``ema._ema`` (re-exported by ``ema``)."""
 
 import os
+import pathlib
 from collections.abc import Sequence
 from typing import Any, Literal, Mapping, Optional, Union
 
@@ -21,6 +22,7 @@ class Table:
 
     ``pyarrow.table(t)`` and ``polars.DataFrame(t)`` take it without a copy
     (the Arrow PyCapsule stream interface, ``__arrow_c_stream__``).
+    Picklable (as an Arrow IPC stream).
     """
 
     @property
@@ -33,7 +35,7 @@ class Table:
     def __len__(self) -> int: ...
 
 class Run:
-    """One simulated run."""
+    """One simulated run (picklable)."""
 
     @property
     def timeseries(self) -> Table:
@@ -79,7 +81,9 @@ def monitor(
     exceedance); ``time_s`` must increase by ``t_m`` within 1 %.
     """
 
-class _Ptm:
+class Olm:
+    """The open-loop-model PTM, stepped one sample at a time."""
+
     def __init__(
         self,
         *,
@@ -96,9 +100,10 @@ class _Ptm:
         p_v: Optional[float] = None,
         supply_min_v: Optional[float] = None,
     ) -> None:
-        """Table 1's parameters, unless ``config`` or a keyword sets them."""
+        """Table 1's parameters, unless ``config`` or a keyword (a key of the
+        ``[monitor]`` section; ``u_th`` is the monitor's own) sets them."""
     def step(self, demand: float, feedback: float, supply: float) -> tuple[float, float, int, bool]:
-        """One sample: returns ``(theta_rad, u, count, flag)``."""
+        """One sample (every ``t_m``): returns ``(theta_rad, u, count, flag)``."""
     def reset(self) -> None:
         """Back to the state after construction."""
     @property
@@ -114,11 +119,43 @@ class _Ptm:
     @property
     def t_m(self) -> float: ...
 
-class Olm(_Ptm):
-    """The open-loop-model PTM, stepped one sample at a time."""
-
-class Ilm(_Ptm):
+class Ilm:
     """The in-loop-model PTM, stepped one sample at a time."""
+
+    def __init__(
+        self,
+        *,
+        config: Config = None,
+        u_th: Optional[float] = None,
+        lat: Optional[int] = None,
+        t_m: Optional[float] = None,
+        theta_sat: Optional[float] = None,
+        k_v_omega: Optional[float] = None,
+        omega_a_sat: Optional[float] = None,
+        speed_limit_reading: Optional[Literal["per_volt", "capped"]] = None,
+        alpha_sat: Optional[float] = None,
+        p_a: Optional[float] = None,
+        p_v: Optional[float] = None,
+        supply_min_v: Optional[float] = None,
+    ) -> None:
+        """Table 1's parameters, unless ``config`` or a keyword (a key of the
+        ``[monitor]`` section; ``u_th`` is the monitor's own) sets them."""
+    def step(self, demand: float, feedback: float, supply: float) -> tuple[float, float, int, bool]:
+        """One sample (every ``t_m``): returns ``(theta_rad, u, count, flag)``."""
+    def reset(self) -> None:
+        """Back to the state after construction."""
+    @property
+    def count(self) -> int: ...
+    @property
+    def flag(self) -> bool: ...
+    @property
+    def bad_samples(self) -> int: ...
+    @property
+    def u_th(self) -> float: ...
+    @property
+    def lat(self) -> int: ...
+    @property
+    def t_m(self) -> float: ...
 
 class Reproduction:
     """The paper's campaign: Table 2 (the object is itself that table) and the rest."""
@@ -127,8 +164,8 @@ class Reproduction:
     table2_other: Table
     fault_matrix: Table
     design_map: Optional[Table]
-    out: str
-    report: str
+    out: pathlib.Path
+    report: pathlib.Path
     def __arrow_c_stream__(self, requested_schema: Optional[object] = None) -> object: ...
 
 def reproduce(
@@ -146,8 +183,11 @@ class MonteCarlo:
     runs: Table
     summary: Table
     roc: Table
-    out: str
+    out: pathlib.Path
     ran: int
+    """Runs done by this call (the others were resumed)."""
+    missed: int
+    """Runs that missed their expectation (their series are in failed_runs.parquet)."""
     notes: list[str]
 
 def montecarlo(
@@ -159,7 +199,7 @@ def montecarlo(
     out: Union[str, os.PathLike[str]] = "ema-montecarlo",
     resume: bool = False,
     shard: Union[tuple[int, int], str, None] = None,
-    merge: Optional[Sequence[Union[str, os.PathLike[str]]]] = None,
+    merge: Optional[list[Union[str, os.PathLike[str]]]] = None,
 ) -> MonteCarlo:
     """Runs a campaign as ``ema montecarlo`` does (``seed`` 0 and ``fidelity``
     ``"averaged"`` by default), or merges shards' directories (``merge=``)."""

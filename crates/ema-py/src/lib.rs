@@ -270,6 +270,19 @@ fn simulate(
     })
 }
 
+/// NumPy's refusal of an input `name` as a `ValueError` that names it; an
+/// exception that is not about the value (`KeyboardInterrupt`,
+/// `MemoryError`) as it is.
+fn not_numbers(py: Python<'_>, e: PyErr, name: &str) -> PyErr {
+    if e.is_instance_of::<pyo3::exceptions::PyValueError>(py)
+        || e.is_instance_of::<pyo3::exceptions::PyTypeError>(py)
+    {
+        errors::value(format!("`{name}`: not an array of numbers: {e}"))
+    } else {
+        e
+    }
+}
+
 /// A one-dimensional float64 array of `obj` (no copy where it is one): an
 /// array of real numbers, whose masked samples (a NumPy masked array) are
 /// NaN, bad samples; complex numbers, dates, text and objects that are not
@@ -288,11 +301,11 @@ fn float_array<'py>(
     let float64 = np.getattr("float64")?;
     let mut a = np
         .call_method1("asanyarray", (obj,))
-        .map_err(|e| errors::value(format!("`{name}`: not an array of numbers: {e}")))?;
+        .map_err(|e| not_numbers(py, e, name))?;
     if a.is_instance(&np.getattr("ma")?.getattr("MaskedArray")?)? {
         a = a
             .call_method("astype", (&float64,), None)
-            .map_err(|e| errors::value(format!("`{name}`: not an array of numbers: {e}")))?
+            .map_err(|e| not_numbers(py, e, name))?
             .call_method1("filled", (f64::NAN,))?;
     }
     let kind: String = a.getattr("dtype")?.getattr("kind")?.extract()?;
@@ -312,7 +325,7 @@ fn float_array<'py>(
     kwargs.set_item("dtype", &float64)?;
     let a = np
         .call_method("ascontiguousarray", (a,), Some(&kwargs))
-        .map_err(|e| errors::value(format!("`{name}`: not an array of numbers: {e}")))?;
+        .map_err(|e| not_numbers(py, e, name))?;
     a.cast_into::<PyArray1<f64>>()
         .map_err(|_| errors::value(format!("`{name}`: expected a one-dimensional array")))
 }

@@ -133,6 +133,15 @@ def test_sequences_are_accepted_and_bad_arrays_named():
     assert len(out["olm_flag"]) == 0
 
 
+def test_an_interrupt_while_arrays_are_read_is_not_a_value_error():
+    class Interrupting:
+        def __array__(self, *args, **kwargs):
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        ema.monitor(Interrupting(), [0.0], [0.0], [28.0])
+
+
 def test_a_masked_sample_is_a_bad_sample():
     n = 400
     t = np.arange(n) * 0.004

@@ -443,10 +443,13 @@ impl OutDir {
         inputs: &[(&str, &Path)],
     ) -> Result<Self, FileError> {
         if root.as_os_str().is_empty() {
-            return Err(fail(
-                PathBuf::from("\"\""),
-                "an empty path is no directory (`.` is the current one)",
-            ));
+            return Err(FileError {
+                path: PathBuf::from("\"\""),
+                source: io::Error::new(
+                    io::ErrorKind::InvalidInput,
+                    "an empty path is no directory (`.` is the current one)",
+                ),
+            });
         }
         let mut rel = Vec::with_capacity(outputs.len());
         for o in outputs {

@@ -14,9 +14,22 @@ use pyo3::exceptions::{PyFileNotFoundError, PyOSError, PyValueError};
 fn exception(message: String, cause: Option<&(dyn Error + 'static)>) -> PyErr {
     let mut next = cause;
     while let Some(e) = next {
+        // A run stopped by Ctrl-C (in this thread's call or another's: an
+        // interrupt stops every run of the process).
+        if let Some(ema_sim::SimError::Interrupted) = e.downcast_ref::<ema_sim::SimError>() {
+            return interrupted();
+        }
+        next = e.source();
+    }
+    let mut next = cause;
+    while let Some(e) = next {
         if let Some(io) = e.downcast_ref::<std::io::Error>() {
             return if io.kind() == std::io::ErrorKind::NotFound {
                 PyFileNotFoundError::new_err(message)
+            } else if io.kind() == std::io::ErrorKind::InvalidInput {
+                // A path that is no path (an empty `out=`): the argument's
+                // error, not the file system's.
+                PyValueError::new_err(message)
             } else {
                 PyOSError::new_err(message)
             };
@@ -24,6 +37,13 @@ fn exception(message: String, cause: Option<&(dyn Error + 'static)>) -> PyErr {
         next = e.source();
     }
     PyValueError::new_err(message)
+}
+
+/// A run stopped by an interrupt: `KeyboardInterrupt`.
+pub fn interrupted() -> PyErr {
+    pyo3::exceptions::PyKeyboardInterrupt::new_err(
+        "interrupted (Ctrl-C stops every ema run under way in the process)",
+    )
 }
 
 /// `e` and its causes, as the command line prints them: joined by `: `.
@@ -100,20 +120,17 @@ pub fn key_of_line(text: &str, line: usize) -> Option<String> {
     None
 }
 
-/// The key a `key = value` line starts with (a quoted key in its quotes).
+/// The key a `key = value` line starts with, as TOML writes it (a quoted
+/// key in its quotes, escapes and all).
 fn leading_key(l: &str) -> Option<String> {
-    if let Some(rest) = l.strip_prefix('"') {
-        let mut key = String::new();
+    if l.starts_with('"') {
         let mut escaped = false;
-        for c in rest.chars() {
+        for (i, c) in l.char_indices().skip(1) {
             match (escaped, c) {
-                (true, c) => {
-                    key.push(c);
-                    escaped = false;
-                }
+                (true, _) => escaped = false,
                 (false, '\\') => escaped = true,
-                (false, '"') => return Some(format!("\"{key}\"")),
-                (false, c) => key.push(c),
+                (false, '"') => return Some(l[..=i].to_string()),
+                _ => {}
             }
         }
         None

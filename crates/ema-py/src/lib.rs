@@ -302,18 +302,18 @@ fn float_array<'py>(
     let mut a = np
         .call_method1("asanyarray", (obj,))
         .map_err(|e| not_numbers(py, e, name))?;
-    if a.is_instance(&np.getattr("ma")?.getattr("MaskedArray")?)? {
-        a = a
-            .call_method("astype", (&float64,), None)
-            .map_err(|e| not_numbers(py, e, name))?
-            .call_method1("filled", (f64::NAN,))?;
-    }
     let kind: String = a.getattr("dtype")?.getattr("kind")?.extract()?;
     if !matches!(kind.as_str(), "f" | "i" | "u") {
         let dtype = a.getattr("dtype")?.str()?.to_string();
         return Err(errors::value(format!(
             "`{name}`: expected real numbers (a float or integer array), found dtype {dtype}"
         )));
+    }
+    if a.is_instance(&np.getattr("ma")?.getattr("MaskedArray")?)? {
+        a = a
+            .call_method("astype", (&float64,), None)
+            .map_err(|e| not_numbers(py, e, name))?
+            .call_method1("filled", (f64::NAN,))?;
     }
     let ndim: usize = a.getattr("ndim")?.extract()?;
     if ndim != 1 {
@@ -472,6 +472,56 @@ impl Reproduction {
     fn __repr__(&self) -> String {
         format!("ema.Reproduction(out={:?})", self.out)
     }
+
+    /// Pickled as its tables and paths.
+    #[allow(clippy::type_complexity)]
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(
+        Bound<'py, PyAny>,
+        (
+            Py<Table>,
+            Py<Table>,
+            Py<Table>,
+            Option<Py<Table>>,
+            PathBuf,
+            PathBuf,
+        ),
+    )> {
+        Ok((
+            py.import("ema._ema")?.getattr("_reproduction_from_parts")?,
+            (
+                self.table2.clone_ref(py),
+                self.table2_other.clone_ref(py),
+                self.fault_matrix.clone_ref(py),
+                self.design_map.as_ref().map(|t| t.clone_ref(py)),
+                self.out.clone(),
+                self.report.clone(),
+            ),
+        ))
+    }
+}
+
+/// A campaign's result of its parts (what `Reproduction.__reduce__`
+/// gives).
+#[pyfunction]
+fn _reproduction_from_parts(
+    table2: Py<Table>,
+    table2_other: Py<Table>,
+    fault_matrix: Py<Table>,
+    design_map: Option<Py<Table>>,
+    out: PathBuf,
+    report: PathBuf,
+) -> Reproduction {
+    Reproduction {
+        table2,
+        table2_other,
+        fault_matrix,
+        design_map,
+        out,
+        report,
+    }
 }
 
 /// The types of the columns of the project's CSV tables that are not
@@ -612,6 +662,59 @@ impl MonteCarlo {
             self.out
         )
     }
+
+    /// Pickled as its tables and counts.
+    #[allow(clippy::type_complexity)]
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(
+        Bound<'py, PyAny>,
+        (
+            Py<Table>,
+            Py<Table>,
+            Py<Table>,
+            PathBuf,
+            u64,
+            usize,
+            Vec<String>,
+        ),
+    )> {
+        Ok((
+            py.import("ema._ema")?.getattr("_montecarlo_from_parts")?,
+            (
+                self.runs.clone_ref(py),
+                self.summary.clone_ref(py),
+                self.roc.clone_ref(py),
+                self.out.clone(),
+                self.ran,
+                self.missed,
+                self.notes.clone(),
+            ),
+        ))
+    }
+}
+
+/// A campaign's result of its parts (what `MonteCarlo.__reduce__` gives).
+#[pyfunction]
+fn _montecarlo_from_parts(
+    runs: Py<Table>,
+    summary: Py<Table>,
+    roc: Py<Table>,
+    out: PathBuf,
+    ran: u64,
+    missed: usize,
+    notes: Vec<String>,
+) -> MonteCarlo {
+    MonteCarlo {
+        runs,
+        summary,
+        roc,
+        out,
+        ran,
+        missed,
+        notes,
+    }
 }
 
 /// The build of this module (a hash of its file): a campaign's batches and
@@ -631,6 +734,13 @@ fn build_id(py: Python<'_>) -> String {
 }
 
 fn mc_error(e: McError) -> PyErr {
+    if let McError::Run {
+        cause: ema_sim::SimError::Interrupted,
+        ..
+    } = &e
+    {
+        return errors::interrupted();
+    }
     let flag = match &e {
         McError::Run { .. } => Some("simulation"),
         McError::File(_) => Some("--out"),
@@ -837,6 +947,8 @@ fn _ema(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(montecarlo, m)?)?;
     m.add_function(wrap_pyfunction!(table::_table_from_ipc, m)?)?;
     m.add_function(wrap_pyfunction!(_run_from_parts, m)?)?;
+    m.add_function(wrap_pyfunction!(_reproduction_from_parts, m)?)?;
+    m.add_function(wrap_pyfunction!(_montecarlo_from_parts, m)?)?;
     m.add_class::<Table>()?;
     m.add_class::<Run>()?;
     m.add_class::<Reproduction>()?;

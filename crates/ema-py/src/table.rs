@@ -276,7 +276,9 @@ pub fn csv_table(
                     .collect::<StringArray>(),
             ),
         };
-        fields.push(Field::new(name, t, array.null_count() > 0));
+        // Every column nullable: a table's schema must not depend on
+        // whether this file happens to miss a value.
+        fields.push(Field::new(name, t, true));
         columns.push(array);
     }
     let schema = Arc::new(Schema::new(fields));
@@ -288,11 +290,7 @@ pub fn csv_table(
 /// A Parquet file the project wrote, as a table.
 pub fn parquet_table(path: &Path) -> Result<Table, Box<dyn std::error::Error + Send + Sync>> {
     let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let batches =
-        ema_io::output::parquet_batches(bytes).map_err(|e| format!("{}: {e}", path.display()))?;
-    let schema = match batches.first() {
-        Some(b) => b.schema(),
-        None => Arc::new(Schema::empty()),
-    };
+    let (schema, batches) =
+        ema_io::output::parquet_table(bytes).map_err(|e| format!("{}: {e}", path.display()))?;
     Ok(Table::new(batches, schema))
 }

@@ -38,6 +38,15 @@ def test_montecarlo_gives_the_cli_s_records(ema_bin, tmp_path):
     assert set(pa.table(none.runs)["class"].to_pylist()) == {"none"}
     assert pa.table(none.summary).schema.field("latency_p50_s").type == pa.float64()
     assert pa.table(none.summary).schema.field("runs").type == pa.int64()
+    # One schema whatever the values: the two summaries concatenate.
+    assert pa.concat_tables([pa.table(none.summary), s]).num_rows == s.num_rows + pa.table(none.summary).num_rows
+    # A shard without runs has the columns of one with runs.
+    empty = ema.montecarlo(runs=1, faults=[], out=tmp_path / "empty", shard=(1, 2))
+    assert pa.table(empty.runs).num_rows == 0
+    assert pa.table(empty.runs).schema == pa.table(mc.runs).schema
+    import pickle
+    again = pickle.loads(pickle.dumps(mc))
+    assert pa.table(again.runs).equals(pa.table(mc.runs)) and again.missed == mc.missed
     # Resumed (a finished campaign keeps no batches: it runs again), the
     # same tables.
     again = ema.montecarlo(runs=3, seed=5, faults="jam,supply", out=tmp_path / "py", resume=True)

@@ -129,9 +129,9 @@ def test_whole_numbers_are_checked_and_named():
 
 def test_an_empty_out_writes_nothing(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    with pytest.raises(OSError, match='--out: "": an empty path is no directory'):
+    with pytest.raises(ValueError, match='--out: "": an empty path is no directory'):
         ema.montecarlo(runs=1, faults="none", out="")
-    with pytest.raises(OSError, match="--out"):
+    with pytest.raises(ValueError, match="--out"):
         ema.reproduce(out="", fidelity="averaged")
     assert list(tmp_path.iterdir()) == []
 
@@ -148,3 +148,8 @@ def test_keyword_arguments_are_named_as_such():
         ema.Olm(u_th=-1)
     with pytest.raises(ValueError, match="Ilm: keyword `ilm`: expected a value"):
         ema.Ilm(ilm={"u_th": 0.1})
+
+
+def test_a_quoted_key_is_named_as_toml_writes_it():
+    with pytest.raises(ValueError, match=r'key `monitor."a\\nb"`: unknown field'):
+        ema.Olm(config={"monitor": {"a\nb": 1}})

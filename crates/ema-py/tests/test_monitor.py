@@ -153,3 +153,5 @@ def test_a_masked_sample_is_a_bad_sample():
         out = ema.monitor(t, zeros, feedback, np.full(n, 270.0))
     assert out["olm_flag"][-1] and np.isnan(out["olm_u"][150])
     assert not out["olm_flag"][:100].any()
+    with pytest.raises(ValueError, match="expected real numbers"):
+        ema.monitor(t, zeros, np.ma.masked_array(zeros + 1j, mask=mask), np.full(n, 270.0))

@@ -119,6 +119,25 @@ def test_ctrl_c_stops_a_run(tmp_path):
     with pytest.raises(KeyboardInterrupt):
         ema.simulate(duration=600.0, fidelity="switching")
     assert time.perf_counter() - start < 5.0
+    # A run in another thread is stopped too (Ctrl-C stops every run of
+    # the process), with a KeyboardInterrupt.
+    other = {}
+
+    def background():
+        try:
+            ema.simulate(duration=600.0, fidelity="switching")
+        except BaseException as e:  # noqa: BLE001 - the test looks at it
+            other["raised"] = e
+
+    thread = threading.Thread(target=background)
+    thread.start()
+    time.sleep(0.3)
+    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        ema.simulate(duration=600.0, fidelity="switching")
+    thread.join(timeout=30)
+    assert isinstance(other.get("raised"), KeyboardInterrupt), other
     # A campaign stops too, and its output directory is not committed.
     timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
     timer.start()

@@ -700,7 +700,11 @@ pub fn time_fault(time_s: f64, previous_s: Option<f64>, t_m: f64) -> Option<Time
     if spacing_s <= 0.0 {
         return Some(TimeFault::NotIncreasing);
     }
-    if (spacing_s - t_m).abs() > SPACING_TOLERANCE * t_m {
+    // Within 1 %, a spacing of exactly 1 % included: the difference of two
+    // stamps carries their rounding (0.00404 - 0.004 is 4.0000000000000105e-5,
+    // not 4e-5), a few ulps of the stamps.
+    let slack = 4.0 * f64::EPSILON * time_s.abs().max(previous_s.abs());
+    if (spacing_s - t_m).abs() > SPACING_TOLERANCE * t_m + slack {
         return Some(TimeFault::Spacing(spacing_s));
     }
     None
@@ -1281,6 +1285,11 @@ mod tests {
         let h = "time_s,theta_demand_rad,theta_feedback_rad,supply_voltage_v\n";
         assert!(run(&format!("{h}0,0,0,28\n0.00403,0,0,28\n0.00800,0,0,28\n")).is_ok());
         assert!(run(&format!("{h}0,0,0,28\n0.00405,0,0,28\n")).is_err());
+        // Exactly 1 % off, in both directions, whatever the stamps' rounding;
+        // and later in a long log.
+        assert!(run(&format!("{h}0,0,0,28\n0.00404,0,0,28\n0.00800,0,0,28\n")).is_ok());
+        assert!(run(&format!("{h}3600,0,0,28\n3600.00404,0,0,28\n")).is_ok());
+        assert!(run(&format!("{h}3600,0,0,28\n3600.00405,0,0,28\n")).is_err());
     }
 
     #[test]

@@ -169,10 +169,17 @@ fn value_of(
     }
     // An int, or anything that is one (`__index__`: NumPy's integers).
     if v.is_instance_of::<PyInt>() || v.hasattr("__index__")? {
-        return match v.extract::<i64>() {
-            Ok(i) => Ok(toml::Value::Integer(i)),
-            Err(_) => Err(at.error(path, "the integer does not fit in 64 bits")),
-        };
+        if let Ok(i) = v.extract::<i64>() {
+            return Ok(toml::Value::Integer(i));
+        }
+        // An int beyond TOML's (signed 64-bit) integers; an object whose
+        // `__index__` refuses (a NumPy array) falls through.
+        if v.is_instance_of::<PyInt>() || v.call_method0("__index__").is_ok() {
+            return Err(at.error(
+                path,
+                "the integer is beyond TOML's integers (signed 64-bit)",
+            ));
+        }
     }
     if v.is_instance_of::<PyString>() {
         return match v.extract::<String>() {

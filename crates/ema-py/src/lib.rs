@@ -81,6 +81,30 @@ fn whole_or(obj: Option<&Bound<'_, PyAny>>, flag: &str, default: u64) -> PyResul
     }
 }
 
+/// `duration=`: a number of seconds (not a bool), or None for the
+/// profile's length; its range is the request's to check.
+fn duration_of(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<f64>> {
+    let Some(obj) = obj.filter(|o| !o.is_none()) else {
+        return Ok(None);
+    };
+    let found = || {
+        obj.repr()
+            .map_or_else(|_| "?".to_string(), |r| r.to_string())
+    };
+    if obj.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(errors::value(format!(
+            "--duration: expected a number of seconds, found {}",
+            found()
+        )));
+    }
+    obj.extract::<f64>().map(Some).map_err(|_| {
+        errors::value(format!(
+            "--duration: expected a number of seconds, found {}",
+            found()
+        ))
+    })
+}
+
 /// A list of strings, or one string (as one item, or split at commas
 /// where `split`).
 fn strings(obj: Option<&Bound<'_, PyAny>>, what: &str) -> PyResult<Vec<String>> {
@@ -223,7 +247,7 @@ fn simulate(
     case: &str,
     faults: Option<&Bound<'_, PyAny>>,
     profile: Option<&Bound<'_, PyAny>>,
-    duration: Option<f64>,
+    duration: Option<&Bound<'_, PyAny>>,
     seed: Option<&Bound<'_, PyAny>>,
     fidelity: &str,
     config: Option<&Bound<'_, PyAny>>,
@@ -248,7 +272,7 @@ fn simulate(
         case: case_of(case)?,
         faults: strings(faults, "--fault")?,
         profile,
-        duration_s: duration,
+        duration_s: duration_of(duration)?,
         seed: whole_or(seed, "--seed", 0)?,
         fidelity: fidelity_of(fidelity)?,
         config: c.source.clone(),

@@ -153,3 +153,12 @@ def test_keyword_arguments_are_named_as_such():
 def test_a_quoted_key_is_named_as_toml_writes_it():
     with pytest.raises(ValueError, match=r'key `monitor."a\\nb"`: unknown field'):
         ema.Olm(config={"monitor": {"a\nb": 1}})
+
+
+def test_odd_numbers_get_plain_messages():
+    with pytest.raises(ValueError, match="--duration: expected a number of seconds, found True"):
+        ema.simulate(duration=True)
+    with pytest.raises(ValueError, match=r"key `monitor.lat`: not a number"):
+        ema.Olm(config={"monitor": {"lat": np.array([5, 6])}})
+    with pytest.raises(ValueError, match=r"key `monitor.lat`: the integer is beyond TOML's integers"):
+        ema.Olm(config={"monitor": {"lat": 2**70}})

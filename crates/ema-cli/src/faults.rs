@@ -135,18 +135,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     text.push_str(&format!(
         "* isolated as another fault; = as one these sensors cannot tell from it (stuck at the open reading)\n\
-         {} faults at {INJECTION_S} s: {} isolated as themselves ({} tolerated yet ending in fail_safe), \
-         {} as another fault (*), {} as an indistinguishable one (=), {} detected but not isolated, {} unseen; \
-         {} monitor flags in normal operation\n\
+         {} faults at {INJECTION_S} s: {}\n\
          {} runs in {wall_s:.2} s ({} fidelity, seed {})\nwrote {} and {}\n",
         rows.len() - 1,
-        c.isolated,
-        c.tolerated_fail_safe,
-        c.misisolated,
-        c.indistinguishable,
-        c.detected_only,
-        c.unseen,
-        c.false_alarms,
+        c.sentence(true),
         rows.len(),
         fidelity.as_str(),
         args.seed,

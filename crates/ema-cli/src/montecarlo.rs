@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use ema_campaign::montecarlo::{NORMAL, SummaryRow};
 use ema_io::load::ConfigSource;
 use ema_report::mc_figures::McReportInfo;
-use ema_report::mc_plan::{McPlan, McRequest, campaign_of, plan};
+use ema_report::mc_plan::{McPlan, McRequest, campaign_of, parse_shard, plan};
 use ema_report::montecarlo::{
     CAMPAIGN_JSON, McError, REPORT_HTML, RUNS_CSV, SUMMARY_CSV, TUNE_CSV, TUNE_SVG, describe,
     fnv1a64, merge, run_montecarlo, run_tune, shard_identity,
@@ -15,7 +15,7 @@ use ema_report::montecarlo::{
 use ema_sim::Fidelity;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use crate::simulate::{FidelityArg, print_stdout};
+use crate::simulate::{FidelityArg, flag_error, print_stdout};
 
 /// Dispersed runs for normal operation and for each fault class: each run
 /// draws the [dispersion] model (tolerances, sensor errors, load, supply,
@@ -73,19 +73,7 @@ pub struct Args {
 }
 
 fn shard_arg(s: &str) -> anyhow::Result<(u64, u64)> {
-    let (k, m) = s
-        .split_once('/')
-        .ok_or_else(|| anyhow::anyhow!("expected K/M, such as 3/10"))?;
-    let k: u64 = k
-        .parse()
-        .map_err(|_| anyhow::anyhow!("K in K/M must be a whole number, found `{k}`"))?;
-    let m: u64 = m
-        .parse()
-        .map_err(|_| anyhow::anyhow!("M in K/M must be a whole number, found `{m}`"))?;
-    if m == 0 || k == 0 || k > m {
-        anyhow::bail!("expected 1 <= K <= M, found {k}/{m}");
-    }
-    Ok((k, m))
+    parse_shard(s).map_err(anyhow::Error::msg)
 }
 
 /// A progress bar of `n` runs on standard error, hidden when it is not a
@@ -124,11 +112,6 @@ fn command_line() -> String {
         *first = "ema".into();
     }
     v.join(" ")
-}
-
-/// A request's error as the command line shows it: the flag, then why.
-fn flag_error(e: ema_campaign::single::RequestError) -> anyhow::Error {
-    anyhow::Error::from_boxed(e.cause).context(e.flag)
 }
 
 /// The summary as the terminal shows it: the detectors and `any`.

@@ -14,7 +14,7 @@ use ema_report::report::table2_terminal_under;
 use ema_sim::Fidelity;
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use crate::simulate::{FidelityArg, print_stdout};
+use crate::simulate::{FidelityArg, flag_error, print_stdout};
 
 /// Arguments of `ema reproduce`.
 #[derive(Debug, clap::Args)]
@@ -116,11 +116,6 @@ fn command_line() -> String {
         .join(" ")
 }
 
-/// A request's error as the command line shows it: the flag, then why.
-fn flag_error(e: ema_campaign::single::RequestError) -> anyhow::Error {
-    anyhow::Error::from_boxed(e.cause).context(e.flag)
-}
-
 /// Runs `ema reproduce`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let fidelity = Fidelity::from(args.fidelity);
@@ -220,18 +215,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let c = MatrixCounts::of(&matrix);
     let text = format!(
-        "{tables}fault matrix: {} faults in {:.2} s: {} isolated as themselves ({} tolerated yet ending in fail_safe), {} as another fault, \
-         {} as an indistinguishable one, {} detected but not isolated, {} unseen; {} monitor flags in normal operation\n\
+        "{tables}fault matrix: {} faults in {:.2} s: {}\n\
          {} cases{} in {:.2} s (simulations {:.2} s, tables, figures and report {:.2} s; {} fidelity, seed {})\nreport: {}\n",
         matrix.len() - 1,
         matrix_wall_s,
-        c.isolated,
-        c.tolerated_fail_safe,
-        c.misisolated,
-        c.indistinguishable,
-        c.detected_only,
-        c.unseen,
-        c.false_alarms,
+        c.sentence(false),
         outcome.runs.len(),
         if info.variants.is_empty() {
             String::new()

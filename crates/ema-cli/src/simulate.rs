@@ -169,8 +169,10 @@ pub fn print_stdout(text: &str) -> anyhow::Result<()> {
     }
 }
 
-/// A request's error as the command line shows it: the flag, then why.
-fn flag_error(e: single::RequestError) -> anyhow::Error {
+/// A request's error as the command line shows it: the flag, then why
+/// (every command's library request error: `simulate`, `reproduce`,
+/// `montecarlo`).
+pub fn flag_error(e: single::RequestError) -> anyhow::Error {
     anyhow::Error::from_boxed(e.cause).context(e.flag)
 }
 

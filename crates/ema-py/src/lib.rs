@@ -14,7 +14,7 @@ use ema_campaign::cases::Case;
 use ema_campaign::single::{self, ProfileSpec, Request, RequestError};
 use ema_monitor::StandardLane;
 use ema_report::mc_figures::McReportInfo;
-use ema_report::mc_plan::{McPlan, McRequest, plan};
+use ema_report::mc_plan::{McPlan, McRequest, parse_shard, plan};
 use ema_report::montecarlo::{self as mc, McError};
 use ema_report::paper;
 use ema_sim::Fidelity;
@@ -51,13 +51,16 @@ fn case_of(s: &str) -> PyResult<Case> {
         })
 }
 
+/// `repr(obj)`, for a message.
+fn repr_of(obj: &Bound<'_, PyAny>) -> String {
+    obj.repr()
+        .map_or_else(|_| "?".to_string(), |r| r.to_string())
+}
+
 /// A whole number from 0 to 2^64 - 1, for the flag `flag` (a seed, a
 /// count): a `ValueError` naming the flag otherwise.
 fn whole(obj: &Bound<'_, PyAny>, flag: &str) -> PyResult<u64> {
-    let found = || {
-        obj.repr()
-            .map_or_else(|_| "?".to_string(), |r| r.to_string())
-    };
+    let found = || repr_of(obj);
     if obj.is_instance_of::<pyo3::types::PyBool>() {
         return Err(errors::value(format!(
             "{flag}: expected a whole number, found {}",
@@ -87,10 +90,7 @@ fn duration_of(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<f64>> {
     let Some(obj) = obj.filter(|o| !o.is_none()) else {
         return Ok(None);
     };
-    let found = || {
-        obj.repr()
-            .map_or_else(|_| "?".to_string(), |r| r.to_string())
-    };
+    let found = || repr_of(obj);
     if obj.is_instance_of::<pyo3::types::PyBool>() {
         return Err(errors::value(format!(
             "--duration: expected a number of seconds, found {}",
@@ -785,21 +785,9 @@ fn shard_of(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<(u64, u64)>> {
     // The bounds (1 <= K <= M <= the most shards) are the plan's to check,
     // as for the command line.
     match obj.cast::<PyString>() {
-        Ok(s) => {
-            let s = s.extract::<String>()?;
-            let (k, m) = s.split_once('/').ok_or_else(bad)?;
-            let k = k.parse::<u64>().map_err(|_| {
-                errors::value(format!(
-                    "--shard: K in K/M must be a whole number, found `{k}`"
-                ))
-            })?;
-            let m = m.parse::<u64>().map_err(|_| {
-                errors::value(format!(
-                    "--shard: M in K/M must be a whole number, found `{m}`"
-                ))
-            })?;
-            Ok(Some((k, m)))
-        }
+        Ok(s) => parse_shard(&s.extract::<String>()?)
+            .map(Some)
+            .map_err(|e| errors::value(format!("--shard: {e}"))),
         Err(_) => {
             let (k, m): (Bound<'_, PyAny>, Bound<'_, PyAny>) = obj.extract().map_err(|_| bad())?;
             Ok(Some((whole(&k, "--shard")?, whole(&m, "--shard")?)))

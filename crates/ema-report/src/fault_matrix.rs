@@ -48,6 +48,25 @@ pub struct MatrixCounts {
 }
 
 impl MatrixCounts {
+    /// The counts as the terminal says them (`ema faults`, `ema
+    /// reproduce`), `marks` adding the matrix's signs (`(*)`, `(=)`).
+    #[must_use]
+    pub fn sentence(&self, marks: bool) -> String {
+        let (another, same) = if marks { (" (*)", " (=)") } else { ("", "") };
+        format!(
+            "{} isolated as themselves ({} tolerated yet ending in fail_safe), {} as another \
+             fault{another}, {} as an indistinguishable one{same}, {} detected but not \
+             isolated, {} unseen; {} monitor flags in normal operation",
+            self.isolated,
+            self.tolerated_fail_safe,
+            self.misisolated,
+            self.indistinguishable,
+            self.detected_only,
+            self.unseen,
+            self.false_alarms
+        )
+    }
+
     /// The counts of `rows`.
     pub fn of(rows: &[MatrixRow]) -> Self {
         let mut c = Self::default();

@@ -65,6 +65,21 @@ pub fn fault_kinds(arg: Option<&str>) -> Result<Vec<String>, String> {
     })
 }
 
+/// `--shard K/M` as written: two whole numbers (their bounds, `1 <= K <=
+/// M <= MAX_SHARDS`, are [`plan`]'s to check).
+pub fn parse_shard(s: &str) -> Result<(u64, u64), String> {
+    let (k, m) = s
+        .split_once('/')
+        .ok_or_else(|| "expected K/M, such as 3/10".to_string())?;
+    let k = k
+        .parse::<u64>()
+        .map_err(|_| format!("K in K/M must be a whole number, found `{k}`"))?;
+    let m = m
+        .parse::<u64>()
+        .map_err(|_| format!("M in K/M must be a whole number, found `{m}`"))?;
+    Ok((k, m))
+}
+
 /// The campaign of `runs` per class of the kinds `faults` on the
 /// configuration `config`, and the configuration's text.
 pub fn campaign_of(

@@ -789,8 +789,12 @@ fn shard_of(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<(u64, u64)>> {
             .map(Some)
             .map_err(|e| errors::value(format!("--shard: {e}"))),
         Err(_) => {
-            let (k, m): (Bound<'_, PyAny>, Bound<'_, PyAny>) = obj.extract().map_err(|_| bad())?;
-            Ok(Some((whole(&k, "--shard")?, whole(&m, "--shard")?)))
+            // A pair: a tuple or a list of two.
+            let km: Vec<Bound<'_, PyAny>> = obj.extract().map_err(|_| bad())?;
+            let [k, m] = km.as_slice() else {
+                return Err(bad());
+            };
+            Ok(Some((whole(k, "--shard")?, whole(m, "--shard")?)))
         }
     }
 }
@@ -818,7 +822,7 @@ fn dirs_of(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Vec<PathBuf>>> {
     out=PathBuf::from("ema-montecarlo"), resume=false, shard=None, merge=None
 ))]
 #[pyo3(
-    text_signature = "(runs=None, seed=None, faults=None, fidelity=None, config=None, \
+    text_signature = "(runs=None, seed=0, faults=None, fidelity='averaged', config=None, \
     out='ema-montecarlo', resume=False, shard=None, merge=None)"
 )]
 #[allow(clippy::too_many_arguments)]

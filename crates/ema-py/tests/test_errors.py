@@ -125,6 +125,10 @@ def test_whole_numbers_are_checked_and_named():
         ema.montecarlo(runs=1, shard=(1, 100_001))
     with pytest.raises(ValueError, match="K in K/M must be a whole number, found ` 1 `"):
         ema.montecarlo(runs=1, shard=" 1 /2")
+    with pytest.raises(ValueError, match=r"--shard: expected 1 <= K <= M <= 100000, found 3/2"):
+        ema.montecarlo(runs=1, shard=[3, 2])
+    with pytest.raises(ValueError, match=r"--shard: expected \(K, M\)"):
+        ema.montecarlo(runs=1, shard=(1, 2, 3))
 
 
 def test_an_empty_out_writes_nothing(tmp_path, monkeypatch):

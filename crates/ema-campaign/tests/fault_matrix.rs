@@ -74,18 +74,11 @@ const ISOLATED_LATE: &[&str] = &[
 const MISISOLATED: &[(&str, &str)] = &[];
 
 /// The faults isolated as themselves, tolerated by the design, that still
-/// end in fail-safe: a PTM flags after the reconfiguration (the pull-up
-/// on two coils with coil c shorted; the CON lane on RVDT2 over the link
-/// through the next abrupt manoeuvre), or before the isolation (an SVS
-/// reading 0 V is a bad sample of the PTMs' supply input, counted as an
-/// exceedance).
-const TOLERATED_YET_FAIL_SAFE: &[&str] = &[
-    "short_coil:c",
-    "sensor_open:svs",
-    "sensor_bias:rvdt1",
-    "sensor_stuck:rvdt1",
-    "sensor_open:rvdt1",
-];
+/// end in fail-safe: a PTM flags before the isolation (an SVS reading 0 V
+/// is a bad sample of the PTMs' supply input, counted as an exceedance;
+/// the CON lane's position loop runs on a frozen RVDT1 for the 25 samples
+/// the stuck test needs, and the actuator leaves its demand).
+const TOLERATED_YET_FAIL_SAFE: &[&str] = &["sensor_open:svs", "sensor_stuck:rvdt1"];
 
 fn identity(r: &MatrixRow) -> String {
     r.fault.map_or_else(|| "none".into(), |f| f.identity())

@@ -123,16 +123,17 @@ fn four_of_six_at_another_seed() {
 /// The earlier reference actuator, shipped as
 /// `examples/no-voltage-margin.toml` (no voltage margin, no rate cap, a
 /// winding whose shorted coil drags with 10 % of the torque at the current
-/// limit): 3 of the 6 criteria. The first short is caught by the ILM, FM4
-/// late by the ILM only.
+/// limit): 4 of the 6 criteria. The first short goes unseen now that the
+/// reconfigured drive compensates the shorted coil's drag (the ILM caught
+/// it before); FM4 is seen late by the ILM only.
 #[test]
-fn the_actuator_without_voltage_margin_meets_three() {
+fn the_actuator_without_voltage_margin_meets_four() {
     let cfg = example_config("no-voltage-margin.toml", Fidelity::Averaged);
     let rows = campaign_with(&cfg);
     let met = pattern_of(&rows);
-    assert!(met("normal operation") && met("FM1") && met("FM3"));
-    assert!(!met("FM2") && !met("FM4"));
-    assert!(row(&rows, Table2Case::Fm2First, MonitorId::ILM).detected);
+    assert!(met("normal operation") && met("FM1") && met("FM2") && met("FM3"));
+    assert!(!met("FM4"));
+    assert!(!row(&rows, Table2Case::Fm2First, MonitorId::ILM).detected);
     assert!(!row(&rows, Table2Case::Fm4, MonitorId::OLM).detected);
 }
 

@@ -20,6 +20,10 @@ pub enum BridgeCommand {
 pub struct LaneCommand {
     /// Which coils the CON lane may drive (false: isolated, bridge off).
     pub coil_enabled: [bool; 3],
+    /// Which isolated coils are shorted: their current circulates inside
+    /// the motor and brakes it, which the coils left compensate
+    /// ([`crate::reconfig`]).
+    pub coil_shorted: [bool; 3],
     /// The fail-safe mode: every bridge shorts its coil.
     pub fail_safe: bool,
     /// RVDT1 is isolated: the position loop reads RVDT2 over the link
@@ -37,6 +41,7 @@ impl LaneCommand {
     /// Normal operation: every coil driven.
     pub const NORMAL: Self = Self {
         coil_enabled: [true; 3],
+        coil_shorted: [false; 3],
         fail_safe: false,
         position_from_rvdt2: false,
     };

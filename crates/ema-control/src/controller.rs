@@ -29,12 +29,20 @@ pub struct ConMeasurements {
     pub theta_resolver_rad: f64,
     /// Output-lever angle from RVDT1, rad.
     pub theta_rvdt1_rad: f64,
+    /// RVDT1's demodulated secondaries `[v_a, v_b]`, V: their sum checks
+    /// each reading (an open winding breaks it; [`ControlParams::step_commanded`]).
+    pub rvdt1_v: [f64; 2],
     /// Supply (bus) voltage from the SVS, V.
     pub supply_v: f64,
     /// Output-lever angle from the MON lane's RVDT2, received over the
-    /// cross-lane link, rad: the position loop's feedback once the MON
-    /// lane has isolated RVDT1 ([`LaneCommand::position_from_rvdt2`]).
+    /// cross-lane link, rad: what anchors the resolver-derived position
+    /// the position loop reads once the MON lane has isolated RVDT1
+    /// ([`LaneCommand::position_from_rvdt2`], [`ControlParams::step_commanded`]).
     pub theta_rvdt2_link_rad: f64,
+    /// The MON lane's alive counter in the frame that carried
+    /// `theta_rvdt2_link_rad`: a new value, a new RVDT2 reading (taken one
+    /// PWM period before the CON lane receives it).
+    pub rvdt2_link_stamp: u16,
 }
 
 /// Plain-data state of the CON lane.
@@ -61,9 +69,18 @@ pub struct ControlState {
     /// Current-regulator integrators `[d, q, 0]`, V (per coil `[a, b, c]`
     /// while the fault-aware loop runs).
     pub current_integral_v: [f64; 3],
+    /// Modelled current of each isolated shorted coil, A (zero for the
+    /// others; [`crate::reconfig`]).
+    pub short_current_a: [f64; 3],
     /// The MON lane's command of the last sample (a change restarts the
     /// current regulators).
     pub command: LaneCommand,
+    /// RVDT2's reading over the link minus the resolver-derived lever
+    /// position at the time of the reading, low-passed, rad; `None` until
+    /// the first finite reading ([`ControlParams::step_commanded`]).
+    pub anchor_rad: Option<f64>,
+    /// The stamp of the last RVDT2 reading taken into `anchor_rad`.
+    pub anchor_stamp: u16,
 }
 
 /// What one CON-lane sample produces.
@@ -110,6 +127,26 @@ impl ControlParams {
     /// loop of [`crate::reconfig`] once a coil is isolated, every coil
     /// shorted in the fail-safe mode. A change of command restarts the
     /// current regulators.
+    ///
+    /// **RVDT1 lost.** The gearbox drives the lever rigidly, so the
+    /// resolver's unwrapped motor angle over `gear_ratio` is the lever's
+    /// position up to a constant. The CON lane keeps that constant, the
+    /// anchor, from RVDT2's readings over the link (each against the
+    /// resolver-derived position at the time it was taken, through a
+    /// first-order filter of gain `anchor_gain` per reading); once RVDT1 is
+    /// isolated its position loop reads the resolver-derived position plus
+    /// the anchor: the lever at the CON lane's own rate and resolution,
+    /// where RVDT2 alone arrives at the MON lane's 4 ms. Before the first
+    /// reading it reads RVDT2 itself.
+    ///
+    /// **RVDT1's sum check.** Before RVDT1 is isolated, a reading whose
+    /// secondaries' sum is off the excitation by more than
+    /// `rvdt_sum_tol_v` (an open winding: its ratio reads full scale) is
+    /// not used: the position loop reads the anchored resolver-derived
+    /// position for that sample (RVDT1 itself before the first anchor).
+    /// The MON lane's transducer monitor isolates RVDT1 within a few of
+    /// its samples; until then the loop does not chase a full-scale
+    /// reading.
     #[inline]
     pub fn step_commanded(
         &self,
@@ -121,6 +158,22 @@ impl ControlParams {
         if *cmd != s.command {
             s.command = *cmd;
             s.current_integral_v = [0.0; 3];
+            let theta_e =
+                f64::from(self.pole_pairs) * m.theta_resolver_rad + self.resolver_offset_rad;
+            let omega_e = f64::from(self.pole_pairs) * s.omega_m_meas_rad_s;
+            s.short_current_a = self.short_steady_currents(cmd, theta_e, omega_e);
+        }
+        if s.initialised && m.rvdt2_link_stamp != s.anchor_stamp {
+            s.anchor_stamp = m.rvdt2_link_stamp;
+            // The reading was taken one period ago: against the motor angle
+            // of the last sample (not yet updated by this one's reading).
+            let offset = m.theta_rvdt2_link_rad - s.theta_m_unwrapped_rad / self.gear_ratio;
+            if offset.is_finite() {
+                s.anchor_rad = Some(match s.anchor_rad {
+                    Some(a) => a + self.anchor_gain * (offset - a),
+                    None => offset,
+                });
+            }
         }
         let k = s.sample;
         // One integer division per sample where possible: the position
@@ -131,10 +184,17 @@ impl ControlParams {
         if speed_sample && k.is_multiple_of(u64::from(self.position_loop_divider)) {
             // Eq. (6): omega_md = K_theta (theta_d - theta_a), limited so the
             // voltage, not this limit, bounds the speed.
+            let anchored = s
+                .anchor_rad
+                .map(|a| s.theta_m_unwrapped_rad / self.gear_ratio + a);
+            let sum = m.rvdt1_v[0] + m.rvdt1_v[1];
+            let rvdt1_valid = (sum - self.rvdt_excitation_v).abs() <= self.rvdt_sum_tol_v;
             let feedback = if cmd.position_from_rvdt2 {
-                m.theta_rvdt2_link_rad
-            } else {
+                anchored.unwrap_or(m.theta_rvdt2_link_rad)
+            } else if rvdt1_valid {
                 m.theta_rvdt1_rad
+            } else {
+                anchored.unwrap_or(m.theta_rvdt1_rad)
             };
             let e = theta_demand_rad - feedback;
             s.omega_md_rad_s = limit(self.k_theta * e, self.omega_m_cmd_max_rad_s);
@@ -404,8 +464,10 @@ mod tests {
                 i_abc_a: mot.i,
                 theta_resolver_rad: wrap_pi(mot.theta_m),
                 theta_rvdt1_rad: 0.0,
+                rvdt1_v: [3.0, 3.0],
                 supply_v: 28.0,
                 theta_rvdt2_link_rad: 0.0,
+                rvdt2_link_stamp: 0,
             };
             let out = p.step_current_demand(&mut s, &m, [0.0, demand, 0.0]);
             if k >= pre {
@@ -470,6 +532,95 @@ mod tests {
         assert!((s.omega_m_meas_rad_s - omega).abs() < 1e-6);
     }
 
+    /// RVDT1 lost: the position loop reads the resolver-derived lever
+    /// position anchored to RVDT2's readings (each taken one period before
+    /// it arrives, every 80 periods), not RVDT1 and not the held RVDT2; a
+    /// non-finite reading leaves the anchor as it was.
+    #[test]
+    fn without_rvdt1_the_position_loop_reads_the_resolver_anchored_to_rvdt2() {
+        let p = params();
+        let mut s = ControlState::default();
+        let cmd = LaneCommand {
+            position_from_rvdt2: true,
+            ..LaneCommand::NORMAL
+        };
+        let ts = p.sample_time_s();
+        let omega_m = 40.0;
+        let at_zero = 0.0123;
+        let lever = |k: u64| omega_m * ts * k as f64 / p.gear_ratio + at_zero;
+        let mut rvdt2 = (f64::NAN, 0u16);
+        let mut checked = 0;
+        for k in 0..4000u64 {
+            if k % 80 == 1 {
+                let reading = if k == 801 { f64::NAN } else { lever(k - 1) };
+                rvdt2 = (reading, rvdt2.1.wrapping_add(1));
+            }
+            let m = ConMeasurements {
+                theta_resolver_rad: wrap_pi(omega_m * ts * k as f64),
+                theta_rvdt1_rad: 0.3,
+                supply_v: 28.0,
+                theta_rvdt2_link_rad: rvdt2.0,
+                rvdt2_link_stamp: rvdt2.1,
+                ..Default::default()
+            };
+            let o = p.step_commanded(&mut s, &m, lever(k) + 0.001, &cmd);
+            if k > 0 && k % 20 == 0 {
+                let want = p.k_theta * 0.001;
+                assert!(
+                    (o.omega_md_rad_s - want).abs() < 1e-6 * want,
+                    "sample {k}: {} vs {want}",
+                    o.omega_md_rad_s
+                );
+                checked += 1;
+            }
+        }
+        assert!(checked > 150);
+        let a = s.anchor_rad.expect("anchored");
+        assert!((a - at_zero).abs() < 1e-12, "{a}");
+    }
+
+    /// Before any isolation, an RVDT1 reading whose secondaries' sum is
+    /// broken (an open winding, or a non-finite secondary) is not used:
+    /// the position loop reads the anchored resolver-derived position; a
+    /// healthy sum and RVDT1 is read again.
+    #[test]
+    fn a_broken_rvdt1_sum_is_not_chased() {
+        let p = params();
+        let mut s = ControlState::default();
+        let lever = 0.05;
+        let healthy = [3.0 * (1.0 + 0.2 / 0.6), 3.0 * (1.0 - 0.2 / 0.6)];
+        let mut m = ConMeasurements {
+            theta_resolver_rad: 0.0,
+            theta_rvdt1_rad: 0.2,
+            rvdt1_v: healthy,
+            supply_v: 28.0,
+            theta_rvdt2_link_rad: lever,
+            rvdt2_link_stamp: 1,
+            ..Default::default()
+        };
+        let demand = lever + 0.001;
+        // Sample 0 seeds the resolver's unwrapping, sample 1 takes RVDT2
+        // into the anchor; the position loop runs at sample 20.
+        let mut step = |m: &ConMeasurements| {
+            let mut out = ConOutput::default();
+            for _ in 0..20 {
+                out = p.step_commanded(&mut s, m, demand, &LaneCommand::NORMAL);
+            }
+            out.omega_md_rad_s
+        };
+        let _ = step(&m);
+        let on_rvdt1 = step(&m);
+        let want = limit(p.k_theta * (demand - 0.2), p.omega_m_cmd_max_rad_s);
+        assert_eq!(on_rvdt1, want);
+        for broken in [[0.0, healthy[1]], [f64::NAN, healthy[1]], [healthy[0], 6.0]] {
+            m.rvdt1_v = broken;
+            let w = step(&m);
+            assert!((w - p.k_theta * 0.001).abs() < 1e-9, "{broken:?}: {w}");
+        }
+        m.rvdt1_v = healthy;
+        assert_eq!(step(&m), want);
+    }
+
     #[test]
     fn loops_run_at_their_rates() {
         let p = params();
@@ -505,8 +656,10 @@ mod tests {
                     i_abc_a: [ia, ib, ic],
                     theta_resolver_rad: th + dth * k as f64,
                     theta_rvdt1_rad: rvdt,
+                    rvdt1_v: [3.0 * (1.0 + rvdt / 0.6), 3.0 * (1.0 - rvdt / 0.6)],
                     supply_v: vbus,
                     theta_rvdt2_link_rad: rvdt,
+                    rvdt2_link_stamp: k as u16,
                 };
                 let o = p.step(&mut s, &m, demand);
                 let vmax = p.m_max * p.bus_voltage_v(vbus);

@@ -121,6 +121,18 @@ pub struct ControlParams {
     pub position_loop_divider: u32,
     /// Motor pole pairs: electrical angle = `pole_pairs * resolver angle`.
     pub pole_pairs: u32,
+    /// Gearbox ratio `tau_g`: the resolver-derived lever position is the
+    /// motor angle over it.
+    pub gear_ratio: f64,
+    /// Gain per RVDT2 reading of the filter that anchors the
+    /// resolver-derived lever position to RVDT2 (0.02: a 0.2 s time
+    /// constant at the MON lane's 4 ms), in `(0, 1]`.
+    pub anchor_gain: f64,
+    /// RVDT1's excitation: the sum of its healthy secondaries, V.
+    pub rvdt_excitation_v: f64,
+    /// The largest break of RVDT1's healthy sum, V (the MON lane's
+    /// transducer monitor's default, 0.15 V).
+    pub rvdt_sum_tol_v: f64,
     /// Electrical angle of the d axis at resolver zero, rad (alignment offset).
     pub resolver_offset_rad: f64,
     /// Position-loop gain `K_theta` (eq. 6), motor rad/s per output rad.
@@ -139,8 +151,11 @@ pub struct ControlParams {
     pub current_0: PiGains,
     /// Whether the back-EMF and cross-coupling feed-forward is applied.
     pub decoupling: bool,
-    /// Phase inductance used by the cross-coupling feed-forward, H.
+    /// Phase inductance used by the cross-coupling feed-forward and the
+    /// shorted-coil model ([`crate::reconfig`]), H.
     pub l_phase_h: f64,
+    /// Phase resistance used by the shorted-coil model, Ohm.
+    pub r_phase_ohm: f64,
     /// Nominal flux linkage used by the back-EMF feed-forward, Wb.
     pub flux_linkage_wb: f64,
     /// Modulation limit: `|v_dq| + |v_0| <= m_max * V_bus_measured`.
@@ -202,6 +217,10 @@ impl ControlParams {
             speed_loop_divider: speed_div,
             position_loop_divider: pos_div,
             pole_pairs: d.pole_pairs,
+            gear_ratio: d.gear_ratio,
+            anchor_gain: 0.02,
+            rvdt_excitation_v: 6.0,
+            rvdt_sum_tol_v: 0.15,
             resolver_offset_rad: 0.0,
             k_theta: t.p_a_rad_s * d.gear_ratio,
             omega_m_cmd_max_rad_s: (t.omega_cmd_margin * d.no_load_motor_speed_rad_s)
@@ -219,6 +238,7 @@ impl ControlParams {
             },
             decoupling: true,
             l_phase_h: d.l_phase_h,
+            r_phase_ohm: d.r_phase_ohm,
             flux_linkage_wb: d.flux_linkage_wb,
             m_max: t.m_max,
             q_axis_priority: false,
@@ -280,6 +300,22 @@ impl ControlParams {
             return Err(ConfigError::new("pole_pairs", "an integer >= 1", 0));
         }
         check_finite("resolver_offset_rad", self.resolver_offset_rad)?;
+        check_pos("gear_ratio", self.gear_ratio)?;
+        check_pos("rvdt_excitation_v", self.rvdt_excitation_v)?;
+        if !(self.rvdt_sum_tol_v > 0.0 && self.rvdt_sum_tol_v < 0.5 * self.rvdt_excitation_v) {
+            return Err(ConfigError::new(
+                "rvdt_sum_tol_v",
+                "a value > 0 and below half rvdt_excitation_v",
+                Num(self.rvdt_sum_tol_v),
+            ));
+        }
+        if !(self.anchor_gain > 0.0 && self.anchor_gain <= 1.0) {
+            return Err(ConfigError::new(
+                "anchor_gain",
+                "a value in (0, 1]",
+                Num(self.anchor_gain),
+            ));
+        }
         check_pos("k_theta", self.k_theta)?;
         check_pos("omega_m_cmd_max_rad_s", self.omega_m_cmd_max_rad_s)?;
         check_pos("k_w", self.k_w)?;
@@ -290,6 +326,7 @@ impl ControlParams {
         check_pos("kp_0_v_per_a", self.current_0.k_p)?;
         check_nonneg("ki_0_v_per_a_s", self.current_0.k_i)?;
         check_nonneg("l_phase_h", self.l_phase_h)?;
+        check_pos("r_phase_ohm", self.r_phase_ohm)?;
         check_nonneg("flux_linkage_wb", self.flux_linkage_wb)?;
         if !(self.m_max.is_finite() && self.m_max > 0.0 && self.m_max <= 1.0) {
             return Err(ConfigError::new(
@@ -424,8 +461,11 @@ pub struct ControlConfig {
     pub ki_0_v_per_a_s: Option<f64>,
     /// Back-EMF and cross-coupling feed-forward on or off (default on).
     pub decoupling: Option<bool>,
-    /// Inductance of the feed-forward, H (default: the plant's).
+    /// Inductance of the feed-forward and the shorted-coil model, H
+    /// (default: the plant's).
     pub l_phase_h: Option<f64>,
+    /// Resistance of the shorted-coil model, Ohm (default: the plant's).
+    pub r_phase_ohm: Option<f64>,
     /// Flux linkage of the feed-forward, Wb (default: the plant's).
     pub flux_linkage_wb: Option<f64>,
     /// Voltage limit serves the q axis first (default false: d first).
@@ -439,6 +479,15 @@ pub struct ControlConfig {
     pub v_bus_min_v: Option<f64>,
     /// First-order low-pass on the measured speed, Hz (default 0: none).
     pub speed_filter_hz: Option<f64>,
+    /// Gain per RVDT2 reading of the anchor of the resolver-derived lever
+    /// position, the position loop's feedback once RVDT1 is lost (default
+    /// 0.02).
+    pub anchor_gain: Option<f64>,
+    /// RVDT1's excitation, the sum of its secondaries, V (default 6).
+    pub rvdt_excitation_v: Option<f64>,
+    /// The largest break of RVDT1's healthy sum, V (default 0.15): a
+    /// larger one and the reading is not used.
+    pub rvdt_sum_tol_v: Option<f64>,
 }
 
 impl ControlConfig {
@@ -477,6 +526,7 @@ impl ControlConfig {
         set(&mut p.current_0.k_p, self.kp_0_v_per_a);
         set(&mut p.current_0.k_i, self.ki_0_v_per_a_s);
         set(&mut p.l_phase_h, self.l_phase_h);
+        set(&mut p.r_phase_ohm, self.r_phase_ohm);
         set(&mut p.flux_linkage_wb, self.flux_linkage_wb);
         set(
             &mut p.delay_compensation_samples,
@@ -485,6 +535,9 @@ impl ControlConfig {
         set(&mut p.resolver_offset_rad, self.resolver_offset_rad);
         set(&mut p.v_bus_min_v, self.v_bus_min_v);
         set(&mut p.speed_filter_hz, self.speed_filter_hz);
+        set(&mut p.anchor_gain, self.anchor_gain);
+        set(&mut p.rvdt_excitation_v, self.rvdt_excitation_v);
+        set(&mut p.rvdt_sum_tol_v, self.rvdt_sum_tol_v);
         if let Some(b) = self.decoupling {
             p.decoupling = b;
         }

@@ -22,6 +22,18 @@
 //! its back-EMF as feed-forward, and its voltage limited to
 //! `m_max V_bus` (an H-bridge applies up to the bus to its coil).
 //!
+//! A coil shorted at its terminals keeps carrying the current its back-EMF
+//! drives round the short, `L di/dt + R i = -e_k = omega_e lambda s_k`,
+//! whose torque `-p lambda s_k i_k` brakes the motor (and ripples at twice
+//! the electrical frequency). No sensor sees that current (it circulates
+//! inside the motor, past the bridge's current sensor), so the CON lane
+//! models it from the resolver's angle and speed with its nominal `R`, `L`
+//! and `lambda` (exact for a constant back-EMF over a sample; started at
+//! the sinusoidal steady state when the coil is isolated) and asks the
+//! coils left for the healthy torque plus the modelled brake:
+//! `c = (1.5 i_q + sum_{shorted} s_k i_k) / sum_{j in H} s_j^2`, the
+//! compensation of the short-circuit drag of fault-tolerant PM drives.
+//!
 //! In the fail-safe mode every bridge shorts its coil (both low-side
 //! switches on): the motor then brakes in proportion to its speed, which
 //! damps the surface while it floats under the aerodynamic load.
@@ -69,6 +81,61 @@ impl ControlParams {
         })
     }
 
+    /// The isolated shorted coils' modelled currents advanced by one
+    /// sample (module doc), and their torque in units of `-p lambda`,
+    /// `sum s_k i_k`, which the coils left must add to the demand. Zero
+    /// and no state without a shorted coil.
+    #[inline]
+    fn shorted_coils(
+        &self,
+        s: &mut ControlState,
+        cmd: &LaneCommand,
+        omega_e: f64,
+        sines: [f64; 3],
+    ) -> f64 {
+        let mut brake = 0.0;
+        let mut decay = None;
+        for (k, (i_k, s_k)) in s.short_current_a.iter_mut().zip(sines).enumerate() {
+            if !cmd.coil_shorted[k] || cmd.coil_enabled[k] {
+                *i_k = 0.0;
+                continue;
+            }
+            let a = *decay.get_or_insert_with(|| {
+                (-self.r_phase_ohm * self.sample_time_s() / self.l_phase_h).exp()
+            });
+            let i_inf = omega_e * self.flux_linkage_wb * s_k / self.r_phase_ohm;
+            let i = i_inf + (*i_k - i_inf) * a;
+            *i_k = if i.is_finite() { i } else { 0.0 };
+            brake += s_k * *i_k;
+        }
+        brake
+    }
+
+    /// The sinusoidal steady-state currents of the shorted coils of `cmd`
+    /// at electrical angle `theta_e` and speed `omega_e`: `omega_e lambda
+    /// / |R + j omega_e L| sin(theta_e - k 2 pi / 3 - psi)`, `psi =
+    /// atan2(omega_e L, R)`; where the model starts when the command
+    /// changes.
+    pub(crate) fn short_steady_currents(
+        &self,
+        cmd: &LaneCommand,
+        theta_e: f64,
+        omega_e: f64,
+    ) -> [f64; 3] {
+        let (r, x) = (self.r_phase_ohm, omega_e * self.l_phase_h);
+        let amp = omega_e * self.flux_linkage_wb / r.hypot(x);
+        let (sn, cs) = ema_num::sin_cos(theta_e - x.atan2(r));
+        let lag = coil_sines(sn, cs);
+        core::array::from_fn(|k| {
+            let i = amp * lag[k];
+            if cmd.coil_shorted[k] && !cmd.coil_enabled[k] && i.is_finite() {
+                i
+            } else {
+                0.0
+            }
+        })
+    }
+
     /// The fault-aware current loop (module doc): the current demand from
     /// the speed loop's `i_q_ref`, one regulator per enabled coil. The
     /// integrators are `s.current_integral_v` (per coil here).
@@ -96,7 +163,8 @@ impl ControlParams {
         }
         let (sin_e, cos_e) = ema_num::sin_cos(theta_e);
         let sines = coil_sines(sin_e, cos_e);
-        let i_ref = self.coil_current_demands(i_q_ref, sines, cmd.coil_enabled);
+        let brake = self.shorted_coils(s, cmd, omega_e, sines);
+        let i_ref = self.coil_current_demands(i_q_ref + brake / 1.5, sines, cmd.coil_enabled);
         // Back-EMF feed-forward at the middle of the period the voltage is
         // applied in (the advanced angle, as the FOC's inverse Park).
         let delta = self.delay_compensation_samples * omega_e * ts;
@@ -188,6 +256,7 @@ mod tests {
         };
         let cmd = LaneCommand {
             coil_enabled: [true, false, true],
+            coil_shorted: [false; 3],
             fail_safe: false,
             position_from_rvdt2: false,
         };
@@ -202,5 +271,64 @@ mod tests {
         let out = p.coil_loop(&mut s, &m, 0.5, &safe);
         assert_eq!(out.bridges, [BridgeCommand::Short; 3]);
         assert_eq!(out.duty_abc, [0.0; 3]);
+    }
+
+    /// The CON lane's model of a shorted coil: from its steady state, one
+    /// sample at a time at a constant speed, it stays on the sinusoidal
+    /// steady state, whose amplitude is the closed form `|e| / |R + j
+    /// omega_e L|`; and the coils left, asked for the healthy torque plus
+    /// the modelled brake, give the healthy torque with the short's.
+    #[test]
+    fn the_shorted_coil_model_follows_its_steady_state_and_is_compensated() {
+        let p = params();
+        let cmd = LaneCommand {
+            coil_enabled: [true, true, false],
+            coil_shorted: [false, false, true],
+            ..LaneCommand::NORMAL
+        };
+        let omega_e = f64::from(p.pole_pairs) * 20.0;
+        let ts = p.sample_time_s();
+        let mut s = ControlState {
+            short_current_a: p.short_steady_currents(&cmd, 0.3, omega_e),
+            ..ControlState::default()
+        };
+        let e = omega_e * p.flux_linkage_wb;
+        let closed = e / p.r_phase_ohm.hypot(omega_e * p.l_phase_h);
+        let mut peak: f64 = 0.0;
+        let i_q = 0.2;
+        let mut unlimited = 0;
+        for n in 1..=20_000 {
+            let th = 0.3 + omega_e * ts * f64::from(n);
+            let sines = coil_sines(th.sin(), th.cos());
+            let brake = p.shorted_coils(&mut s, &cmd, omega_e, sines);
+            let steady = p.short_steady_currents(&cmd, th, omega_e);
+            // The model lags its forcing by half a sample at most.
+            let tol = 0.01 * closed;
+            assert!(
+                (s.short_current_a[2] - steady[2]).abs() < tol,
+                "sample {n}: {} vs {}",
+                s.short_current_a[2],
+                steady[2]
+            );
+            assert_eq!(s.short_current_a[..2], [0.0, 0.0]);
+            peak = peak.max(s.short_current_a[2].abs());
+            let i = p.coil_current_demands(i_q + brake / 1.5, sines, cmd.coil_enabled);
+            if i.iter().any(|x| x.abs() >= p.i_max_a) {
+                continue;
+            }
+            unlimited += 1;
+            let torque = -(sines[0] * i[0] + sines[1] * i[1] + sines[2] * s.short_current_a[2]);
+            assert!((torque - 1.5 * i_q).abs() < 1e-9, "sample {n}: {torque}");
+        }
+        assert!(unlimited > 10_000, "{unlimited} samples within the limit");
+        assert!((peak - closed).abs() < 0.01 * closed, "{peak} vs {closed}");
+        // Neither shorted nor isolated: no model.
+        let open = LaneCommand {
+            coil_shorted: [false; 3],
+            ..cmd
+        };
+        let sines = coil_sines(0.1_f64.sin(), 0.1_f64.cos());
+        assert_eq!(p.shorted_coils(&mut s, &open, omega_e, sines), 0.0);
+        assert_eq!(s.short_current_a, [0.0; 3]);
     }
 }

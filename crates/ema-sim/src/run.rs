@@ -278,6 +278,8 @@ struct Lanes {
     watchdog: MonWatchdog,
     /// RVDT2's position as the CON lane last received it over the link.
     rvdt2_for_con: f64,
+    /// The MON alive counter of the frame that carried `rvdt2_for_con`.
+    rvdt2_stamp: u16,
 }
 
 /// The mutable state of one run.
@@ -392,6 +394,7 @@ impl<L: MonitorList<f64>> Run<L> {
         let lost = isolation.lost_coils();
         self.command_next = LaneCommand {
             coil_enabled: lost.map(|l| !l),
+            coil_shorted: isolation.short_coil,
             fail_safe: mode == Mode::FailSafe,
             position_from_rvdt2: isolation.sensor_fault(Sensor::Rvdt1).is_some(),
         };
@@ -514,8 +517,10 @@ impl<L: MonitorList<f64>> Run<L> {
                     resolver
                 },
                 theta_rvdt1_rad: rvdt1,
+                rvdt1_v,
                 supply_v: s.get(SensorId::Svs).read(y.v_bus_v, t),
                 theta_rvdt2_link_rad: self.lanes.rvdt2_for_con,
+                rvdt2_link_stamp: self.lanes.rvdt2_stamp,
             };
 
             if mon_sample {
@@ -574,6 +579,7 @@ impl<L: MonitorList<f64>> Run<L> {
                     if !lanes.mon_hung {
                         lanes.mon_alive = lanes.mon_alive.wrapping_add(1);
                         lanes.rvdt2_for_con = rvdt2;
+                        lanes.rvdt2_stamp = lanes.mon_alive;
                     }
                 }
                 let frame = lanes.frame;

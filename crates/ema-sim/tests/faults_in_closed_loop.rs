@@ -94,12 +94,14 @@ fn shorted_coil_carries_current_and_brakes() {
         "the shorted coil carries its back-EMF-driven current: {i_short} vs {i_sc}"
     );
     // Against the open coil (the same two coils left, reconfigured by the
-    // same drive): the difference is the short's braking torque. (Against
-    // the healthy drive no longer: the per-coil regulation of two coils
-    // cruises faster than the three-phase FOC at i_d = 0, as its voltage-
-    // limited currents shift towards field weakening.)
+    // same drive): the difference is the short's braking torque, which the
+    // drive's compensation of the modelled drag cannot cancel at the
+    // voltage limit of the cruise. (Against the healthy drive no longer:
+    // the per-coil regulation of two coils cruises faster than the
+    // three-phase FOC at i_d = 0, as its voltage-limited currents shift
+    // towards field weakening.)
     assert!(
-        w_s < w_o - 0.2,
+        w_s < w_o - 0.1,
         "the short brakes the motor: {w_s} vs {w_o}"
     );
     assert!(w_h > 0.0);

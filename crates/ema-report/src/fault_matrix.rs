@@ -22,7 +22,7 @@ const FAULT_W: usize = 190;
 const CELL_W: usize = 62;
 const ISOLATED_W: usize = 200;
 const MODE_W: usize = 96;
-const HEAD_H: usize = 40;
+const HEAD_H: usize = 52;
 
 /// What the matrix shows, counted: faults isolated as themselves, as
 /// another fault, detected but not isolated, not seen at all, and normal
@@ -136,11 +136,13 @@ pub fn render(rows: &[MatrixRow], run: &str) -> String {
     );
     let y_head = HEAD_H - 6;
     text(&mut s, 4, y_head, "start", "fault");
+    // Staggered, so that a name wider than its cell (`con_watchdog`)
+    // overlaps neither its neighbours nor "isolated as".
     for (k, n) in names.iter().enumerate() {
         text(
             &mut s,
             FAULT_W + CELL_W * k + CELL_W / 2,
-            y_head,
+            y_head - 13 * (k % 2),
             "middle",
             n,
         );

@@ -529,7 +529,9 @@ pub fn process<R: Read, W: Write + ?Sized, L: MonitorList<f64>>(
     Ok(summary)
 }
 
-/// Whether the header names every input column of the monitor `m`.
+/// Whether the header names every input column of the monitor `m`, the
+/// feedback under either of its names ([`SIMULATED_FEEDBACK_COLUMN`], as
+/// [`locate_columns`] reads it).
 fn has_columns(header: &csv::ByteRecord, m: &MonitorInfo<f64>) -> bool {
     m.inputs.iter().all(|i| {
         header.iter().any(|name| {
@@ -539,6 +541,7 @@ fn has_columns(header: &csv::ByteRecord, m: &MonitorInfo<f64>) -> bool {
                 .unwrap_or(name)
                 .trim_ascii();
             name == i.column().as_bytes()
+                || (*i == Input::Feedback && name == SIMULATED_FEEDBACK_COLUMN.as_bytes())
         })
     })
 }
@@ -997,6 +1000,39 @@ mod tests {
         );
         let coil = s.monitor("coil").unwrap();
         assert_eq!(coil.first_flag.map(|f| f.sample), Some(4));
+    }
+
+    /// An isolator reading the feedback runs on a log of `ema simulate`,
+    /// whose feedback column is `theta_rvdt2_rad`: the jam isolator names
+    /// a lever standing still 20 mrad off its demand with the current
+    /// demand at the limit (it did not run: its feedback column was
+    /// looked up under its own name only).
+    #[test]
+    fn an_isolator_reads_the_simulated_feedback_column() {
+        let i = 1.6478_f64 * (1.5_f64).sqrt();
+        let mut text = String::from(
+            "time_s,theta_demand_rad,theta_rvdt2_rad,supply_voltage_v,i_a_demand_a,\
+             i_b_demand_a,i_c_demand_a,link_seq,link_con_alive\n",
+        );
+        for k in 0..40 {
+            text.push_str(&format!(
+                "{},0.02,0,28,{i},{},{},{},{}\n",
+                k as f64 * 0.004,
+                -i / 2.0,
+                -i / 2.0,
+                k + 1,
+                k + 1
+            ));
+        }
+        let (s, out) = run(&text).unwrap();
+        assert!(
+            out.lines()
+                .next()
+                .unwrap()
+                .contains(",jam_u,jam_count,jam_flag")
+        );
+        let jam = s.monitor("jam").expect("the jam isolator runs");
+        assert!(jam.first_flag.is_some(), "{jam:?}");
     }
 
     fn run(text: &str) -> Result<(LogSummary, String), LogError> {

@@ -536,9 +536,8 @@ fn a_simulated_run_monitored_offline_gives_its_own_ptm_columns() {
     let mut out_lines = out.lines();
     // The simulated CSV holds the isolators' inputs (the MON-lane sensors
     // and the link's frames), so they run too, and give their own columns
-    // back as well (the jam isolator reads the feedback under its log
-    // name, `theta_feedback_rad`, which a simulated run calls
-    // `theta_rvdt2_rad`: it does not run).
+    // back as well (the jam isolator with the feedback it reads under
+    // the simulated run's name, `theta_rvdt2_rad`).
     let header = format!(
         "{OUT_HEADER},coil_u,coil_count,coil_flag,xcurrent_di_a_a,xcurrent_di_b_a,xcurrent_di_c_a,\
          xcurrent_fresh,xcurrent_u,xcurrent_count,xcurrent_flag,transducer_rvdt1_sum_v,\
@@ -546,7 +545,8 @@ fn a_simulated_run_monitored_offline_gives_its_own_ptm_columns() {
          transducer_flag,xposition_theta1_rad,xposition_theta2_rad,xposition_theta_ref_rad,\
          xposition_anchored,xposition_u,xposition_count,xposition_flag,supply_gain,supply_u,\
          supply_count,supply_flag,psutemp_model_c,psutemp_fast_c,psutemp_u,psutemp_count,\
-         psutemp_flag,watchdog_u,watchdog_count,watchdog_flag,vdemand_u,vdemand_count,vdemand_flag"
+         psutemp_flag,watchdog_u,watchdog_count,watchdog_flag,vdemand_u,vdemand_count,vdemand_flag,\
+         jam_u,jam_count,jam_flag"
     );
     assert_eq!(out_lines.next(), Some(header.as_str()));
     let pick: Vec<usize> = header

@@ -26,9 +26,13 @@ pub struct LaneCommand {
     pub coil_shorted: [bool; 3],
     /// The fail-safe mode: every bridge shorts its coil.
     pub fail_safe: bool,
-    /// RVDT1 is isolated: the position loop reads RVDT2 over the link
-    /// ([`crate::ConMeasurements::theta_rvdt2_link_rad`]).
+    /// RVDT1 is isolated: the position loop reads the resolver-derived
+    /// lever position anchored to RVDT2's readings over the link
+    /// ([`crate::ControlParams::step_commanded`]).
     pub position_from_rvdt2: bool,
+    /// RVDT2 is isolated: its readings no longer move the anchor (which
+    /// holds: the gearbox is rigid).
+    pub rvdt2_lost: bool,
 }
 
 impl Default for LaneCommand {
@@ -44,6 +48,7 @@ impl LaneCommand {
         coil_shorted: [false; 3],
         fail_safe: false,
         position_from_rvdt2: false,
+        rvdt2_lost: false,
     };
 
     /// True when the healthy three-phase FOC runs (every coil enabled, not

@@ -19,6 +19,17 @@ use crate::params::ControlParams;
 use crate::pi::limit;
 use crate::transforms::{clarke, inverse_clarke, inverse_park, park, wrap_pi};
 
+/// The largest lever angle an RVDT2 reading can be, rad: beyond any
+/// RVDT's range (the reference actuator's ±0.6 rad); a reading beyond it
+/// does not move the anchor.
+pub const MAX_LEVER_RAD: f64 = 1.0;
+
+/// The most position samples in a row the loop reads the anchored
+/// resolver-derived position for an RVDT1 whose sum is broken: 40, 40 ms
+/// at 1 kHz, beyond the MON lane's 16 ms to isolate it
+/// ([`ControlParams::step_commanded`]).
+pub const RVDT1_HOLD_SAMPLES: u32 = 40;
+
 /// What the CON lane measures at the start of a PWM period.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ConMeasurements {
@@ -31,6 +42,9 @@ pub struct ConMeasurements {
     pub theta_rvdt1_rad: f64,
     /// RVDT1's demodulated secondaries `[v_a, v_b]`, V: their sum checks
     /// each reading (an open winding breaks it; [`ControlParams::step_commanded`]).
+    /// An integrator must give them with the ratio: a reading whose sum
+    /// is not the excitation (`[0, 0]`, the default) is not used once the
+    /// anchor is known.
     pub rvdt1_v: [f64; 2],
     /// Supply (bus) voltage from the SVS, V.
     pub supply_v: f64,
@@ -81,6 +95,8 @@ pub struct ControlState {
     pub anchor_rad: Option<f64>,
     /// The stamp of the last RVDT2 reading taken into `anchor_rad`.
     pub anchor_stamp: u16,
+    /// Position samples in a row with RVDT1's sum broken (saturating).
+    pub rvdt1_broken_samples: u32,
 }
 
 /// What one CON-lane sample produces.
@@ -143,10 +159,14 @@ impl ControlParams {
     /// secondaries' sum is off the excitation by more than
     /// `rvdt_sum_tol_v` (an open winding: its ratio reads full scale) is
     /// not used: the position loop reads the anchored resolver-derived
-    /// position for that sample (RVDT1 itself before the first anchor).
-    /// The MON lane's transducer monitor isolates RVDT1 within a few of
-    /// its samples; until then the loop does not chase a full-scale
-    /// reading.
+    /// position for that sample (RVDT1 itself before the first anchor),
+    /// for at most [`RVDT1_HOLD_SAMPLES`] position samples in a row. The
+    /// MON lane's transducer monitor isolates RVDT1 within a few of its
+    /// samples (16 ms); until then the loop does not chase a full-scale
+    /// reading. Beyond, the MON lane has not isolated it (it cannot see
+    /// RVDT1 without the link), and the loop reads RVDT1 as it is: the
+    /// actuator then leaves its demand and the PTMs see it, as a lane left
+    /// without a position sensor of its own must end fail-safe.
     #[inline]
     pub fn step_commanded(
         &self,
@@ -165,15 +185,7 @@ impl ControlParams {
         }
         if s.initialised && m.rvdt2_link_stamp != s.anchor_stamp {
             s.anchor_stamp = m.rvdt2_link_stamp;
-            // The reading was taken one period ago: against the motor angle
-            // of the last sample (not yet updated by this one's reading).
-            let offset = m.theta_rvdt2_link_rad - s.theta_m_unwrapped_rad / self.gear_ratio;
-            if offset.is_finite() {
-                s.anchor_rad = Some(match s.anchor_rad {
-                    Some(a) => a + self.anchor_gain * (offset - a),
-                    None => offset,
-                });
-            }
+            self.anchor(s, m, cmd);
         }
         let k = s.sample;
         // One integer division per sample where possible: the position
@@ -188,13 +200,19 @@ impl ControlParams {
                 .anchor_rad
                 .map(|a| s.theta_m_unwrapped_rad / self.gear_ratio + a);
             let sum = m.rvdt1_v[0] + m.rvdt1_v[1];
-            let rvdt1_valid = (sum - self.rvdt_excitation_v).abs() <= self.rvdt_sum_tol_v;
+            s.rvdt1_broken_samples = if (sum - self.rvdt_excitation_v).abs() <= self.rvdt_sum_tol_v
+            {
+                0
+            } else {
+                s.rvdt1_broken_samples.saturating_add(1)
+            };
+            let hold = (1..=RVDT1_HOLD_SAMPLES).contains(&s.rvdt1_broken_samples);
             let feedback = if cmd.position_from_rvdt2 {
                 anchored.unwrap_or(m.theta_rvdt2_link_rad)
-            } else if rvdt1_valid {
-                m.theta_rvdt1_rad
-            } else {
+            } else if hold {
                 anchored.unwrap_or(m.theta_rvdt1_rad)
+            } else {
+                m.theta_rvdt1_rad
             };
             let e = theta_demand_rad - feedback;
             s.omega_md_rad_s = limit(self.k_theta * e, self.omega_m_cmd_max_rad_s);
@@ -235,6 +253,36 @@ impl ControlParams {
         let out = self.current_loop(s, m, i_dq0_ref_a);
         s.sample = s.sample.wrapping_add(1);
         out
+    }
+
+    /// One RVDT2 reading into the anchor ([`ControlParams::step_commanded`]).
+    /// The reading was taken one period ago: it is set against the motor
+    /// angle of the last sample (not yet updated by this one's reading).
+    /// A reading beyond [`MAX_LEVER_RAD`] (no lever angle) or non-finite
+    /// is not taken, nor any once RVDT2 is isolated. The innovation is
+    /// folded by whole motor turns (`2 pi / gear_ratio` of lever, 78.5
+    /// mrad at 80): a resolver whose unwrapped count slipped a turn (a
+    /// glitch) moves the anchor by that turn at once, so the anchored
+    /// position does not jump with it; below half a turn the filter acts.
+    #[inline]
+    fn anchor(&self, s: &mut ControlState, m: &ConMeasurements, cmd: &LaneCommand) {
+        let theta = m.theta_rvdt2_link_rad;
+        if cmd.rvdt2_lost || theta.is_nan() || theta.abs() > MAX_LEVER_RAD {
+            return;
+        }
+        let offset = theta - s.theta_m_unwrapped_rad / self.gear_ratio;
+        let next = match s.anchor_rad {
+            Some(a) => {
+                let turn = core::f64::consts::TAU / self.gear_ratio;
+                let d = offset - a;
+                let slips = (d / turn).round();
+                a + slips * turn + self.anchor_gain * (d - slips * turn)
+            }
+            None => offset,
+        };
+        if next.is_finite() {
+            s.anchor_rad = Some(next);
+        }
     }
 
     /// Motor speed from successive resolver readings. Each reading's
@@ -579,6 +627,63 @@ mod tests {
         assert!((a - at_zero).abs() < 1e-12, "{a}");
     }
 
+    /// Hostile RVDT2 readings (beyond any lever angle, the largest
+    /// floats, non-finite) leave the anchor as it was, as does any reading
+    /// once RVDT2 is isolated; a resolver count that slipped a whole turn
+    /// is absorbed by the next reading.
+    #[test]
+    fn the_anchor_refuses_hostile_readings_and_absorbs_a_turn_slip() {
+        let p = params();
+        let mut s = ControlState::default();
+        let cmd = LaneCommand {
+            position_from_rvdt2: true,
+            ..LaneCommand::NORMAL
+        };
+        let mut stamp = 0u16;
+        let mut feed = |s: &mut ControlState, theta: f64, resolver: f64, cmd: &LaneCommand| {
+            stamp = stamp.wrapping_add(1);
+            let m = ConMeasurements {
+                theta_resolver_rad: resolver,
+                supply_v: 28.0,
+                theta_rvdt2_link_rad: theta,
+                rvdt2_link_stamp: stamp,
+                ..Default::default()
+            };
+            let _ = p.step_commanded(s, &m, 0.0, cmd);
+        };
+        feed(&mut s, 0.01, 0.0, &cmd);
+        feed(&mut s, 0.01, 0.0, &cmd);
+        assert_eq!(s.anchor_rad, Some(0.01));
+        for hostile in [1e300, f64::MAX, -f64::MAX, 1.5, f64::NAN, f64::INFINITY] {
+            feed(&mut s, hostile, 0.0, &cmd);
+            assert_eq!(s.anchor_rad, Some(0.01), "{hostile}");
+        }
+        let lost = LaneCommand {
+            rvdt2_lost: true,
+            ..cmd
+        };
+        feed(&mut s, 0.02, 0.0, &lost);
+        assert_eq!(s.anchor_rad, Some(0.01));
+        // The resolver jumps by 2.5 rad, then to -2.5 and back in three
+        // samples: its unwrapped count gains a whole turn while the lever
+        // stands still. The next RVDT2 reading moves the anchor by that
+        // turn, so the anchored position is the lever again, but for the
+        // filter's share of the glitched readings (2 % of 31 mrad twice;
+        // without the fold it would be 78.5 mrad off).
+        feed(&mut s, 0.01, 2.5, &cmd);
+        feed(&mut s, 0.01, -2.5, &cmd);
+        feed(&mut s, 0.01, 0.0, &cmd);
+        let turn = core::f64::consts::TAU;
+        assert!(
+            (s.theta_m_unwrapped_rad - turn).abs() < 1e-12,
+            "{}",
+            s.theta_m_unwrapped_rad
+        );
+        feed(&mut s, 0.01, 0.0, &cmd);
+        let position = s.theta_m_unwrapped_rad / p.gear_ratio + s.anchor_rad.unwrap();
+        assert!((position - 0.01).abs() < 2e-3, "{position}");
+    }
+
     /// Before any isolation, an RVDT1 reading whose secondaries' sum is
     /// broken (an open winding, or a non-finite secondary) is not used:
     /// the position loop reads the anchored resolver-derived position; a
@@ -619,6 +724,20 @@ mod tests {
         }
         m.rvdt1_v = healthy;
         assert_eq!(step(&m), want);
+        // Broken for longer than the MON lane needs to isolate it (it
+        // cannot without the link): RVDT1 is read as it is again.
+        m.rvdt1_v = [0.0, healthy[1]];
+        let mut read = Vec::new();
+        for _ in 0..RVDT1_HOLD_SAMPLES + 2 {
+            read.push(step(&m));
+        }
+        let held = p.k_theta * 0.001;
+        assert!(
+            read[..RVDT1_HOLD_SAMPLES as usize]
+                .iter()
+                .all(|w| (w - held).abs() < 1e-9)
+        );
+        assert_eq!(read[RVDT1_HOLD_SAMPLES as usize], want);
     }
 
     #[test]

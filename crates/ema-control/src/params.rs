@@ -128,10 +128,11 @@ pub struct ControlParams {
     /// resolver-derived lever position to RVDT2 (0.02: a 0.2 s time
     /// constant at the MON lane's 4 ms), in `(0, 1]`.
     pub anchor_gain: f64,
-    /// RVDT1's excitation: the sum of its healthy secondaries, V.
+    /// RVDT1's excitation: the sum of its healthy secondaries, V (the
+    /// transducer's design data, 6 V; not a configuration key).
     pub rvdt_excitation_v: f64,
     /// The largest break of RVDT1's healthy sum, V (the MON lane's
-    /// transducer monitor's default, 0.15 V).
+    /// transducer monitor's default, 0.15 V; not a configuration key).
     pub rvdt_sum_tol_v: f64,
     /// Electrical angle of the d axis at resolver zero, rad (alignment offset).
     pub resolver_offset_rad: f64,
@@ -305,7 +306,10 @@ impl ControlParams {
         if !(self.rvdt_sum_tol_v > 0.0 && self.rvdt_sum_tol_v < 0.5 * self.rvdt_excitation_v) {
             return Err(ConfigError::new(
                 "rvdt_sum_tol_v",
-                "a value > 0 and below half rvdt_excitation_v",
+                &format!(
+                    "a value > 0 and below half rvdt_excitation_v ({} V)",
+                    Num(self.rvdt_excitation_v)
+                ),
                 Num(self.rvdt_sum_tol_v),
             ));
         }
@@ -325,7 +329,7 @@ impl ControlParams {
         check_nonneg("ki_dq_v_per_a_s", self.current_dq.k_i)?;
         check_pos("kp_0_v_per_a", self.current_0.k_p)?;
         check_nonneg("ki_0_v_per_a_s", self.current_0.k_i)?;
-        check_nonneg("l_phase_h", self.l_phase_h)?;
+        check_pos("l_phase_h", self.l_phase_h)?;
         check_pos("r_phase_ohm", self.r_phase_ohm)?;
         check_nonneg("flux_linkage_wb", self.flux_linkage_wb)?;
         if !(self.m_max.is_finite() && self.m_max > 0.0 && self.m_max <= 1.0) {
@@ -483,11 +487,6 @@ pub struct ControlConfig {
     /// position, the position loop's feedback once RVDT1 is lost (default
     /// 0.02).
     pub anchor_gain: Option<f64>,
-    /// RVDT1's excitation, the sum of its secondaries, V (default 6).
-    pub rvdt_excitation_v: Option<f64>,
-    /// The largest break of RVDT1's healthy sum, V (default 0.15): a
-    /// larger one and the reading is not used.
-    pub rvdt_sum_tol_v: Option<f64>,
 }
 
 impl ControlConfig {
@@ -536,8 +535,6 @@ impl ControlConfig {
         set(&mut p.v_bus_min_v, self.v_bus_min_v);
         set(&mut p.speed_filter_hz, self.speed_filter_hz);
         set(&mut p.anchor_gain, self.anchor_gain);
-        set(&mut p.rvdt_excitation_v, self.rvdt_excitation_v);
-        set(&mut p.rvdt_sum_tol_v, self.rvdt_sum_tol_v);
         if let Some(b) = self.decoupling {
             p.decoupling = b;
         }

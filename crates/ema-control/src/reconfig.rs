@@ -105,7 +105,10 @@ impl ControlParams {
             });
             let i_inf = omega_e * self.flux_linkage_wb * s_k / self.r_phase_ohm;
             let i = i_inf + (*i_k - i_inf) * a;
-            *i_k = if i.is_finite() { i } else { 0.0 };
+            // A non-finite speed (a bad resolver sample) holds the model.
+            if i.is_finite() {
+                *i_k = i;
+            }
             brake += s_k * *i_k;
         }
         brake
@@ -259,6 +262,7 @@ mod tests {
             coil_shorted: [false; 3],
             fail_safe: false,
             position_from_rvdt2: false,
+            rvdt2_lost: false,
         };
         let out = p.coil_loop(&mut s, &m, 0.5, &cmd);
         assert_eq!(out.bridges[1], BridgeCommand::Off);

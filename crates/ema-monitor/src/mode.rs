@@ -293,6 +293,25 @@ impl Isolation {
         ]
     }
 
+    /// The isolated shorted coils whose drag the CON lane may make up
+    /// (`ema_control::reconfig`): those whose phase-voltage sensor is not
+    /// isolated. The current monitor tells a short from an open coil by
+    /// the terminal voltage, so with that phase's VS lost a dead reading
+    /// can name an open coil shorted; the coils left making up a drag
+    /// that is not there push the actuator off its demand, which costs
+    /// more than a real short's drag left as it is.
+    #[must_use]
+    #[inline]
+    pub fn compensable_shorts(&self) -> [bool; 3] {
+        let vs_ok = |k: usize| {
+            Sensor::VS
+                .get(k)
+                .is_some_and(|&v| self.sensor_fault(v).is_none())
+        };
+        let s = self.short_coil;
+        [s[0] && vs_ok(0), s[1] && vs_ok(1), s[2] && vs_ok(2)]
+    }
+
     /// How many coils are lost.
     #[must_use]
     #[inline]
@@ -680,5 +699,20 @@ mod tests {
         let u =
             named(Atom::OpenCoil(1)).union(&named(Atom::Sensor(Sensor::CsB1, SensorFault::Stuck)));
         assert_eq!(u.lost_coils(), [false, true, false]);
+    }
+
+    /// A short is made up for only where its phase's VS still tells a
+    /// short from an open coil.
+    #[test]
+    fn shorts_are_compensable_where_their_vs_is_not_lost() {
+        let mut i = Isolation::NONE;
+        i.set_short_coil(0);
+        i.set_short_coil(1);
+        i.set_open_coil(2);
+        assert_eq!(i.compensable_shorts(), [true, true, false]);
+        i.set_sensor(Sensor::VsB, SensorFault::Open);
+        i.set_sensor(Sensor::VsC, SensorFault::Bias);
+        assert_eq!(i.compensable_shorts(), [true, false, false]);
+        assert_eq!(Isolation::NONE.compensable_shorts(), [false; 3]);
     }
 }

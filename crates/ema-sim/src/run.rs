@@ -394,9 +394,10 @@ impl<L: MonitorList<f64>> Run<L> {
         let lost = isolation.lost_coils();
         self.command_next = LaneCommand {
             coil_enabled: lost.map(|l| !l),
-            coil_shorted: isolation.short_coil,
+            coil_shorted: isolation.compensable_shorts(),
             fail_safe: mode == Mode::FailSafe,
             position_from_rvdt2: isolation.sensor_fault(Sensor::Rvdt1).is_some(),
+            rvdt2_lost: isolation.sensor_fault(Sensor::Rvdt2).is_some(),
         };
         let change = crate::ModeChange {
             time_s: t_s,

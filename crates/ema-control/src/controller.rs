@@ -296,11 +296,16 @@ impl ControlParams {
     fn measure_speed(&self, s: &mut ControlState, m: &ConMeasurements, speed_sample: bool) {
         let th = m.theta_resolver_rad;
         if !s.initialised {
-            s.initialised = true;
-            s.theta_resolver_prev_rad = th;
-            s.theta_m_unwrapped_rad = th;
-            s.theta_m_at_speed_sample_rad = th;
-            s.omega_m_meas_rad_s = 0.0;
+            // Seeded by the first finite reading: a non-finite one would
+            // make every later difference non-finite, and the angle would
+            // never be unwrapped again.
+            if th.is_finite() {
+                s.initialised = true;
+                s.theta_resolver_prev_rad = th;
+                s.theta_m_unwrapped_rad = th;
+                s.theta_m_at_speed_sample_rad = th;
+                s.omega_m_meas_rad_s = 0.0;
+            }
         } else {
             let d = wrap_pi(th - s.theta_resolver_prev_rad);
             if d.is_finite() {
@@ -738,6 +743,35 @@ mod tests {
                 .all(|w| (w - held).abs() < 1e-9)
         );
         assert_eq!(read[RVDT1_HOLD_SAMPLES as usize], want);
+    }
+
+    /// A non-finite first resolver reading does not seed the unwrapping:
+    /// the speed is measured from the first finite one on.
+    #[test]
+    fn a_non_finite_first_resolver_reading_is_not_the_seed() {
+        let p = params();
+        let mut s = ControlState::default();
+        let omega = 80.0;
+        let ts = p.sample_time_s();
+        for k in 0..400 {
+            let th = if k < 3 {
+                f64::NAN
+            } else {
+                wrap_pi(omega * ts * k as f64 + 1.0)
+            };
+            let m = ConMeasurements {
+                theta_resolver_rad: th,
+                supply_v: 28.0,
+                ..Default::default()
+            };
+            let _ = p.step(&mut s, &m, 0.0);
+        }
+        assert!(s.initialised);
+        assert!(
+            (s.omega_m_meas_rad_s - omega).abs() < 1e-6,
+            "{}",
+            s.omega_m_meas_rad_s
+        );
     }
 
     #[test]

@@ -178,8 +178,7 @@ impl ControlParams {
         if *cmd != s.command {
             s.command = *cmd;
             s.current_integral_v = [0.0; 3];
-            let theta_e =
-                f64::from(self.pole_pairs) * m.theta_resolver_rad + self.resolver_offset_rad;
+            let theta_e = self.electrical_angle_rad(m.theta_resolver_rad);
             let omega_e = f64::from(self.pole_pairs) * s.omega_m_meas_rad_s;
             s.short_current_a = self.short_steady_currents(cmd, theta_e, omega_e);
         }
@@ -253,6 +252,13 @@ impl ControlParams {
         let out = self.current_loop(s, m, i_dq0_ref_a);
         s.sample = s.sample.wrapping_add(1);
         out
+    }
+
+    /// The electrical angle of the d axis at the resolver reading
+    /// `theta_resolver_rad`: `pole_pairs * theta + resolver_offset_rad`.
+    #[inline(always)]
+    pub(crate) fn electrical_angle_rad(&self, theta_resolver_rad: f64) -> f64 {
+        f64::from(self.pole_pairs) * theta_resolver_rad + self.resolver_offset_rad
     }
 
     /// One RVDT2 reading into the anchor ([`ControlParams::step_commanded`]).
@@ -343,7 +349,7 @@ impl ControlParams {
     ) -> ConOutput {
         let ts = self.sample_time_s();
         let pp = f64::from(self.pole_pairs);
-        let theta_e = pp * m.theta_resolver_rad + self.resolver_offset_rad;
+        let theta_e = self.electrical_angle_rad(m.theta_resolver_rad);
         let omega_e = pp * s.omega_m_meas_rad_s;
         let (sin_e, cos_e) = ema_num::sin_cos(theta_e);
         let i = park(clarke(m.i_abc_a), cos_e, sin_e);

@@ -151,7 +151,7 @@ impl ControlParams {
     ) -> ConOutput {
         let ts = self.sample_time_s();
         let pp = f64::from(self.pole_pairs);
-        let theta_e = pp * m.theta_resolver_rad + self.resolver_offset_rad;
+        let theta_e = self.electrical_angle_rad(m.theta_resolver_rad);
         let omega_e = pp * s.omega_m_meas_rad_s;
         let v_bus = self.bus_voltage_v(m.supply_v);
         let mut out = ConOutput {
